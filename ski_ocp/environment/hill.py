@@ -1,0 +1,346 @@
+"""Landing hill profile ``y = h(x)`` and jump distance (SPEC 1.5).
+
+Origin at the take-off edge T, x forward, y up. The profile is a C^2 cubic B-spline (CasADi
+``interpolant(..., 'bspline')``) through sampled points, so a surveyed profile and the
+generated FIS ICR-1992-style profile are handled alike, and ``height``, ``slope`` and
+``arc_length`` are smooth functions an optimiser can differentiate (SX/MX or numpy in).
+
+For ``x < 0`` (behind the edge) the profile is continued a few metres along its tangent at
+``x = 0``: the ski tails are still behind the edge at take-off and an optimiser must see a
+smooth function there. That continuation lies below the knoll base F, well under the take-off
+table, so it never takes part in a real touchdown.
+
+Jump distance is the arc length along the profile from F (x = 0) to the ankle's x.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.errors import InputError
+
+#: length of the tangent continuation behind the edge [m]
+BACK_EXTENSION = 5.0
+
+
+def _is_symbolic(x) -> bool:
+    return isinstance(x, (ca.SX, ca.MX))
+
+
+def _eval(fun: ca.Function, x):
+    if _is_symbolic(x):
+        return fun(x)
+    arr = np.asarray(x, dtype=float)
+    out = np.array(fun(arr.reshape(1, -1)).full()).reshape(arr.shape)
+    return float(out) if out.shape == () else out
+
+
+@dataclass(frozen=True)
+class ICR1992Profile:
+    """Analytic FIS ICR-1992-style profile: cubic knoll F->P, straight P->K->L, circle, outrun.
+
+    Key points (x, y): T take-off edge, F knoll base, P start of the straight landing slope,
+    K critical (construction) point, L end of the landing area, U end of the circular transition.
+    """
+
+    w: float
+    h_over_n: float
+    s: float
+    beta_p: float      # rad
+    beta0: float       # rad
+    l1: float
+    l2: float
+    r2: float
+    x_end: float
+
+    @property
+    def n(self) -> float:
+        return self.w / math.hypot(1.0, self.h_over_n)
+
+    @property
+    def h(self) -> float:
+        return self.n * self.h_over_n
+
+    @property
+    def T(self):
+        return (0.0, 0.0)
+
+    @property
+    def F(self):
+        return (0.0, -self.s)
+
+    @property
+    def K(self):
+        return (self.n, -self.h)
+
+    @property
+    def P(self):
+        return (self.n - self.l1 * math.cos(self.beta_p), -self.h + self.l1 * math.sin(self.beta_p))
+
+    @property
+    def L(self):
+        return (self.n + self.l2 * math.cos(self.beta_p), -self.h - self.l2 * math.sin(self.beta_p))
+
+    @property
+    def transition_centre(self):
+        xL, yL = self.L
+        # Normal to the slope direction (cos b, -sin b), rotated +90 deg: the centre lies above.
+        return (xL + self.r2 * math.sin(self.beta_p), yL + self.r2 * math.cos(self.beta_p))
+
+    @property
+    def U(self):
+        cx, cy = self.transition_centre
+        return (cx, cy - self.r2)
+
+    def _knoll_coefficients(self):
+        xP, yP = self.P
+        tb0, tbp = math.tan(self.beta0), math.tan(self.beta_p)
+        u = -yP - self.s - xP * tb0
+        v = xP * (tbp - tb0)
+        return xP, tb0, u, v
+
+    def pieces(self):
+        """``[(name, x_start, x_end, height(x), slope(x))]`` of the analytic profile (numpy)."""
+        xP, tb0, u, v = self._knoll_coefficients()
+        xU = self.U[0]
+        cx, cy = self.transition_centre
+        tbp = math.tan(self.beta_p)
+        _, yP = self.P
+
+        def knoll(x):
+            z = x / xP
+            return -self.s - x * tb0 - (3 * u - v) * z ** 2 + (2 * u - v) * z ** 3
+
+        def knoll_slope(x):
+            z = x / xP
+            return -tb0 - (2 * (3 * u - v) * z - 3 * (2 * u - v) * z ** 2) / xP
+
+        def straight(x):
+            return yP - (x - xP) * tbp
+
+        def circle(x):
+            return cy - np.sqrt(self.r2 ** 2 - (x - cx) ** 2)
+
+        def circle_slope(x):
+            return (x - cx) / np.sqrt(self.r2 ** 2 - (x - cx) ** 2)
+
+        return [
+            ("knoll", 0.0, xP, knoll, knoll_slope),
+            ("landing slope", xP, self.L[0], straight, lambda x: -tbp + 0 * x),
+            ("transition", self.L[0], xU, circle, circle_slope),
+            ("outrun", xU, self.x_end, lambda x: self.U[1] + 0 * x, lambda x: 0 * x),
+        ]
+
+    def height(self, x):
+        x = np.asarray(x, dtype=float)
+        y = np.full(x.shape, np.nan)
+        for _, a, b, fh, _ in self.pieces():
+            sel = (x >= a) & (x <= b)
+            y[sel] = fh(x[sel])
+        return y
+
+    def slope(self, x):
+        x = np.asarray(x, dtype=float)
+        d = np.full(x.shape, np.nan)
+        for _, a, b, _, fs in self.pieces():
+            sel = (x >= a) & (x <= b)
+            d[sel] = fs(x[sel])
+        return d
+
+
+class Hill:
+    """Hill profile as a C^2 cubic B-spline through points ``(x_k, y_k)``, ``x_0 = 0`` at F."""
+
+    def __init__(self, x, y, name: str = "hill", *, profile: ICR1992Profile | None = None,
+                 source: str | None = None):
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        _check_points(x, y, source)
+        self.name = name
+        self.source = source
+        self.profile = profile
+        self.x_points = x
+        self.y_points = y
+        self.x_min = float(x[0])
+        self.x_max = float(x[-1])
+        # Tangent at the first point from the cubic through the first four samples: exact for
+        # a cubic profile, so the continuation meets the spline without a kink.
+        c = np.polyfit(x[:4] - x[0], y[:4], 3)
+        slope0 = c[-2]
+        spacing = float(np.median(np.diff(x[: min(len(x), 20)])))
+        n_back = max(4, int(math.ceil(BACK_EXTENSION / spacing)))
+        x_back = x[0] - spacing * np.arange(n_back, 0, -1)
+        y_back = y[0] + slope0 * (x_back - x[0])
+        xs = np.concatenate([x_back, x])
+        ys = np.concatenate([y_back, y])
+        self._h = ca.interpolant(f"{_ident(name)}_h", "bspline", [xs], ys)
+        xsym = ca.SX.sym("x")
+        h = self._h(xsym)
+        dh = ca.jacobian(h, xsym)
+        self._height = ca.Function("height", [xsym], [h])
+        self._slope = ca.Function("slope", [xsym], [dh])
+        # Arc length: 5-point Gauss-Legendre on every spline interval of sqrt(1 + h'^2), whose
+        # integrand is smooth there (h' is a piecewise quadratic), then a cubic B-spline of the
+        # cumulative length; exact for straight pieces.
+        gx, gw = np.polynomial.legendre.leggauss(5)
+        a, b = xs[:-1], xs[1:]
+        mid, half = 0.5 * (a + b), 0.5 * (b - a)
+        nodes = mid[:, None] + half[:, None] * gx[None, :]
+        hp = np.array(self._slope.map(nodes.size)(nodes.reshape(1, -1)).full()).reshape(nodes.shape)
+        seg = half * (np.sqrt(1.0 + hp ** 2) @ gw)
+        s = np.concatenate([[0.0], np.cumsum(seg)])
+        s -= np.interp(0.0, xs, s)          # measured from F (x = 0)
+        self._s = ca.interpolant(f"{_ident(name)}_s", "bspline", [xs], s)
+        self._x_of_s = ca.interpolant(f"{_ident(name)}_x_of_s", "bspline", [s], xs)
+        self._s_nodes = s
+        self._x_nodes = xs
+
+    # -- constructors -------------------------------------------------------------------------
+    @classmethod
+    def from_points(cls, x, y, name: str = "hill") -> "Hill":
+        return cls(x, y, name)
+
+    @classmethod
+    def from_csv(cls, path, name: str | None = None) -> "Hill":
+        """Surveyed profile: CSV with header ``x,y`` (metres, x increasing, x = 0 at the edge)."""
+        path = Path(path)
+        file = str(path)
+        try:
+            text = path.read_text()
+        except OSError as exc:
+            raise InputError(f"cannot read hill profile: {exc.strerror}", file=file) from exc
+        lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines())
+                 if ln.strip() and not ln.lstrip().startswith("#")]
+        if not lines:
+            raise InputError("empty hill profile", file=file)
+        header = [h.strip() for h in next(csv.reader([lines[0][1]]))]
+        if header != ["x", "y"]:
+            raise InputError(f"header must be 'x,y', got {','.join(header)!r}", file=file,
+                             line=lines[0][0])
+        xs, ys = [], []
+        for lineno, ln in lines[1:]:
+            row = next(csv.reader([ln]))
+            if len(row) != 2:
+                raise InputError(f"{len(row)} fields, expected 2", file=file, line=lineno)
+            vals = []
+            for name_, cell in zip(("x", "y"), row):
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise InputError(f"not a number: {cell.strip()!r}", file=file, field=name_,
+                                     line=lineno) from None
+                if not math.isfinite(v):
+                    raise InputError(f"non-finite value {cell.strip()!r}", file=file,
+                                     field=name_, line=lineno)
+                vals.append(v)
+            xs.append(vals[0])
+            ys.append(vals[1])
+        for k in range(1, len(xs)):
+            if not xs[k] > xs[k - 1]:
+                raise InputError(f"x must increase strictly ({xs[k]:g} after {xs[k - 1]:g})",
+                                 file=file, field="x", line=lines[k + 1][0])
+        return cls(xs, ys, name or path.stem, source=file)
+
+    def to_csv(self, path) -> Path:
+        path = Path(path)
+        with path.open("w", newline="") as fh:
+            out = csv.writer(fh)
+            out.writerow(["x", "y"])
+            for xv, yv in zip(self.x_points, self.y_points):
+                out.writerow([f"{xv:.6f}", f"{yv:.6f}"])
+        return path
+
+    @classmethod
+    def icr1992(cls, w: float, h_over_n: float, s: float, beta_p_deg: float,
+                beta0_deg: float | None = None, l1: float = 12.0, l2: float = 15.0,
+                r2: float = 95.0, x_end: float = 250.0, spacing: float = 0.25,
+                name: str = "icr1992") -> "Hill":
+        """FIS ICR-1992-style profile sampled every ``spacing`` metres (SPEC 1.5).
+
+        ``w`` is the hill size measured along the chord from T to K, ``h_over_n`` its slope
+        ratio, ``s`` the height of the edge above the knoll base F, ``beta_p_deg`` the landing
+        slope angle at P and K, ``beta0_deg`` (default ``beta_p/6``) the knoll angle at F.
+        """
+        if beta0_deg is None:
+            beta0_deg = beta_p_deg / 6.0
+        prof = ICR1992Profile(w=w, h_over_n=h_over_n, s=s, beta_p=math.radians(beta_p_deg),
+                              beta0=math.radians(beta0_deg), l1=l1, l2=l2, r2=r2, x_end=x_end)
+        if not (0 < prof.P[0] < prof.K[0] < prof.L[0] < prof.U[0] < x_end):
+            raise InputError("hill parameters give key points out of order (need "
+                             "0 < xP < xK < xL < xU < x_end)", field="hill")
+        n_pts = int(round(x_end / spacing))
+        x = np.linspace(0.0, x_end, n_pts + 1)
+        hill = cls(x, prof.height(x), name, profile=prof)
+        for key in ("T", "F", "P", "K", "L", "U"):
+            setattr(hill, key, getattr(prof, key))
+        return hill
+
+    @classmethod
+    def k89(cls) -> "Hill":
+        """Default hill: stand-in for the 1988 Calgary normal hill (K = 89 m)."""
+        return cls.icr1992(w=89.0, h_over_n=0.54, s=3.2, beta_p_deg=37.0, l1=12.0, l2=15.0,
+                           r2=95.0, x_end=250.0, name="k89")
+
+    # -- geometry -----------------------------------------------------------------------------
+    def height(self, x):
+        """Profile height ``h(x)`` [m]."""
+        return _eval(self._height, x)
+
+    def slope(self, x):
+        """``dh/dx``."""
+        return _eval(self._slope, x)
+
+    def arc_length(self, x):
+        """Arc length along the profile from F (x = 0) to ``x`` (negative behind the edge)."""
+        return _eval(self._s, x)
+
+    def jump_distance(self, x_ankle):
+        """Jump distance of SPEC 1.5: arc length from F to the ankle's x at touchdown."""
+        return self.arc_length(x_ankle)
+
+    def x_at_distance(self, s):
+        """Inverse of ``arc_length``: the x lying ``s`` metres of arc from F."""
+        return _eval(self._x_of_s, s)
+
+    def clearance(self, point):
+        """Height of ``point = (x, y)`` above the profile, ``y - h(x)``."""
+        if _is_symbolic(point):
+            return point[1] - self._height(point[0])
+        p = np.asarray(point, dtype=float)
+        return p[1] - self.height(p[0])
+
+    @property
+    def height_function(self) -> ca.Function:
+        return self._height
+
+    @property
+    def slope_function(self) -> ca.Function:
+        return self._slope
+
+    def __repr__(self) -> str:
+        return f"Hill({self.name!r}, {len(self.x_points)} points, x in [{self.x_min:g}, {self.x_max:g}])"
+
+
+def _ident(name: str) -> str:
+    ident = "".join(ch if ch.isalnum() else "_" for ch in name)
+    return ident if ident and ident[0].isalpha() else "hill_" + ident
+
+
+def _check_points(x, y, source):
+    if x.ndim != 1 or y.shape != x.shape:
+        raise InputError("hill x and y must be 1-D arrays of equal length", file=source)
+    if len(x) < 4:
+        raise InputError(f"a hill profile needs at least 4 points, got {len(x)}", file=source)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+        raise InputError("hill profile contains NaN or infinite values", file=source)
+    bad = np.nonzero(np.diff(x) <= 0)[0]
+    if bad.size:
+        k = int(bad[0]) + 1
+        raise InputError(f"x must increase strictly (point {k}: {x[k]:g} after {x[k - 1]:g})",
+                         file=source, field="x")
