@@ -450,6 +450,7 @@ def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
         raise InputError("'extends' forms a cycle", file=path, field="extends",
                          line=lines.get(("extends",)))
     _seen.add(key)
+    own_name = data.get("name", path.stem)
     parent = data.pop("extends", None)
     if parent is not None:
         if not isinstance(parent, str):
@@ -466,8 +467,9 @@ def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
                                  line=lines.get(("extends",))) from None
             raise
         base.pop("description", None)
+        base.pop("sweep", None)  # a sweep block describes its own file, not its children
         data = _deep_merge(base, data)
-    data.setdefault("name", path.stem)
+    data["name"] = own_name
     return data, lines, path
 
 
@@ -522,7 +524,11 @@ def validate(data: dict, *, file=None, lines=None):
                 line = lines[loc[:n]]
                 break
         msg = first["msg"]
-        if first["type"] == "extra_forbidden":
+        if first["type"] == "missing" and loc and loc[-1].isdigit():
+            loc = loc[:-1]
+            field = ".".join(loc)
+            msg = f"too few values (item {int(first['loc'][-1]) + 1} is missing)"
+        elif first["type"] == "extra_forbidden":
             msg = "unknown field"
         elif first["type"] == "missing":
             msg = "required field missing"
