@@ -49,7 +49,18 @@ def jumper_columns(jumper, t, q, qd, torques) -> dict[str, np.ndarray]:
         cols[n] = qd[i]
     for i, n in enumerate(("Ta", "Th", "Ts")):
         cols[n] = torques[i]
-    cols.update(jumper.evaluate_columns(q, qd))
+    from .models.jumper import AERO_OUTPUTS, POINT_NAMES
+    N = t.size
+    outs = np.array(jumper.functions["outputs"].map(N)(q, qd).full())
+    cols.update({"x_cm": outs[0], "y_cm": outs[1], "vx_cm": outs[2], "vy_cm": outs[3]})
+    named = dict(zip(AERO_OUTPUTS, outs[4:4 + len(AERO_OUTPUTS)]))
+    for n in ("alpha", "th0", "theta", "sigma", "phi", "L", "D", "PM", "Fx", "Fy", "MB"):
+        cols[n] = named[n]
+    cols["H"] = outs[4 + len(AERO_OUTPUTS)]
+    pts = np.array(jumper.functions["points"].map(N)(q).full())
+    for k, name in enumerate(POINT_NAMES):
+        cols[f"x_{name}"] = pts[0, k::len(POINT_NAMES)]
+        cols[f"y_{name}"] = pts[1, k::len(POINT_NAMES)]
     return cols
 
 
@@ -64,7 +75,7 @@ def _jumper_summary(problem: JumperProblem, **numbers) -> dict:
 
 
 def hill_table(hill, x_max=None) -> dict[str, np.ndarray]:
-    x_end = hill.x_end if x_max is None else x_max
+    x_end = hill.x_max if x_max is None else x_max
     x = np.linspace(0.0, x_end, 1001)
     return {"x": x, "y": np.asarray(hill.height(x), dtype=float).ravel(),
             "distance": np.asarray(hill.arc_length(x), dtype=float).ravel()}
@@ -78,10 +89,12 @@ def simulate_jumper(problem: JumperProblem, progress=None) -> RunResult:
     t0 = time.perf_counter()
     flight = simulate_flight(jumper, hill, takeoff, t_max=problem.simulation_t_max)
     elapsed = time.perf_counter() - t0
-    t = np.linspace(0.0, flight.flight_time, 401)
-    dense = flight.sample(t)
-    cols = jumper_columns(jumper, t, dense["q"], dense["qd"], dense["torques"])
     landed = flight.touch_point is not None
+    t_end = flight.flight_time if landed else flight.t[-1]
+    t = np.linspace(0.0, t_end, 401)
+    X = flight.dense(t)
+    torques = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:6], X[6:]).full())
+    cols = jumper_columns(jumper, t, X[:6], X[6:], torques)
     summary = _jumper_summary(
         problem, status="touchdown" if landed else flight.message, success=landed,
         objective=None, iterations=0, solve_time_s=elapsed, distance_m=flight.distance,
