@@ -1,0 +1,818 @@
+"""NLP assembly, the Ipopt call, the structured ``Solution`` and the accuracy checks.
+
+Fast path (``assembly='mapped'``, the default): the SX Function of one interval
+(``collocation.interval_function``) is ``map``-ped over the mesh and called once from an MX
+graph; casadi then differentiates one interval and replays it per interval, so the exact
+Hessian is generated once per interval type instead of being expanded over the whole NLP.
+Plain path (``assembly='plain'``): the same interval Function is inlined interval by interval
+into one SX NLP; used to cross-check the fast path.
+
+Decision variables are optimised scaled, w = scale * w~ with the ``scale`` of each variable;
+defects are divided by the state scales, algebraic residuals and constraints by their own.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import os
+import shutil
+import subprocess
+import tempfile
+import time
+import warnings
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.errors import InputError
+from ski_ocp.ocp.collocation import LGR, Transcription, interval_function
+from ski_ocp.ocp.mesh import Mesh
+
+__all__ = ["solve", "transcribe", "CollocationNLP", "Solution", "interval_defects",
+           "IntervalDefects", "resimulate", "Resimulation", "jit_available"]
+
+_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+_STAT_KEYS = ("t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f", "t_wall_nlp_jac_g",
+              "t_wall_nlp_hess_l", "t_wall_nlp_grad")
+
+
+# --------------------------------------------------------------------------------------------
+# JIT compilation with the system C compiler
+# --------------------------------------------------------------------------------------------
+_COMPILER_CHECKED: dict[str, str | None] = {}
+
+
+def _find_compiler() -> str | None:
+    for cand in [os.environ.get("CC"), "gcc", "cc"]:
+        if cand and shutil.which(cand):
+            return shutil.which(cand)
+    return None
+
+
+def jit_available() -> tuple[bool, str]:
+    """(True, compiler) if a C compiler is found and compiles a trial shared library."""
+    cc = _find_compiler()
+    if cc is None:
+        return False, "no C compiler found (looked for $CC, gcc, cc on PATH)"
+    if cc not in _COMPILER_CHECKED:
+        with tempfile.TemporaryDirectory() as tmp:
+            src = Path(tmp) / "trial.c"
+            src.write_text("double trial(double x) { return 2.0 * x; }\n")
+            try:
+                res = subprocess.run([cc, "-shared", "-fPIC", "-O1", str(src), "-o",
+                                      str(Path(tmp) / "trial.so")], capture_output=True,
+                                     timeout=60)
+                _COMPILER_CHECKED[cc] = None if res.returncode == 0 else res.stderr.decode()[:200]
+            except (OSError, subprocess.SubprocessError) as exc:
+                _COMPILER_CHECKED[cc] = str(exc)
+    err = _COMPILER_CHECKED[cc]
+    return (True, cc) if err is None else (False, f"trial compile with {cc} failed: {err}")
+
+
+def _default_cache() -> Path:
+    return Path(os.environ.get("SKI_OCP_CACHE", Path.home() / ".cache" / "ski_ocp")) / "jit"
+
+
+def _compile_nlp(solver: ca.Function, key: str, cache: Path, cc: str, flags) -> Path:
+    cache.mkdir(parents=True, exist_ok=True)
+    target = cache / f"nlp_{key}.so"
+    if target.exists():
+        return target
+    with tempfile.TemporaryDirectory(dir=cache) as tmp:
+        name = f"nlp_{key}.c"
+        cwd = os.getcwd()
+        try:
+            os.chdir(tmp)
+            solver.generate_dependencies(name)
+        finally:
+            os.chdir(cwd)
+        out = Path(tmp) / f"nlp_{key}.so"
+        res = subprocess.run([cc, "-shared", "-fPIC", *flags, str(Path(tmp) / name), "-o",
+                              str(out), "-lm"], capture_output=True, timeout=600)
+        if res.returncode != 0:
+            raise RuntimeError(res.stderr.decode()[:500])
+        os.replace(out, target)   # atomic: concurrent solves never load a half-written file
+    return target
+
+
+# --------------------------------------------------------------------------------------------
+# The transcribed NLP
+# --------------------------------------------------------------------------------------------
+class _IterationCallback(ca.Callback):
+    """Reports (iteration, objective, inf_pr, inf_du) to a user function each Ipopt iteration."""
+
+    def __init__(self, nw, ng, npar, user, residual_fun, bounds):
+        ca.Callback.__init__(self)
+        self.nw, self.ng, self.npar = nw, ng, npar
+        self.user, self.residual_fun, self.bounds = user, residual_fun, bounds
+        self.iteration = 0
+        self.construct("iteration_callback", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n == "f":
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nw)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity.dense(self.npar)
+
+    def eval(self, arg):
+        d = dict(zip([ca.nlpsol_out(i) for i in range(ca.nlpsol_n_out())], arg))
+        lbw, ubw, lbg, ubg, cval = self.bounds
+        w, g = np.array(d["x"]).ravel(), np.array(d["g"]).ravel()
+        inf_pr = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
+                     float(np.max(np.maximum(lbw - w, w - ubw), initial=0.0)))
+        grad = np.array(self.residual_fun(d["x"], d["lam_g"], cval)).ravel() \
+            + np.array(d["lam_x"]).ravel()
+        self.user(self.iteration, float(d["f"]), inf_pr, float(np.max(np.abs(grad), initial=0)))
+        self.iteration += 1
+        return [0]
+
+
+class CollocationNLP:
+    """An OCP transcribed on a mesh; build once, solve many times (sweeps, warm starts)."""
+
+    def __init__(self, ocp, transcription: Transcription | None = None, intervals=60,
+                 assembly: str = "mapped", map_parallelization: str = "serial"):
+        t_build = time.perf_counter()
+        if assembly not in ("mapped", "plain"):
+            raise InputError("assembly must be 'mapped' or 'plain'", field="assembly")
+        self.ocp = ocp
+        self.tr = transcription if transcription is not None else LGR(3)
+        self.mesh = Mesh.coerce(intervals)
+        self.assembly = assembly
+        self.canon = cn = ocp.canonical()
+        N, tr = self.mesh.intervals, self.tr
+        nx, nz, nu, npar = cn.nx, cn.nz, cn.nu, cn.np_
+        s, npt = len(tr.state_points), len(tr.points)
+        nU = N if tr.controls == "constant" else N + 1
+        self.sizes = dict(N=N, nx=nx, nz=nz, nu=nu, np=npar, s=s, npt=npt, nU=nU)
+
+        # ---- layout of the decision vector, by block name --------------------------------
+        blocks = [("tf", 1 if ocp.time_is_free else 0), ("p", npar), ("x0", nx),
+                  ("Xc", nx * s * N), ("Z", nz * npt * N), ("U", nu * nU)]
+        self.slices, off = {}, 0
+        for name, n in blocks:
+            self.slices[name] = slice(off, off + n)
+            off += n
+        self.nw = off
+        xs, zs = cn.bounds("state", "scale"), cn.bounds("algebraic", "scale")
+        us, ps = cn.bounds("control", "scale"), cn.bounds("parameter", "scale")
+        tf_lb, tf_ub, _ = ocp.final_time_bounds
+        scale = np.concatenate([[ocp.final_time_scale] if ocp.time_is_free else [],
+                                ps, xs, np.tile(xs, s * N), np.tile(zs, npt * N), np.tile(us, nU)])
+        lb = np.concatenate([[tf_lb] if ocp.time_is_free else [], cn.bounds("parameter", "lb"),
+                             cn.bounds("state", "lb"), np.tile(cn.bounds("state", "lb"), s * N),
+                             np.tile(cn.bounds("algebraic", "lb"), npt * N),
+                             np.tile(cn.bounds("control", "lb"), nU)])
+        ub = np.concatenate([[tf_ub] if ocp.time_is_free else [], cn.bounds("parameter", "ub"),
+                             cn.bounds("state", "ub"), np.tile(cn.bounds("state", "ub"), s * N),
+                             np.tile(cn.bounds("algebraic", "ub"), npt * N),
+                             np.tile(cn.bounds("control", "ub"), nU)])
+        self.w_scale, self.lbw, self.ubw = scale, lb / scale, ub / scale
+
+        # ---- functions of one interval and of the boundaries -----------------------------
+        self.F, self.Fd = interval_function(cn, tr, xs)
+        bnd_in = cn.boundary_inputs()
+        for where, cons in (("initial", ocp.initial_constraints), ("final", ocp.final_constraints)):
+            cn.check_boundary([c.expr for c in cons], where)
+        cn.check_boundary([t.expr for t in cn.mayer], "mayer")
+
+        def _bfun(name, cons):
+            expr = ca.vertcat(*[c.expr / c.scale for c in cons]) if cons else ca.SX(0, 1)
+            return ca.Function(name, bnd_in, [expr])
+
+        self.B0 = _bfun("initial", ocp.initial_constraints)
+        self.Bf = _bfun("final", ocp.final_constraints)
+        self.M = ca.Function("mayer", bnd_in, [ca.vertcat(*[t.expr for t in cn.mayer])
+                                               if cn.mayer else ca.SX(0, 1)])
+
+        # ---- assemble ---------------------------------------------------------------------
+        Sym = ca.MX if assembly == "mapped" else ca.SX
+        W = Sym.sym("w", self.nw)
+        C = Sym.sym("c", cn.c.numel())
+        w = W * ca.DM(scale)
+        parts = self._unpack_symbolic(w, Sym)
+        xi0 = ca.DM(self.mesh.starts).T
+        dxi = ca.DM(self.mesh.lengths).T
+        args = [parts["X_start"], parts["Xc"], parts["Z"], parts["U_int"]]
+        if assembly == "mapped":
+            Fmap = self.F.map(N, map_parallelization)
+            defect, alg, path, quad = Fmap(*args, parts["p"], xi0, dxi, parts["tf"], C)
+        else:
+            outs = [self.F(*[a[:, k] for a in args], parts["p"], xi0[k], dxi[k], parts["tf"], C)
+                    for k in range(N)]
+            defect, alg, path, quad = [ca.horzcat(*[o[i] for o in outs]) for i in range(4)]
+        x_end = parts["x_end"]
+        lagrange = ca.sum2(quad) if cn.lagrange else Sym(0, 1)
+        mayer = self.M(x_end, parts["p"], parts["tf"], C)
+        terms = ca.vertcat(lagrange, mayer)
+        self.term_names = [t.name for t in cn.lagrange] + [t.name for t in cn.mayer]
+        g_blocks = [("defect", ca.vec(defect)), ("alg", ca.vec(alg)), ("path", ca.vec(path)),
+                    ("initial", self.B0(parts["x0"], parts["p"], parts["tf"], C)),
+                    ("final", self.Bf(x_end, parts["p"], parts["tf"], C))]
+        self.g_slices, off = {}, 0
+        for name, e in g_blocks:
+            self.g_slices[name] = slice(off, off + e.numel())
+            off += e.numel()
+        self.ng = off
+        g = ca.vertcat(*[e for _, e in g_blocks])
+        f = ca.sum1(terms) if terms.numel() else Sym(0)
+        self._nlp = {"x": W, "p": C, "f": f, "g": g}
+        self.terms_fun = ca.Function("terms", [W, C], [terms])
+        # bounds and scales of the constraint rows
+        path_lb = np.concatenate([c.lb / c.scale for c in cn.path]) if cn.path else np.zeros(0)
+        path_ub = np.concatenate([c.ub / c.scale for c in cn.path]) if cn.path else np.zeros(0)
+        path_sc = np.concatenate([c.scale for c in cn.path]) if cn.path else np.zeros(0)
+        npp = len(tr.path_points)
+
+        def _bc(cons, attr):
+            return (np.concatenate([getattr(c, attr) / (c.scale if attr != "scale" else 1.0)
+                                    for c in cons]) if cons else np.zeros(0))
+
+        zeros_d, zeros_a = np.zeros(nx * s * N), np.zeros(nz * npt * N)
+        self.lbg = np.concatenate([zeros_d, zeros_a, np.tile(path_lb, npp * N),
+                                   _bc(ocp.initial_constraints, "lb"), _bc(ocp.final_constraints, "lb")])
+        self.ubg = np.concatenate([zeros_d, zeros_a, np.tile(path_ub, npp * N),
+                                   _bc(ocp.initial_constraints, "ub"), _bc(ocp.final_constraints, "ub")])
+        self.g_scale = np.concatenate([np.tile(xs, s * N), np.tile(cn.g_scale, npt * N),
+                                       np.tile(path_sc, npp * N),
+                                       _bc(ocp.initial_constraints, "scale"),
+                                       _bc(ocp.final_constraints, "scale")])
+        self._solvers: dict = {}
+        self.build_s = time.perf_counter() - t_build
+        self.messages: list[str] = []
+
+    # ---- symbolic unpacking (the only place that knows the layout) ------------------------
+    def _unpack_symbolic(self, w, Sym):
+        sz, sl, ocp = self.sizes, self.slices, self.ocp
+        N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]
+        tf = w[sl["tf"]] if ocp.time_is_free else ca.DM(ocp.final_time_bounds[0])
+        p = w[sl["p"]] if sz["np"] else Sym(0, 1)
+        x0 = w[sl["x0"]]
+        Xc = ca.reshape(w[sl["Xc"]], nx * s, N)
+        Z = ca.reshape(w[sl["Z"]], nz * npt, N) if nz else Sym(0, N)
+        if nu:
+            U = ca.reshape(w[sl["U"]], nu, sz["nU"])
+            U_int = U if self.tr.controls == "constant" else ca.vertcat(U[:, :-1], U[:, 1:])
+        else:
+            U_int = Sym(0, N)
+        X_end_rows = Xc[(s - 1) * nx:, :]
+        X_start = ca.horzcat(x0, X_end_rows[:, :-1]) if N > 1 else x0
+        return {"tf": tf, "p": p, "x0": x0, "Xc": Xc, "Z": Z, "U_int": U_int,
+                "X_start": X_start, "x_end": X_end_rows[:, -1]}
+
+    def unpack(self, w_scaled) -> dict:
+        """Numeric blocks by name from a scaled decision vector (physical units)."""
+        sz, sl = self.sizes, self.slices
+        w = np.asarray(w_scaled, dtype=float).ravel() * self.w_scale
+        N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]
+        tf = float(w[sl["tf"]][0]) if self.ocp.time_is_free else self.ocp.final_time_bounds[0]
+        # column-major reshapes, as casadi's reshape
+        Xc = w[sl["Xc"]].reshape(N, s, nx)
+        Z = w[sl["Z"]].reshape(N, npt, nz)
+        U = w[sl["U"]].reshape(sz["nU"], nu)
+        return {"tf": tf, "p": w[sl["p"]], "x0": w[sl["x0"]], "Xc": Xc, "Z": Z, "U": U}
+
+    def pack(self, tf, p, x0, Xc, Z, U) -> np.ndarray:
+        """Scaled decision vector from physical blocks (inverse of ``unpack``)."""
+        w = np.concatenate([[tf] if self.ocp.time_is_free else [], np.ravel(p), np.ravel(x0),
+                            np.ravel(Xc), np.ravel(Z), np.ravel(U)])
+        return w / self.w_scale
+
+    # ---- times of the unknowns -----------------------------------------------------------
+    def state_times(self, tf) -> np.ndarray:
+        xi = self.mesh.starts[:, None] + self.tr.state_points[None, :] * self.mesh.lengths[:, None]
+        return tf * np.concatenate([[0.0], xi.ravel()])
+
+    def point_times(self, tf) -> np.ndarray:
+        return tf * (self.mesh.starts[:, None] + self.tr.points[None, :] * self.mesh.lengths[:, None])
+
+    def control_times(self, tf) -> np.ndarray:
+        if self.tr.controls == "constant":
+            return tf * (self.mesh.starts + 0.5 * self.mesh.lengths)
+        return tf * self.mesh.breakpoints
+
+    # ---- solver ---------------------------------------------------------------------------
+    def _solver(self, ipopt_options: dict, jit: bool, jit_cache, jit_flags, callback) -> ca.Function:
+        key = (tuple(sorted((k, repr(v)) for k, v in ipopt_options.items())), jit,
+               callback is not None)
+        if key in self._solvers and callback is None:
+            return self._solvers[key]
+        opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False}
+        if callback is not None:
+            lam_g = ca.MX.sym("lam_g", self.ng) if self.assembly == "mapped" else ca.SX.sym("lam_g", self.ng)
+            resid = ca.gradient(self._nlp["f"] + ca.dot(lam_g, self._nlp["g"]), self._nlp["x"])
+            rf = ca.Function("grad_lag", [self._nlp["x"], lam_g, self._nlp["p"]], [resid])
+            self._callback = _IterationCallback(self.nw, self.ng, self.canon.c.numel(), callback,
+                                                rf, self._bounds_for_callback)
+            opts["iteration_callback"] = self._callback
+        solver = None
+        if jit:
+            ok, info = jit_available()
+            if not ok:
+                msg = f"JIT requested but unavailable ({info}); using the interpreted NLP"
+                warnings.warn(msg, RuntimeWarning, stacklevel=3)
+                self.messages.append(msg)
+            else:
+                try:
+                    nlpf = ca.Function("nlp", [self._nlp["x"], self._nlp["p"]],
+                                       [self._nlp["f"], self._nlp["g"]])
+                    digest = hashlib.sha256((ca.__version__ + self.assembly + repr(jit_flags)
+                                             + nlpf.serialize()).encode()).hexdigest()[:20]
+                    cache = Path(jit_cache) if jit_cache else _default_cache()
+                    so = cache / f"nlp_{digest}.so"
+                    if not so.exists():
+                        base = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
+                        so = _compile_nlp(base, digest, cache, info, jit_flags)
+                    solver = ca.nlpsol("nlp", "ipopt", str(so), opts)
+                    self.messages.append(f"JIT: using compiled NLP {so}")
+                except Exception as exc:  # a broken toolchain must not stop the solve
+                    msg = f"JIT compilation failed ({exc}); using the interpreted NLP"
+                    warnings.warn(msg, RuntimeWarning, stacklevel=3)
+                    self.messages.append(msg)
+                    solver = None
+        if solver is None:
+            solver = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
+        if callback is None:
+            self._solvers[key] = solver
+        return solver
+
+    def solve(self, guess=None, solver_options: dict | None = None, jit: bool = False,
+              jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
+              callback=None, warm_start: bool = True) -> "Solution":
+        """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
+        dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
+        the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
+        """
+        t0 = time.perf_counter()
+        ipopt = dict(_DEFAULT_IPOPT)
+        ipopt.update(solver_options or {})
+        cval = self.canon.c_value.copy()
+        for name, value in (constants or {}).items():
+            if name not in self.ocp.constants:
+                raise InputError("not a declared constant", field=name)
+            off = 0
+            for cname, (sym, _) in self.ocp.constants.items():
+                if cname == name:
+                    cval[off:off + sym.numel()] = np.ravel(value)
+                off += sym.numel()
+        w0, lam = self.initial_guess(guess)
+        args = {"x0": w0, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg,
+                "p": cval}
+        if lam is not None and warm_start:
+            args["lam_x0"], args["lam_g0"] = lam
+            ipopt.setdefault("warm_start_init_point", "yes")
+            ipopt.setdefault("mu_init", 1e-6)
+            ipopt.setdefault("warm_start_bound_push", 1e-9)
+            ipopt.setdefault("warm_start_mult_bound_push", 1e-9)
+            ipopt.setdefault("warm_start_slack_bound_push", 1e-9)
+        self._bounds_for_callback = (self.lbw, self.ubw, self.lbg, self.ubg, cval)
+        solver = self._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
+        build_extra = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        error = None
+        try:
+            res = solver(**args)
+            stats = solver.stats()
+        except RuntimeError as exc:   # keep the failure inside the Solution, never lose it
+            error = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(self.nw), "lam_g": ca.DM.zeros(self.ng),
+                   "g": ca.DM.zeros(self.ng), "f": ca.DM(np.nan)}
+            stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
+        solve_s = time.perf_counter() - t1
+        return Solution._from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
+                                  solve_s=solve_s)
+
+    # ---- initial guess -------------------------------------------------------------------
+    def initial_guess(self, guess):
+        cn, sz = self.canon, self.sizes
+        lam = None
+        if isinstance(guess, Solution):
+            tf = guess.final_time
+            get = lambda name, t: guess.sample(name, t)  # noqa: E731
+            p_get = guess.parameters
+            if (guess.mesh.same_as(self.mesh) and guess.transcription.describe() == self.tr.describe()
+                    and guess._lam_x is not None and guess._lam_x.size == self.nw
+                    and guess._lam_g.size == self.ng and guess.success):
+                lam = (guess._lam_x, guess._lam_g)
+        elif guess is None:
+            tf = self.ocp.final_time_bounds[2]
+            get, p_get = (lambda name, t: None), {}
+        elif callable(guess):
+            tf = self.ocp.final_time_bounds[2]
+            samples = {}
+
+            def get(name, t):
+                if name not in samples:
+                    samples[name] = None
+                vals = [guess(float(ti)) for ti in np.atleast_1d(t)]
+                if not vals or name not in vals[0]:
+                    return None
+                return np.array([np.ravel(v[name]) for v in vals])
+            p_get = {}
+            probe = guess(0.0)
+            tf = float(probe.get("final_time", tf))
+            p_get = {v.name: probe[v.name] for v in cn.parameters if v.name in probe}
+        elif isinstance(guess, dict):
+            if "t" not in guess:
+                raise InputError("a sampled guess needs the sample times 't'", field="guess")
+            ts = np.asarray(guess["t"], dtype=float)
+            tf = float(guess.get("final_time", ts[-1] if self.ocp.time_is_free
+                                 else self.ocp.final_time_bounds[0]))
+
+            def get(name, t):
+                if name not in guess:
+                    return None
+                vals = np.asarray(guess[name], dtype=float).reshape(ts.size, -1)
+                return np.column_stack([np.interp(t, ts, vals[:, i]) for i in range(vals.shape[1])])
+            p_get = {v.name: guess[v.name] for v in cn.parameters if v.name in guess}
+        else:
+            raise InputError("guess must be None, a Solution, a callable or a dict", field="guess")
+        if self.ocp.time_is_free:
+            lo, hi, _ = self.ocp.final_time_bounds
+            tf = float(np.clip(tf, lo, hi))
+        else:
+            tf = self.ocp.final_time_bounds[0]
+
+        def fill(vars_, t):
+            cols = []
+            for v in vars_:
+                val = get(v.name, t)
+                if val is None:
+                    val = np.tile(v.init, (len(t), 1))
+                cols.append(np.asarray(val, dtype=float).reshape(len(t), v.size))
+            return np.hstack(cols) if cols else np.zeros((len(t), 0))
+        N, s, npt = sz["N"], sz["s"], sz["npt"]
+        ts = self.state_times(tf)
+        X = fill(cn.states, ts)
+        Xc = X[1:].reshape(N, s, sz["nx"])
+        Z = fill(cn.algebraics, self.point_times(tf).ravel()).reshape(N, npt, sz["nz"])
+        U = fill(cn.controls, self.control_times(tf))
+        p = np.concatenate([np.ravel(p_get.get(v.name, v.init)) for v in cn.parameters]) \
+            if cn.parameters else np.zeros(0)
+        w0 = self.pack(tf, p, X[0], Xc, Z, U)
+        return np.clip(w0, self.lbw, self.ubw), lam
+
+
+def transcribe(ocp, transcription: Transcription | None = None, intervals=60,
+               assembly: str = "mapped") -> CollocationNLP:
+    """Build the NLP once (reuse it for sweeps: ``nlp.solve(guess=..., constants=...)``)."""
+    return CollocationNLP(ocp, transcription, intervals, assembly)
+
+
+def solve(ocp, transcription: Transcription | None = None, intervals=60, guess=None,
+          solver_options: dict | None = None, jit: bool = False, assembly: str = "mapped",
+          callback=None, constants: dict | None = None, **kwargs) -> "Solution":
+    """Transcribe ``ocp`` on ``intervals`` (a count, breakpoints or a Mesh) and solve it."""
+    nlp = CollocationNLP(ocp, transcription, intervals, assembly)
+    return nlp.solve(guess=guess, solver_options=solver_options, jit=jit, callback=callback,
+                     constants=constants, **kwargs)
+
+
+# --------------------------------------------------------------------------------------------
+# Solution
+# --------------------------------------------------------------------------------------------
+def _by_name(vars_, matrix) -> dict:
+    """Split the columns of ``matrix`` (rows = times) into named arrays."""
+    out, off = {}, 0
+    for v in vars_:
+        block = matrix[:, off:off + v.size]
+        out[v.name] = block[:, 0].copy() if v.size == 1 else block.copy()
+        off += v.size
+    return out
+
+
+@dataclass
+class Solution:
+    """An OCP solution, by name. Arrays of states, controls and algebraics are aligned with ``t``
+    (all state points: t0, then each interval's state points); size-1 variables are 1-D arrays,
+    larger ones (len(t), size). A control at an interval's end point is that interval's own
+    value; an algebraic at t0 comes from the first interval's polynomial."""
+
+    t: np.ndarray
+    states: dict
+    controls: dict
+    algebraics: dict
+    parameters: dict
+    final_time: float
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    objective_terms: dict
+    constraint_violation: float
+    timings: dict
+    mesh: Mesh
+    transcription: Transcription
+    messages: list = field(default_factory=list)
+    _nlp: object = None
+    _blocks: dict = None
+    _F: np.ndarray = None
+    _lam_x: np.ndarray = None
+    _lam_g: np.ndarray = None
+    _constants: np.ndarray = None
+
+    @classmethod
+    def _from_nlp(cls, nlp: CollocationNLP, res, stats, cval, build_s, solve_s):
+        cn, sz, tr = nlp.canon, nlp.sizes, nlp.tr
+        w = np.array(res["x"]).ravel()
+        b = nlp.unpack(w)
+        N, nx, nz = sz["N"], sz["nx"], sz["nz"]
+        tf = b["tf"]
+        # f at the points of every interval, for the transcription's dense output
+        if sz["nu"]:
+            Uint = b["U"].T if tr.controls == "constant" else np.vstack([b["U"][:-1].T, b["U"][1:].T])
+        else:
+            Uint = np.zeros((0, N))
+        Xc_cols = b["Xc"].reshape(N, -1).T
+        X_start = np.column_stack([b["x0"], Xc_cols[(sz["s"] - 1) * nx:, :-1]])
+        Fd = nlp.Fd.map(N)
+        F = np.array(Fd(X_start, Xc_cols, b["Z"].reshape(N, -1).T, Uint, b["p"],
+                        nlp.mesh.starts[None, :], nlp.mesh.lengths[None, :], tf, cval))
+        F = F.reshape(nx, N, sz["npt"]).transpose(1, 0, 2)     # (N, nx, npt)
+        t = nlp.state_times(tf)
+        X = np.vstack([b["x0"][None, :], b["Xc"].reshape(N * sz["s"], nx)])
+        # controls in effect at each state point
+        if sz["nu"]:
+            if tr.controls == "constant":
+                Uat = np.vstack([b["U"][:1], np.repeat(b["U"], sz["s"], axis=0)])
+            else:
+                sp = tr.state_points
+                Uat = np.vstack([b["U"][:1]] + [b["U"][k] + sp[:, None] * (b["U"][k + 1] - b["U"][k])
+                                                for k in range(N)])
+        else:
+            Uat = np.zeros((t.size, 0))
+        # algebraics at each state point from each interval's polynomial
+        Zat = np.zeros((t.size, nz))
+        if nz:
+            Zat[0] = tr.interpolate_algebraic(b["Z"][0].T, [0.0])[0]
+            for k in range(N):
+                Zat[1 + k * sz["s"]:1 + (k + 1) * sz["s"]] = tr.interpolate_algebraic(
+                    b["Z"][k].T, tr.state_points)
+        g = np.array(res["g"]).ravel()
+        viol_g = np.maximum(np.maximum(nlp.lbg - g, g - nlp.ubg), 0.0) * nlp.g_scale
+        viol_w = np.maximum(np.maximum(nlp.lbw - w, w - nlp.ubw), 0.0) * nlp.w_scale
+        violation = float(max(np.max(viol_g, initial=0.0), np.max(viol_w, initial=0.0)))
+        if not np.isfinite(g).all():
+            violation = float("inf")
+        terms = np.array(nlp.terms_fun(w, cval)).ravel()
+        evals = sum(float(stats.get(k, 0.0)) for k in _STAT_KEYS)
+        timings = {"build_s": build_s, "solve_s": solve_s, "nlp_eval_s": evals,
+                   "linear_algebra_s": max(solve_s - evals, 0.0)}
+        params = _by_name(cn.parameters, b["p"][None, :])
+        params = {k: (float(v[0]) if np.ndim(v) == 1 else v[0]) for k, v in params.items()}
+        status = str(stats.get("return_status", "unknown"))
+        return cls(t=t, states=_by_name(cn.states, X), controls=_by_name(cn.controls, Uat),
+                   algebraics=_by_name(cn.algebraics, Zat), parameters=params, final_time=tf,
+                   status=status, success=bool(stats.get("success", False)),
+                   iterations=int(stats.get("iter_count", 0)),
+                   objective=float(np.sum(terms)) if terms.size else 0.0,
+                   objective_terms=dict(zip(nlp.term_names, map(float, terms))),
+                   constraint_violation=violation, timings=timings, mesh=nlp.mesh,
+                   transcription=tr, messages=list(nlp.messages), _nlp=nlp, _blocks=b, _F=F,
+                   _lam_x=np.array(res["lam_x"]).ravel(), _lam_g=np.array(res["lam_g"]).ravel(),
+                   _constants=cval)
+
+    # ---- dense output ---------------------------------------------------------------------
+    def _role(self, name):
+        var = self._nlp.ocp.variables.get(name)
+        if var is None:
+            raise InputError("no such variable", field=name)
+        return var
+
+    def _column(self, vars_, name):
+        off = 0
+        for v in vars_:
+            if v.name == name:
+                return slice(off, off + v.size)
+            off += v.size
+        raise InputError("no such variable", field=name)
+
+    def sample(self, name: str, t) -> np.ndarray:
+        """Value of a state, control, algebraic or parameter at times ``t``, using the
+        transcription's own interpolants (states: collocation polynomials; controls:
+        piecewise constant or linear as transcribed; algebraics: polynomial through the points)."""
+        nlp, b, tr = self._nlp, self._blocks, self.transcription
+        cn = nlp.canon
+        t = np.atleast_1d(np.asarray(t, dtype=float))
+        if name in self.parameters:
+            return np.full(t.shape, self.parameters[name])
+        var = self._role(name)
+        tf = self.final_time
+        xi = np.clip(t / tf, 0.0, 1.0)
+        k = self.mesh.interval_of(xi)
+        tau = (xi - self.mesh.starts[k]) / self.mesh.lengths[k]
+        h = tf * self.mesh.lengths
+        N, nx = nlp.sizes["N"], nlp.sizes["nx"]
+        if var.role == "state":
+            sl, vars_ = self._column(cn.states, name), None
+            Xc = b["Xc"]                                   # (N, s, nx)
+            starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
+            out = np.zeros((t.size, nx))
+            for kk in np.unique(k):
+                m = k == kk
+                out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
+        elif var.role == "control":
+            sl = self._column(cn.controls, name)
+            U = b["U"]
+            if tr.controls == "constant":
+                out = U[k]
+            else:
+                out = U[k] + tau[:, None] * (U[k + 1] - U[k])
+        else:
+            sl = self._column(cn.algebraics, name)
+            out = np.zeros((t.size, nlp.sizes["nz"]))
+            for kk in np.unique(k):
+                m = k == kk
+                out[m] = tr.interpolate_algebraic(b["Z"][kk].T, tau[m])
+        out = out[:, sl]
+        return out[:, 0] if var.size == 1 else out
+
+    # ---- raw multipliers for warm starts ------------------------------------------------------
+    @property
+    def multipliers(self) -> dict:
+        return {"lam_x": self._lam_x, "lam_g": self._lam_g}
+
+    def to_dict(self) -> dict:
+        """JSON-serialisable summary with the trajectories (lists, floats, strings)."""
+        def arr(a):
+            a = np.asarray(a, dtype=float)
+            return np.where(np.isfinite(a), a, np.nan).tolist()
+
+        def clean(x):
+            x = float(x)
+            return x if np.isfinite(x) else None
+        return {"status": self.status, "success": self.success, "iterations": self.iterations,
+                "objective": clean(self.objective),
+                "objective_terms": {k: clean(v) for k, v in self.objective_terms.items()},
+                "constraint_violation": clean(self.constraint_violation),
+                "final_time": clean(self.final_time),
+                "timings": {k: float(v) for k, v in self.timings.items()},
+                "transcription": self.transcription.describe(), "mesh": self.mesh.to_list(),
+                "t": arr(self.t), "states": {k: arr(v) for k, v in self.states.items()},
+                "controls": {k: arr(v) for k, v in self.controls.items()},
+                "algebraics": {k: arr(v) for k, v in self.algebraics.items()},
+                "parameters": {k: (clean(v) if np.ndim(v) == 0 else arr(v))
+                               for k, v in self.parameters.items()},
+                "messages": list(self.messages)}
+
+
+# --------------------------------------------------------------------------------------------
+# Accuracy: re-integration of every interval, and of the whole horizon
+# --------------------------------------------------------------------------------------------
+def _interval_integrator(nlp: CollocationNLP, rtol: float, atol: float) -> ca.Function:
+    """casadi integrator over tau in [0, 1] of one interval (cvodes, or idas for a DAE)."""
+    cn, tr, ocp = nlp.canon, nlp.tr, nlp.ocp
+    nu, ncu = cn.nu, tr.n_control_values
+    tau = ca.SX.sym("tau")
+    Uv = ca.SX.sym("U", nu * ncu)
+    ts, h = ca.SX.sym("t_start"), ca.SX.sym("h")
+    U = [Uv[i * nu:(i + 1) * nu] for i in range(ncu)]
+    u = U[0] if ncu == 1 else U[0] + tau * (U[1] - U[0])
+    t = ts + h * tau
+    par = ca.vertcat(Uv, cn.p, ts, h, cn.tf, cn.c)
+    use_sim = ocp.simulation_rhs is not None and cn.nz > 0
+    if cn.nz and not use_sim:
+        f = ca.substitute([cn.f, cn.g], [ca.vertcat(cn.u, cn.t)], [ca.vertcat(u, t)])
+        dae = {"x": cn.x, "z": cn.z, "p": par, "t": tau, "ode": h * f[0], "alg": f[1]}
+        plugin = "idas"
+    else:
+        rhs = ocp.simulation_rhs if use_sim else cn.f
+        f = ca.substitute([rhs], [ca.vertcat(cn.u, cn.t)], [ca.vertcat(u, t)])[0]
+        dae = {"x": cn.x, "p": par, "t": tau, "ode": h * f}
+        plugin = "cvodes"
+    return ca.integrator("interval", plugin, dae, 0.0, 1.0,
+                         {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}), plugin
+
+
+def _interval_inputs(sol: Solution):
+    nlp, b = sol._nlp, sol._blocks
+    sz, tr = nlp.sizes, nlp.tr
+    N = sz["N"]
+    if sz["nu"]:
+        Uint = b["U"].T if tr.controls == "constant" else np.vstack([b["U"][:-1].T, b["U"][1:].T])
+    else:
+        Uint = np.zeros((0, N))
+    tf = sol.final_time
+    P = np.vstack([Uint, np.tile(b["p"][:, None], (1, N)), tf * nlp.mesh.starts[None, :],
+                   tf * nlp.mesh.lengths[None, :], np.full((1, N), tf),
+                   np.tile(sol._constants[:, None], (1, N))])
+    return P
+
+
+@dataclass
+class IntervalDefects:
+    """Largest |x_integrated - x_solution| at each interval end, per scalar state component."""
+
+    per_interval: np.ndarray          # (N, n_components)
+    component_names: list
+    component_kinds: list
+    integrator: str
+
+    @property
+    def max(self) -> float:
+        return float(np.max(self.per_interval)) if self.per_interval.size else 0.0
+
+    @property
+    def max_by_state(self) -> dict:
+        out = {}
+        for name, col in zip(self.component_names, self.per_interval.T):
+            base = name.split("[")[0]
+            out[base] = max(out.get(base, 0.0), float(np.max(col)))
+        return out
+
+    @property
+    def max_by_kind(self) -> dict:
+        out = {}
+        for kind, col in zip(self.component_kinds, self.per_interval.T):
+            out[kind] = max(out.get(kind, 0.0), float(np.max(col)))
+        return out
+
+    @property
+    def worst_interval(self) -> int:
+        return int(np.argmax(np.max(self.per_interval, axis=1)))
+
+    def to_dict(self) -> dict:
+        return {"max": self.max, "max_by_state": self.max_by_state, "max_by_kind": self.max_by_kind,
+                "worst_interval": self.worst_interval, "integrator": self.integrator}
+
+
+def _components(cn):
+    names, kinds = [], []
+    for v in cn.states:
+        for i in range(v.size):
+            names.append(v.name if v.size == 1 else f"{v.name}[{i}]")
+            kinds.append(v.kind or "state")
+    return names, kinds
+
+
+def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> IntervalDefects:
+    """Re-integrate EVERY mesh interval from the solution's state at its start with the
+    interval's own controls (cvodes; idas for a DAE, unless a simulation rhs is given) and
+    compare with the solution's state at the interval end."""
+    nlp, b = sol._nlp, sol._blocks
+    N, nx = nlp.sizes["N"], nlp.sizes["nx"]
+    I, plugin = _interval_integrator(nlp, rtol, atol)
+    Xc = b["Xc"]
+    X_start = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]]).T      # (nx, N)
+    X_end = Xc[:, -1, :].T
+    args = {"x0": X_start, "p": _interval_inputs(sol)}
+    if plugin == "idas":
+        args["z0"] = b["Z"][:, 0, :].T
+    res = I.map(N)(**args)
+    X_sim = np.array(res["xf"])
+    names, kinds = _components(nlp.canon)
+    return IntervalDefects(np.abs(X_sim - X_end).T, names, kinds, plugin)
+
+
+@dataclass
+class Resimulation:
+    t: np.ndarray                  # mesh-node times
+    states: dict                   # simulated states at the mesh nodes, by name
+    deviation: dict                # max |simulated - solution| over the nodes, by state
+    max_deviation: float
+
+
+def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resimulation:
+    """Integrate the whole horizon from x(t0) with the solution's controls (open loop).
+    Reported beside, never instead of, ``interval_defects``: unstable systems diverge."""
+    nlp, b = sol._nlp, sol._blocks
+    N = nlp.sizes["N"]
+    I, plugin = _interval_integrator(nlp, rtol, atol)
+    P = _interval_inputs(sol)
+    x = b["x0"].copy()
+    X = [x]
+    for k in range(N):
+        args = {"x0": x, "p": P[:, k]}
+        if plugin == "idas":
+            args["z0"] = b["Z"][k, 0, :]
+        try:
+            x = np.array(I(**args)["xf"]).ravel()
+        except RuntimeError:
+            x = np.full_like(x, np.nan)
+        X.append(x)
+    X = np.array(X)
+    X_sol = np.vstack([b["x0"][None, :], b["Xc"][:, -1, :]])
+    dev = np.abs(X - X_sol)
+    cn = nlp.canon
+    t = sol.final_time * nlp.mesh.breakpoints
+    dev_by = {k: float(np.nanmax(v)) if np.ndim(v) == 1 else float(np.nanmax(v))
+              for k, v in _by_name(cn.states, dev).items()}
+    return Resimulation(t, _by_name(cn.states, X), dev_by, float(np.nanmax(dev)))
