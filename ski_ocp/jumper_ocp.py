@@ -1,0 +1,450 @@
+"""The jumper's optimal-control problems (SPEC 1.5, 3), stated on the OCP engine.
+
+- ``optimal``: joint torques free within bounds, maximise the jump distance along the hill; the
+  flight ends with the skis flat on the hill (ankle on the profile, skis parallel to the local
+  slope) in a landing posture; every point of the jumper keeps a clearance above the hill on
+  the way; joint-angle and joint-rate limits hold.
+- ``rigid-omega``: rigid flight (rigid-maintenance torques), the take-off angular velocity omega
+  the only decision variable, maximise distance.
+- ``calibrate``: rigid flight with the lift and drag scales as decision variables, fitted so
+  that the flight reaches the target distance and flight time (the seed's calibration).
+
+The rigid flights end at the first contact of any point with the hill (SPEC 1.5). That event is
+not smooth in the decision variables where the touching point changes, so the rigid problems
+are stated for a given touching point (its clearance is zero at t_f, every point's is ≥ 0 on
+the way) found by forward simulation at the guess; if the optimum is touched first by another
+point, the problem is restated for that point and solved again.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from . import build
+from .models.jumper import (POINT_NAMES, Jumper, Takeoff, initial_state, normalised_angles_deg,
+                            simulate_flight)
+from .ocp import LGR, HermiteSimpson, OCP, Trapezoidal, interval_defects, resimulate
+from .ocp.solve import CollocationNLP, Solution
+from .problems import JumperProblem
+from .results import RunResult
+
+DEG = math.pi / 180.0
+Q_NAMES = ("x", "y", "th1", "th2", "th3", "th4")
+QD_NAMES = ("xd", "yd", "th1d", "th2d", "th3d", "th4d")
+U_NAMES = ("Ta", "Th", "Ts")
+Q_KIND = ("position", "position", "angle", "angle", "angle", "angle")
+Q_SCALE = (50.0, 20.0, 1.0, 1.0, 1.0, 1.0)
+QD_SCALE = (25.0, 15.0, 1.0, 1.0, 1.0, 1.0)
+
+
+def transcription_of(problem) -> object:
+    spec = problem.transcription
+    if spec.method == "lgr":
+        return LGR(spec.degree, controls=spec.controls)
+    if spec.method == "hermite-simpson":
+        return HermiteSimpson(controls=spec.controls)
+    return Trapezoidal(controls=spec.controls)
+
+
+def ipopt_options(problem) -> dict:
+    s = problem.solver
+    opts = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
+            "print_level": s.print_level}
+    opts.update(s.options)
+    return opts
+
+
+@dataclass
+class JumperOCP:
+    """An OCP statement plus the symbols the jumper problems need to read a solution."""
+    ocp: OCP
+    q: ca.SX
+    qd: ca.SX
+    torques: ca.SX | None
+    kind: str
+    touch_point: str | None = None
+
+
+def _declare_states(ocp: OCP, q0=None):
+    q = ca.vertcat(*[ocp.state(n, scale=s, kind=k) for n, s, k in zip(Q_NAMES, Q_SCALE, Q_KIND)])
+    qd = ca.vertcat(*[ocp.state(n, scale=s, kind="velocity") for n, s in zip(QD_NAMES, QD_SCALE)])
+    return q, qd
+
+
+def _aero_loads(jumper: Jumper, q, qd, lift_factor=1.0, drag_factor=1.0):
+    """Force at P0 and moment about P0 of the (optionally re-scaled) aerodynamic loads."""
+    st = jumper.aero_expressions(q, qd, lift_factor=lift_factor, drag_factor=drag_factor)
+    return ca.vertcat(st["Fx"], st["Fy"]), st["MB"]
+
+
+# Residual scales: the translational rows are forces (~ m g), the rotational rows moments.
+RESIDUAL_SCALE = (700.0, 700.0, 100.0, 100.0, 100.0, 30.0)
+
+
+def _set_dynamics(ocp, jumper, q, qd, torques, F, MB):
+    """q' = qd explicitly; M(q) qd' + bias - Q = 0 implicitly (no matrix inverse in the NLP)."""
+    ch = jumper.chain
+    for i, name in enumerate(Q_NAMES):
+        ocp.set_der(q[i], qd[i])
+    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(6)])
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    Q = ch.generalized_forces(q, F, MB, torques)
+    ocp.set_implicit(ca.mtimes(M, qdd) + b - Q, scale=RESIDUAL_SCALE)
+    # explicit form for re-integration checks only
+    ocp.set_simulation_rhs(ca.vertcat(qd, ca.solve(M, Q - b)))
+    return qdd
+
+
+def _points(jumper, q):
+    return jumper.functions["points"](q)
+
+
+def _clearances(jumper, hill, q):
+    P = _points(jumper, q)
+    return [P[1, k] - hill.height(P[0, k]) for k in range(len(POINT_NAMES))]
+
+
+def _initial_conditions(ocp, jumper, takeoff, q, qd, omega=None):
+    q0, qd0 = initial_state(jumper, takeoff)
+    for i in range(6):
+        ocp.initial_state(q[i], q0[i])
+    if omega is None:
+        for i in range(6):
+            ocp.initial_state(qd[i], qd0[i])
+        return q0, qd0
+    # all links at omega; the CM velocity (vx, vy) fixed: xd, yd are linear in omega
+    unit = np.asarray(jumper.chain.com_velocity(q0, np.array([0, 0, 1.0, 1, 1, 1]))).ravel()
+    ocp.initial_state(qd[0], takeoff.vx - omega * unit[0])
+    ocp.initial_state(qd[1], takeoff.vy - omega * unit[1])
+    for i in range(2, 6):
+        ocp.initial_state(qd[i], omega)
+    return q0, qd0
+
+
+def clearance_margin(t, tf, clearance, time_constant):
+    """c(t) = c (1 - exp(-(tf - t)/tau)): touching is landing, so before tf keep clear."""
+    return clearance * (1.0 - ca.exp(-(tf - t) / time_constant))
+
+
+def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
+                  tf_guess: float) -> JumperOCP:
+    ocp = OCP()
+    q, qd = _declare_states(ocp)
+    c = problem.controls
+    torques = ca.vertcat(
+        ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
+        ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
+        ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
+    F, MB = _aero_loads(jumper, q, qd)
+    _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
+    _initial_conditions(ocp, jumper, takeoff, q, qd)
+
+    t, tf = ocp.time, ocp.final_time
+    lim = problem.joint_limits
+    theta, sigma, phi = q[3] - q[2], q[3] - q[4], q[4] - q[5]
+    ocp.subject_to_path(ca.vertcat(theta, sigma, phi),
+                        lb=np.radians([lim.theta_deg[0], lim.sigma_deg[0], lim.phi_deg[0]]),
+                        ub=np.radians([lim.theta_deg[1], lim.sigma_deg[1], lim.phi_deg[1]]),
+                        name="joint angles")
+    rates = ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5])
+    ocp.subject_to_path(rates, lb=-lim.rate_limit, ub=lim.rate_limit, name="joint rates")
+    land = problem.landing
+    margin = clearance_margin(t, tf, land.clearance, land.clearance_time)
+    clear = _clearances(jumper, hill, q)
+    body = [clear[POINT_NAMES.index(n)] for n in ("ankle", "hip", "shoulder", "wrist")]
+    ski_ends = [clear[POINT_NAMES.index(n)] for n in ("ski_tail", "ski_tip")]
+    ocp.subject_to_path(ca.vertcat(*body) - margin, lb=0.0, name="body clearance", scale=0.1)
+    # at t_f the ski ends are exempt: flat on a curved transition they cannot both touch
+    ocp.subject_to_path(ca.vertcat(*ski_ends) - margin, lb=0.0, name="ski clearance", scale=0.1,
+                        at_final=False)
+
+    P = _points(jumper, q)
+    x_ankle, y_ankle = P[0, POINT_NAMES.index("ankle")], P[1, POINT_NAMES.index("ankle")]
+    ocp.subject_to_final(y_ankle - hill.height(x_ankle), 0.0, 0.0, name="ankle on the hill")
+    ocp.subject_to_final(q[2] - ca.atan(hill.slope(x_ankle)), 0.0, 0.0,
+                         name="skis parallel to the slope")
+    if land.posture:
+        ocp.subject_to_final(theta, *np.radians(land.theta_deg), name="landing theta")
+        ocp.subject_to_final(sigma, *np.radians(land.sigma_deg), name="landing sigma")
+        ocp.subject_to_final(q[4] - q[2], *np.radians(land.torso_to_ski_deg),
+                             name="torso above the ski line")
+        ocp.subject_to_final(qd[2:6], -land.max_link_rate, land.max_link_rate,
+                             name="landing link rates")
+    if land.equivalent_fall_height is not None:
+        v = jumper.chain.com_velocity(q, qd)
+        slope = hill.slope(x_ankle)
+        normal_speed = -(v[1] - slope * v[0]) / ca.sqrt(1 + slope ** 2)
+        ocp.subject_to_final(normal_speed, -np.inf,
+                             math.sqrt(2 * jumper.links["g"] * land.equivalent_fall_height),
+                             name="landing normal speed")
+    ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
+    reg = problem.objective.torque_regularisation
+    if reg > 0:
+        ocp.minimize_lagrange(reg * ca.sumsqr(torques), name="regulariser")
+    return JumperOCP(ocp, q, qd, torques, "optimal")
+
+
+def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, tf_guess: float,
+                touch_point: str, free=("omega",), targets=None) -> JumperOCP:
+    """Rigid flight; decision variables among omega, lift_scale, drag_scale."""
+    ocp = OCP()
+    q, qd = _declare_states(ocp)
+    omega = None
+    if "omega" in free:
+        spec = problem.free_parameters.get("omega")
+        lb, ub = (spec.lb, spec.ub) if spec else (-3.0, 3.0)
+        init = spec.init if spec and spec.init is not None else float(np.ravel(takeoff.omega)[0])
+        omega = ocp.parameter("omega", lb=lb, ub=ub, init=init)
+    lift = ocp.parameter("lift_factor", lb=0.2, ub=5.0, init=1.0) if "lift_scale" in free else 1.0
+    drag = ocp.parameter("drag_factor", lb=0.2, ub=5.0, init=1.0) if "drag_scale" in free else 1.0
+    torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in U_NAMES])
+    F, MB = _aero_loads(jumper, q, qd, lift, drag)
+    qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
+    # rigid-maintenance torques: the four links share one angular acceleration
+    ocp.set_implicit(ca.vertcat(qdd[3] - qdd[2], qdd[4] - qdd[2], qdd[5] - qdd[2]), scale=1.0)
+    # the simulation rhs above assumed given torques; for re-integration use the rigid ones
+    ocp.set_simulation_rhs(_rigid_rhs(jumper, q, qd, F, MB))
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
+    _initial_conditions(ocp, jumper, takeoff, q, qd, omega=omega)
+    clear = ca.vertcat(*_clearances(jumper, hill, q))
+    ocp.subject_to_path(clear, lb=0.0, name="clearance", scale=0.1)
+    k = POINT_NAMES.index(touch_point)
+    ocp.subject_to_final(clear[k], 0.0, 0.0, name=f"touchdown of the {touch_point}")
+    P = _points(jumper, q)
+    x_ankle = P[0, POINT_NAMES.index("ankle")]
+    if targets is None:
+        ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
+    else:
+        d_target, t_target = targets
+        ocp.minimize_mayer(((hill.jump_distance(x_ankle) - d_target) / 1.0) ** 2
+                           + ((ocp.final_time - t_target) / 0.1) ** 2, name="misfit")
+    return JumperOCP(ocp, q, qd, torques, "rigid", touch_point)
+
+
+def _rigid_rhs(jumper, q, qd, F, MB):
+    """x' for a rigid flight: unknowns xdd, ydd, the common angular acceleration and Ta, Th, Ts."""
+    ch = jumper.chain
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    T = ca.SX.sym("T", 3)
+    Q = ch.generalized_forces(q, F, MB, T)
+    B = ca.jacobian(Q, T)                      # Q is affine in the torques
+    Q0 = ca.substitute(Q, T, ca.DM.zeros(3))
+    E = ca.DM([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1], [0, 0, 1], [0, 0, 1]])
+    sol = ca.solve(ca.horzcat(ca.mtimes(M, E), -B), Q0 - b)
+    return ca.vertcat(qd, ca.mtimes(E, sol[:3]))
+
+
+# --------------------------------------------------------------------------- guesses
+def guess_from_flight(jumper, flight, names_torques=U_NAMES) -> dict:
+    """Time samples of a forward flight as an initial guess (states, torques, accelerations)."""
+    t = flight.t
+    g = {"t": t, "final_time": flight.flight_time}
+    for i, n in enumerate(Q_NAMES):
+        g[n] = flight.q[i]
+    for i, n in enumerate(QD_NAMES):
+        g[n] = flight.qd[i]
+    for i, n in enumerate(names_torques):
+        g[n] = flight.torques[i]
+    qdd = np.array(jumper.functions["qdd"].map(t.size)(flight.q, flight.qd, flight.torques).full())
+    for i, n in enumerate(QD_NAMES):
+        g[f"der({n})"] = qdd[i]
+    return g
+
+
+def _solver_call(problem, nlp: CollocationNLP, guess, progress):
+    callback = progress if progress is not None else None
+    return nlp.solve(guess=guess, solver_options=ipopt_options(problem), jit=problem.solver.jit,
+                     callback=callback)
+
+
+# --------------------------------------------------------------------------- results
+def solution_columns(jumper, sol: Solution, n: int = 401):
+    from .run import jumper_columns
+    t = np.linspace(0.0, sol.final_time, n)
+    q = np.vstack([sol.sample(name, t).ravel() for name in Q_NAMES])
+    qd = np.vstack([sol.sample(name, t).ravel() for name in QD_NAMES])
+    if all(name in sol.controls for name in U_NAMES):
+        torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
+    else:
+        torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
+    return jumper_columns(jumper, t, q, qd, torques)
+
+
+def _accuracy(sol: Solution) -> dict:
+    d = interval_defects(sol)
+    out = {"max_interval_defect": d.max_by_kind(),
+           "worst_interval": int(d.worst_interval())}
+    try:
+        r = resimulate(sol)
+        out["whole_flight_resimulation_error"] = r.max_by_kind() if hasattr(r, "max_by_kind") \
+            else float(r.max_error)
+    except Exception as exc:  # the whole-flight re-simulation is informative only
+        out["whole_flight_resimulation_error"] = f"not available: {exc}"
+    return out
+
+
+def _ankle_distance(jumper, hill, sol: Solution) -> float:
+    qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
+    P = np.array(jumper.functions["points"](qf).full())
+    return float(hill.jump_distance(P[0, POINT_NAMES.index("ankle")]))
+
+
+def _summary_numbers(jumper, hill, sol: Solution) -> dict:
+    qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
+    P = np.array(jumper.functions["points"](qf).full())
+    xa = P[0, POINT_NAMES.index("ankle")]
+    out = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+           "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+           "solve_time_s": sol.timings.get("solve_s"), "build_time_s": sol.timings.get("build_s"),
+           "timings": sol.timings, "constraint_violation": sol.constraint_violation,
+           "distance_m": float(hill.jump_distance(xa)), "flight_time_s": float(sol.final_time),
+           "ski_angle_to_slope_deg": float(np.degrees(qf[2] - math.atan(hill.slope(xa)))),
+           "parameters": {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()},
+           "transcription": sol.transcription.describe(), "intervals": sol.mesh.intervals}
+    return out
+
+
+def _failure_message(sol: Solution) -> str:
+    return (f"solver did not converge: {sol.status} after {sol.iterations} iterations, "
+            f"worst constraint violation {sol.constraint_violation:.2e}")
+
+
+# --------------------------------------------------------------------------- tasks
+def solve_optimal(problem: JumperProblem, progress=None, guess=None, nlp=None):
+    """Solve ``task: optimal``; returns (Solution, JumperOCP, jumper, hill, info)."""
+    jumper, hill, takeoff = build.jumper(problem), build.hill(problem), build.takeoff(problem)
+    rigid = simulate_flight(jumper, hill, takeoff, t_max=problem.simulation_t_max)
+    info = {"guess": "rigid flight from the take-off (rigid-maintenance torques), "
+                     f"touchdown {rigid.flight_time:.3f} s, {rigid.distance:.2f} m"}
+    tf0 = rigid.flight_time if rigid.success else 3.5
+    jo = build_optimal(problem, jumper, hill, takeoff, tf0)
+    if nlp is None:
+        nlp = CollocationNLP(jo.ocp, transcription_of(problem),
+                             intervals=problem.transcription.intervals)
+    starts = [("rigid flight", guess if guess is not None else guess_from_flight(jumper, rigid))]
+    for k in range(1, problem.guess.multistart):
+        starts.append(_perturbed_guess(jumper, hill, takeoff, problem, k))
+    best = None
+    tried = []
+    for label, g in starts:
+        sol = _solver_call(problem, nlp, g, progress)
+        tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
+                      "distance_m": _ankle_distance(jumper, hill, sol) if sol.success else None})
+        if sol.success and (best is None or sol.objective < best[1].objective):
+            best = (label, sol)
+        elif best is None and not any(t.get("distance_m") for t in tried):
+            fallback = (label, sol)
+    if best is None:
+        best = fallback
+    info["guess_used"] = best[0]
+    info["starts"] = tried
+    return best[1], jo, jumper, hill, info, nlp
+
+
+def _perturbed_guess(jumper, hill, takeoff, problem, k):
+    """A rigid flight with another take-off omega: a different basin for multi-start."""
+    rng = np.random.default_rng(problem.guess.seed + k)
+    omega = float(np.ravel(takeoff.omega)[0]) + rng.uniform(-0.4, 0.4)
+    alt = Takeoff(takeoff.vx, takeoff.vy, takeoff.th_deg, omega, takeoff.ankle_position)
+    fl = simulate_flight(jumper, hill, alt, t_max=problem.simulation_t_max)
+    return (f"rigid flight with omega = {omega:.3f} rad/s", guess_from_flight(jumper, fl))
+
+
+def solve_rigid(problem: JumperProblem, free, targets=None, progress=None, takeoff=None,
+                jumper=None):
+    jumper = jumper or build.jumper(problem)
+    hill, takeoff = build.hill(problem), takeoff or build.takeoff(problem)
+    flight = simulate_flight(jumper, hill, takeoff, t_max=problem.simulation_t_max)
+    touch = flight.touch_point or "ski_tail"
+    history = []
+    for _ in range(3):
+        jo = build_rigid(problem, jumper, hill, takeoff, flight.flight_time, touch, free, targets)
+        nlp = CollocationNLP(jo.ocp, transcription_of(problem),
+                             intervals=problem.transcription.intervals)
+        sol = _solver_call(problem, nlp, guess_from_flight(jumper, flight), progress)
+        history.append({"touch_point": touch, "status": sol.status,
+                        "iterations": sol.iterations})
+        if not sol.success:
+            break
+        # check the event with a forward simulation at the optimum
+        check = simulate_flight(*_rigid_variant(problem, jumper, takeoff, sol),
+                                t_max=problem.simulation_t_max)
+        if check.touch_point == touch:
+            return sol, jo, jumper, hill, check, history
+        touch, flight = check.touch_point, check
+    return sol, jo, jumper, hill, None, history
+
+
+def _rigid_variant(problem, jumper, takeoff, sol):
+    """(jumper, hill, takeoff) of a rigid flight with the solution's parameters applied."""
+    p = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
+    if "lift_factor" in p or "drag_factor" in p:
+        jumper = jumper.with_aero_factors(p.get("lift_factor", 1.0), p.get("drag_factor", 1.0))
+    if "omega" in p:
+        takeoff = Takeoff(takeoff.vx, takeoff.vy, takeoff.th_deg, p["omega"],
+                          takeoff.ankle_position)
+    return jumper, build.hill(problem), takeoff
+
+
+def run(problem: JumperProblem, progress=None) -> RunResult:
+    from .run import JUMPER_UNITS, _jumper_summary, _takeoff_dict, hill_table
+    t_start = time.perf_counter()
+    if problem.task == "optimal":
+        sol, jo, jumper, hill, info, _ = solve_optimal(problem, progress)
+        extra = info
+    elif problem.task == "rigid-omega":
+        sol, jo, jumper, hill, check, history = solve_rigid(problem, ("omega",), None, progress)
+        extra = {"touch_history": history}
+        if check is not None:
+            extra["forward_simulation_check"] = {"distance_m": check.distance,
+                                                 "flight_time_s": check.flight_time,
+                                                 "touch_point": check.touch_point}
+    elif problem.task == "calibrate":
+        cal = problem.calibration or _default_calibration()
+        free = tuple(cal.parameters)
+        sol, jo, jumper, hill, check, history = solve_rigid(
+            problem, free, (cal.target_distance, cal.target_flight_time), progress)
+        base = build.aerodynamics(problem)
+        p = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
+        extra = {"touch_history": history,
+                 "calibrated": {"lift_scale": base.lift_scale * p.get("lift_factor", 1.0),
+                                "drag_scale": base.drag_scale * p.get("drag_factor", 1.0)},
+                 "targets": {"distance_m": cal.target_distance,
+                             "flight_time_s": cal.target_flight_time}}
+        if check is not None:
+            extra["forward_simulation_check"] = {"distance_m": check.distance,
+                                                 "flight_time_s": check.flight_time,
+                                                 "touch_point": check.touch_point}
+    else:
+        raise ValueError(f"not an optimisation task: {problem.task}")
+    takeoff = build.takeoff(problem)
+    numbers = _summary_numbers(jumper, hill, sol)
+    numbers.update(_accuracy(sol))
+    numbers.update(extra)
+    numbers["takeoff"] = _takeoff_dict(takeoff)
+    numbers["touch_point"] = "ankle (skis flat)" if jo.kind == "optimal" else jo.touch_point
+    numbers["wall_time_s"] = time.perf_counter() - t_start
+    if not sol.success:
+        numbers["status_message"] = _failure_message(sol)
+    summary = _jumper_summary(problem, **numbers)
+    cols = solution_columns(jumper, sol)
+    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, JUMPER_UNITS,
+                     tables={"hill.csv": hill_table(hill), "nodes.csv": _node_table(sol)})
+
+
+def _default_calibration():
+    from .problems import Calibration
+    return Calibration()
+
+
+def _node_table(sol: Solution) -> dict:
+    cols = {"t": np.ravel(sol.t)}
+    for n in Q_NAMES + QD_NAMES:
+        cols[n] = np.ravel(sol.states[n])
+    return cols
