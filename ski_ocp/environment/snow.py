@@ -12,7 +12,7 @@ import casadi as ca
 import numpy as np
 
 DEFAULT_MU = 0.03
-DEFAULT_EPS = 0.01  # m/s: negligible at gliding speeds of a few m/s
+DEFAULT_EPS = 1e-3  # m/s: negligible at gliding speeds of a few m/s
 
 
 def smoothed_speed(v, eps: float = DEFAULT_EPS):

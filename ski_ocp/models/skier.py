@@ -82,7 +82,7 @@ class SkaterParameters:
     fourier_laws: Mapping | None = None       # driver name -> (a0, a, b, period) for law="fourier"
     g: float = 9.81
     mu: float = 0.03
-    friction_eps: float = 0.01
+    friction_eps: float = 1e-3
     normal_force: str = "body_weight"         # or "constraint" (track-height multiplier)
     rho: float = 1.3
     CdA: float = 0.55
@@ -90,6 +90,8 @@ class SkaterParameters:
     drive_extension: bool = True              # False: leave the extension free (actuated leg)
 
     def __post_init__(self):
+        if self.normal_force == "body-weight":  # the YAML spelling
+            self.normal_force = "body_weight"
         if self.track not in ("time", "incline"):
             raise InputError(f"must be 'time' or 'incline', got {self.track!r}", field="track")
         if self.law not in LAW_KINDS:
@@ -471,11 +473,11 @@ class ReplayConfig:
     v0: float = 5.0
     force_file: str | None = None       # None: the shipped problems/data/synthetic_force_binding.csv
     stroke: int = 0                     # which segmented stroke to replay
-    n_harmonics: int = 10
+    n_harmonics: int = 6
     threshold: float | None = None      # N; None: 10 % of the peak Fz
     duration: float | None = None       # None: the stroke's loaded duration
     apply_push: bool = True
-    mu_from_data: bool = False          # mu = mean Fy/Fz of the stroke (seed eq. 2.24)
+    mu: float | None = 0.03             # None: mean Fy/Fz of the replayed stroke (seed eq. 2.24)
     friction: bool = True
     drag: bool = True
     n_samples: int = 201
@@ -532,10 +534,9 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
     tau = segment.t - segment.t[0]
     fits = {name: forcedata.fourier_fit(tau, getattr(segment, name), period, config.n_harmonics)
             for name in ("Fx", "Fy", "Fz")}
-    mu = forcedata.friction_coefficient(segment, threshold=0.0) if config.mu_from_data else None
+    mu = forcedata.friction_coefficient(segment, threshold=0.0) if config.mu is None else config.mu
     skier_opts = dict(config.skier)
-    if mu is not None:
-        skier_opts["mu"] = mu
+    skier_opts["mu"] = mu
     duration = config.duration or period
     params = replace(SkaterParameters(), duration=duration, **skier_opts)
     skier = Skier(params)
