@@ -64,17 +64,14 @@ def links_from_anthropometry(height: float = 1.77, mass: float = 60.0,
     about 3.5 kg each); boots and bindings (``equipment_mass - ski_mass``) and the feet are a
     point mass at the ankle, which sits 0.43 ``ski_length`` from the rear tip (binding set back
     from the ski middle). For the defaults this gives l1 = 1.105, b1 = 1.194, I1 = 3.97
-    (SPEC table: 1.105, 1.200, 3.97).
-
-    The table's I2 = 1.05 is twice the composite value computed here (0.525 kg m^2); the table
-    (``DEFAULT_LINKS``) is the SPEC's default and is left as it is.
+    (SPEC table: 1.105, 1.200, 3.97); every other entry reproduces the table to its rounding.
     """
     H, mb = float(height), float(mass)
     if min(H, mb, ski_length) <= 0 or equipment_mass < ski_mass or ski_mass <= 0:
         raise ValueError("need height, mass, ski_length > 0 and 0 < ski_mass <= equipment_mass")
     # legs: thigh (hip -> knee) + shank (knee -> ankle), both legs together
     l_th, l_sh = 0.245 * H, 0.246 * H
-    m_th, m_sh = 0.100 * mb, 0.0465 * mb
+    m_th, m_sh = 2 * 0.100 * mb, 2 * 0.0465 * mb            # both legs
     c_th, c_sh = 0.433 * l_th, l_th + 0.433 * l_sh          # from the hip
     m2 = m_th + m_sh
     c2 = (m_th * c_th + m_sh * c_sh) / m2
