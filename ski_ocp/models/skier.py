@@ -521,11 +521,16 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
         if unknown:
             raise InputError(f"unknown field(s) {sorted(unknown)}", field="skate-stroke-replay")
         config = ReplayConfig(**config)
-    path = Path(config.force_file) if config.force_file else default_force_file()
-    if path.exists():
-        data = forcedata.read_force_binding(path)
+    if config.force_file:
+        path = Path(config.force_file)
+        if not path.is_absolute() and not path.exists():
+            # problem files name their data relative to the problems/ folder
+            path = default_force_file().parents[1] / path
+        data = forcedata.read_force_binding(path)  # InputError if missing or malformed
     else:
-        data = forcedata.synthetic_force_binding()  # installed without the problems/ folder
+        path = default_force_file()
+        # installed without the problems/ folder: the same synthetic record, regenerated
+        data = forcedata.read_force_binding(path) if path.exists() else forcedata.synthetic_force_binding()
     strokes = forcedata.segment_strokes(data, threshold=config.threshold)
     if not 0 <= config.stroke < len(strokes):
         raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found", file=str(path), field="stroke")
