@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import casadi as ca
@@ -283,7 +284,12 @@ class Hill:
 
     @classmethod
     def k89(cls) -> "Hill":
-        """Default hill: stand-in for the 1988 Calgary normal hill (K = 89 m)."""
+        """Default hill: stand-in for the 1988 Calgary normal hill (K = 89 m). The same
+        (read-only) instance is returned on every call: building it takes ~0.2 s."""
+        return _k89(cls)
+
+    @classmethod
+    def _build_k89(cls) -> "Hill":
         return cls.icr1992(w=89.0, h_over_n=0.54, s=3.2, beta_p_deg=37.0, l1=12.0, l2=15.0,
                            r2=95.0, x_end=250.0, name="k89")
 
@@ -325,6 +331,11 @@ class Hill:
 
     def __repr__(self) -> str:
         return f"Hill({self.name!r}, {len(self.x_points)} points, x in [{self.x_min:g}, {self.x_max:g}])"
+
+
+@lru_cache(maxsize=None)
+def _k89(cls) -> Hill:
+    return cls._build_k89()
 
 
 def _ident(name: str) -> str:

@@ -16,6 +16,7 @@ the torque of link i on link i+1, counter-clockwise positive:
 from __future__ import annotations
 
 import math
+import weakref
 from dataclasses import dataclass, field
 from typing import Callable, Sequence
 
@@ -25,6 +26,7 @@ from scipy.integrate import solve_ivp
 
 from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.mechanics.planar_chain import Link, PlanarChain
+from ski_ocp.mechanics.planar_chain import _is_symbolic as _symbolic
 
 LINK_NAMES = ("skis", "legs", "torso", "arms")
 LINK_KEYS = tuple(f"{p}{i}" for p in "lbmI" for i in range(1, 5)) + ("g",)
@@ -191,7 +193,6 @@ class Jumper:
         if key not in _JUMPER_CACHE:
             _JUMPER_CACHE[key] = _build_functions(self)
         self.functions: dict = _JUMPER_CACHE[key]
-        self._clearance_cache: dict = {}
 
     @property
     def total_mass(self) -> float:
@@ -253,17 +254,14 @@ class Jumper:
         return out[:, 0] if out.shape[1] == 1 else out
 
     def clearance_function(self, hill) -> ca.Function:
-        """``q -> [y - h(x)]`` for the six named points (cached per hill)."""
-        if hill not in self._clearance_cache:
+        """``q -> [y - h(x)]`` for the six named points (cached per hill, shared by equal jumpers)."""
+        cache = self.functions["clearance"]
+        if hill not in cache:
             q = ca.SX.sym("q", 6)
             P = self.functions["points"](q)
             c = ca.vertcat(*[P[1, k] - hill.height(P[0, k]) for k in range(len(POINT_NAMES))])
-            self._clearance_cache[hill] = ca.Function("clearance", [q], [c], ["q"], ["c"])
-        return self._clearance_cache[hill]
-
-
-def _symbolic(*args) -> bool:
-    return any(isinstance(a, (ca.SX, ca.MX)) for a in args)
+            cache[hill] = ca.Function("clearance", [q], [c], ["q"], ["c"])
+        return cache[hill]
 
 
 def _build_functions(jumper: Jumper) -> dict:
@@ -278,10 +276,10 @@ def _build_functions(jumper: Jumper) -> dict:
     th1 = q[2]
     tip = P[0] + jumper.ski_length * ca.vertcat(ca.cos(th1), ca.sin(th1))
     points = ca.horzcat(P[0], tip, P[1], P[2], P[3], P[4])
-    qdd_expr = ca.solve(M, Q - b)
-    T_rigid = _rigid_torque_expr(ch, q, qd, F_MB)
-    Q_rigid = ch.generalized_forces(q, F_MB[:2], F_MB[2], T_rigid + dT)
-    qdd_rigid = ca.solve(M, Q_rigid - b)
+    fd = forward_dynamics(jumper.links)
+    qdd_expr = fd(q, qd, F_MB, T)
+    T_rigid = rigid_torques(jumper.links)(q, qd, F_MB)
+    qdd_rigid = fd(q, qd, F_MB, T_rigid + dT)
     x = ca.vertcat(q, qd)
     fun = {
         "aero": ca.Function("aero_state", [q, qd], [ca.vertcat(*aero)], ["q", "qd"], ["aero"]),
@@ -299,6 +297,7 @@ def _build_functions(jumper: Jumper) -> dict:
                                [ca.vertcat(ch.com(q), ch.com_velocity(q, qd), *aero,
                                            ch.angular_momentum_about_com(q, qd))],
                                ["q", "qd"], ["outputs"]),
+        "clearance": weakref.WeakKeyDictionary(),     # hill -> Function, see clearance_function
     }
     return fun
 
