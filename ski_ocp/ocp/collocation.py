@@ -211,26 +211,41 @@ class HermiteSimpson(Transcription):
         return h00 * x0 + h10 * f0 + h01 * x1 + h11 * f1
 
 
-def interval_function(canon, tr: Transcription, x_scale: np.ndarray) -> tuple[ca.Function, ca.Function]:
-    """One SX Function of an interval and one giving f at its points (for dense output).
+def interval_layout(canon, tr: Transcription, free_time: bool) -> list[tuple[str, int]]:
+    """Blocks of an interval's variable vector v, in order: start state, own states,
+    algebraics, controls, parameters, final time (when free)."""
+    return [("x0", canon.nx), ("Xc", canon.nx * len(tr.state_points)),
+            ("Z", canon.nz * len(tr.points)), ("U", canon.nu * tr.n_control_values),
+            ("p", canon.np_), ("tf", 1 if free_time else 0)]
 
-    Inputs (physical units): x0 (nx), Xc (nx*s), Z (nz*n_points), U (nu*n_control_values), p,
-    xi0 (interval start as a fraction of tf), dxi (interval length as a fraction), tf, c
-    (constants). Outputs: defects / x_scale, algebraic residuals / their scale, path constraints
-    at the path points / their scale, and the Lagrange quadratures of the interval.
+
+def interval_function(canon, tr: Transcription, v_scale: np.ndarray, free_time: bool,
+                      tf_scale: float = 1.0) -> tuple[ca.Function, ca.Function]:
+    """One SX Function of an interval, and one giving f at its points (for dense output).
+
+    Inputs: v (the interval's scaled variables, blocks of ``interval_layout``; physical value =
+    ``v_scale`` * v), xi0 (interval start as a fraction of tf), dxi (its length as a fraction),
+    tf_fixed (the final time when not free), c (constants). Outputs: G = [defects / x_scale;
+    algebraic residuals / their scale; path constraints at the path points / their scale] and
+    the Lagrange quadratures of the interval.
     """
     nx, nz, nu = canon.nx, canon.nz, canon.nu
     s, npt, ncu = len(tr.state_points), len(tr.points), tr.n_control_values
-    x0 = ca.SX.sym("x0", nx)
-    Xc_v = ca.SX.sym("Xc", nx * s)
-    Z_v = ca.SX.sym("Z", nz * npt)
-    U_v = ca.SX.sym("U", nu * ncu)
-    p = ca.SX.sym("p", canon.np_)
-    xi0, dxi, tf = ca.SX.sym("xi0"), ca.SX.sym("dxi"), ca.SX.sym("tf")
+    layout = interval_layout(canon, tr, free_time)
+    v = ca.SX.sym("v", sum(n for _, n in layout))
+    vp = v * ca.DM(v_scale)
+    blocks, off = {}, 0
+    for name, n in layout:
+        blocks[name] = vp[off:off + n]
+        off += n
+    xi0, dxi, tf_fixed = ca.SX.sym("xi0"), ca.SX.sym("dxi"), ca.SX.sym("tf_fixed")
     c = ca.SX.sym("c", canon.c.numel())
-    Xc = [Xc_v[i * nx:(i + 1) * nx] for i in range(s)]
-    Z = [Z_v[i * nz:(i + 1) * nz] for i in range(npt)]
-    U = [U_v[i * nu:(i + 1) * nu] for i in range(ncu)]
+    x0, p = blocks["x0"], blocks["p"]
+    tf = blocks["tf"] if free_time else tf_fixed
+    Xc = [blocks["Xc"][i * nx:(i + 1) * nx] for i in range(s)]
+    Z = [blocks["Z"][i * nz:(i + 1) * nz] for i in range(npt)]
+    U = [blocks["U"][i * nu:(i + 1) * nu] for i in range(ncu)]
+    x_scale = v_scale[:nx]
     h = tf * dxi
     point_fun = ca.Function("point", canon.point_inputs(),
                             [canon.f, canon.g, canon.path_expr, canon.lagrange_expr])
@@ -250,10 +265,8 @@ def interval_function(canon, tr: Transcription, x_scale: np.ndarray) -> tuple[ca
             path_out.append(c_r / path_scale if canon.path else c_r)
         quad += h * tr.weights[r] * L_r
     defects = [d / x_scale for d in tr.defects(x0, Xc, hf)]
-    inputs = [x0, Xc_v, Z_v, U_v, p, xi0, dxi, tf, c]
-    names = ["x0", "Xc", "Z", "U", "p", "xi0", "dxi", "tf", "c"]
-    F = ca.Function("interval", inputs,
-                    [ca.vertcat(*defects), ca.vertcat(*g_out), ca.vertcat(*path_out), quad],
-                    names, ["defect", "alg", "path", "quad"])
+    inputs, names = [v, xi0, dxi, tf_fixed, c], ["v", "xi0", "dxi", "tf_fixed", "c"]
+    G = ca.vertcat(*defects, *g_out, *path_out)
+    F = ca.Function("interval", inputs, [G, quad], names, ["G", "quad"])
     Fd = ca.Function("interval_derivatives", inputs, [ca.horzcat(*f_out)], names, ["f"])
     return F, Fd

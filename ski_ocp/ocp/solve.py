@@ -27,7 +27,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.ocp.collocation import LGR, Transcription, interval_function
+from ski_ocp.ocp.collocation import LGR, Transcription, interval_function, interval_layout
 from ski_ocp.ocp.mesh import Mesh
 
 __all__ = ["solve", "transcribe", "CollocationNLP", "Solution", "interval_defects",
@@ -188,95 +188,192 @@ class CollocationNLP:
         self.w_scale, self.lbw, self.ubw = scale, lb / scale, ub / scale
 
         # ---- functions of one interval and of the boundaries -----------------------------
-        self.F, self.Fd = interval_function(cn, tr, xs)
-        bnd_in = cn.boundary_inputs()
+        free = ocp.time_is_free
+        layout = interval_layout(cn, tr, free)
+        v_scale = np.concatenate([xs, np.tile(xs, s), np.tile(zs, npt), np.tile(us, tr.n_control_values),
+                                  ps, [ocp.final_time_scale] if free else []])
+        self.F, self.Fd = interval_function(cn, tr, v_scale, free)
         for where, cons in (("initial", ocp.initial_constraints), ("final", ocp.final_constraints)):
             cn.check_boundary([c.expr for c in cons], where)
         cn.check_boundary([t.expr for t in cn.mayer], "mayer")
+        self.Fb = self._boundary_function(v_scale)
+        self.idx = self._interval_indices(layout)            # (nv, N) global indices
+        self.idx_b = np.concatenate([self.idx[:nx, 0], self.idx[nx * s:nx * s + nx, -1],
+                                     np.arange(self.nw)[self.slices["p"]],
+                                     np.arange(self.nw)[self.slices["tf"]]])
+        self.term_names = [t.name for t in cn.lagrange] + [t.name for t in cn.mayer]
 
-        def _bfun(name, cons):
-            expr = ca.vertcat(*[c.expr / c.scale for c in cons]) if cons else ca.SX(0, 1)
-            return ca.Function(name, bnd_in, [expr])
-
-        self.B0 = _bfun("initial", ocp.initial_constraints)
-        self.Bf = _bfun("final", ocp.final_constraints)
-        self.M = ca.Function("mayer", bnd_in, [ca.vertcat(*[t.expr for t in cn.mayer])
-                                               if cn.mayer else ca.SX(0, 1)])
+        # ---- bounds and scales of the constraint rows (interval-major, then boundary) -----
+        def _cat(cons, attr, divide=True):
+            if not cons:
+                return np.zeros(0)
+            return np.concatenate([getattr(c, attr) / (c.scale if divide else 1.0) for c in cons])
+        npp = len(tr.path_points)
+        path_lb, path_ub = _cat(cn.path, "lb"), _cat(cn.path, "ub")
+        path_sc = _cat(cn.path, "scale", False)
+        zeros_k = np.zeros(nx * s + nz * npt)
+        bnd = ocp.initial_constraints + ocp.final_constraints
+        self.ngk = nx * s + nz * npt + path_lb.size * npp
+        self.lbg = np.concatenate([np.tile(np.concatenate([zeros_k, np.tile(path_lb, npp)]), N),
+                                   _cat(bnd, "lb")])
+        self.ubg = np.concatenate([np.tile(np.concatenate([zeros_k, np.tile(path_ub, npp)]), N),
+                                   _cat(bnd, "ub")])
+        self.g_scale = np.concatenate([np.tile(np.concatenate([np.tile(xs, s), np.tile(cn.g_scale, npt),
+                                                               np.tile(path_sc, npp)]), N),
+                                       _cat(bnd, "scale", False)])
+        self.ng = self.lbg.size
+        self.n_defect_rows = nx * s
 
         # ---- assemble ---------------------------------------------------------------------
         Sym = ca.MX if assembly == "mapped" else ca.SX
         W = Sym.sym("w", self.nw)
         C = Sym.sym("c", cn.c.numel())
-        w = W * ca.DM(scale)
-        parts = self._unpack_symbolic(w, Sym)
-        xi0 = ca.DM(self.mesh.starts).T
-        dxi = ca.DM(self.mesh.lengths).T
-        args = [parts["X_start"], parts["Xc"], parts["Z"], parts["U_int"]]
+        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+        tff = ocp.final_time_bounds[0]
         if assembly == "mapped":
-            Fmap = self.F.map(N, map_parallelization)
-            defect, alg, path, quad = Fmap(*args, parts["p"], xi0, dxi, parts["tf"], C)
+            V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
+            G, quad = self.F.map(N, map_parallelization)(V, xi0, dxi, tff, C)
         else:
-            outs = [self.F(*[a[:, k] for a in args], parts["p"], xi0[k], dxi[k], parts["tf"], C)
-                    for k in range(N)]
-            defect, alg, path, quad = [ca.horzcat(*[o[i] for o in outs]) for i in range(4)]
-        x_end = parts["x_end"]
+            outs = [self.F(W[self.idx[:, k].tolist()], xi0[k], dxi[k], tff, C) for k in range(N)]
+            G, quad = ca.horzcat(*[o[0] for o in outs]), ca.horzcat(*[o[1] for o in outs])
+        Vb = W[self.idx_b.tolist()]
+        gb, mayer = self.Fb(Vb, tff, C)
         lagrange = ca.sum2(quad) if cn.lagrange else Sym(0, 1)
-        mayer = self.M(x_end, parts["p"], parts["tf"], C)
         terms = ca.vertcat(lagrange, mayer)
-        self.term_names = [t.name for t in cn.lagrange] + [t.name for t in cn.mayer]
-        g_blocks = [("defect", ca.vec(defect)), ("alg", ca.vec(alg)), ("path", ca.vec(path)),
-                    ("initial", self.B0(parts["x0"], parts["p"], parts["tf"], C)),
-                    ("final", self.Bf(x_end, parts["p"], parts["tf"], C))]
-        self.g_slices, off = {}, 0
-        for name, e in g_blocks:
-            self.g_slices[name] = slice(off, off + e.numel())
-            off += e.numel()
-        self.ng = off
-        g = ca.vertcat(*[e for _, e in g_blocks])
+        g = ca.vertcat(ca.vec(G), gb)
         f = ca.sum1(terms) if terms.numel() else Sym(0)
         self._nlp = {"x": W, "p": C, "f": f, "g": g}
         self.terms_fun = ca.Function("terms", [W, C], [terms])
-        # bounds and scales of the constraint rows
-        path_lb = np.concatenate([c.lb / c.scale for c in cn.path]) if cn.path else np.zeros(0)
-        path_ub = np.concatenate([c.ub / c.scale for c in cn.path]) if cn.path else np.zeros(0)
-        path_sc = np.concatenate([c.scale for c in cn.path]) if cn.path else np.zeros(0)
-        npp = len(tr.path_points)
-
-        def _bc(cons, attr):
-            return (np.concatenate([getattr(c, attr) / (c.scale if attr != "scale" else 1.0)
-                                    for c in cons]) if cons else np.zeros(0))
-
-        zeros_d, zeros_a = np.zeros(nx * s * N), np.zeros(nz * npt * N)
-        self.lbg = np.concatenate([zeros_d, zeros_a, np.tile(path_lb, npp * N),
-                                   _bc(ocp.initial_constraints, "lb"), _bc(ocp.final_constraints, "lb")])
-        self.ubg = np.concatenate([zeros_d, zeros_a, np.tile(path_ub, npp * N),
-                                   _bc(ocp.initial_constraints, "ub"), _bc(ocp.final_constraints, "ub")])
-        self.g_scale = np.concatenate([np.tile(xs, s * N), np.tile(cn.g_scale, npt * N),
-                                       np.tile(path_sc, npp * N),
-                                       _bc(ocp.initial_constraints, "scale"),
-                                       _bc(ocp.final_constraints, "scale")])
+        self._derivative_options = (self._derivatives(W, C, f, g, map_parallelization)
+                                    if assembly == "mapped" else {})
         self._solvers: dict = {}
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
 
-    # ---- symbolic unpacking (the only place that knows the layout) ------------------------
-    def _unpack_symbolic(self, w, Sym):
-        sz, sl, ocp = self.sizes, self.slices, self.ocp
+    def _boundary_function(self, v_scale) -> ca.Function:
+        """[initial; final] constraints and the Mayer terms of vb = [x0, x(tf), p, tf] (scaled)."""
+        cn, ocp = self.canon, self.ocp
+        nx, npar = cn.nx, cn.np_
+        free = ocp.time_is_free
+        sc = np.concatenate([v_scale[:nx], v_scale[:nx], v_scale[-(npar + free):] if npar + free
+                             else []])
+        vb = ca.SX.sym("vb", 2 * nx + npar + free)
+        vp = vb * ca.DM(sc)
+        x0, xf, p = vp[:nx], vp[nx:2 * nx], vp[2 * nx:2 * nx + npar]
+        tf_fixed = ca.SX.sym("tf_fixed")
+        tf = vp[-1] if free else tf_fixed
+        c = ca.SX.sym("c", cn.c.numel())
+        sub_from = ca.vertcat(cn.x, cn.p, cn.tf, cn.c)
+
+        def at(expr, x):
+            return ca.substitute([expr], [sub_from], [ca.vertcat(x, p, tf, c)])[0]
+        rows = [at(k.expr / k.scale, x0) for k in ocp.initial_constraints]
+        rows += [at(k.expr / k.scale, xf) for k in ocp.final_constraints]
+        mayer = [at(t.expr, xf) for t in cn.mayer]
+        return ca.Function("boundary", [vb, tf_fixed, c],
+                           [ca.vertcat(*rows) if rows else ca.SX(0, 1),
+                            ca.vertcat(*mayer) if mayer else ca.SX(0, 1)])
+
+    def _interval_indices(self, layout) -> np.ndarray:
+        """Global decision-vector indices of each interval's variables v_k (columns)."""
+        sz, sl = self.sizes, self.slices
         N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]
-        tf = w[sl["tf"]] if ocp.time_is_free else ca.DM(ocp.final_time_bounds[0])
-        p = w[sl["p"]] if sz["np"] else Sym(0, 1)
-        x0 = w[sl["x0"]]
-        Xc = ca.reshape(w[sl["Xc"]], nx * s, N)
-        Z = ca.reshape(w[sl["Z"]], nz * npt, N) if nz else Sym(0, N)
-        if nu:
-            U = ca.reshape(w[sl["U"]], nu, sz["nU"])
-            U_int = U if self.tr.controls == "constant" else ca.vertcat(U[:, :-1], U[:, 1:])
-        else:
-            U_int = Sym(0, N)
-        X_end_rows = Xc[(s - 1) * nx:, :]
-        X_start = ca.horzcat(x0, X_end_rows[:, :-1]) if N > 1 else x0
-        return {"tf": tf, "p": p, "x0": x0, "Xc": Xc, "Z": Z, "U_int": U_int,
-                "X_start": X_start, "x_end": X_end_rows[:, -1]}
+        ar = np.arange(self.nw)
+        ncu = self.tr.n_control_values
+        cols = []
+        for k in range(N):
+            x_start = ar[sl["x0"]] if k == 0 else \
+                sl["Xc"].start + (k - 1) * nx * s + (s - 1) * nx + np.arange(nx)
+            cols.append(np.concatenate([
+                x_start, sl["Xc"].start + k * nx * s + np.arange(nx * s),
+                sl["Z"].start + k * nz * npt + np.arange(nz * npt),
+                sl["U"].start + k * nu + np.arange(nu * ncu), ar[sl["p"]], ar[sl["tf"]]]))
+        return np.array(cols, dtype=int).T.reshape(-1, N)
+
+    def _derivatives(self, W, C, f, g, parallel) -> dict:
+        """Exact first and second derivatives from ONE interval's SX derivatives, mapped over
+        the mesh and scattered into the NLP's sparse Jacobian and Hessian (nlpsol options
+        ``grad_f``, ``jac_g``, ``hess_lag``)."""
+        N, nw = self.sizes["N"], self.nw
+        tff = self.ocp.final_time_bounds[0]
+        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+        # --- one interval, symbolically
+        v, a_xi0, a_dxi, a_tff, a_c = self.F.sx_in()
+        Gk, quadk = self.F(v, a_xi0, a_dxi, a_tff, a_c)
+        lam = ca.SX.sym("lam", Gk.numel())
+        sigma = ca.SX.sym("sigma")
+        qk = ca.sum1(quadk) if quadk.numel() else ca.SX(0)
+        Jk = ca.jacobian(Gk, v)
+        gqk = ca.gradient(qk, v)
+        Hk = ca.triu(ca.hessian(sigma * qk + ca.dot(lam, Gk), v)[0])
+        base = [v, a_xi0, a_dxi, a_tff, a_c]
+        Jf = ca.Function("interval_jac", base, [Jk])
+        Gf = ca.Function("interval_grad", base, [gqk])
+        Hf = ca.Function("interval_hess", base + [lam, sigma], [Hk])
+        # --- boundary, symbolically
+        vb, b_tff, b_c = self.Fb.sx_in()
+        gb, mb = self.Fb(vb, b_tff, b_c)
+        lamb = ca.SX.sym("lamb", gb.numel())
+        mbs = ca.sum1(mb) if mb.numel() else ca.SX(0)
+        Jbf = ca.Function("boundary_jac", [vb, b_tff, b_c], [ca.jacobian(gb, vb)])
+        Gbf = ca.Function("boundary_grad", [vb, b_tff, b_c], [ca.gradient(mbs, vb)])
+        Hbf = ca.Function("boundary_hess", [vb, b_tff, b_c, lamb, sigma],
+                          [ca.triu(ca.hessian(sigma * mbs + ca.dot(lamb, gb), vb)[0])])
+        # --- numeric evaluation over the mesh (MX)
+        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
+        Vb = W[self.idx_b.tolist()]
+        LAM = ca.MX.sym("lam_g", self.ng)
+        SIG = ca.MX.sym("lam_f")
+        ngk = self.ngk
+        LAMk = ca.reshape(LAM[:ngk * N], ngk, N)
+        LAMb = LAM[ngk * N:]
+        Jm = Jf.map(N, parallel)(V, xi0, dxi, tff, C)
+        Gm = Gf.map(N, parallel)(V, xi0, dxi, tff, C)
+        Hm = Hf.map(N, parallel)(V, xi0, dxi, tff, C, LAMk, SIG)
+        Jb, Gb, Hb = Jbf(Vb, tff, C), Gbf(Vb, tff, C), Hbf(Vb, tff, C, LAMb, SIG)
+
+        # --- scatter local nonzeros into global ones: global_nz = A @ local_nz (A sparse 0/1)
+        def local_triplets(sp, nblocks, ncol_block):
+            r, c = sp.get_triplet()
+            r, c = np.array(r, dtype=int), np.array(c, dtype=int)
+            return r, c % ncol_block, c // ncol_block
+
+        def scatter(n_rows, n_cols, g_rows, g_cols, symmetric=False):
+            if symmetric:   # keep the upper triangle of the global matrix
+                g_rows, g_cols = np.minimum(g_rows, g_cols), np.maximum(g_rows, g_cols)
+            sp = ca.Sparsity.triplet(n_rows, n_cols, g_rows.tolist(), g_cols.tolist())
+            gr, gc = (np.array(x, dtype=int) for x in sp.get_triplet())
+            keys = gc * n_rows + gr
+            pos = np.searchsorted(keys, g_cols * n_rows + g_rows)
+            A = ca.DM.triplet(pos.tolist(), list(range(pos.size)), [1.0] * pos.size,
+                              sp.nnz(), pos.size)
+            return sp, ca.sparsify(A)
+
+        # Jacobian of g: interval rows are interval-major, boundary rows last
+        nv = self.idx.shape[0]
+        r, c, k = local_triplets(Jm.sparsity(), N, nv)
+        rb, cb = (np.array(x, dtype=int) for x in Jb.sparsity().get_triplet())
+        J_rows = np.concatenate([k * ngk + r, ngk * N + rb])
+        J_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
+        spJ, AJ = scatter(self.ng, nw, J_rows, J_cols)
+        J_nz = ca.mtimes(AJ, ca.vertcat(Jm.nz[:], Jb.nz[:]))
+        jac = ca.MX(spJ, J_nz)
+        # gradient of f (dense)
+        gq_rows = np.concatenate([self.idx.ravel(order="F"), self.idx_b])
+        Agrad = ca.DM.triplet(gq_rows.tolist(), list(range(gq_rows.size)), [1.0] * gq_rows.size,
+                              nw, gq_rows.size)
+        grad = ca.mtimes(ca.sparsify(Agrad), ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
+        # Hessian of the Lagrangian (upper triangle)
+        r, c, k = local_triplets(Hm.sparsity(), N, nv)
+        rb, cb = (np.array(x, dtype=int) for x in Hb.sparsity().get_triplet())
+        H_rows = np.concatenate([self.idx[r, k], self.idx_b[rb]])
+        H_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
+        spH, AH = scatter(nw, nw, H_rows, H_cols, symmetric=True)
+        hess = ca.MX(spH, ca.mtimes(AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
+        return {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"], ["f", "grad"]),
+                "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
+                "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
+                                        ["x", "p", "lam_f", "lam_g"], ["hess"])}
 
     def unpack(self, w_scaled) -> dict:
         """Numeric blocks by name from a scaled decision vector (physical units)."""
@@ -316,6 +413,7 @@ class CollocationNLP:
         if key in self._solvers and callback is None:
             return self._solvers[key]
         opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False}
+        opts.update(self._derivative_options)
         if callback is not None:
             lam_g = ca.MX.sym("lam_g", self.ng) if self.assembly == "mapped" else ca.SX.sym("lam_g", self.ng)
             resid = ca.gradient(self._nlp["f"] + ca.dot(lam_g, self._nlp["g"]), self._nlp["x"])
@@ -433,15 +531,16 @@ class CollocationNLP:
         elif isinstance(guess, dict):
             if "t" not in guess:
                 raise InputError("a sampled guess needs the sample times 't'", field="guess")
-            ts = np.asarray(guess["t"], dtype=float)
-            tf = float(guess.get("final_time", ts[-1] if self.ocp.time_is_free
+            t_samples = np.asarray(guess["t"], dtype=float)
+            tf = float(guess.get("final_time", t_samples[-1] if self.ocp.time_is_free
                                  else self.ocp.final_time_bounds[0]))
 
             def get(name, t):
                 if name not in guess:
                     return None
-                vals = np.asarray(guess[name], dtype=float).reshape(ts.size, -1)
-                return np.column_stack([np.interp(t, ts, vals[:, i]) for i in range(vals.shape[1])])
+                vals = np.asarray(guess[name], dtype=float).reshape(t_samples.size, -1)
+                return np.column_stack([np.interp(t, t_samples, vals[:, i])
+                                        for i in range(vals.shape[1])])
             p_get = {v.name: guess[v.name] for v in cn.parameters if v.name in guess}
         else:
             raise InputError("guess must be None, a Solution, a callable or a dict", field="guess")
@@ -537,15 +636,9 @@ class Solution:
         N, nx, nz = sz["N"], sz["nx"], sz["nz"]
         tf = b["tf"]
         # f at the points of every interval, for the transcription's dense output
-        if sz["nu"]:
-            Uint = b["U"].T if tr.controls == "constant" else np.vstack([b["U"][:-1].T, b["U"][1:].T])
-        else:
-            Uint = np.zeros((0, N))
-        Xc_cols = b["Xc"].reshape(N, -1).T
-        X_start = np.column_stack([b["x0"], Xc_cols[(sz["s"] - 1) * nx:, :-1]])
         Fd = nlp.Fd.map(N)
-        F = np.array(Fd(X_start, Xc_cols, b["Z"].reshape(N, -1).T, Uint, b["p"],
-                        nlp.mesh.starts[None, :], nlp.mesh.lengths[None, :], tf, cval))
+        F = np.array(Fd(w[nlp.idx], nlp.mesh.starts[None, :], nlp.mesh.lengths[None, :],
+                        nlp.ocp.final_time_bounds[0], cval))
         F = F.reshape(nx, N, sz["npt"]).transpose(1, 0, 2)     # (N, nx, npt)
         t = nlp.state_times(tf)
         X = np.vstack([b["x0"][None, :], b["Xc"].reshape(N * sz["s"], nx)])
