@@ -208,6 +208,24 @@ class Skier:
         out["push"] = s.point_force(self.upper, self.push_force_world())
         return out
 
+    def equations(self, friction=True, drag=True) -> dict:
+        """Symbols and SX expressions of seed eq. 2.1, for a collocation transcription.
+
+        Returns ``q, qd, qdd, t, lam, push`` (symbols), ``M, Qv, Qe, C, Cq, Ct, Qd, Cdot``
+        and ``residual = [M qdd + Cq^T lam - Qe - Qv; Cq qdd - Qd]``; ``Qe`` contains ``lam``
+        when friction uses the normal constraint force.
+        """
+        s = self.system
+        lam = ca.SX.sym("lam", s.m)
+        qdd = ca.SX.sym("qdd", s.n)
+        Q = self.generalised_forces(friction, drag, lam=lam)
+        Qe = Q["gravity"] + Q["friction"] + Q["drag"] + Q["push"]
+        return {"q": s.q, "qd": s.qd, "qdd": qdd, "t": s.t, "lam": lam, "push": self.push,
+                "M": s.mass_matrix(), "Qv": s.quadratic_velocity_vector(), "Qe": Qe, "forces": Q,
+                "C": s.C(), "Cq": s.Cq(), "Ct": s.Ct(), "Qd": s.Qd(), "Cdot": s.velocity_constraint(),
+                "residual": s.augmented_residual(qdd, lam, Qe), "glide": self.glide_coordinate,
+                "com": s.centre_of_mass(), "com_velocity": s.centre_of_mass_velocity()}
+
     # -- numerics -------------------------------------------------------------------------
     def numeric(self, friction=True, drag=True) -> NumericSystem:
         key = (friction, drag)
@@ -248,6 +266,8 @@ class Skier:
     def consistent_initial_state(self, v0: float, s0: float = 0.0, t0: float = 0.0):
         """``q, q'`` with all 17 constraints at position and velocity level, ``s = s0, s' = v0``."""
         num = self.numeric(False, False)
+        if num.m != num.n - 1:
+            raise ValueError(f"{num.n - num.m} degrees of freedom: the glide alone does not fix the state")
         f_s = ca.Function("s", [self.system.q], [self.glide_coordinate, ca.jacobian(self.glide_coordinate, self.system.q)])
 
         def g(q):

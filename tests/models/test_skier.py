@@ -277,3 +277,24 @@ def test_replay_of_the_synthetic_stroke(tmp_path):
         sk.replay_stroke({"stroke": 99})
     with pytest.raises(InputError, match="not found"):
         sk.replay_stroke({"force_file": str(tmp_path / "missing.csv")})
+
+
+def test_symbolic_residual_vanishes_on_the_simulated_motion(model, seed_stroke):
+    """The SX equations for a transcription (issue 8) agree with the forward solution."""
+    eq = model.equations(friction=True, drag=True)
+    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]], [eq["residual"]])
+    for j in (0, 77, 200):
+        r = f(seed_stroke.q[:, j], seed_stroke.qd[:, j], seed_stroke.qdd[:, j], seed_stroke.t[j],
+              seed_stroke.lam[:, j], np.zeros(3))
+        assert np.max(np.abs(np.array(r))) < 1e-8
+
+
+def test_symbolic_residual_with_normal_force_from_lam_matches_the_coupled_solve():
+    m = sk.Skier(sk.SkaterParameters(normal_force="constraint"))
+    sim = sk.simulate(V0, push=_push, skier=m, t_eval=np.linspace(0, 1, 11))
+    eq = m.equations()
+    assert ca.depends_on(eq["Qe"], eq["lam"])
+    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]], [eq["residual"]])
+    for j in (0, 5, 10):
+        r = f(sim.q[:, j], sim.qd[:, j], sim.qdd[:, j], sim.t[j], sim.lam[:, j], _push(sim.t[j]))
+        assert np.max(np.abs(np.array(r))) < 1e-8
