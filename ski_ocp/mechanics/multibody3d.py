@@ -467,6 +467,8 @@ class NumericSystem:
     def project(self, q, qd, t, tol=1e-13, max_iter=20):
         """Minimum-norm projection onto ``C = 0`` (Newton) and then onto ``C' = 0``."""
         q = np.array(q, dtype=float)
+        if self.m == 0:
+            return q, np.asarray(qd, dtype=float)
         for _ in range(max_iter):
             C, Cq = (np.asarray(x) for x in self.f_C(q, t))
             C = C.ravel()

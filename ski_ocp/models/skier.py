@@ -39,7 +39,7 @@ a push force given in the ski frame, ``A1 F``, on body 3's centre of mass.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 from typing import Callable, Mapping
 
@@ -50,7 +50,7 @@ from ski_ocp.environment.snow import coulomb_friction
 from ski_ocp.errors import InputError
 from ski_ocp.mechanics.multibody3d import (ConstantLaw, CosineLaw, FourierLaw, LinearLaw,
                                            MinimalCoordinates, NumericSystem, RigidBody, System,
-                                           simulate as simulate_dae)
+                                           rotation_zxy, simulate as simulate_dae)
 
 TRACK_HEIGHT = 12  # index of the track-height constraint (its multiplier gives N)
 LAW_KINDS = ("linear", "cosine", "fourier")
@@ -254,8 +254,8 @@ class Skier:
         law_pitch = self.law("leg_pitch", *np.radians(p.leg_pitch_deg))
         phi2, theta2 = float(law_roll(0.0)), float(law_pitch(0.0))
         psi2 = self.ski_yaw if p.leg_yaw_deg is None else np.radians(p.leg_yaw_deg)
-        A1 = _rz(self.ski_yaw) @ _rx(np.radians(p.edge_angle_deg)) @ _ry(np.radians(p.ski_pitch_deg))
-        A2 = _rz(psi2) @ _rx(phi2) @ _ry(theta2)
+        A1 = np.array(ca.DM(rotation_zxy(np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg), self.ski_yaw)))
+        A2 = np.array(ca.DM(rotation_zxy(phi2, theta2, psi2)))
         R1 = np.array([0.0, 0.0, p.track_height[0] if p.track == "time" else 0.0])
         ankle = R1 + A1 @ np.array(p.ankle_on_ski)
         R2 = ankle - A2 @ np.array(p.ankle_on_leg)
@@ -276,20 +276,6 @@ class Skier:
 
         return num.consistent_state(self.initial_guess(), t0, (g, s0), v0)
 
-
-def _rz(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]])
-
-
-def _rx(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def _ry(a):
-    c, s = np.cos(a), np.sin(a)
-    return np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
 
 
 # --------------------------------------------------------------------------------------------
