@@ -39,8 +39,8 @@ def aerodynamics(problem: JumperProblem):
     if spec.kind == "none":
         fields["lift_scale"] = 0.0
         fields["drag_scale"] = 0.0
-        fields.setdefault("pm_alpha", 0.0)
-        fields.setdefault("pm_phi", 0.0)
+        fields["pm_alpha"] = 0.0
+        fields["pm_phi"] = 0.0
     known = set(aero.Hubbard1989Aero.__dataclass_fields__)
     unknown = sorted(set(fields) - known)
     if unknown:

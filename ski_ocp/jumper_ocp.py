@@ -110,20 +110,32 @@ def _clearances(jumper, hill, q):
 
 
 def _initial_conditions(ocp, jumper, takeoff, q, qd, omega=None):
+    """x(0) from the take-off. The take-off state enters as NLP constants ``q0``, ``qd0`` so
+    that a sweep over take-off conditions reuses one NLP (and warm-starts it)."""
     q0, qd0 = initial_state(jumper, takeoff)
-    for i in range(6):
-        ocp.initial_state(q[i], q0[i])
+    q0c = ocp.constant("q0", 6, q0)
     if omega is None:
+        qd0c = ocp.constant("qd0", 6, qd0)
         for i in range(6):
-            ocp.initial_state(qd[i], qd0[i])
+            ocp.initial_state(q[i], q0c[i])
+            ocp.initial_state(qd[i], qd0c[i])
         return q0, qd0
+    for i in range(6):
+        ocp.initial_state(q[i], q0c[i])
     # all links at omega; the CM velocity (vx, vy) fixed: xd, yd are linear in omega
+    vc = ocp.constant("v_cm0", 2, [takeoff.vx, takeoff.vy])
     unit = np.asarray(jumper.chain.com_velocity(q0, np.array([0, 0, 1.0, 1, 1, 1]))).ravel()
-    ocp.initial_state(qd[0], takeoff.vx - omega * unit[0])
-    ocp.initial_state(qd[1], takeoff.vy - omega * unit[1])
+    ocp.initial_state(qd[0], vc[0] - omega * unit[0])
+    ocp.initial_state(qd[1], vc[1] - omega * unit[1])
     for i in range(2, 6):
         ocp.initial_state(qd[i], omega)
     return q0, qd0
+
+
+def takeoff_constants(jumper, takeoff) -> dict:
+    """Values of the NLP constants of a take-off (for re-solving one NLP at another take-off)."""
+    q0, qd0 = initial_state(jumper, takeoff)
+    return {"q0": q0, "qd0": qd0}
 
 
 def clearance_margin(t, tf, clearance, time_constant):
@@ -257,10 +269,9 @@ def guess_from_flight(jumper, flight, names_torques=U_NAMES) -> dict:
     return g
 
 
-def _solver_call(problem, nlp: CollocationNLP, guess, progress):
-    callback = progress if progress is not None else None
+def _solver_call(problem, nlp: CollocationNLP, guess, progress, constants=None):
     return nlp.solve(guess=guess, solver_options=ipopt_options(problem), jit=problem.solver.jit,
-                     callback=callback)
+                     callback=progress, constants=constants)
 
 
 # --------------------------------------------------------------------------- results
@@ -332,8 +343,9 @@ def solve_optimal(problem: JumperProblem, progress=None, guess=None, nlp=None):
         starts.append(_perturbed_guess(jumper, hill, takeoff, problem, k))
     best = None
     tried = []
+    constants = takeoff_constants(jumper, takeoff)
     for label, g in starts:
-        sol = _solver_call(problem, nlp, g, progress)
+        sol = _solver_call(problem, nlp, g, progress, constants)
         tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
                       "distance_m": _ankle_distance(jumper, hill, sol) if sol.success else None})
         if sol.success and (best is None or sol.objective < best[1].objective):

@@ -15,6 +15,7 @@ the torque of link i on link i+1, counter-clockwise positive:
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import weakref
 from dataclasses import dataclass, field
@@ -199,7 +200,7 @@ class Jumper:
         return self.chain.total_mass
 
     # -- expressions --------------------------------------------------------------------------
-    def _aero_expr(self, q, qd):
+    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0):
         ch = self.chain
         r_cm, v_cm = ch.com(q), ch.com_velocity(q, qd)
         u = v_cm - ca.DM(self.wind)
@@ -209,6 +210,7 @@ class Jumper:
         theta, sigma, phi = q[3] - q[2], q[3] - q[4], q[4] - q[5]
         qdyn = 0.5 * self.aero.rho * speed ** 2
         L, D, PM = self.aero.loads(alpha, theta, sigma, phi, qdyn)
+        L, D = lift_factor * L, drag_factor * D
         e = u / speed
         # Lift is u rotated +90 deg, drag along -u (seed eqs. 10a, 10b).
         F = L * ca.vertcat(-e[1], e[0]) - D * e
@@ -226,6 +228,22 @@ class Jumper:
         out["u"] = (ca.vertcat(out["u_x"], out["u_y"]) if _symbolic(q, qd)
                     else np.array([out["u_x"], out["u_y"]]))
         return out
+
+    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0) -> dict:
+        """Symbolic aero state (keys of ``AERO_OUTPUTS``) with lift and drag multiplied by
+        factors that may be decision variables (calibration of the lift and drag scales)."""
+        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor)))
+
+    def with_aero_factors(self, lift_factor: float, drag_factor: float) -> "Jumper":
+        """The same jumper with the aerodynamic model's lift and drag scales multiplied."""
+        scales = dict(lift_scale=self.aero.lift_scale * lift_factor,
+                      drag_scale=self.aero.drag_scale * drag_factor)
+        if dataclasses.is_dataclass(self.aero):
+            aero = dataclasses.replace(self.aero, **scales)
+        else:  # a TableAero: same grid, new scales
+            aero = type(self.aero)(self.aero.axes, self.aero.values, rho=self.aero.rho,
+                                   source=self.aero.source, **scales)
+        return Jumper(self.links, aero=aero, wind=self.wind, ski_length=self.ski_length)
 
     def points(self, q) -> dict:
         """Named points: ski_tail (P0), ski_tip, ankle (P1), hip (P2), shoulder (P3), wrist (P4)."""
