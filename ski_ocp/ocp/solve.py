@@ -869,8 +869,18 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
     args = {"x0": X_start, "p": _interval_inputs(sol)}
     if plugin == "idas":
         args["z0"] = b["Z"][:, 0, :].T
-    res = I.map(N)(**args)
-    X_sim = np.array(res["xf"])
+    try:
+        X_sim = np.array(I.map(N)(**args)["xf"])
+    except RuntimeError:
+        # one interval's integration failed (e.g. an unconverged, wild iterate): integrate
+        # interval by interval and report the failed ones as infinite defects
+        X_sim = np.full((nx, N), np.inf)
+        for k in range(N):
+            one = {key: val[:, k] for key, val in args.items()}
+            try:
+                X_sim[:, k] = np.array(I(**one)["xf"]).ravel()
+            except RuntimeError:
+                pass
     names, kinds = _components(nlp.canon)
     return IntervalDefects(np.abs(X_sim - X_end).T, names, kinds, plugin)
 
