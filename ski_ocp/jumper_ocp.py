@@ -288,15 +288,15 @@ def solution_columns(jumper, sol: Solution, n: int = 401):
 
 
 def _accuracy(sol: Solution) -> dict:
+    """Largest interval defect by kind (position, angle, velocity), and the whole-flight
+    open-loop re-simulation (informative only: the flight is open-loop unstable)."""
     d = interval_defects(sol)
-    out = {"max_interval_defect": d.max_by_kind(),
-           "worst_interval": int(d.worst_interval())}
+    out = {"max_interval_defect": d.max_by_kind, "worst_interval": d.worst_interval,
+           "interval_defect_by_state": d.max_by_state}
     try:
-        r = resimulate(sol)
-        out["whole_flight_resimulation_error"] = r.max_by_kind() if hasattr(r, "max_by_kind") \
-            else float(r.max_error)
-    except Exception as exc:  # the whole-flight re-simulation is informative only
-        out["whole_flight_resimulation_error"] = f"not available: {exc}"
+        out["whole_flight_resimulation_deviation"] = resimulate(sol).deviation
+    except Exception as exc:  # pragma: no cover - informative only
+        out["whole_flight_resimulation_deviation"] = f"not available: {exc}"
     return out
 
 

@@ -39,32 +39,54 @@ def _title(summary):
 
 
 # --------------------------------------------------------------------------- jumper
-def jumper_trajectory(summary, tr, hill, path, n_figures=12):
-    fig, ax = plt.subplots(figsize=(11, 6.2))
-    if hill is not None:
-        ax.fill_between(hill["x"], hill["y"], hill["y"].min() - 5, color="0.9")
-        ax.plot(hill["x"], hill["y"], color="0.35", lw=1.2, label="hill profile")
-    ax.plot(tr["x_cm"], tr["y_cm"], color="tab:blue", lw=1, ls="--", label="centre of mass")
+def _stick(ax, tr, k, magnify=1.0, alpha=1.0):
+    """One stick figure (skis, legs+torso, arms), optionally magnified about the CM."""
+    cx, cy = tr["x_cm"][k], tr["y_cm"][k]
+
+    def pt(name):
+        return (cx + magnify * (tr[f"x_{name}"][k] - cx), cy + magnify * (tr[f"y_{name}"][k] - cy))
+    tail, tip = pt("ski_tail"), pt("ski_tip")
+    body = [pt(n) for n in ("ankle", "hip", "shoulder")]
+    arm = [pt(n) for n in ("shoulder", "wrist")]
+    ax.plot([tail[0], tip[0]], [tail[1], tip[1]], color="k", lw=1.6, alpha=alpha)
+    ax.plot(*zip(*body), color="tab:red", lw=1.8, alpha=alpha)
+    ax.plot(*zip(*arm), color="tab:orange", lw=1.4, alpha=alpha)
+
+
+def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
+    fig, (ax, az) = plt.subplots(2, 1, figsize=(11, 10), gridspec_kw={"height_ratios": [1.5, 1]})
     t = tr["t"]
+    xmax = max(np.max(tr["x_ski_tip"]), np.max(tr["x_cm"])) + 10
+    for a in (ax, az):
+        if hill is not None:
+            a.fill_between(hill["x"], hill["y"], hill["y"].min() - 5, color="0.9")
+            a.plot(hill["x"], hill["y"], color="0.35", lw=1.2, label="hill profile")
+        a.plot(tr["x_cm"], tr["y_cm"], color="tab:blue", lw=1, ls="--", label="centre of mass")
+        a.set_aspect("equal")
+        a.set_xlabel("x [m]")
+        a.set_ylabel("y [m]")
+        a.grid(alpha=0.3)
     idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
     for k in idx:
-        ax.plot([tr["x_ski_tail"][k], tr["x_ski_tip"][k]],
-                [tr["y_ski_tail"][k], tr["y_ski_tip"][k]], color="k", lw=1.6)
-        xs = [tr[f"x_{p}"][k] for p in ("ankle", "hip", "shoulder", "wrist")]
-        ys = [tr[f"y_{p}"][k] for p in ("ankle", "hip", "shoulder", "wrist")]
-        ax.plot(xs[:3], ys[:3], color="tab:red", lw=1.8)
-        ax.plot(xs[2:], ys[2:], color="tab:orange", lw=1.4)
-    xmax = max(np.max(tr["x_ski_tip"]), np.max(tr["x_cm"])) + 10
+        _stick(ax, tr, k, magnify)
     ax.set_xlim(-5, xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
-        ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + 5)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
-    ax.set_title("Trajectory and stick figures (seed Fig. 6): " + _title(summary))
+        ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + 6)
+    ax.set_title("Trajectory and stick figures ×%g about the CM, every %.2f s (seed Fig. 6)\n%s"
+                 % (magnify, t[-1] / max(len(idx) - 1, 1), _title(summary)))
     ax.legend(loc="upper right")
-    ax.grid(alpha=0.3)
+    # the landing at true scale: the last 0.6 s
+    last = np.flatnonzero(t >= t[-1] - 0.6)
+    for j, k in enumerate(last[:: max(len(last) // 6, 1)].tolist() + [len(t) - 1]):
+        _stick(az, tr, k, 1.0, alpha=0.35 + 0.65 * j / 7)
+    x0, x1 = tr["x_ski_tail"][last[0]] - 2, tr["x_ski_tip"][-1] + 2
+    az.set_xlim(x0, x1)
+    if hill is not None:
+        sel = (hill["x"] >= x0) & (hill["x"] <= x1)
+        az.set_ylim(hill["y"][sel].min() - 1, tr["y_shoulder"][last].max() + 1.5)
+    az.set_title("Landing, true scale: last 0.6 s (touchdown: %s)"
+                 % (summary.get("touch_point") or "—"))
     _save(fig, path)
 
 
