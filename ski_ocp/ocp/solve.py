@@ -223,6 +223,16 @@ class CollocationNLP:
                                        _cat(bnd, "scale", False)])
         self.ng = self.lbg.size
         self.n_defect_rows = nx * s
+        # path constraints exempt at t = tf: free the rows of the last interval's end point
+        if tr.points[-1] == 1.0 and any(not c.at_final for c in cn.path):
+            first = (N - 1) * self.ngk + zeros_k.size + (npp - 1) * path_lb.size
+            off = 0
+            for c in cn.path:
+                n = c.lb.size
+                if not c.at_final:
+                    self.lbg[first + off:first + off + n] = -np.inf
+                    self.ubg[first + off:first + off + n] = np.inf
+                off += n
 
         # ---- assemble ---------------------------------------------------------------------
         Sym = ca.MX if assembly == "mapped" else ca.SX
@@ -686,6 +696,8 @@ class Solution:
     # ---- dense output ---------------------------------------------------------------------
     def _role(self, name):
         var = self._nlp.ocp.variables.get(name)
+        if var is None:  # the der(x) algebraics of implicit dynamics live in the canonical form
+            var = next((v for v in self._nlp.canon.algebraics if v.name == name), None)
         if var is None:
             raise InputError("no such variable", field=name)
         return var

@@ -65,6 +65,7 @@ class Constraint:
     lb: np.ndarray
     ub: np.ndarray
     scale: np.ndarray
+    at_final: bool = True     # path constraints: also imposed at t = tf
 
 
 @dataclass
@@ -243,9 +244,12 @@ class OCP:
             raise InputError("lower bound above upper bound", field=name or where)
         return Constraint(name or f"{where}{n}", expr, lb, ub, _vector(scale, n, f"{where}.scale"))
 
-    def subject_to_path(self, expr, lb=-INF, ub=INF, scale=1.0, name=None):
-        """lb <= expr(x, z, u, p, t, tf) <= ub at every collocation point after t0."""
-        self.path_constraints.append(self._constraint(expr, lb, ub, scale, name, "path"))
+    def subject_to_path(self, expr, lb=-INF, ub=INF, scale=1.0, name=None, at_final=True):
+        """lb <= expr(x, z, u, p, t, tf) <= ub at every collocation point after t0
+        (``at_final=False``: except at t = tf itself, where the final constraints govern)."""
+        con = self._constraint(expr, lb, ub, scale, name, "path")
+        con.at_final = bool(at_final)
+        self.path_constraints.append(con)
 
     def subject_to_initial(self, expr, lb=-INF, ub=INF, scale=1.0, name=None):
         """lb <= expr(x(t0), p, tf) <= ub."""
