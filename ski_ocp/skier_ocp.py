@@ -1,0 +1,479 @@
+"""The skate skier's push-profile optimal-control problems (SPEC 2.4), on the OCP engine.
+
+The seed's leg-extension driver is replaced by an actuated prismatic knee: the skier DAE of
+``models/skier.py`` with ``drive_extension=False`` has 16 constraints on 18 coordinates, two
+degrees of freedom (the glide s along the ski line and the slider d = |R3 - R2| along the
+lower leg's axis), and the control is the leg force ``F_leg(t) >= 0`` pushing the lower leg
+and the upper body apart along that axis, with power ``F_leg d'``. Snow friction uses the
+normal constraint force (the track-height multiplier) inside the dynamics, air drag acts on
+the upper body, gravity on everything. The DAE is collocated by ``ocp/dae.py`` (drift-free
+stabilised index-2 form by default, Baumgarte on request).
+
+Problems (task of the ``SkierProblem``):
+
+- ``max-distance``: maximise ``X_cm(T) - X_cm(0) + v_X,cm(T) T_glide``;
+- ``min-effort``: minimise ``int F_leg^2 dt`` with a mean CoM X speed at least ``speed_gain``
+  above that of the no-push reference (the same stroke with the leg held at l = l(0) by the
+  seed's extension driver, simulated first).
+
+Both: one stroke of duration T from a glide at v0 along the ski with l(0) = extension[0],
+d'(0) = 0; ``0 <= F_leg <= max_force_body_weights m g``, ``l`` within ``control.extension``,
+net push work ``int F_leg d' dt <= max_work``. The friction coefficient, drag area, work
+budget, glide time, initial state and speed target are OCP constants, so one built NLP serves
+a whole sweep (``nlp.solve(constants=...)``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import casadi as ca
+import numpy as np
+
+from .errors import InputError
+from .mechanics.multibody3d import NumericSystem, simulate as simulate_dae
+from .models.skier import TRACK_HEIGHT, SkaterParameters, Skier, simulate
+from .ocp import LGR, HermiteSimpson, OCP, Trapezoidal
+from .ocp.dae import (MultibodyDAE, add_multibody_dynamics, check_transcription,
+                      constraint_drift, cumulative_quadrature, quadrature)
+from .ocp.solve import CollocationNLP
+from .problems import SkierProblem
+from .results import RunResult
+
+TASKS = ("max-distance", "min-effort")
+
+
+# --------------------------------------------------------------------------------------------
+# settings from the problem file
+
+@dataclass
+class PushSettings:
+    """Everything the push problems read from a validated SkierProblem."""
+    params: SkaterParameters          # the actuated model (drive_extension False)
+    task: str
+    v0: float
+    extension0: float                 # l(0)
+    extension_bounds: tuple
+    max_force: float                  # N
+    max_work: float
+    glide_time: float
+    speed_gain: float
+    dae: str
+    friction: bool
+    drag: bool
+    transcription: object
+    intervals: int
+    ipopt: dict
+
+    @property
+    def mu(self) -> float:
+        return self.params.mu if self.friction else 0.0
+
+    @property
+    def CdA(self) -> float:
+        return self.params.CdA if self.drag else 0.0
+
+
+def transcription_of(spec):
+    if spec.method == "lgr":
+        return LGR(spec.degree, controls=spec.controls)
+    if spec.method == "hermite-simpson":
+        return HermiteSimpson(controls=spec.controls)
+    return Trapezoidal(controls=spec.controls)
+
+
+def settings(problem: SkierProblem) -> PushSettings:
+    from .skier_runs import skier_options
+    if problem.task not in TASKS:
+        raise InputError(f"the push OCP solves {TASKS}, not {problem.task!r}", field="task")
+    opts = skier_options(problem)
+    opts["duration"] = problem.stroke.duration
+    mu = problem.snow.mu
+    if mu is None:
+        raise InputError("the push problems need a friction coefficient (mu: null reads it from "
+                         "force data, which only the replay does)", field="snow.mu")
+    params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
+    c, s = problem.control, problem.solver
+    ipopt = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
+             "print_level": s.print_level}
+    ipopt.update(s.options)
+    l0 = float(problem.stroke.extension[0])
+    lo, hi = (float(x) for x in c.extension)
+    if not lo - 1e-12 <= l0 <= hi + 1e-12:
+        raise InputError(f"l(0) = {l0} (stroke.extension[0]) is outside control.extension "
+                         f"[{lo}, {hi}]", field="stroke.extension")
+    tr = transcription_of(problem.transcription)
+    check_transcription(c.dae, tr)
+    return PushSettings(params=params, task=problem.task, v0=problem.stroke.v0, extension0=l0,
+                        extension_bounds=(lo, hi),
+                        max_force=c.max_force_body_weights * params.body_weight,
+                        max_work=c.max_work, glide_time=c.glide_time, speed_gain=c.speed_gain,
+                        dae=c.dae, friction=problem.snow.friction, drag=problem.air.drag,
+                        transcription=tr, intervals=problem.transcription.intervals, ipopt=ipopt)
+
+
+# --------------------------------------------------------------------------------------------
+# the no-push reference stroke
+
+def reference_stroke(st: PushSettings, t_eval=None):
+    """The same stroke with the leg held at l(0) by the seed's extension driver, no push."""
+    ref_params = replace(st.params, drive_extension=True, mu=st.mu, CdA=st.CdA,
+                         leg_extension=(st.extension0, st.extension0))
+    t_eval = np.linspace(0.0, ref_params.duration, 401) if t_eval is None else t_eval
+    return simulate(st.v0, ref_params.duration, push=None, friction=st.friction, drag=st.drag,
+                    t_eval=t_eval, skier=Skier(ref_params))
+
+
+# --------------------------------------------------------------------------------------------
+# the OCP
+
+@dataclass
+class PushOCP:
+    ocp: OCP
+    mv: object                 # MultibodyVariables
+    skier: Skier
+    F: ca.SX                   # the OCP control F_leg
+    W: ca.SX                   # push-work state
+    settings: PushSettings
+    outputs: ca.Function       # point outputs (see _output_function)
+    output_names: list
+    constants: dict            # name -> value used at build
+
+
+def _model_symbols(skier: Skier):
+    s = skier.system
+    F_sym = ca.SX.sym("F_leg_model")
+    mu_sym, cda_sym = ca.SX.sym("mu_model"), ca.SX.sym("CdA_model")
+    lam = ca.SX.sym("lam", s.m)
+    return F_sym, mu_sym, cda_sym, lam
+
+
+def _forces(skier: Skier, F_sym, mu_sym, cda_sym, lam):
+    """Generalised forces with friction and drag linear in mu and CdA (built with 1.0)."""
+    s, p = skier.system, skier.params
+    N = (skier.normal_force_from_multipliers(lam) if p.normal_force == "constraint"
+         else p.body_weight)
+    # Skier was built with mu = CdA = 1, so these are per unit of the coefficients
+    f_fric = mu_sym * skier.friction_force(N)
+    f_drag = cda_sym * skier.drag_force()
+    Q = {"gravity": sum(s.point_force(b, ca.DM([0, 0, -b.mass * p.g])) for b in s.bodies),
+         "friction": s.point_force(skier.ski, f_fric), "drag": s.point_force(skier.upper, f_drag),
+         "leg": skier.leg_force(F_sym)}
+    return Q, N, f_fric, f_drag
+
+
+def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> PushOCP:
+    """The OCP of ``st.task``; ``reference`` (the no-push stroke) is needed for min-effort."""
+    method = dae or st.dae
+    unit = replace(st.params, mu=1.0, CdA=1.0)
+    skier = Skier(unit)
+    s = skier.system
+    F_sym, mu_sym, cda_sym, lam = _model_symbols(skier)
+    Q, N, f_fric, f_drag = _forces(skier, F_sym, mu_sym, cda_sym, lam)
+    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"] + s.quadratic_velocity_vector()
+    dae_model = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Qtot, s.C(), s.constraint_names)
+
+    q0, qd0 = Skier(st.params).consistent_actuated_state(st.v0, st.extension0, 0.0)
+    ocp = OCP()
+    T = st.params.duration
+    ocp.fixed_time(T)
+    mu_c = ocp.constant("mu", 1, st.mu)
+    cda_c = ocp.constant("CdA", 1, st.CdA)
+    work_c = ocp.constant("max_work", 1, st.max_work)
+    glide_c = ocp.constant("glide_time", 1, st.glide_time)
+    q_init = ocp.constant("q_init", s.n, q0)
+    v_init = ocp.constant("v_init", s.n, qd0)
+    bw = st.params.body_weight
+    F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
+    mv = add_multibody_dynamics(ocp, dae_model, method, extra={F_sym: F, mu_sym: mu_c, cda_sym: cda_c},
+                                q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
+                                q_init=q0, v_init=qd0)
+    W = ocp.state("W_push", scale=100.0, kind="energy")
+    d_rate = mv.expr(skier.slider_rate())
+    ocp.set_der(W, F * d_rate)
+    ocp.initial_state(mv.q, q_init)
+    ocp.initial_state(mv.v, v_init)
+    ocp.initial_state(W, 0.0)
+    lo, hi = st.extension_bounds
+    ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
+    ocp.subject_to_final(W - work_c, -np.inf, 0.0, scale=100.0, name="work budget")
+    com, vcom = mv.expr(s.centre_of_mass()), mv.expr(s.centre_of_mass_velocity())
+    x0_cm = float(np.asarray(ca.Function("c", [s.q], [s.centre_of_mass()])(q0)).ravel()[0])
+    constants = {"mu": st.mu, "CdA": st.CdA, "max_work": st.max_work, "glide_time": st.glide_time,
+                 "q_init": q0, "v_init": qd0}
+    if st.task == "max-distance":
+        ocp.minimize_mayer(-(com[0] - x0_cm + vcom[0] * glide_c), name="-distance")
+    else:
+        if reference is None:
+            raise ValueError("min-effort needs the no-push reference stroke")
+        target = reference.distance / T + st.speed_gain
+        speed_c = ocp.constant("mean_speed_min", 1, target)
+        constants["mean_speed_min"] = target
+        ocp.subject_to_final((com[0] - x0_cm) / T - speed_c, 0.0, np.inf, name="mean speed")
+        ocp.minimize_lagrange((F / bw) ** 2, name="effort")
+    outputs, names = _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag)
+    return PushOCP(ocp, mv, skier, F, W, st, outputs, names, constants)
+
+
+def _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
+    """Named pointwise outputs of (q, v, t, lam, F, mu, CdA): what the result tables hold."""
+    s = skier.system
+    v1, v3 = s.body(skier.ski).Rd, s.body(skier.upper).Rd
+    e_leg = (s.body(skier.upper).R - s.body(skier.leg).R) / skier.slider_length()
+    Cq_v = ca.mtimes(s.Cq(), s.qd)
+    outs = {"com": s.centre_of_mass(), "com_velocity": s.centre_of_mass_velocity(),
+            "s": skier.glide_coordinate, "sd": ca.mtimes(ca.jacobian(skier.glide_coordinate, s.q), s.qd),
+            "N": N if isinstance(N, ca.SX) else ca.SX(N), "friction": f_fric, "drag": f_drag,
+            "push": F_sym * e_leg, "l": skier.extension_length(), "d": skier.slider_length(),
+            "d_d": skier.slider_rate(),
+            "power_push": F_sym * skier.slider_rate(), "power_friction": ca.dot(f_fric, v1),
+            "power_drag": ca.dot(f_drag, v3),
+            "kinetic_energy": 0.5 * ca.mtimes([s.qd.T, s.mass_matrix(), s.qd]),
+            "potential_energy": s.potential_energy(skier.params.g)}
+    for k, c in enumerate(s.constraints):
+        if c.rheonomic:
+            # power of driver k on the system: -lam_k Cq_k q' (= lam_k Ct_k on C' = 0)
+            outs[f"power_{c.name}"] = -lam[k] * Cq_v[k]
+    for group, idx in s.groups().items():
+        sel = ca.DM.zeros(s.m)
+        sel[idx] = 1
+        Qg = -ca.mtimes(s.Cq().T, lam * sel)
+        outs[f"reaction_{group}"] = Qg[12:15]          # net force of the group on body 3
+    f = ca.Function("push_outputs", [s.q, s.qd, s.t, lam, F_sym, mu_sym, cda_sym], list(outs.values()),
+                    ["q", "qd", "t", "lam", "F", "mu", "CdA"], list(outs))
+    return f, list(outs)
+
+
+# --------------------------------------------------------------------------------------------
+# initial guess from the reference stroke
+
+def guess_from_reference(po: PushOCP, ref) -> dict:
+    """States, multipliers and a leg force from the no-push stroke (leg held at l(0)).
+
+    The reference's first 16 constraints are those of the actuated model; its extension
+    driver's reaction on the upper body, projected on the leg axis, is the leg force that
+    would hold l fixed, a feasible-looking F_leg(t).
+    """
+    s = po.skier.system
+    R3, R2 = ref.q[12:15], ref.q[6:9]
+    e = (R3 - R2) / np.linalg.norm(R3 - R2, axis=0)
+    F_hold = np.sum(ref.reactions["leg_extension"][2] * e, axis=0)
+    F_hold = np.clip(F_hold, 0.0, po.settings.max_force)
+    work = np.concatenate([[0.0], np.cumsum(np.diff(ref.t) * 0.0)])
+    return {"t": ref.t, "q": ref.q.T, "v": ref.qd.T, "der(v)": ref.qdd.T, "lam": ref.lam[:s.m].T,
+            "F_leg": F_hold, "W_push": work}
+
+
+# --------------------------------------------------------------------------------------------
+# evaluation of a solution
+
+@dataclass
+class PushStroke:
+    """A solved push stroke: columns at the solution's state points, budget, drift."""
+    columns: dict
+    energy: dict
+    drift: object
+    distance: float
+    objective_distance: float
+    final_speed: float
+    mean_speed: float
+
+
+def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
+    c = dict(po.constants)
+    c.update(constants or {})
+    s = po.skier.system
+    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
+    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
+    nt = sol.t.size
+    res = po.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"])
+    out = {n: np.array(r) for n, r in zip(po.output_names, res)}
+    cols = {"t": sol.t}
+    labels = s.coordinate_labels()
+    for i, name in enumerate(labels):
+        cols[name] = q[:, i]
+    for i, name in enumerate(labels):
+        cols[name + "_d"] = v[:, i]
+    for i, a in enumerate("xyz"):
+        cols[f"{a}_cm"] = out["com"][i]
+    for i, a in enumerate("xyz"):
+        cols[f"v{a}_cm"] = out["com_velocity"][i]
+    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
+    cols["s"], cols["sd"], cols["N"] = out["s"].ravel(), out["sd"].ravel(), np.broadcast_to(out["N"].ravel(), (nt,)).copy()
+    for kind in ("friction", "drag", "push"):
+        for i, a in enumerate("xyz"):
+            cols[f"{kind}_{a}"] = out[kind][i]
+    for name in po.output_names:
+        if name.startswith("reaction_"):
+            for i, a in enumerate("xyz"):
+                cols[f"{name}_{a}"] = out[name][i]
+    drift = constraint_drift(sol, po.mv)
+    cols["drift_position"] = np.max(np.abs(drift.position), axis=1)
+    cols["drift_velocity"] = np.max(np.abs(drift.velocity), axis=1)
+    cols["kinetic_energy"] = out["kinetic_energy"].ravel()
+    cols["potential_energy"] = out["potential_energy"].ravel()
+    power_names = [n for n in po.output_names if n.startswith("power_")]
+    for n in power_names:
+        cols[n] = out[n].ravel()
+    cols["F_leg"], cols["l"], cols["d"], cols["d_d"] = F, out["l"].ravel(), out["d"].ravel(), out["d_d"].ravel()
+    cols["W_push"] = np.asarray(sol.states["W_push"])
+    # energy budget: works by the collocation quadrature, energies from the end states
+    work = {n[len("power_"):]: quadrature(sol, cols[n]) for n in power_names}
+    drivers = sum(v for k, v in work.items() if k not in ("push", "friction", "drag"))
+    dKE = float(cols["kinetic_energy"][-1] - cols["kinetic_energy"][0])
+    dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
+    balance = work["push"] + drivers + work["friction"] + work["drag"] - dPE - dKE
+    energy = {"push_work_J": work["push"], "driver_work_J": drivers,
+              "driver_work_by_driver_J": {k: v for k, v in work.items() if k not in ("push", "friction", "drag")},
+              "friction_loss_J": -work["friction"], "drag_loss_J": -work["drag"],
+              "potential_change_J": dPE, "kinetic_change_J": dKE, "balance_residual_J": balance,
+              "push_work_state_J": float(cols["W_push"][-1]),
+              "effort_N2s": quadrature(sol, F ** 2)}
+    distance = float(cols["x_cm"][-1] - cols["x_cm"][0])
+    T = sol.final_time
+    return PushStroke(cols, energy, drift, distance,
+                      distance + float(cols["vx_cm"][-1]) * c["glide_time"],
+                      float(cols["speed_cm"][-1]), distance / T)
+
+
+def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, atol=1e-11):
+    """Forward simulation of the index-1 DAE (no projection, no stabilisation) with the
+    optimal F_leg(t): its drift and how far it ends from the collocation solution."""
+    c = dict(po.constants)
+    c.update(constants or {})
+    st = po.settings
+    sk = Skier(replace(st.params, mu=c["mu"], CdA=c["CdA"]))
+    s, p = sk.system, sk.params
+    F_sym = ca.SX.sym("F_leg")
+    coupled = p.normal_force == "constraint" and c["mu"] > 0
+    Q = sk.generalised_forces(friction=c["mu"] > 0 and not coupled, drag=c["CdA"] > 0)
+    Qe = Q["gravity"] + Q["friction"] + Q["drag"] + sk.leg_force(F_sym)
+    B = None
+    if coupled:
+        grad = ca.jacobian(s.constraints[TRACK_HEIGHT].expr, s.body(sk.ski).R)
+        B = ca.SX.zeros(s.n, s.m)
+        B[:, TRACK_HEIGHT] = -ca.norm_2(grad) * s.point_force(sk.ski, sk.friction_force(1.0))
+    num = NumericSystem(s, Qe, F_sym, B)
+    if coupled:
+        num.unilateral = TRACK_HEIGHT
+    q0, v0 = np.asarray(c["q_init"], float), np.asarray(c["v_init"], float)
+    T = sol.final_time
+    nodes = T * sol.mesh.breakpoints
+    t_eval = np.unique(np.concatenate([np.linspace(0, T, 201), nodes]))
+    U = np.asarray(sol._blocks["U"]).ravel()
+
+    def push(t):
+        k = int(np.clip(sol.mesh.interval_of(np.array([t / T]))[0], 0, U.size - 1))
+        return np.array([U[k]])
+
+    t0 = time.perf_counter()
+    traj = simulate_dae(num, q0, v0, t_eval, push, rtol=rtol, atol=atol, projection=False,
+                        max_step=float(np.min(np.diff(nodes))) / 4)
+    f_com = ca.Function("com", [s.q, s.qd], [s.centre_of_mass(), s.centre_of_mass_velocity()])
+    com, vcom = (np.array(x) for x in f_com.map(t_eval.size)(traj.q, traj.qd))
+    qT_sol = np.atleast_2d(sol.states["q"])[-1]
+    return {"max_position_drift": float(np.max(np.abs(traj.drift_position))),
+            "max_velocity_drift": float(np.max(np.abs(traj.drift_velocity))),
+            "distance_m": float(com[0, -1] - com[0, 0]), "final_speed_mps": float(np.linalg.norm(vcom[:, -1])),
+            "max_final_coordinate_deviation": float(np.max(np.abs(traj.q[:, -1] - qT_sol))),
+            "wall_time_s": time.perf_counter() - t0, "t": t_eval, "com": com}
+
+
+# --------------------------------------------------------------------------------------------
+# solving and the RunResult
+
+def solve_push(st: PushSettings, reference=None, dae: str | None = None, progress=None,
+               intervals: int | None = None, guess=None, nlp=None, po=None, constants=None):
+    """Build (unless given) and solve; returns (PushOCP, CollocationNLP, Solution, reference)."""
+    if reference is None:
+        reference = reference_stroke(st)
+    if po is None:
+        po = build_push_ocp(st, reference, dae)
+    if nlp is None:
+        nlp = CollocationNLP(po.ocp, st.transcription, intervals or st.intervals)
+    g = guess if guess is not None else guess_from_reference(po, reference)
+    sol = nlp.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants)
+    return po, nlp, sol, reference
+
+
+def _reference_columns(ref) -> dict:
+    from .skier_runs import simulation_columns
+    cols = simulation_columns(ref)
+    cols["l"] = np.full(ref.t.size, ref.params.leg_extension[0])
+    return cols
+
+
+def run(problem: SkierProblem, progress=None) -> RunResult:
+    """Solve ``skate-push-max-distance`` or ``skate-push-min-effort`` (SPEC 2.4)."""
+    from . import forcedata
+    from .skier_runs import SKIER_UNITS
+    t_start = time.perf_counter()
+    st = settings(problem)
+    if progress is not None and hasattr(progress, "status"):
+        progress.status("no-push reference stroke")
+    ref = reference_stroke(st)
+    po, nlp, sol, ref = solve_push(st, ref, progress=progress)
+    ps = evaluate(po, sol)
+    resim = resimulation(po, sol)
+    T = st.params.duration
+    ref_obj = ref.distance + float(ref.com_velocity[0, -1]) * st.glide_time
+    ref_work = ref.work()
+    ref_drivers = sum(v for k, v in ref_work.items() if k.startswith("leg_") or k == "track_height")
+    summary = {
+        "problem": problem.name, "description": problem.description, "model": "skier",
+        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+        "status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+        "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+        "solve_time_s": sol.timings["solve_s"], "build_time_s": sol.timings["build_s"],
+        "wall_time_s": time.perf_counter() - t_start, "nlp_constraint_violation": sol.constraint_violation,
+        "dae": st.dae, "transcription": st.transcription.describe(), "intervals": nlp.sizes["N"],
+        "v0_mps": st.v0, "duration_s": T, "ski_yaw_deg": st.params.ski_yaw_deg,
+        "mu": st.mu, "CdA": st.CdA, "max_work_J": st.max_work, "glide_time_s": st.glide_time,
+        "distance_m": ps.distance, "distance_with_glide_m": ps.objective_distance,
+        "final_speed_mps": ps.final_speed, "final_vx_cm_mps": float(ps.columns["vx_cm"][-1]),
+        "mean_vx_cm_mps": ps.mean_speed,
+        "no_push_distance_m": ref.distance, "no_push_distance_with_glide_m": ref_obj,
+        "no_push_final_speed_mps": ref.final_speed, "no_push_final_vx_cm_mps": float(ref.com_velocity[0, -1]),
+        "no_push_mean_vx_cm_mps": ref.distance / T,
+        "distance_gain_m": ps.distance - ref.distance,
+        "distance_with_glide_gain_m": ps.objective_distance - ref_obj,
+        "distance_with_glide_gain_percent": 100.0 * (ps.objective_distance - ref_obj) / ref_obj,
+        "mean_speed_gain_mps": ps.mean_speed - ref.distance / T,
+        "max_constraint_drift": ps.drift.max_position, "max_velocity_drift": ps.drift.max_velocity,
+        "drift_at_nodes": {"position": ps.drift.max_position_at_nodes, "velocity": ps.drift.max_velocity_at_nodes},
+        "drift_by_constraint": ps.drift.worst(),
+        "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
+        "energy_budget_J": ps.energy,
+        "no_push_energy_budget_J": {"driver_work_J": ref_drivers, "extension_driver_work_J": ref_work.get("leg_extension", 0.0),
+                                    "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
+                                    "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
+                                    "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
+        "peak_F_leg_N": float(np.max(ps.columns["F_leg"])),
+        "mean_F_leg_body_weights": quadrature(sol, ps.columns["F_leg"]) / T / st.params.body_weight,
+        "max_extension_m": float(np.max(ps.columns["l"])), "min_extension_m": float(np.min(ps.columns["l"])),
+        "timings": sol.timings,
+    }
+    if problem.task == "min-effort":
+        summary["mean_speed_target_mps"] = po.constants["mean_speed_min"]
+    # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the seed,
+    # and the same shape scaled to the optimum's mean leg force, for comparison
+    fz_bw = forcedata.synthetic_stroke_shape(sol.t / T)[1]
+    shape = fz_bw * st.params.body_weight
+    grid = np.linspace(0.0, 1.0, 2001)
+    mean_opt = quadrature(sol, ps.columns["F_leg"]) / T
+    shape_scaled = shape * mean_opt / (np.mean(forcedata.synthetic_stroke_shape(grid)[1]) * st.params.body_weight)
+    opt_table = {"t": sol.t, "F_leg": ps.columns["F_leg"], "measured_Fz_synthetic": shape,
+                 "measured_shape_scaled": shape_scaled,
+                 "l": ps.columns["l"], "d": ps.columns["d"], "d_d": ps.columns["d_d"]}
+    node_t = sol.final_time * sol.mesh.breakpoints
+    budget = {"t": node_t}
+    for name in [n for n in ps.columns if n.startswith("power_")]:
+        budget[f"work_{name[6:]}"] = cumulative_quadrature(sol, ps.columns[name])
+    units = dict(SKIER_UNITS)
+    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
+                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "W_push": "J"})
+    success = bool(sol.success)
+    return RunResult("skier", problem.task, success, summary, ps.columns, units,
+                     tables={"reference_no_push.csv": _reference_columns(ref), "optimal_push.csv": opt_table,
+                             "work_budget.csv": budget})
