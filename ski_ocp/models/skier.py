@@ -276,6 +276,54 @@ class Skier:
 
         return num.consistent_state(self.initial_guess(), t0, (g, s0), v0)
 
+    # -- actuated prismatic leg (SPEC 2.4: drive_extension=False, 2 DoF s and d) ----------
+    def slider_length(self):
+        """``d = |R3 - R2|``: the slider along the lower leg's axis (the knee's prismatic
+        joint keeps R3 - R2 on that axis, so this is the signed length while d > 0)."""
+        s = self.system
+        d = s.body(self.upper).R - s.body(self.leg).R
+        return ca.sqrt(ca.dot(d, d))
+
+    def slider_rate(self):
+        """``d'`` in the symbols ``q, qd``."""
+        s = self.system
+        return ca.mtimes(ca.jacobian(self.slider_length(), s.q), s.qd)
+
+    def extension_length(self):
+        """``l = |R3 - R1|``, the seed's leg extension (eq. 2.21), which follows from d."""
+        s = self.system
+        d = s.body(self.upper).R - s.body(self.ski).R
+        return ca.sqrt(ca.dot(d, d))
+
+    def leg_force(self, magnitude):
+        """Generalised force of the leg actuator: ``magnitude`` (> 0 pushes) along the leg
+        axis, equal and opposite on the lower leg and the upper body; its power is F d'."""
+        return self.system.force_between(self.leg, (0, 0, 0), self.upper, (0, 0, 0), magnitude)
+
+    def consistent_actuated_state(self, v0: float, extension: float, slider_rate: float = 0.0,
+                                  s0: float = 0.0, t0: float = 0.0):
+        """``q, q'`` of the actuated-leg system (2 DoF): ``s = s0, l = extension`` at
+        position level, ``s' = v0, d' = slider_rate`` at velocity level, all 16 constraints."""
+        if self.params.drive_extension:
+            raise ValueError("consistent_actuated_state needs drive_extension=False")
+        num = self.numeric(False, False)
+        s = self.system
+        pos = ca.vertcat(self.glide_coordinate, self.extension_length())
+        vel = ca.vertcat(self.glide_coordinate, self.slider_length())
+        f_pos = ca.Function("g_pos", [s.q], [pos, ca.jacobian(pos, s.q)])
+        f_vel = ca.Function("g_vel", [s.q], [ca.jacobian(vel, s.q)])
+
+        def g(q):
+            val, jac = f_pos(q)
+            return np.asarray(val).ravel(), np.asarray(jac)
+
+        q, _ = num.consistent_state(self.initial_guess(), t0, (g, [s0, extension]), [v0, 0.0])
+        Cq = np.asarray(num.f_C(q, t0)[1])
+        Ct = np.asarray(num.f_Cd(q, np.zeros(num.n), t0)[1]).ravel()
+        J = np.vstack([Cq, np.asarray(f_vel(q))])
+        qd = np.linalg.solve(J, np.concatenate([-Ct, [v0, slider_rate]]))
+        return q, qd
+
 
 
 # --------------------------------------------------------------------------------------------
