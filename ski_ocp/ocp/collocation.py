@@ -48,6 +48,22 @@ from ski_ocp.errors import InputError
 __all__ = ["LGR", "HermiteSimpson", "Trapezoidal", "Transcription", "lagrange_basis"]
 
 
+_BASIS_CACHE: dict = {}
+
+
+def lagrange_matrix(nodes: np.ndarray, tau) -> np.ndarray:
+    """L[i, j] = l_j(tau_i) for the Lagrange polynomials of ``nodes`` (vectorised, cached)."""
+    key = tuple(np.round(np.asarray(nodes, dtype=float), 15))
+    coeffs = _BASIS_CACHE.get(key)
+    if coeffs is None:
+        coeffs = np.array([b.coeffs if b.coeffs.size == len(key) else
+                           np.concatenate([np.zeros(len(key) - b.coeffs.size), b.coeffs])
+                           for b in lagrange_basis(np.asarray(nodes, dtype=float))])
+        _BASIS_CACHE[key] = coeffs
+    tau = np.atleast_1d(np.asarray(tau, dtype=float))
+    return np.vander(tau, len(key)) @ coeffs.T
+
+
 def lagrange_basis(nodes: np.ndarray) -> list[np.poly1d]:
     """The Lagrange polynomials l_j of ``nodes`` (l_j(node_m) = delta_jm)."""
     basis = []
@@ -114,8 +130,7 @@ class Transcription:
         tau = np.atleast_1d(tau)
         if Z.shape[1] == 1:
             return np.repeat(Z.T, tau.size, axis=0)
-        basis = lagrange_basis(self.points)
-        return np.stack([b(tau) for b in basis], axis=1) @ Z.T
+        return lagrange_matrix(self.points, tau) @ Z.T
 
 
 class LGR(Transcription):
@@ -152,9 +167,7 @@ class LGR(Transcription):
                 for r in range(self.degree)]
 
     def interpolate_state(self, x0, Xc, F, h, tau):
-        basis = lagrange_basis(self.nodes)
-        L = np.stack([b(np.atleast_1d(tau)) for b in basis], axis=1)
-        return L @ np.column_stack([x0, Xc]).T
+        return lagrange_matrix(self.nodes, tau) @ np.column_stack([x0, Xc]).T
 
 
 class Trapezoidal(Transcription):
