@@ -2,8 +2,12 @@
 
 Fast path (``assembly='mapped'``, the default): the SX Function of one interval
 (``collocation.interval_function``) is ``map``-ped over the mesh and called once from an MX
-graph; casadi then differentiates one interval and replays it per interval, so the exact
-Hessian is generated once per interval type instead of being expanded over the whole NLP.
+graph. Its exact derivatives are generated ONCE, symbolically in SX, for one interval (sparse
+Jacobian, gradient of its quadrature, upper-triangular Hessian of its Lagrangian), mapped over
+the mesh, and their nonzeros scattered into the NLP's sparse Jacobian and Hessian by constant
+0/1 matrices; they are handed to nlpsol as ``grad_f``/``jac_g``/``hess_lag``. (Letting casadi
+differentiate the MX map itself was measured 7x slower per Hessian evaluation; expanding the
+whole NLP to SX costs seconds of build time.)
 Plain path (``assembly='plain'``): the same interval Function is inlined interval by interval
 into one SX NLP; used to cross-check the fast path.
 
@@ -759,7 +763,9 @@ class Solution:
         """JSON-serialisable summary with the trajectories (lists, floats, strings)."""
         def arr(a):
             a = np.asarray(a, dtype=float)
-            return np.where(np.isfinite(a), a, np.nan).tolist()
+            out = a.astype(object)
+            out[~np.isfinite(a)] = None      # strict JSON has no NaN/inf
+            return out.tolist()
 
         def clean(x):
             x = float(x)
