@@ -327,36 +327,62 @@ def _failure_message(sol: Solution) -> str:
 
 
 # --------------------------------------------------------------------------- tasks
-def solve_optimal(problem: JumperProblem, progress=None, guess=None, nlp=None):
-    """Solve ``task: optimal``; returns (Solution, JumperOCP, jumper, hill, info)."""
-    jumper, hill, takeoff = build.jumper(problem), build.hill(problem), build.takeoff(problem)
-    rigid = simulate_flight(jumper, hill, takeoff, t_max=problem.simulation_t_max)
-    info = {"guess": "rigid flight from the take-off (rigid-maintenance torques), "
-                     f"touchdown {rigid.flight_time:.3f} s, {rigid.distance:.2f} m"}
-    tf0 = rigid.flight_time if rigid.success else 3.5
-    jo = build_optimal(problem, jumper, hill, takeoff, tf0)
-    if nlp is None:
-        nlp = CollocationNLP(jo.ocp, transcription_of(problem),
-                             intervals=problem.transcription.intervals)
-    starts = [("rigid flight", guess if guess is not None else guess_from_flight(jumper, rigid))]
-    for k in range(1, problem.guess.multistart):
-        starts.append(_perturbed_guess(jumper, hill, takeoff, problem, k))
-    best = None
-    tried = []
-    constants = takeoff_constants(jumper, takeoff)
-    for label, g in starts:
-        sol = _solver_call(problem, nlp, g, progress, constants)
-        tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
-                      "distance_m": _ankle_distance(jumper, hill, sol) if sol.success else None})
-        if sol.success and (best is None or sol.objective < best[1].objective):
-            best = (label, sol)
-        elif best is None and not any(t.get("distance_m") for t in tried):
-            fallback = (label, sol)
-    if best is None:
-        best = fallback
-    info["guess_used"] = best[0]
-    info["starts"] = tried
-    return best[1], jo, jumper, hill, info, nlp
+class OptimalFlight:
+    """``task: optimal`` for one problem: the NLP is built once and can be solved again at
+    other take-off conditions (they enter as NLP constants), warm-started from a neighbour."""
+
+    def __init__(self, problem: JumperProblem):
+        self.problem = problem
+        self.jumper, self.hill = build.jumper(problem), build.hill(problem)
+        self.takeoff = build.takeoff(problem)
+        rigid = self.rigid_flight(self.takeoff)
+        tf0 = rigid.flight_time if rigid.success else 3.5
+        self.jo = build_optimal(problem, self.jumper, self.hill, self.takeoff, tf0)
+        self.nlp = CollocationNLP(self.jo.ocp, transcription_of(problem),
+                                  intervals=problem.transcription.intervals)
+
+    def rigid_flight(self, takeoff):
+        return simulate_flight(self.jumper, self.hill, takeoff,
+                               t_max=self.problem.simulation_t_max)
+
+    def solve(self, takeoff: Takeoff | None = None, guess=None, progress=None,
+              multistart: int | None = None):
+        """Best of the starts (the rigid flight first, then rigid flights with other take-off
+        omegas); ``guess`` (e.g. a neighbour's Solution) replaces the first start.
+        Returns (Solution, info) with the guess used and every start's outcome."""
+        takeoff = takeoff or self.takeoff
+        problem, jumper, hill = self.problem, self.jumper, self.hill
+        n_starts = problem.guess.multistart if multistart is None else multistart
+        info = {}
+        if guess is None:
+            rigid = self.rigid_flight(takeoff)
+            label = ("rigid flight from the take-off (rigid-maintenance torques): touchdown "
+                     f"{rigid.flight_time:.3f} s, {rigid.distance:.2f} m")
+            starts = [(label, guess_from_flight(jumper, rigid))]
+        else:
+            starts = [("warm start from a neighbouring solution", guess)]
+        for k in range(1, n_starts):
+            starts.append(_perturbed_guess(jumper, hill, takeoff, problem, k))
+        constants = takeoff_constants(jumper, takeoff)
+        best, tried = None, []
+        for label, g in starts:
+            sol = _solver_call(problem, self.nlp, g, progress, constants)
+            tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
+                          "distance_m": _ankle_distance(jumper, hill, sol) if sol.success
+                          else None})
+            better = best is None or (sol.success and (not best[1].success
+                                                       or sol.objective < best[1].objective))
+            if better:
+                best = (label, sol)
+        info["guess_used"], info["starts"] = best[0], tried
+        return best[1], info
+
+
+def solve_optimal(problem: JumperProblem, progress=None, guess=None):
+    """Solve ``task: optimal``; returns (Solution, JumperOCP, jumper, hill, info, nlp)."""
+    flight = OptimalFlight(problem)
+    sol, info = flight.solve(guess=guess, progress=progress)
+    return sol, flight.jo, flight.jumper, flight.hill, info, flight.nlp
 
 
 def _perturbed_guess(jumper, hill, takeoff, problem, k):
