@@ -97,6 +97,11 @@ def settings(problem: SkierProblem) -> PushSettings:
     c, s = problem.control, problem.solver
     ipopt = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
              "print_level": s.print_level}
+    if s.linear_solver == "mumps":
+        # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
+        # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
+        # inertia-corrected steps), and factorises faster on these chained dense blocks
+        ipopt["mumps_pivot_order"] = 0
     ipopt.update(s.options)
     l0 = float(problem.stroke.extension[0])
     lo, hi = (float(x) for x in c.extension)
