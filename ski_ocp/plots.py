@@ -73,8 +73,9 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     if hill is not None:
         sel = hill["x"] <= xmax
         ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + 6)
-    ax.set_title("Trajectory and stick figures ×%g about the CM, every %.2f s (seed Fig. 6)\n%s"
-                 % (magnify, t[-1] / max(len(idx) - 1, 1), _title(summary)))
+    ax.set_title("Trajectory (seed Fig. 6); stick figures every %.2f s, magnified ×%g about the CM"
+                 " (so they may seem to cross the hill)\n%s"
+                 % (t[-1] / max(len(idx) - 1, 1), magnify, _title(summary)))
     ax.legend(loc="upper right")
     # the landing at true scale: the last 0.6 s
     last = np.flatnonzero(t >= t[-1] - 0.6)
