@@ -318,6 +318,13 @@ def _summary_numbers(jumper, hill, sol: Solution) -> dict:
            "ski_angle_to_slope_deg": float(np.degrees(qf[2] - math.atan(hill.slope(xa)))),
            "parameters": {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()},
            "transcription": sol.transcription.describe(), "intervals": sol.mesh.intervals}
+    # landing hardness: CM speed normal to the slope and the equivalent fall height
+    qdf = np.array([sol.states[n][-1] for n in QD_NAMES]).ravel()
+    v = np.asarray(jumper.chain.com_velocity(qf, qdf), dtype=float).ravel()
+    h1 = float(hill.slope(xa))
+    vn = (h1 * v[0] - v[1]) / math.hypot(1.0, h1)
+    out["landing_normal_speed_mps"] = vn
+    out["landing_equivalent_fall_height_m"] = vn ** 2 / (2 * jumper.links["g"])
     return out
 
 
