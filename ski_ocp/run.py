@@ -95,8 +95,15 @@ def simulate_jumper(problem: JumperProblem, progress=None) -> RunResult:
     X = flight.dense(t)
     torques = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:6], X[6:]).full())
     cols = jumper_columns(jumper, t, X[:6], X[6:], torques)
+    landing = {}
+    if landed:
+        v = flight.com_velocity[:, -1]
+        h1 = float(hill.slope(flight.touchdown_x))
+        vn = (h1 * v[0] - v[1]) / np.hypot(1.0, h1)
+        landing = {"landing_normal_speed_mps": vn,
+                   "landing_equivalent_fall_height_m": vn ** 2 / (2 * jumper.links["g"])}
     summary = _jumper_summary(
-        problem, status="touchdown" if landed else flight.message, success=landed,
+        problem, status="touchdown" if landed else flight.message, success=landed, **landing,
         objective=None, iterations=0, solve_time_s=elapsed, distance_m=flight.distance,
         flight_time_s=flight.flight_time, touch_point=flight.touch_point,
         ski_angle_to_slope_deg=np.degrees(flight.ski_angle_to_slope),
