@@ -1,0 +1,104 @@
+"""Figures of a sweep: distance and flight time against the varied field (a heat map for a
+2-D grid); failed points marked, the nominal point's parametric tangent drawn."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
+          "takeoff.vy": "take-off CM velocity vy [m/s]",
+          "takeoff.omega": "take-off angular velocity omega [rad/s]",
+          "stroke.v0": "initial glide speed v0 [m/s]"}
+QUANTITIES = (("distance_m", "distance", "jump distance [m]"),
+              ("flight_time_s", "flight-time", "flight time [s]"))
+
+
+def _label(path):
+    return LABELS.get(path, path)
+
+
+def _num(v):
+    try:
+        v = float(v)
+    except (TypeError, ValueError):
+        return np.nan
+    return v if np.isfinite(v) else np.nan
+
+
+def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    out, paths = Path(plan.out), []
+    axes = plan.axes
+    if len(axes) == 1:
+        path = axes[0].path
+        x = np.array([_num(r[path]) for r in rows])
+        ok = np.array([bool(r.get("success")) for r in rows])
+        short = path.split(".")[-1]
+        for key, stem, ylabel in QUANTITIES:
+            y = np.array([_num(r.get(key)) for r in rows])
+            if not np.isfinite(y[ok]).any():
+                continue
+            fig, ax = plt.subplots(figsize=(6.4, 4.2))
+            ax.plot(x[ok], y[ok], "o-", color="tab:blue", label="solved")
+            if (~ok).any():
+                ybase = np.nanmin(y[ok]) if ok.any() else 0.0
+                ax.plot(x[~ok], np.full((~ok).sum(), ybase), "x", color="tab:red", ms=9,
+                        mew=2, label="failed")
+            sens = (sensitivity or {}).get(f"d_distance_d_{short}")
+            nominal = (sensitivity or {}).get("nominal", {})
+            if key == "distance_m" and sens and nominal.get("distance_m") is not None:
+                x0, d0, s = nominal[short], nominal["distance_m"], sens["parametric_ift"]
+                span = 0.15 * (np.nanmax(x) - np.nanmin(x) or 1.0)
+                xt = np.array([x0 - span, x0 + span])
+                ax.plot(xt, d0 + s * (xt - x0), "-", color="tab:orange", lw=2,
+                        label=f"nominal: d(distance)/d{short} = {s:.2f} m per m/s (IFT)")
+                ax.plot([x0], [d0], "s", color="tab:orange")
+            ax.set_xlabel(_label(path))
+            ax.set_ylabel(ylabel)
+            ax.set_title(f"{plan.name}: {ylabel.split(' [')[0]} vs {short}")
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8)
+            fig.tight_layout()
+            p = out / f"{stem}-vs-{short}.png"
+            fig.savefig(p, dpi=120)
+            plt.close(fig)
+            paths.append(p)
+        return paths
+    if len(axes) == 2:
+        a, b = axes
+        xa, xb = sorted(a.values), sorted(b.values)
+        for key, stem, label in QUANTITIES:
+            Z = np.full((len(xb), len(xa)), np.nan)
+            for r in rows:
+                if r.get("success"):
+                    Z[xb.index(float(r[b.path])), xa.index(float(r[a.path]))] = _num(r.get(key))
+            if not np.isfinite(Z).any():
+                continue
+            fig, ax = plt.subplots(figsize=(6.4, 4.8))
+            mesh = ax.pcolormesh(_edges(xa), _edges(xb), np.ma.masked_invalid(Z),
+                                 shading="flat", cmap="viridis")
+            fig.colorbar(mesh, ax=ax, label=label)
+            for r in rows:
+                if not r.get("success"):
+                    ax.plot(float(r[a.path]), float(r[b.path]), "x", color="tab:red", ms=9, mew=2)
+            ax.set_xlabel(_label(a.path))
+            ax.set_ylabel(_label(b.path))
+            ax.set_title(f"{plan.name}: {label.split(' [')[0]} (failed points: x)")
+            fig.tight_layout()
+            p = out / f"{stem}-map-{a.path.split('.')[-1]}-{b.path.split('.')[-1]}.png"
+            fig.savefig(p, dpi=120)
+            plt.close(fig)
+            paths.append(p)
+    return paths
+
+
+def _edges(v):
+    v = np.asarray(v, dtype=float)
+    if v.size == 1:
+        return np.array([v[0] - 0.5, v[0] + 0.5])
+    mid = 0.5 * (v[1:] + v[:-1])
+    return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
