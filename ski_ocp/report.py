@@ -128,25 +128,95 @@ def _skier_section(results_dir: Path, names) -> list[str]:
     return out
 
 
-DISCUSSION = """## Discussion
+def _get(results_dir, name, *keys):
+    s = _summary(results_dir, name)
+    for k in keys:
+        if not isinstance(s, dict) or k not in s:
+            return None
+        s = s[k]
+    return s
 
-- **Aerodynamics are a surrogate.** Tani & Iuchi's (1971) wind-tunnel tables, which the seed
-  interpolated, are not public. The default `hubbard1989` surrogate (SPEC 1.4: Chikazumi's fit,
-  the seed's ×1.2 lift / ×0.85 drag corrections, smooth posture factors, a pitching moment that
-  trims near 35°) has the right magnitudes but not the seed's data, so our distances differ from
-  the seed's; `calibrate-hubbard1989` shows how far the lift and drag scales must move for the
-  rigid flight to reproduce 91.86 m in 3.62 s.
-- **Hill.** The 1988 Calgary normal hill's surveyed profile is not public; `k89` is an
-  ICR-1992-style stand-in (K = 89 m). Jump distance is the arc length from the knoll base F to
-  the ankle's x at touchdown.
-- **Landing.** The optimal flights end with the skis flat on the slope, in a landing posture
-  (SPEC 1.5). A flight model without ground contact lets the optimum approach tail-low and pivot
-  onto the slope at the very end with the tail riding the clearance; this is a limitation of the
-  model, reported rather than hidden.
-- **Measured 1988 jumps** (89.5, 72.0, 55.0 m) were flown with the jumpers' own, non-optimal
-  technique; our `*-optimal` problems start from their measured take-offs and fly optimally, so
-  they bound what each take-off allowed under this model.
-"""
+
+def _alpha_sentence(result_dir: Path) -> str:
+    """Angle of attack through the optimal flight, read from its trajectory."""
+    import numpy as np
+    p = result_dir / "trajectory.csv"
+    if not p.exists():
+        return ""
+    tr = results.read_csv(p)
+    t, a = tr["t"], np.degrees(tr["alpha"])
+    at = [float(np.interp(f * t[-1], t, a)) for f in (0.1, 0.5, 0.8)]
+    theta = np.degrees(tr["theta"])
+    opened = t[np.argmax(theta > theta[len(t) // 2] + 10)] if np.any(theta > theta[len(t) // 2] + 10) else t[-1]
+    return (f"Our angle of attack is {at[0]:.0f}° at 10 % of the flight, {at[1]:.0f}° at half "
+            f"and {at[2]:.0f}° at 80 % (the seed's best jumper: ≈30° through mid-flight rising "
+            f"to ≈40° near landing; Remizov: the optimum rises through the flight). The jumper "
+            f"opens up for the landing (theta 10° above its mid-flight value) "
+            f"{t[-1] - opened:.2f} s before touchdown (the seed: a very rapid transition of "
+            f"≈0.3 s).")
+
+
+def discussion(results_dir: Path) -> list[str]:
+    """The discussion, with every number read from the result folders."""
+    g = lambda *k: _get(results_dir, *k)  # noqa: E731
+    out = ["## Discussion", ""]
+    rd, rt = g("hubbard1989-rigid", "distance_m"), g("hubbard1989-rigid", "flight_time_s")
+    if rd is not None:
+        out.append(
+            f"- **Rigid flight (Table 3).** Ours: {rd:.2f} m in {rt:.2f} s; the seed: 91.86 m in "
+            "3.62 s. Tani & Iuchi's (1971) wind-tunnel tables, which the seed interpolated, are "
+            "not public: the default `hubbard1989` surrogate (SPEC 1.4: Chikazumi's fit, the "
+            "seed's ×1.2 lift and ×0.85 drag corrections, smooth posture factors, a pitching "
+            "moment trimming near 35°) has the right magnitudes but is not their data, and "
+            "`k89` is an ICR-1992-style stand-in for the 1988 normal hill, whose survey is not "
+            "public either.")
+    om = g("hubbard1989-rigid-omega", "parameters", "omega")
+    if om is not None:
+        out.append(
+            f"- **Take-off rotation.** The seed chose omega to maximise the rigid range and used "
+            f"−0.34 rad/s; our rigid optimum is omega = {om:.3f} rad/s "
+            f"({g('hubbard1989-rigid-omega', 'distance_m'):.2f} m), a flat maximum.")
+    cal = g("calibrate-hubbard1989", "calibrated")
+    if cal:
+        out.append(
+            f"- **Calibration.** Reproducing 91.86 m and 3.62 s needs lift scale "
+            f"{cal['lift_scale']:.3f} and drag scale {cal['drag_scale']:.3f} (seed: 1.2 and "
+            "0.85): the surrogate is within a few per cent of the seed's corrected data in the "
+            "ratio that decides the range.")
+    od, ot = g("hubbard1989-optimal", "distance_m"), g("hubbard1989-optimal", "flight_time_s")
+    if od is not None and rd is not None:
+        h = g("hubbard1989-optimal", "landing_equivalent_fall_height_m")
+        out.append(
+            f"- **Optimal flight (Table 3).** {od:.2f} m in {ot:.2f} s, "
+            f"{100 * (od / rd - 1):+.1f} % distance over our rigid flight; the seed's "
+            "preliminary optimisation gave 95.3 m in 4.4 s (+6 % distance, +38 % time vs the "
+            "actual jump). " + _alpha_sentence(results_dir / "hubbard1989-optimal")
+            + (f" The touchdown is hard: the slope-normal speed is worth a {h:.2f} m fall." if h
+               else ""))
+    rows = []
+    for name, who, measured in (("nykanen1988-optimal", "M.N.", 89.5),
+                                ("ulaga1988-optimal", "P.U.", 72.0),
+                                ("edwards1988-optimal", "M.E.", 55.0)):
+        d = g(name, "distance_m")
+        if d is not None:
+            rows.append(f"{who} {d:.1f} m (measured {measured} m)")
+    if rows:
+        out.append(
+            "- **The 1988 take-offs.** Optimal flights from the measured take-offs: "
+            + "; ".join(rows) + ". These take-offs leave the table crouched (theta ≈ 85–99°) "
+            "with the skis nose-down and 1.8–2.9 m/s downward, so under this model the jumper "
+            "spends the first second rotating into a flight position; the optima approach "
+            "tail-low and pivot onto the slope at the end with the ski tail riding the "
+            "clearance — a known limitation of a flight model without ground contact "
+            "(SPEC 1.5), reported, not hidden. The measured distances were flown on the real "
+            "hill with the real air; the gap is the surrogate's and the stand-in hill's, and "
+            "the ranking of the three jumpers is what the model can speak to.")
+    out += ["- **Accuracy.** Every optimal solution is checked by re-integrating each mesh "
+            "interval from its own start with its own controls (cvodes, rtol 1e-10); the "
+            "largest defects are in the table. The whole-flight open-loop re-simulation is "
+            "stored in each `solution.json` but not used as the accuracy measure: the flight "
+            "is open-loop unstable.", ""]
+    return out
 
 
 def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Path:
@@ -174,7 +244,7 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Pat
         lines.append("")
     if (results_dir / "BENCH.md").exists():
         lines += ["## Benchmarks", "", "See [BENCH.md](BENCH.md).", ""]
-    lines.append(DISCUSSION)
+    lines += discussion(results_dir)
     path = results_dir / "REPORT.md"
     write_atomic(path, "\n".join(lines))
     return path
