@@ -101,6 +101,51 @@ def _compile_nlp(solver: ca.Function, key: str, cache: Path, cc: str, flags) -> 
     return target
 
 
+def _compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
+    """One shared library with the C code of ``funs`` (casadi Functions), cached on disk under
+    a hash of their serialized expressions, the casadi version and the flags. Each function is
+    its own translation unit, compiled concurrently (the Hessian of an interval dominates),
+    then linked; the library is renamed into place atomically."""
+    digest = hashlib.sha256("".join([ca.__version__, repr(flags)] + [
+        f"{name}:{f.serialize()}" for name, f in sorted(funs.items())]).encode()).hexdigest()[:20]
+    cache.mkdir(parents=True, exist_ok=True)
+    target = cache / f"intervals_{digest}.so"
+    if target.exists():
+        return target
+    with tempfile.TemporaryDirectory(dir=cache) as tmp:
+        tmp = Path(tmp)
+        procs, objects = [], []
+        for name, f in funs.items():
+            cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+            cg.add(f)
+            if name in ("interval", "boundary"):
+                # nlpsol differentiates f and g once when it builds its Lagrangian gradient:
+                # an external function finds its Jacobian under the name jac_<name>
+                jac = f.jacobian()
+                ins = jac.mx_in()
+                cg.add(ca.Function(f"jac_{f.name()}", ins, jac.call(ins),
+                                   jac.name_in(), jac.name_out()))
+            cg.generate(str(tmp) + os.sep)
+            obj = tmp / f"{name}.o"
+            objects.append(str(obj))
+            procs.append(subprocess.Popen([cc, "-c", "-fPIC", *flags, str(tmp / f"{name}.c"),
+                                           "-o", str(obj)], stderr=subprocess.PIPE))
+            running = [p for p in procs if p.poll() is None]
+            if len(running) >= (os.cpu_count() or 1):
+                running[0].wait()
+        for p in procs:
+            _, err = p.communicate(timeout=900)
+            if p.returncode != 0:
+                raise RuntimeError(err.decode()[:500])
+        out = tmp / "intervals.so"
+        res = subprocess.run([cc, "-shared", *objects, "-o", str(out), "-lm"],
+                             capture_output=True, timeout=300)
+        if res.returncode != 0:
+            raise RuntimeError(res.stderr.decode()[:500])
+        os.replace(out, target)   # atomic: concurrent solves never load a half-written file
+    return target
+
+
 # --------------------------------------------------------------------------------------------
 # The transcribed NLP
 # --------------------------------------------------------------------------------------------
@@ -239,27 +284,28 @@ class CollocationNLP:
                 off += n
 
         # ---- assemble ---------------------------------------------------------------------
-        Sym = ca.MX if assembly == "mapped" else ca.SX
-        W = Sym.sym("w", self.nw)
-        C = Sym.sym("c", cn.c.numel())
-        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
-        tff = ocp.final_time_bounds[0]
+        self.map_parallelization = map_parallelization
+        self._derivative_options = {}
         if assembly == "mapped":
-            V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
-            G, quad = self.F.map(N, map_parallelization)(V, xi0, dxi, tff, C)
+            self._sx_funs = self._symbolic_functions()
+            self._scatter_maps(self._sx_funs)
+            self._nlp, self._derivative_options = self._assemble(self._sx_funs,
+                                                                 map_parallelization)
         else:
+            W = ca.SX.sym("w", self.nw)
+            C = ca.SX.sym("c", cn.c.numel())
+            xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+            tff = ocp.final_time_bounds[0]
             outs = [self.F(W[self.idx[:, k].tolist()], xi0[k], dxi[k], tff, C) for k in range(N)]
             G, quad = ca.horzcat(*[o[0] for o in outs]), ca.horzcat(*[o[1] for o in outs])
-        Vb = W[self.idx_b.tolist()]
-        gb, mayer = self.Fb(Vb, tff, C)
-        lagrange = ca.sum2(quad) if cn.lagrange else Sym(0, 1)
-        terms = ca.vertcat(lagrange, mayer)
-        g = ca.vertcat(ca.vec(G), gb)
-        f = ca.sum1(terms) if terms.numel() else Sym(0)
-        self._nlp = {"x": W, "p": C, "f": f, "g": g}
-        self.terms_fun = ca.Function("terms", [W, C], [terms])
-        self._derivative_options = (self._derivatives(W, C, f, g, map_parallelization)
-                                    if assembly == "mapped" else {})
+            gb, mayer = self.Fb(W[self.idx_b.tolist()], tff, C)
+            lagrange = ca.sum2(quad) if cn.lagrange else ca.SX(0, 1)
+            terms = ca.vertcat(lagrange, mayer)
+            g = ca.vertcat(ca.vec(G), gb)
+            f = ca.sum1(terms) if terms.numel() else ca.SX(0)
+            self._nlp = {"x": W, "p": C, "f": f, "g": g}
+            self.terms_fun = ca.Function("terms", [W, C], [terms])
+        self._compiled = None       # (nlp, derivative options) with compiled interval functions
         self._solvers: dict = {}
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
@@ -304,90 +350,114 @@ class CollocationNLP:
                 sl["U"].start + k * nu + np.arange(nu * ncu), ar[sl["p"]], ar[sl["tf"]]]))
         return np.array(cols, dtype=int).T.reshape(-1, N)
 
-    def _derivatives(self, W, C, f, g, parallel) -> dict:
-        """Exact first and second derivatives from ONE interval's SX derivatives, mapped over
-        the mesh and scattered into the NLP's sparse Jacobian and Hessian (nlpsol options
-        ``grad_f``, ``jac_g``, ``hess_lag``)."""
-        N, nw = self.sizes["N"], self.nw
-        tff = self.ocp.final_time_bounds[0]
-        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
-        # --- one interval, symbolically
+    def _symbolic_functions(self) -> dict:
+        """The SX Functions of ONE interval and of the boundary with their exact derivatives
+        (sparse Jacobian, gradient of the quadrature, upper-triangular Hessian of the
+        Lagrangian): generated once, whatever the number of intervals."""
         v, a_xi0, a_dxi, a_tff, a_c = self.F.sx_in()
         Gk, quadk = self.F(v, a_xi0, a_dxi, a_tff, a_c)
         lam = ca.SX.sym("lam", Gk.numel())
         sigma = ca.SX.sym("sigma")
         qk = ca.sum1(quadk) if quadk.numel() else ca.SX(0)
-        Jk = ca.jacobian(Gk, v)
-        gqk = ca.gradient(qk, v)
-        Hk = ca.triu(ca.hessian(sigma * qk + ca.dot(lam, Gk), v)[0])
         base = [v, a_xi0, a_dxi, a_tff, a_c]
-        Jf = ca.Function("interval_jac", base, [Jk])
-        Gf = ca.Function("interval_grad", base, [gqk])
-        Hf = ca.Function("interval_hess", base + [lam, sigma], [Hk])
-        # --- boundary, symbolically
+        # (the Hessian first: under JIT the largest translation unit starts compiling first)
+        funs = {"interval_hess": ca.Function(
+                    "interval_hess", base + [lam, sigma],
+                    [ca.triu(ca.hessian(sigma * qk + ca.dot(lam, Gk), v)[0])]),
+                "interval_jac": ca.Function("interval_jac", base, [ca.jacobian(Gk, v)]),
+                "interval": self.F,
+                "interval_grad": ca.Function("interval_grad", base, [ca.gradient(qk, v)])}
         vb, b_tff, b_c = self.Fb.sx_in()
         gb, mb = self.Fb(vb, b_tff, b_c)
         lamb = ca.SX.sym("lamb", gb.numel())
         mbs = ca.sum1(mb) if mb.numel() else ca.SX(0)
-        Jbf = ca.Function("boundary_jac", [vb, b_tff, b_c], [ca.jacobian(gb, vb)])
-        Gbf = ca.Function("boundary_grad", [vb, b_tff, b_c], [ca.gradient(mbs, vb)])
-        Hbf = ca.Function("boundary_hess", [vb, b_tff, b_c, lamb, sigma],
-                          [ca.triu(ca.hessian(sigma * mbs + ca.dot(lamb, gb), vb)[0])])
-        # --- numeric evaluation over the mesh (MX)
-        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
-        Vb = W[self.idx_b.tolist()]
-        LAM = ca.MX.sym("lam_g", self.ng)
-        SIG = ca.MX.sym("lam_f")
-        ngk = self.ngk
-        LAMk = ca.reshape(LAM[:ngk * N], ngk, N)
-        LAMb = LAM[ngk * N:]
-        Jm = Jf.map(N, parallel)(V, xi0, dxi, tff, C)
-        Gm = Gf.map(N, parallel)(V, xi0, dxi, tff, C)
-        Hm = Hf.map(N, parallel)(V, xi0, dxi, tff, C, LAMk, SIG)
-        Jb, Gb, Hb = Jbf(Vb, tff, C), Gbf(Vb, tff, C), Hbf(Vb, tff, C, LAMb, SIG)
+        funs.update({
+            "boundary": self.Fb,
+            "boundary_jac": ca.Function("boundary_jac", [vb, b_tff, b_c], [ca.jacobian(gb, vb)]),
+            "boundary_grad": ca.Function("boundary_grad", [vb, b_tff, b_c],
+                                         [ca.gradient(mbs, vb)]),
+            "boundary_hess": ca.Function(
+                "boundary_hess", [vb, b_tff, b_c, lamb, sigma],
+                [ca.triu(ca.hessian(sigma * mbs + ca.dot(lamb, gb), vb)[0])])})
+        return funs
 
-        # --- scatter local nonzeros into global ones: global_nz = A @ local_nz (A sparse 0/1)
-        def local_triplets(sp, nblocks, ncol_block):
-            r, c = sp.get_triplet()
-            r, c = np.array(r, dtype=int), np.array(c, dtype=int)
-            return r, c % ncol_block, c // ncol_block
+    def _scatter_maps(self, funs) -> None:
+        """Constant 0/1 matrices taking the mapped local nonzeros to the NLP's global ones
+        (computed once from the sparsity patterns; they do not depend on how the interval
+        functions are evaluated, interpreted or compiled)."""
+        N, nw, ngk = self.sizes["N"], self.nw, self.ngk
+        nv = self.idx.shape[0]
+
+        def triplets(sp):
+            return (np.array(x, dtype=int) for x in sp.get_triplet())
 
         def scatter(n_rows, n_cols, g_rows, g_cols, symmetric=False):
             if symmetric:   # keep the upper triangle of the global matrix
                 g_rows, g_cols = np.minimum(g_rows, g_cols), np.maximum(g_rows, g_cols)
             sp = ca.Sparsity.triplet(n_rows, n_cols, g_rows.tolist(), g_cols.tolist())
-            gr, gc = (np.array(x, dtype=int) for x in sp.get_triplet())
+            gr, gc = triplets(sp)
             keys = gc * n_rows + gr
             pos = np.searchsorted(keys, g_cols * n_rows + g_rows)
             A = ca.DM.triplet(pos.tolist(), list(range(pos.size)), [1.0] * pos.size,
                               sp.nnz(), pos.size)
             return sp, ca.sparsify(A)
 
-        # Jacobian of g: interval rows are interval-major, boundary rows last
-        nv = self.idx.shape[0]
-        r, c, k = local_triplets(Jm.sparsity(), N, nv)
-        rb, cb = (np.array(x, dtype=int) for x in Jb.sparsity().get_triplet())
+        # mapped local nonzeros are stored interval after interval, each in the local order
+        r, c = triplets(funs["interval_jac"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_jac"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        r, c = np.tile(r, N), np.tile(c, N)
         J_rows = np.concatenate([k * ngk + r, ngk * N + rb])
         J_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
-        spJ, AJ = scatter(self.ng, nw, J_rows, J_cols)
-        J_nz = ca.mtimes(AJ, ca.vertcat(Jm.nz[:], Jb.nz[:]))
-        jac = ca.MX(spJ, J_nz)
-        # gradient of f (dense)
+        self._spJ, self._AJ = scatter(self.ng, nw, J_rows, J_cols)
         gq_rows = np.concatenate([self.idx.ravel(order="F"), self.idx_b])
-        Agrad = ca.DM.triplet(gq_rows.tolist(), list(range(gq_rows.size)), [1.0] * gq_rows.size,
-                              nw, gq_rows.size)
-        grad = ca.mtimes(ca.sparsify(Agrad), ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
-        # Hessian of the Lagrangian (upper triangle)
-        r, c, k = local_triplets(Hm.sparsity(), N, nv)
-        rb, cb = (np.array(x, dtype=int) for x in Hb.sparsity().get_triplet())
+        self._Agrad = ca.sparsify(ca.DM.triplet(gq_rows.tolist(), list(range(gq_rows.size)),
+                                                [1.0] * gq_rows.size, nw, gq_rows.size))
+        r, c = triplets(funs["interval_hess"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_hess"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        r, c = np.tile(r, N), np.tile(c, N)
         H_rows = np.concatenate([self.idx[r, k], self.idx_b[rb]])
         H_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
-        spH, AH = scatter(nw, nw, H_rows, H_cols, symmetric=True)
-        hess = ca.MX(spH, ca.mtimes(AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
-        return {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"], ["f", "grad"]),
-                "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
-                "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
-                                        ["x", "p", "lam_f", "lam_g"], ["hess"])}
+        self._spH, self._AH = scatter(nw, nw, H_rows, H_cols, symmetric=True)
+
+    def _assemble(self, funs, parallel="serial") -> tuple[dict, dict]:
+        """The NLP (f, g) and nlpsol's ``grad_f``/``jac_g``/``hess_lag`` as MX graphs calling
+        the interval and boundary functions ``funs`` mapped over the mesh."""
+        N = self.sizes["N"]
+        tff = self.ocp.final_time_bounds[0]
+        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+        W = ca.MX.sym("w", self.nw)
+        C = ca.MX.sym("c", self.canon.c.numel())
+        LAM = ca.MX.sym("lam_g", self.ng)
+        SIG = ca.MX.sym("lam_f")
+        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
+        Vb = W[self.idx_b.tolist()]
+        G, quad = funs["interval"].map(N, parallel)(V, xi0, dxi, tff, C)
+        gb, mayer = funs["boundary"](Vb, tff, C)
+        lagrange = ca.sum2(quad) if self.canon.lagrange else ca.MX(0, 1)
+        terms = ca.vertcat(lagrange, mayer)
+        g = ca.vertcat(ca.vec(G), gb)
+        f = ca.sum1(terms) if terms.numel() else ca.MX(0)
+        ngk = self.ngk
+        Jm = funs["interval_jac"].map(N, parallel)(V, xi0, dxi, tff, C)
+        Gm = funs["interval_grad"].map(N, parallel)(V, xi0, dxi, tff, C)
+        Hm = funs["interval_hess"].map(N, parallel)(V, xi0, dxi, tff, C,
+                                                    ca.reshape(LAM[:ngk * N], ngk, N), SIG)
+        Jb = funs["boundary_jac"](Vb, tff, C)
+        Gb = funs["boundary_grad"](Vb, tff, C)
+        Hb = funs["boundary_hess"](Vb, tff, C, LAM[ngk * N:], SIG)
+        jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(Jm.nz[:], Jb.nz[:])))
+        grad = ca.mtimes(self._Agrad, ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
+        hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
+        nlp = {"x": W, "p": C, "f": f, "g": g}
+        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"],
+                                        ["f", "grad"]),
+                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
+                  "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
+                                          ["x", "p", "lam_f", "lam_g"], ["hess"])}
+        self.terms_fun = ca.Function("terms", [W, C], [terms])
+        return nlp, derivs
 
     def unpack(self, w_scaled) -> dict:
         """Numeric blocks by name from a scaled decision vector (physical units)."""
@@ -421,57 +491,112 @@ class CollocationNLP:
         return tf * self.mesh.breakpoints
 
     # ---- solver ---------------------------------------------------------------------------
-    def _solver(self, ipopt_options: dict, jit: bool, jit_cache, jit_flags, callback) -> ca.Function:
+    def _compiled_functions(self, jit, jit_cache, jit_flags):
+        """(nlp, derivative options) calling the compiled interval and boundary functions, or
+        None (with a message) when no compiler works. ``jit='auto'`` says so in
+        ``messages`` only; ``jit=True`` also warns."""
+        if self._compiled is not None:
+            return self._compiled
+        ok, info = jit_available()
+        if not ok:
+            self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
+                               "interpreted NLP", jit)
+            return None
+        try:
+            so = _compile_functions(self._sx_funs, Path(jit_cache) if jit_cache
+                                    else _default_cache(), info, list(jit_flags))
+            ext = {name: ca.external(f.name(), str(so)) for name, f in self._sx_funs.items()}
+            self._compiled = self._assemble(ext, self.map_parallelization)
+            self.messages.append(f"JIT: interval functions compiled in {so}")
+        except Exception as exc:  # a broken toolchain must not stop the solve
+            self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
+                               jit)
+            return None
+        return self._compiled
+
+    def _jit_fallback(self, msg, jit):
+        if msg not in self.messages:
+            self.messages.append(msg)
+        if jit is True:
+            warnings.warn(msg, RuntimeWarning, stacklevel=4)
+
+    def _solver(self, ipopt_options: dict, jit, jit_cache, jit_flags, callback) -> ca.Function:
         key = (tuple(sorted((k, repr(v)) for k, v in ipopt_options.items())), jit,
                callback is not None)
         if key in self._solvers and callback is None:
             return self._solvers[key]
-        opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False}
-        opts.update(self._derivative_options)
+        # calc_lam_p off: the multipliers of the constants are never used, and computing them
+        # would need the reverse derivative of the whole mapped graph once more per solve
+        opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False,
+                "calc_lam_p": False}
+        nlp, derivs = self._nlp, self._derivative_options
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, jit_flags)
+            if compiled is not None:
+                nlp, derivs = compiled
+        opts.update(derivs)
         if callback is not None:
-            lam_g = ca.MX.sym("lam_g", self.ng) if self.assembly == "mapped" else ca.SX.sym("lam_g", self.ng)
-            resid = ca.gradient(self._nlp["f"] + ca.dot(lam_g, self._nlp["g"]), self._nlp["x"])
-            rf = ca.Function("grad_lag", [self._nlp["x"], lam_g, self._nlp["p"]], [resid])
             self._callback = _IterationCallback(self.nw, self.ng, self.canon.c.numel(), callback,
-                                                rf, self._bounds_for_callback)
+                                                self._lagrangian_gradient(nlp, derivs),
+                                                self._bounds_for_callback)
             opts["iteration_callback"] = self._callback
         solver = None
-        if jit:
-            ok, info = jit_available()
-            if not ok:
-                msg = f"JIT requested but unavailable ({info}); using the interpreted NLP"
-                warnings.warn(msg, RuntimeWarning, stacklevel=3)
-                self.messages.append(msg)
-            else:
-                try:
-                    nlpf = ca.Function("nlp", [self._nlp["x"], self._nlp["p"]],
-                                       [self._nlp["f"], self._nlp["g"]])
-                    digest = hashlib.sha256((ca.__version__ + self.assembly + repr(jit_flags)
-                                             + nlpf.serialize()).encode()).hexdigest()[:20]
-                    cache = Path(jit_cache) if jit_cache else _default_cache()
-                    so = cache / f"nlp_{digest}.so"
-                    if not so.exists():
-                        base = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
-                        so = _compile_nlp(base, digest, cache, info, jit_flags)
-                    solver = ca.nlpsol("nlp", "ipopt", str(so), opts)
-                    self.messages.append(f"JIT: using compiled NLP {so}")
-                except Exception as exc:  # a broken toolchain must not stop the solve
-                    msg = f"JIT compilation failed ({exc}); using the interpreted NLP"
-                    warnings.warn(msg, RuntimeWarning, stacklevel=3)
-                    self.messages.append(msg)
-                    solver = None
+        if jit and self.assembly == "plain":
+            solver = self._compiled_plain_solver(opts, jit, jit_cache, jit_flags)
         if solver is None:
-            solver = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
+            solver = ca.nlpsol("nlp", "ipopt", nlp, opts)
         if callback is None:
             self._solvers[key] = solver
         return solver
 
-    def solve(self, guess=None, solver_options: dict | None = None, jit: bool = False,
+    def _lagrangian_gradient(self, nlp, derivs) -> ca.Function:
+        """grad f + J^T lam_g, for the progress display (only built when one is shown): from
+        the derivative functions already there, not by differentiating the mapped graph."""
+        x, p = nlp["x"], nlp["p"]
+        lam_g = type(x).sym("lam_g", self.ng)
+        if derivs:
+            grad = derivs["grad_f"](x, p)[1]
+            jac = derivs["jac_g"](x, p)[1]
+            resid = grad + ca.mtimes(jac.T, lam_g)
+        else:
+            resid = ca.gradient(nlp["f"] + ca.dot(lam_g, nlp["g"]), x)
+        return ca.Function("grad_lag", [x, lam_g, p], [resid])
+
+    def _compiled_plain_solver(self, opts, jit, jit_cache, jit_flags):
+        """The plain (whole-SX) NLP compiled as one library (cross-checks only)."""
+        ok, info = jit_available()
+        if not ok:
+            self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
+                               "interpreted NLP", jit)
+            return None
+        try:
+            nlpf = ca.Function("nlp", [self._nlp["x"], self._nlp["p"]],
+                               [self._nlp["f"], self._nlp["g"]])
+            digest = hashlib.sha256((ca.__version__ + self.assembly + repr(jit_flags)
+                                     + nlpf.serialize()).encode()).hexdigest()[:20]
+            cache = Path(jit_cache) if jit_cache else _default_cache()
+            so = cache / f"nlp_{digest}.so"
+            if not so.exists():
+                base = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
+                so = _compile_nlp(base, digest, cache, info, jit_flags)
+            solver = ca.nlpsol("nlp", "ipopt", str(so), opts)
+            self.messages.append(f"JIT: using compiled NLP {so}")
+            return solver
+        except Exception as exc:
+            self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
+                               jit)
+            return None
+
+    def solve(self, guess=None, solver_options: dict | None = None, jit: bool | str = False,
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
               callback=None, warm_start: bool = True) -> "Solution":
         """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
         dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
         the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
+        ``jit``: True compiles the interval and boundary functions and their derivatives with
+        the system C compiler (cached on disk, see ``_compile_functions``) and warns if that
+        is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``;
+        False evaluates them in casadi's SX virtual machine.
         """
         t0 = time.perf_counter()
         ipopt = dict(_DEFAULT_IPOPT)
