@@ -37,7 +37,12 @@ from ski_ocp.ocp.mesh import Mesh
 __all__ = ["solve", "transcribe", "CollocationNLP", "Solution", "interval_defects",
            "IntervalDefects", "resimulate", "Resimulation", "jit_available"]
 
-_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps"}
+# MUMPS: no MC64 permutation/scaling and the QAMD ordering. Measured on the jumper OCPs
+# (hubbard1989, nykanen1988, ulaga1988, edwards1988, vx 22 and 26): with MUMPS's automatic
+# choices Ipopt needed 34-333 iterations (one inertia correction after another) at ~100 ms each,
+# with these 20-32 iterations at ~40 ms, to the same optimum (distances equal to 3e-9).
+_DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps",
+                  "mumps_permuting_scaling": 0, "mumps_pivot_order": 6}
 _STAT_KEYS = ("t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f", "t_wall_nlp_jac_g",
               "t_wall_nlp_hess_l", "t_wall_nlp_grad")
 
