@@ -421,6 +421,17 @@ def run(problem: SkierProblem, progress=None) -> RunResult:
     po, nlp, sol, ref = solve_push(st, ref, progress=progress)
     ps = evaluate(po, sol)
     resim = resimulation(po, sol)
+    comparison = None
+    if st.dae == "drift-free":
+        # the Baumgarte form beside it, on the same mesh, started from the optimum
+        if progress is not None and hasattr(progress, "status"):
+            progress.status("Baumgarte variant for comparison")
+        pb, _, solb, _ = solve_push(st, ref, dae="baumgarte", guess=sol)
+        pbs = evaluate(pb, solb)
+        comparison = {"dae": "baumgarte", "alpha_beta": list(pb.mv.baumgarte), "status": solb.status,
+                      "success": bool(solb.success), "iterations": solb.iterations,
+                      "solve_time_s": solb.timings["solve_s"], "distance_m": pbs.distance,
+                      "distance_with_glide_m": pbs.objective_distance, "drift": pbs.drift.to_dict()}
     T = st.params.duration
     ref_obj = ref.distance + float(ref.com_velocity[0, -1]) * st.glide_time
     ref_work = ref.work()
@@ -449,6 +460,7 @@ def run(problem: SkierProblem, progress=None) -> RunResult:
         "drift_at_nodes": {"position": ps.drift.max_position_at_nodes, "velocity": ps.drift.max_velocity_at_nodes},
         "drift_by_constraint": ps.drift.worst(),
         "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
+        "dae_comparison": comparison,
         "energy_budget_J": ps.energy,
         "no_push_energy_budget_J": {"driver_work_J": ref_drivers, "extension_driver_work_J": ref_work.get("leg_extension", 0.0),
                                     "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
