@@ -135,3 +135,48 @@ def test_resimulation_with_the_optimal_push_lands_on_the_collocation_solution(ma
     rs = so.resimulation(po, sol)
     assert rs["distance_m"] == pytest.approx(ps.distance, abs=1e-4)
     assert rs["max_position_drift"] < 1e-6
+
+
+@pytest.fixture(scope="module")
+def min_effort():
+    st = so.settings(load("skate-push-min-effort"))
+    ref = so.reference_stroke(st)
+    po, nlp, sol, _ = so.solve_push(st, ref)
+    assert sol.success, sol.status
+    return st, ref, po, nlp, sol, so.evaluate(po, sol)
+
+
+def test_min_effort_meets_the_speed_target_with_the_least_squared_force(min_effort):
+    st, ref, po, _, sol, ps = min_effort
+    target = ref.distance / st.params.duration + st.speed_gain
+    assert ps.mean_speed >= target - 1e-7
+    # the target binds: a cheaper push would go slower
+    assert ps.mean_speed == pytest.approx(target, abs=1e-6)
+    bw = st.params.body_weight
+    assert sol.objective == pytest.approx(ps.energy["effort_N2s"] / bw ** 2, rel=1e-8)
+    assert ps.energy["push_work_J"] <= st.max_work + 1e-4
+    # most of the leg force carries body weight: its mean is a large fraction of m g
+    mean_F = np.mean(ps.columns["F_leg"][1:])
+    assert 0.4 * bw < mean_F < 1.5 * bw
+    e = ps.energy
+    lhs = e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"] - e["potential_change_J"]
+    assert lhs == pytest.approx(e["kinetic_change_J"], abs=1e-3)
+
+
+def test_a_higher_speed_target_costs_more_effort(min_effort):
+    st, _, po, nlp, sol, ps = min_effort
+    c = dict(po.constants)
+    c["mean_speed_min"] = po.constants["mean_speed_min"] + 0.01
+    more = nlp.solve(guess=sol, solver_options=st.ipopt, constants=c)
+    assert more.success, more.status
+    assert more.objective > sol.objective
+
+
+def test_a_mean_speed_of_5_5_from_5_is_infeasible(min_effort):
+    st, _, po, nlp, sol, _ = min_effort
+    c = dict(po.constants)
+    c["mean_speed_min"] = 5.5
+    bad = nlp.solve(guess=sol, solver_options=dict(st.ipopt, max_iter=300), constants=c)
+    print("\n5.5 m/s target:", bad.status, bad.iterations)
+    assert not bad.success
+    assert "Infeasible" in bad.status
