@@ -26,7 +26,7 @@ a whole sweep (``nlp.solve(constants=...)``).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import casadi as ca
 import numpy as np
@@ -144,6 +144,7 @@ class PushOCP:
     outputs: ca.Function       # point outputs (see _output_function)
     output_names: list
     constants: dict            # name -> value used at build
+    stages: list = field(default_factory=list)   # (intervals, status, iterations, solve_s) per solve
 
 
 def _model_symbols(skier: Skier):
@@ -389,16 +390,35 @@ def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, at
 # solving and the RunResult
 
 def solve_push(st: PushSettings, reference=None, dae: str | None = None, progress=None,
-               intervals: int | None = None, guess=None, nlp=None, po=None, constants=None):
-    """Build (unless given) and solve; returns (PushOCP, CollocationNLP, Solution, reference)."""
+               intervals: int | None = None, guess=None, nlp=None, po=None, constants=None,
+               coarse_intervals: int = 10):
+    """Build (unless given) and solve; returns (PushOCP, CollocationNLP, Solution, reference).
+
+    Without a ``guess`` the problem is first solved on ``coarse_intervals`` from the no-push
+    stroke and that optimum interpolated onto the requested mesh: measured on
+    skate-push-max-distance at 40 intervals, 22 + 33 iterations (11 s) instead of 106-165
+    (90-100 s) from the reference stroke directly, to the same optimum (|delta| ~ 1e-7 m).
+    """
     if reference is None:
         reference = reference_stroke(st)
     if po is None:
         po = build_push_ocp(st, reference, dae)
+    n_target = nlp.sizes["N"] if nlp is not None else (intervals or st.intervals)
+    g = guess
+    if g is None:
+        g = guess_from_reference(po, reference)
+        if coarse_intervals and n_target > coarse_intervals:
+            coarse = CollocationNLP(po.ocp, st.transcription, coarse_intervals)
+            sc = coarse.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants)
+            po.stages.append({"intervals": coarse_intervals, "status": sc.status,
+                              "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
+            if sc.success:
+                g = sc
     if nlp is None:
-        nlp = CollocationNLP(po.ocp, st.transcription, intervals or st.intervals)
-    g = guess if guess is not None else guess_from_reference(po, reference)
+        nlp = CollocationNLP(po.ocp, st.transcription, n_target)
     sol = nlp.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants)
+    po.stages.append({"intervals": n_target, "status": sol.status, "iterations": sol.iterations,
+                      "solve_s": sol.timings["solve_s"]})
     return po, nlp, sol, reference
 
 
@@ -441,7 +461,8 @@ def run(problem: SkierProblem, progress=None) -> RunResult:
         "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
         "status": sol.status, "success": bool(sol.success), "objective": sol.objective,
         "objective_terms": sol.objective_terms, "iterations": sol.iterations,
-        "solve_time_s": sol.timings["solve_s"], "build_time_s": sol.timings["build_s"],
+        "solve_time_s": sum(x["solve_s"] for x in po.stages), "build_time_s": sol.timings["build_s"],
+        "solve_stages": po.stages,
         "wall_time_s": time.perf_counter() - t_start, "nlp_constraint_violation": sol.constraint_violation,
         "dae": st.dae, "transcription": st.transcription.describe(), "intervals": nlp.sizes["N"],
         "v0_mps": st.v0, "duration_s": T, "ski_yaw_deg": st.params.ski_yaw_deg,

@@ -172,6 +172,7 @@ def test_a_higher_speed_target_costs_more_effort(min_effort):
     assert more.objective > sol.objective
 
 
+@pytest.mark.slow   # 8-30 s: Ipopt needs ~80 iterations to certify infeasibility
 def test_a_mean_speed_of_5_5_from_5_is_infeasible(min_effort):
     st, _, po, nlp, sol, _ = min_effort
     c = dict(po.constants)
