@@ -54,7 +54,11 @@ def transcription_of(problem) -> object:
 def ipopt_options(problem) -> dict:
     s = problem.solver
     opts = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
-            "print_level": s.print_level}
+            "print_level": s.print_level,
+            # from a neighbour's Solution: its primal point (and mu_init 1e-6) only. Measured
+            # at vx + 0.5 m/s: 17 iterations; with its multipliers too (warm_start_init_point)
+            # 24-55 depending on the pushes and mu_init, against 24 from the rigid flight.
+            "warm_start_init_point": "no"}
     opts.update(s.options)
     return opts
 
@@ -143,6 +147,13 @@ def clearance_margin(t, tf, clearance, time_constant):
     return clearance * (1.0 - ca.exp(-(tf - t) / time_constant))
 
 
+def _time_scale(tf_guess: float) -> float:
+    """Scale of t_f: the power of two nearest the guess. Scales are baked into the compiled NLP
+    functions, so a scale that follows the guess exactly would make every take-off (every CLI
+    run of a sweep point) compile its own library; this one is shared by nearby take-offs."""
+    return float(2.0 ** round(math.log2(min(max(tf_guess, 0.5), 10.0))))
+
+
 def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
                   tf_guess: float) -> JumperOCP:
     ocp = OCP()
@@ -154,7 +165,7 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
     F, MB = _aero_loads(jumper, q, qd)
     _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
-    ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
     _initial_conditions(ocp, jumper, takeoff, q, qd)
 
     t, tf = ocp.time, ocp.final_time
@@ -253,6 +264,103 @@ def _rigid_rhs(jumper, q, qd, F, MB):
 
 
 # --------------------------------------------------------------------------- guesses
+@dataclass
+class RigidGuess:
+    """The rigid flight from a take-off, as much of ``models.jumper.Flight`` as a guess needs."""
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    torques: np.ndarray
+    flight_time: float
+    distance: float
+    touch_point: str | None
+
+    @property
+    def success(self) -> bool:
+        return self.touch_point is not None
+
+
+_RIGID_INTEGRATORS: dict = {}
+
+
+def _rigid_integrators(jumper):
+    """cvodes on a 0.02 s grid and over one variable step, of the rigid flight x' = f(x)."""
+    key = id(jumper.functions["rhs_rigid"])
+    if key not in _RIGID_INTEGRATORS:
+        x, dt = ca.SX.sym("x", 12), ca.SX.sym("dt")
+        f = jumper.functions["rhs_rigid"](x, ca.DM.zeros(3))
+        opts = {"reltol": 1e-10, "abstol": 1e-10, "max_num_steps": 100000}
+        step = ca.integrator("rigid_step", "cvodes", {"x": x, "p": dt, "ode": dt * f}, 0.0, 1.0,
+                             opts)
+        # the flight is autonomous: one chunk of the grid, called again from where it ended
+        chunk = ca.integrator("rigid_chunk", "cvodes", {"x": x, "ode": f}, 0.0,
+                              _GUESS_DT * np.arange(1, _GUESS_CHUNK + 1), opts)
+        _RIGID_INTEGRATORS[key] = (step, chunk)
+    return _RIGID_INTEGRATORS[key]
+
+
+_GUESS_DT, _GUESS_CHUNK = 0.02, 25
+
+
+def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> RigidGuess:
+    """The rigid flight (rigid-maintenance torques) to the first contact of any point with the
+    hill, integrated by casadi's cvodes on a grid and the touchdown found by the secant method
+    on the clearance: the same flight as ``models.jumper.simulate_flight`` (touchdown time
+    agrees to ~1e-9 s) without its per-step Python callbacks or scipy's import time."""
+    step, chunk = _rigid_integrators(jumper)
+    dt = _GUESS_DT
+    q0, qd0 = initial_state(jumper, takeoff)
+    f_clear = jumper.clearance_function(hill)
+    X = np.concatenate([q0, qd0])[:, None]
+    C = np.array(f_clear(X[:6]).full())                   # (points, samples)
+    below = np.zeros(0, dtype=int)
+    while below.size == 0 and (X.shape[1] - 1) * dt < t_max:
+        try:
+            Xn = np.array(chunk(x0=X[:, -1])["xf"])
+        except RuntimeError:   # the integration stopped: keep what is there for the guess
+            break
+        X = np.hstack([X, Xn])
+        C = np.hstack([C, np.array(f_clear.map(Xn.shape[1])(Xn[:6]).full())])
+        below = np.flatnonzero((C < 0).any(axis=0))
+    grid = dt * np.arange(X.shape[1])
+    if below.size == 0:
+        m = X.shape[1]
+        tq = np.array(jumper.functions["rigid_torques"].map(m)(X[:6], X[6:]).full())
+        return RigidGuess(grid[:m], X[:6], X[6:], tq, float("nan"), float("nan"), None)
+    k = int(below[0])
+    xa = X[:, k - 1]
+    best = None
+    for point in np.flatnonzero(C[:, k] < 0):
+        # secant on the clearance of this point over [t_{k-1}, t_k]
+        def clearance(tau, point=point):
+            xt = np.array(step(x0=xa, p=tau)["xf"]).ravel()
+            return float(f_clear(xt[:6])[point]), xt
+        a, b = 0.0, dt
+        ca_, cb = float(C[point, k - 1]), float(C[point, k])
+        for _ in range(60):
+            tau = b - cb * (b - a) / (cb - ca_)
+            if not a < tau < b:
+                tau = 0.5 * (a + b)
+            ct, _ = clearance(tau)
+            if abs(ct) < 1e-12 or b - a < 1e-13:
+                break
+            if ct > 0:
+                a, ca_ = tau, ct
+            else:
+                b, cb = tau, ct
+        if best is None or tau < best[0]:
+            best = (tau, point)
+    tau, point = best
+    _, x_td = clearance(tau, point)
+    t = np.append(grid[:k], grid[k - 1] + tau)
+    X = np.hstack([X[:, :k], x_td[:, None]])
+    tq = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:6], X[6:]).full())
+    x_ankle = float(np.array(jumper.functions["points"](x_td[:6]).full())[0, POINT_NAMES.index(
+        "ankle")])
+    return RigidGuess(t, X[:6], X[6:], tq, float(t[-1]), float(hill.jump_distance(x_ankle)),
+                      POINT_NAMES[point])
+
+
 def guess_from_flight(jumper, flight, names_torques=U_NAMES) -> dict:
     """Time samples of a forward flight as an initial guess (states, torques, accelerations)."""
     t = flight.t
@@ -342,7 +450,8 @@ class OptimalFlight:
         self.problem = problem
         self.jumper, self.hill = build.jumper(problem), build.hill(problem)
         self.takeoff = build.takeoff(problem)
-        rigid = self.rigid_flight(self.takeoff)
+        self._rigid = (self.takeoff, self._rigid_guess(self.takeoff))
+        rigid = self._rigid[1]
         tf0 = rigid.flight_time if rigid.success else 3.5
         self.jo = build_optimal(problem, self.jumper, self.hill, self.takeoff, tf0)
         self.nlp = CollocationNLP(self.jo.ocp, transcription_of(problem),
@@ -351,6 +460,11 @@ class OptimalFlight:
     def rigid_flight(self, takeoff):
         return simulate_flight(self.jumper, self.hill, takeoff,
                                t_max=self.problem.simulation_t_max)
+
+    def _rigid_guess(self, takeoff):
+        if getattr(self, "_rigid", (None,))[0] == takeoff:
+            return self._rigid[1]
+        return rigid_guess(self.jumper, self.hill, takeoff, t_max=self.problem.simulation_t_max)
 
     def solve(self, takeoff: Takeoff | None = None, guess=None, progress=None,
               multistart: int | None = None):
@@ -362,7 +476,7 @@ class OptimalFlight:
         n_starts = problem.guess.multistart if multistart is None else multistart
         info = {}
         if guess is None:
-            rigid = self.rigid_flight(takeoff)
+            rigid = self._rigid_guess(takeoff)
             label = ("rigid flight from the take-off (rigid-maintenance torques): touchdown "
                      f"{rigid.flight_time:.3f} s, {rigid.distance:.2f} m")
             starts = [(label, guess_from_flight(jumper, rigid))]
@@ -397,7 +511,7 @@ def _perturbed_guess(jumper, hill, takeoff, problem, k):
     rng = np.random.default_rng(problem.guess.seed + k)
     omega = float(np.ravel(takeoff.omega)[0]) + rng.uniform(-0.4, 0.4)
     alt = Takeoff(takeoff.vx, takeoff.vy, takeoff.th_deg, omega, takeoff.ankle_position)
-    fl = simulate_flight(jumper, hill, alt, t_max=problem.simulation_t_max)
+    fl = rigid_guess(jumper, hill, alt, t_max=problem.simulation_t_max)
     return (f"rigid flight with omega = {omega:.3f} rad/s", guess_from_flight(jumper, fl))
 
 

@@ -207,7 +207,10 @@ class Solver(_Strict):
     max_iter: int = Field(1000, ge=1)
     tol: float = Field(1e-8, gt=0)
     linear_solver: Literal["mumps", "ma27", "ma57", "ma86", "ma97"] = "mumps"
-    jit: bool = False
+    jit: Literal["auto"] | bool = Field(
+        "auto", description="compile the NLP functions with the system C compiler (cached "
+        "on disk): true compiles before the first solve, auto uses the cache and otherwise "
+        "compiles in the background for later solves, false never")
     print_level: int = Field(0, ge=0, le=12)
     options: dict[str, Any] = Field(default_factory=dict, description="extra Ipopt options")
 

@@ -23,7 +23,6 @@ from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import solve_ivp
 
 from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.mechanics.planar_chain import Link, PlanarChain
@@ -433,6 +432,7 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
     """
     if torques is not None and perturbation is not None:
         raise ValueError("give either absolute torques or a perturbation of the rigid torques")
+    from scipy.integrate import solve_ivp   # here: its import costs ~0.6 s of every CLI run
     q0, qd0 = initial_state(jumper, takeoff)
     x0 = np.concatenate([q0, qd0])
     fun = jumper.functions

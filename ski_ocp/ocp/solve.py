@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import shlex
 import shutil
 import subprocess
 import tempfile
@@ -106,38 +107,51 @@ def _compile_nlp(solver: ca.Function, key: str, cache: Path, cc: str, flags) -> 
     return target
 
 
-def _compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
-    """One shared library with the C code of ``funs`` (casadi Functions), cached on disk under
-    a hash of their serialized expressions, the casadi version and the flags. Each function is
-    its own translation unit, compiled concurrently (the Hessian of an interval dominates),
-    then linked; the library is renamed into place atomically."""
-    digest = hashlib.sha256("".join([ca.__version__, repr(flags)] + [
+def _library_path(funs: dict, cache: Path, flags) -> Path:
+    """Cache file of the compiled ``funs``: a hash of their serialized expressions, the casadi
+    version and the compiler flags (a sweep over take-off constants shares one library)."""
+    digest = hashlib.sha256("".join([ca.__version__, repr(list(flags))] + [
         f"{name}:{f.serialize()}" for name, f in sorted(funs.items())]).encode()).hexdigest()[:20]
-    cache.mkdir(parents=True, exist_ok=True)
-    target = cache / f"intervals_{digest}.so"
+    return cache / f"intervals_{digest}.so"
+
+
+def _write_sources(funs: dict, where: Path) -> list[Path]:
+    """C code of each function in its own translation unit, largest first."""
+    sources = []
+    for name, f in funs.items():
+        cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
+        cg.add(f)
+        if name in ("interval", "boundary"):
+            # nlpsol differentiates f and g once when it builds its Lagrangian gradient:
+            # an external function finds its Jacobian under the name jac_<name>
+            jac = f.jacobian()
+            ins = jac.mx_in()
+            cg.add(ca.Function(f"jac_{f.name()}", ins, jac.call(ins), jac.name_in(),
+                               jac.name_out()))
+        cg.generate(str(where) + os.sep)
+        sources.append(where / f"{name}.c")
+    return sorted(sources, key=lambda p: -p.stat().st_size)
+
+
+def _compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
+    """One shared library with the C code of ``funs`` (casadi Functions), cached on disk (see
+    ``_library_path``). Each function is compiled concurrently as its own translation unit (the
+    interval Hessian dominates), then linked; the library is renamed into place atomically."""
+    target = _library_path(funs, cache, flags)
     if target.exists():
         return target
+    cache.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory(dir=cache) as tmp:
         tmp = Path(tmp)
         procs, objects = [], []
-        for name, f in funs.items():
-            cg = ca.CodeGenerator(f"{name}.c", {"with_header": False})
-            cg.add(f)
-            if name in ("interval", "boundary"):
-                # nlpsol differentiates f and g once when it builds its Lagrangian gradient:
-                # an external function finds its Jacobian under the name jac_<name>
-                jac = f.jacobian()
-                ins = jac.mx_in()
-                cg.add(ca.Function(f"jac_{f.name()}", ins, jac.call(ins),
-                                   jac.name_in(), jac.name_out()))
-            cg.generate(str(tmp) + os.sep)
-            obj = tmp / f"{name}.o"
+        for src in _write_sources(funs, tmp):
+            obj = src.with_suffix(".o")
             objects.append(str(obj))
-            procs.append(subprocess.Popen([cc, "-c", "-fPIC", *flags, str(tmp / f"{name}.c"),
-                                           "-o", str(obj)], stderr=subprocess.PIPE))
             running = [p for p in procs if p.poll() is None]
             if len(running) >= (os.cpu_count() or 1):
                 running[0].wait()
+            procs.append(subprocess.Popen([cc, "-c", "-fPIC", *flags, str(src), "-o", str(obj)],
+                                          stderr=subprocess.PIPE))
         for p in procs:
             _, err = p.communicate(timeout=900)
             if p.returncode != 0:
@@ -149,6 +163,39 @@ def _compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
             raise RuntimeError(res.stderr.decode()[:500])
         os.replace(out, target)   # atomic: concurrent solves never load a half-written file
     return target
+
+
+_STALE_BUILD_S = 1200.0
+
+
+def _compile_in_background(funs: dict, cache: Path, cc: str, flags) -> str:
+    """Start compiling ``funs`` in a detached, low-priority process that outlives this one;
+    the library appears in the cache when done (for the next solve or the next run). A
+    ``.building`` directory (mkdir is atomic) keeps concurrent runs from compiling twice."""
+    target = _library_path(funs, cache, flags)
+    cache.mkdir(parents=True, exist_ok=True)
+    lock = target.with_suffix(".building")
+    try:
+        lock.mkdir()
+    except FileExistsError:
+        if time.time() - lock.stat().st_mtime < _STALE_BUILD_S:
+            return f"JIT: {target.name} is being compiled by another run"
+        shutil.rmtree(lock, ignore_errors=True)
+        lock.mkdir(exist_ok=True)
+    sources = _write_sources(funs, lock)
+    q = shlex.quote
+    objs = [q(str(src.with_suffix(".o"))) for src in sources]
+    compile_ = [f"{q(cc)} -c -fPIC {' '.join(map(q, flags))} {q(str(src))} -o {o}"
+                for src, o in zip(sources, objs)]
+    # the largest unit alone, the others one after another beside it: two cores at most
+    script = (f"( {compile_[0]} ) & ( {' && '.join(compile_[1:]) or 'true'} ) & wait; "
+              f"{q(cc)} -shared {' '.join(objs)} -o {q(str(lock / 'lib.so'))} -lm && "
+              f"mv -f {q(str(lock / 'lib.so'))} {q(str(target))}; rm -rf {q(str(lock))}")
+    nice = ["nice", "-n", "10"] if shutil.which("nice") else []
+    subprocess.Popen(nice + ["sh", "-c", script], stdin=subprocess.DEVNULL,
+                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                     start_new_session=True, cwd=str(lock))
+    return f"JIT: compiling {target.name} in the background for later solves"
 
 
 # --------------------------------------------------------------------------------------------
@@ -311,6 +358,7 @@ class CollocationNLP:
             self._nlp = {"x": W, "p": C, "f": f, "g": g}
             self.terms_fun = ca.Function("terms", [W, C], [terms])
         self._compiled = None       # (nlp, derivative options) with compiled interval functions
+        self._background_started = False
         self._solvers: dict = {}
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
@@ -498,25 +546,49 @@ class CollocationNLP:
     # ---- solver ---------------------------------------------------------------------------
     def _compiled_functions(self, jit, jit_cache, jit_flags):
         """(nlp, derivative options) calling the compiled interval and boundary functions, or
-        None (with a message) when no compiler works. ``jit='auto'`` says so in
-        ``messages`` only; ``jit=True`` also warns."""
+        None (with a message) when they are not available. ``jit=True`` compiles now (seconds,
+        once per problem structure) and warns if it cannot; ``jit='auto'`` uses a cached
+        library, otherwise starts compiling it in the background and solves interpreted."""
         if self._compiled is not None:
             return self._compiled
-        ok, info = jit_available()
-        if not ok:
-            self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
-                               "interpreted NLP", jit)
-            return None
+        cache = Path(jit_cache) if jit_cache else _default_cache()
+        flags = list(jit_flags)
+        if jit == "auto":
+            target = _library_path(self._sx_funs, cache, flags)
+            if not target.exists():
+                ok, info = jit_available()
+                if not ok:
+                    self._jit_fallback(f"JIT unavailable ({info}); using the interpreted NLP",
+                                       jit)
+                    return None
+                if not self._background_started:
+                    self._background_started = True
+                    try:
+                        self.messages.append(_compile_in_background(self._sx_funs, cache, info,
+                                                                    flags))
+                    except OSError as exc:
+                        self._jit_fallback(f"JIT: background compilation failed ({exc})", jit)
+                return None
+            so = target
+        else:
+            ok, info = jit_available()
+            if not ok:
+                self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
+                                   "interpreted NLP", jit)
+                return None
+            try:
+                so = _compile_functions(self._sx_funs, cache, info, flags)
+            except Exception as exc:  # a broken toolchain must not stop the solve
+                self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
+                                   jit)
+                return None
         try:
-            so = _compile_functions(self._sx_funs, Path(jit_cache) if jit_cache
-                                    else _default_cache(), info, list(jit_flags))
             ext = {name: ca.external(f.name(), str(so)) for name, f in self._sx_funs.items()}
             self._compiled = self._assemble(ext, self.map_parallelization)
-            self.messages.append(f"JIT: interval functions compiled in {so}")
-        except Exception as exc:  # a broken toolchain must not stop the solve
-            self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
-                               jit)
+        except Exception as exc:  # e.g. a truncated or foreign library in the cache
+            self._jit_fallback(f"JIT: cannot load {so} ({exc}); using the interpreted NLP", jit)
             return None
+        self.messages.append(f"JIT: interval functions compiled in {so}")
         return self._compiled
 
     def _jit_fallback(self, msg, jit):
@@ -526,19 +598,19 @@ class CollocationNLP:
             warnings.warn(msg, RuntimeWarning, stacklevel=4)
 
     def _solver(self, ipopt_options: dict, jit, jit_cache, jit_flags, callback) -> ca.Function:
-        key = (tuple(sorted((k, repr(v)) for k, v in ipopt_options.items())), jit,
-               callback is not None)
+        compiled = None
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, jit_flags)
+        key = (tuple(sorted((k, repr(v)) for k, v in ipopt_options.items())), bool(jit),
+               compiled is not None, callback is not None)
         if key in self._solvers and callback is None:
             return self._solvers[key]
         # calc_lam_p off: the multipliers of the constants are never used, and computing them
         # would need the reverse derivative of the whole mapped graph once more per solve
         opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False,
                 "calc_lam_p": False}
-        nlp, derivs = self._nlp, self._derivative_options
-        if jit and self.assembly == "mapped":
-            compiled = self._compiled_functions(jit, jit_cache, jit_flags)
-            if compiled is not None:
-                nlp, derivs = compiled
+        nlp, derivs = compiled if compiled is not None else (self._nlp,
+                                                             self._derivative_options)
         opts.update(derivs)
         if callback is not None:
             self._callback = _IterationCallback(self.nw, self.ng, self.canon.c.numel(), callback,
@@ -1059,7 +1131,11 @@ def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resim
         except RuntimeError:
             x = np.full_like(x, np.nan)
         X.append(x)
-    X = np.array(X)
+    return _resimulation(sol, np.array(X))
+
+
+def _resimulation(sol: Solution, X) -> "Resimulation":
+    nlp, b = sol._nlp, sol._blocks
     X_sol = np.vstack([b["x0"][None, :], b["Xc"][:, -1, :]])
     dev = np.abs(X - X_sol)
     cn = nlp.canon
