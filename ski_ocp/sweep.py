@@ -680,14 +680,16 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
         seen_fail["n"] += 0 if rec.get("success") else 1
         progress.update(seen_fail["done"], seen_fail["n"])
 
-    def poll():  # pool/Dask workers write the point files; count them
-        done = failed = 0
-        for k in keys:
-            rec = read_point(out, k, plan.point_hash[k]) if k not in skip else None
-            if k in skip or rec is not None:
-                done += 1
-                failed += 0 if (rec is None or rec.get("success")) else 1
-        progress.update(done, failed)
+    finished, failed_keys = set(skip), set()
+
+    def poll():  # pool/Dask workers write the point files; count them (each read once)
+        for k in keys - finished:
+            rec = read_point(out, k, plan.point_hash[k])
+            if rec is not None:
+                finished.add(k)
+                if not rec.get("success"):
+                    failed_keys.add(k)
+        progress.update(len(finished), len(failed_keys))
 
     if executor is None:
         executor = _SerialExecutor(on_point) if workers == 1 else _PoolExecutor(workers)
@@ -880,7 +882,7 @@ def _sweep_fd(plan: SweepPlan, rows, path, nominal_value, other_nominal):
     return out
 
 
-def sweep_sensitivity(plan: SweepPlan, rows, h: float = 0.05) -> dict:
+def sweep_sensitivity(plan: SweepPlan, rows, h: float = 0.01) -> dict:
     """d(distance)/d(vx), d(distance)/d(vy) at the nominal take-off, three ways (see module)."""
     from . import build
     from .jumper_ocp import OptimalFlight, _summary_numbers, takeoff_constants
@@ -937,11 +939,15 @@ def sweep_sensitivity(plan: SweepPlan, rows, h: float = 0.05) -> dict:
         minus = distance_at(nominal.vx - (h if var == "vx" else 0.0),
                             nominal.vy - (h if var == "vy" else 0.0))
         fd = (plus - minus) / (2 * h) if plus is not None and minus is not None else None
+        # one-sided differences too: they differ where the active set changes nearby (a kink)
+        fwd = (plus - nums["distance_m"]) / h if plus is not None else None
+        bwd = (nums["distance_m"] - minus) / h if minus is not None else None
         entry = {
             "parametric_ift": ift,
             "envelope": {"dJ_dc": env_J, "ift_dJ_dc": float(ps["dJ_dc"] @ dc),
                          "d_regulariser": d_reg, "distance_estimate": -env_J + d_reg},
-            "finite_difference_resolves": {"value": fd, "h": h},
+            "finite_difference_resolves": {"value": fd, "h": h, "forward": fwd,
+                                           "backward": bwd},
         }
         path = f"takeoff.{var}"
         if any(a.path == path for a in plan.axes):
@@ -966,7 +972,8 @@ def sweep_sensitivity(plan: SweepPlan, rows, h: float = 0.05) -> dict:
         "d(distance)/dp. envelope: dL/dp at the solution = d(objective*)/dp, an independent "
         "check of the IFT's d(objective)/dp; its distance estimate adds the IFT's "
         "d(regulariser)/dp (distance = -(objective - regulariser)). finite_difference_resolves: "
-        f"central differences of warm-started re-solves at ±{h} m/s. finite_difference_sweep: "
+        f"central (and one-sided) differences of warm-started re-solves at ±{h} m/s. "
+        "finite_difference_sweep: "
         "the sweep's own points (coarse: the step of the sweep).")
     res["active_set"] = {"active_inequalities": ps["active_inequalities"],
                          "active_bounds": ps["active_bounds"], "tol": ps["active_tol"]}
@@ -1027,7 +1034,9 @@ def write_readme(result: SweepResult) -> Path:
              f"Varied: {axes} — {len(rows)} points, {len(ok)} solved, "
              f"{len(rows) - len(ok)} failed.", "",
              f"Run: {result.executor}, {result.chains} chain(s), {result.skipped} point(s) "
-             f"resumed from files, wall time {result.wall_time_s:.1f} s.", "",
+             f"resumed from files, wall time of this invocation {result.wall_time_s:.1f} s; "
+             f"sum of the points' solve times {sum(r.get('solve_time_s') or 0 for r in rows):.1f} s.",
+             "",
              "Files: `summary.csv` (one row per point), `points/<key>.json` and "
              "`points/<key>.csv` (each point's record and trajectory), figures `*.png`, "
              "`sensitivity.json`.", "",
