@@ -181,3 +181,38 @@ def test_a_mean_speed_of_5_5_from_5_is_infeasible(min_effort):
     print("\n5.5 m/s target:", bad.status, bad.iterations)
     assert not bad.success
     assert "Infeasible" in bad.status
+
+
+def test_run_returns_a_complete_result_with_the_replay_column_names():
+    from ski_ocp.skier_runs import run
+    pr, _ = problems.load("skate-push-min-effort", ["transcription.intervals=12", "stroke.v0=4.8"])
+    res = run(pr)
+    assert res.success and res.kind == "skier" and res.task == "min-effort"
+    s = res.summary
+    for key in ("problem", "status", "success", "objective", "iterations", "solve_time_s", "distance_m",
+                "final_speed_mps", "max_constraint_drift", "max_velocity_drift", "drift_at_nodes",
+                "resimulation", "energy_budget_J", "no_push_distance_m", "dae_comparison", "v0_mps"):
+        assert key in s, key
+    assert s["v0_mps"] == 4.8
+    assert s["dae_comparison"]["drift"]["max_position_at_nodes"] > s["drift_at_nodes"]["position"]
+    ref = res.tables["reference_no_push.csv"]
+    shared = [c for c in ref if "leg_extension" not in c]
+    assert set(shared) - set(res.columns) == set()
+    for c in ("F_leg", "d", "d_d", "l"):
+        assert c in res.columns
+    opt = res.tables["optimal_push.csv"]
+    assert {"t", "F_leg", "measured_shape_scaled"} <= set(opt)
+    # the scaled measured shape has the optimum's mean force (same quadrature as F_leg)
+    assert np.mean(opt["measured_shape_scaled"]) > 0
+    # the reference starts from the same state as the optimum
+    assert res.columns["x_cm"][0] == pytest.approx(ref["x_cm"][0], abs=1e-12)
+    assert res.columns["vx_cm"][0] == pytest.approx(ref["vx_cm"][0], abs=1e-12)
+
+
+def test_drift_free_with_hermite_simpson_is_refused_and_baumgarte_accepted():
+    from ski_ocp.errors import InputError
+    with pytest.raises(InputError, match="LGR"):
+        so.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson"))
+    st = so.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson",
+                          "control.dae=baumgarte"))
+    assert st.dae == "baumgarte"
