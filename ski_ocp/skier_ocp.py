@@ -366,7 +366,7 @@ def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, at
     q0, v0 = np.asarray(c["q_init"], float), np.asarray(c["v_init"], float)
     T = sol.final_time
     nodes = T * sol.mesh.breakpoints
-    t_eval = np.unique(np.concatenate([np.linspace(0, T, 201), nodes]))
+    t_eval = np.unique(np.concatenate([np.linspace(0, T, 81), nodes]))
     U = np.asarray(sol._blocks["U"]).ravel()
 
     def push(t):
@@ -488,6 +488,10 @@ def run(problem: SkierProblem, progress=None) -> RunResult:
                                     "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
                                     "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
         "peak_F_leg_N": float(np.max(ps.columns["F_leg"])),
+        "t_peak_F_leg_s": float(sol.t[int(np.argmax(ps.columns["F_leg"]))]),
+        "push_impulse_Ns": quadrature(sol, ps.columns["F_leg"]),
+        "push_work_centroid_s": (quadrature(sol, sol.t * ps.columns["power_push"])
+                                 / max(abs(ps.energy["push_work_J"]), 1e-12)),
         "mean_F_leg_body_weights": quadrature(sol, ps.columns["F_leg"]) / T / st.params.body_weight,
         "max_extension_m": float(np.max(ps.columns["l"])), "min_extension_m": float(np.min(ps.columns["l"])),
         "timings": sol.timings,
