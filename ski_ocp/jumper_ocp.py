@@ -90,14 +90,22 @@ def _aero_loads(jumper: Jumper, q, qd, lift_factor=1.0, drag_factor=1.0):
 RESIDUAL_SCALE = (700.0, 700.0, 100.0, 100.0, 100.0, 30.0)
 
 
-def _set_dynamics(ocp, jumper, q, qd, torques, F, MB):
-    """q' = qd explicitly; M(q) qd' + bias - Q = 0 implicitly (no matrix inverse in the NLP)."""
+def _set_dynamics(ocp, jumper, q, qd, torques, F, MB, explicit=False):
+    """q' = qd explicitly; M(q) qd' + bias - Q = 0 implicitly (no matrix inverse in the NLP,
+    der(qd) are algebraic unknowns), or with ``explicit`` qd' = M(q)^-1 (Q - bias) (the
+    symbolic 6x6 solve inside every collocation point; for the benchmark's comparison)."""
     ch = jumper.chain
     for i, name in enumerate(Q_NAMES):
         ocp.set_der(q[i], qd[i])
-    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(6)])
     M, b = ch.mass_matrix(q), ch.bias(q, qd)
     Q = ch.generalized_forces(q, F, MB, torques)
+    if explicit:
+        qdd = ca.solve(M, Q - b)
+        for i in range(6):
+            ocp.set_der(qd[i], qdd[i])
+        ocp.set_simulation_rhs(ca.vertcat(qd, qdd))
+        return qdd
+    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(6)])
     ocp.set_implicit(ca.mtimes(M, qdd) + b - Q, scale=RESIDUAL_SCALE)
     # explicit form for re-integration checks only
     ocp.set_simulation_rhs(ca.vertcat(qd, ca.solve(M, Q - b)))
@@ -164,7 +172,8 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
         ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
     F, MB = _aero_loads(jumper, q, qd)
-    _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
+    _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
+                  explicit=problem.transcription.dynamics == "explicit")
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
     _initial_conditions(ocp, jumper, takeoff, q, qd)
 
