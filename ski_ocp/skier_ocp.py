@@ -222,6 +222,27 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
     return PushOCP(ocp, mv, skier, F, W, st, outputs, names, constants)
 
 
+def constants_for(po: PushOCP, v0: float | None = None, **changes) -> tuple[dict, object]:
+    """Constants of ``po``'s NLP for another initial glide speed (and/or mu, CdA, max_work,
+    glide_time), so that a sweep re-solves one built NLP: the consistent initial state for
+    ``v0`` and, for min-effort, the speed target from that speed's own no-push stroke.
+    Returns (constants, reference stroke of the new settings)."""
+    st = replace(po.settings, v0=po.settings.v0 if v0 is None else float(v0))
+    c = dict(po.constants)
+    for k, v in changes.items():
+        if k not in ("mu", "CdA", "max_work", "glide_time"):
+            raise InputError("not a push-OCP constant", field=k)
+        c[k] = float(v)
+    params = replace(st.params, mu=c["mu"] if st.friction else 0.0, CdA=c["CdA"] if st.drag else 0.0)
+    st = replace(st, params=params)
+    q0, qd0 = Skier(st.params).consistent_actuated_state(st.v0, st.extension0, 0.0)
+    c["q_init"], c["v_init"] = q0, qd0
+    ref = reference_stroke(st)
+    if "mean_speed_min" in c:
+        c["mean_speed_min"] = ref.distance / st.params.duration + st.speed_gain
+    return c, ref
+
+
 def _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
     """Named pointwise outputs of (q, v, t, lam, F, mu, CdA): what the result tables hold."""
     s = skier.system

@@ -216,3 +216,17 @@ def test_drift_free_with_hermite_simpson_is_refused_and_baumgarte_accepted():
     st = so.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson",
                           "control.dae=baumgarte"))
     assert st.dae == "baumgarte"
+
+
+def test_one_built_nlp_serves_another_glide_speed(max_distance):
+    """A slower start (constants only, no rebuild) gives a shorter optimal stroke whose
+    initial state is the consistent one for that speed."""
+    st, _, po, nlp, sol, ps = max_distance
+    c, ref = so.constants_for(po, v0=4.5)
+    new = nlp.solve(guess=sol, solver_options=st.ipopt, constants=c)
+    assert new.success, new.status
+    slow = so.evaluate(po, new, c)
+    assert slow.columns["sd"][0] == pytest.approx(4.5, abs=1e-9)
+    assert slow.objective_distance < ps.objective_distance
+    assert slow.drift.max_position_at_nodes <= 1e-8
+    assert slow.distance > ref.distance
