@@ -1028,8 +1028,12 @@ def write_readme(result: SweepResult) -> Path:
     ok = [r for r in rows if r.get("success")]
     axes = ", ".join(f"{a.path} ∈ {{{', '.join(format_value(v) for v in a.values)}}}"
                      for a in plan.axes)
+    try:
+        source = os.path.relpath(plan.source)
+    except ValueError:
+        source = plan.source
     lines = [f"# Sweep `{plan.name}`", "",
-             f"Problem `{plan.source}`" + (f" with {' '.join(plan.overrides)}"
+             f"Problem `{source}`" + (f" with {' '.join(plan.overrides)}"
                                            if plan.overrides else ""), "",
              f"Varied: {axes} — {len(rows)} points, {len(ok)} solved, "
              f"{len(rows) - len(ok)} failed.", "",

@@ -8,7 +8,6 @@ parametric sensitivity against finite differences of re-solves.
 from __future__ import annotations
 
 import json
-import math
 import os
 import signal
 import subprocess
@@ -261,3 +260,19 @@ def test_sweep_sensitivity_file_and_figures(reference, tmp_path):
     paths = plot_sweep(plan, reference.rows, sens)
     assert {p.name for p in paths} == {"distance-vs-vx.png", "flight-time-vs-vx.png"}
     assert all(p.stat().st_size > 10000 for p in paths)
+
+
+@pytest.mark.slow
+def test_a_skier_problem_sweeps_too_each_point_cold(tmp_path):
+    # generic path: every point through ski_ocp.run.run (no continuation for the skier yet)
+    plan = plan_sweep("skate-push-max-distance", vary=["stroke.v0=4.5,5.5"],
+                      overrides=["transcription.intervals=15"], out=tmp_path)
+    res = run_sweep(plan, figures=True, sensitivity=False)
+    assert all(r["success"] and r["start"] == "cold" for r in res.rows)
+    d = [r["distance_m"] for r in res.rows]
+    T = 0.8
+    # over one stroke the CoM covers about v0*T (friction, drag and the 2° incline take a bit)
+    for v0, dist in zip((4.5, 5.5), d):
+        assert 0.8 * v0 * T < dist < 1.1 * v0 * T
+    assert d[1] > d[0]
+    assert (tmp_path / "distance-vs-v0.png").exists()
