@@ -990,7 +990,14 @@ class Solution:
 # --------------------------------------------------------------------------------------------
 # Accuracy: re-integration of every interval, and of the whole horizon
 # --------------------------------------------------------------------------------------------
-def _interval_integrator(nlp: CollocationNLP, rtol: float, atol: float) -> ca.Function:
+# cvodes for the accuracy checks: Adams with functional iteration first (at rtol 1e-10 its high
+# orders take ~2.5x fewer steps than BDF + Newton on the jumper, defects equal to 2e-8), BDF
+# where that fails (a stiff system)
+_NONSTIFF = {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}
+
+
+def _interval_integrator(nlp: CollocationNLP, rtol: float, atol: float,
+                         stiff: bool = True) -> ca.Function:
     """casadi integrator over tau in [0, 1] of one interval (cvodes, or idas for a DAE)."""
     cn, tr, ocp = nlp.canon, nlp.tr, nlp.ocp
     nu, ncu = cn.nu, tr.n_control_values
@@ -1011,8 +1018,10 @@ def _interval_integrator(nlp: CollocationNLP, rtol: float, atol: float) -> ca.Fu
         f = ca.substitute([rhs], [ca.vertcat(cn.u, cn.t)], [ca.vertcat(u, t)])[0]
         dae = {"x": cn.x, "p": par, "t": tau, "ode": h * f}
         plugin = "cvodes"
-    return ca.integrator("interval", plugin, dae, 0.0, 1.0,
-                         {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}), plugin
+    opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
+    if plugin == "cvodes" and not stiff:
+        opts.update(_NONSTIFF)
+    return ca.integrator("interval", plugin, dae, 0.0, 1.0, opts), plugin
 
 
 def _interval_inputs(sol: Solution):
@@ -1082,15 +1091,22 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
     compare with the solution's state at the interval end."""
     nlp, b = sol._nlp, sol._blocks
     N, nx = nlp.sizes["N"], nlp.sizes["nx"]
-    I, plugin = _interval_integrator(nlp, rtol, atol)
     Xc = b["Xc"]
     X_start = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]]).T      # (nx, N)
     X_end = Xc[:, -1, :].T
     args = {"x0": X_start, "p": _interval_inputs(sol)}
+    X_sim = None
+    I, plugin = _interval_integrator(nlp, rtol, atol, stiff=False)
+    if plugin == "cvodes":
+        try:
+            X_sim = np.array(I.map(N)(**args)["xf"])
+        except RuntimeError:
+            I, plugin = _interval_integrator(nlp, rtol, atol)
     if plugin == "idas":
         args["z0"] = b["Z"][:, 0, :].T
     try:
-        X_sim = np.array(I.map(N)(**args)["xf"])
+        if X_sim is None:
+            X_sim = np.array(I.map(N)(**args)["xf"])
     except RuntimeError:
         # one interval's integration failed (e.g. an unconverged, wild iterate): integrate
         # interval by interval and report the failed ones as infinite defects
@@ -1118,20 +1134,24 @@ def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resim
     Reported beside, never instead of, ``interval_defects``: unstable systems diverge."""
     nlp, b = sol._nlp, sol._blocks
     N = nlp.sizes["N"]
-    I, plugin = _interval_integrator(nlp, rtol, atol)
     P = _interval_inputs(sol)
-    x = b["x0"].copy()
-    X = [x]
-    for k in range(N):
-        args = {"x0": x, "p": P[:, k]}
-        if plugin == "idas":
-            args["z0"] = b["Z"][k, 0, :]
-        try:
-            x = np.array(I(**args)["xf"]).ravel()
-        except RuntimeError:
-            x = np.full_like(x, np.nan)
-        X.append(x)
-    return _resimulation(sol, np.array(X))
+    for stiff in (False, True):
+        I, plugin = _interval_integrator(nlp, rtol, atol, stiff=stiff)
+        x = b["x0"].copy()
+        X = [x]
+        for k in range(N):
+            args = {"x0": x, "p": P[:, k]}
+            if plugin == "idas":
+                args["z0"] = b["Z"][k, 0, :]
+            try:
+                x = np.array(I(**args)["xf"]).ravel()
+            except RuntimeError:
+                x = np.full_like(x, np.nan)
+            X.append(x)
+        X = np.array(X)
+        if plugin != "cvodes" or np.isfinite(X).all():
+            break
+    return _resimulation(sol, X)
 
 
 def _resimulation(sol: Solution, X) -> "Resimulation":
