@@ -13,9 +13,9 @@ the numbers include nothing cached in memory and the peak resident memory is tha
 - ``warm_s``: one sweep point, take-off vx + 0.5 m/s, warm-started from the solution;
 - ``end_to_end_s``: ``ski-ocp solve NAME --no-figures`` from process start to exit.
 
-The JIT library (``solver.jit``, default ``auto``) is compiled once before the timed runs (its
-compile time is reported separately, ``jit_compile_s``): the timed runs are those of a user
-whose cache is warm, which is every run after the first on a machine.
+The JIT library (``solver.jit``, default ``auto``) is compiled once before the timed runs: the
+timed runs are those of a user whose cache is warm, which is every run after the first on a
+machine; the first run with an empty cache is timed on its own (``cold_cache_run_s``).
 ``--scaling`` adds the mesh study (intervals 30-240, LGR degrees 2-5, explicit vs implicit
 dynamics, with and without JIT), one run per configuration.
 """
@@ -106,9 +106,12 @@ def _end_to_end(name: str, sets=()) -> dict:
             "exit_code": proc.returncode}
 
 
-def _worker_rss(spec: dict) -> dict:
-    """A worker run with its own rusage (peak memory of that child only)."""
+def _worker_rss(spec: dict, cache: str | None = None) -> dict:
+    """A worker run with its own rusage (peak memory of that child only); ``cache``: another
+    JIT cache directory (SKI_OCP_CACHE) for that run."""
     env = dict(os.environ)
+    if cache:
+        env["SKI_OCP_CACHE"] = cache
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get(
         "PYTHONPATH", "")
     t0 = time.perf_counter()
@@ -137,13 +140,16 @@ def _summary(values) -> dict | None:
             "n": len(vals)}
 
 
-def _compile_jit(name: str, sets=()) -> dict:
-    """Compile (or find) the problem's JIT library in a child, before any timed run."""
+def _compile_jit(name: str, sets=(), cold: bool = False) -> dict:
+    """Compile (or find) the problem's JIT library in a child, before any timed run; ``cold``:
+    in an empty cache of its own, to time what the first run on a new machine pays."""
     spec = {"problem": name, "set": list(sets) + ["solver.jit=true"], "warm": False}
-    t0 = time.perf_counter()
-    out = _worker_rss(spec)
-    return {"wall_s": time.perf_counter() - t0, "jit": out.get("jit"),
-            "messages": out.get("messages", [])}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        out = _worker_rss(spec, cache=tmp if cold else None)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "jit": out.get("jit"), "messages": out.get("messages", []),
+            "solve_s": out.get("solve_s"), "build_s": out.get("build_s")}
 
 
 def machine() -> dict:
@@ -167,7 +173,9 @@ def machine() -> dict:
 
 def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
     say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
-    say(f"{name}: preparing (JIT library)")
+    say(f"{name}: first run with an empty JIT cache (compiles the library)")
+    cold = _compile_jit(name, sets, cold=True)
+    say(f"{name}: preparing (JIT library in the user's cache)")
     prep = _compile_jit(name, sets)
     runs = []
     for i in range(repeat):
@@ -184,7 +192,8 @@ def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
             "warm_s", "warm_solve_s", "warm_iterations", "child_peak_rss_mb", "setup_s",
             "process_s", "distance_m")
     out = {"problem": name, "set": list(sets), "repeat": repeat,
-           "jit_compile_s": prep["wall_s"], "jit_messages": prep["messages"],
+           "cold_cache_run_s": cold["wall_s"], "jit_messages": prep["messages"],
+           "jit_compile_s": (cold["wall_s"] - prep["wall_s"]) if prep.get("jit") else None,
            "runs": runs, "end_to_end": e2e,
            "end_to_end_s": _summary([e["wall_s"] for e in e2e]),
            "end_to_end_peak_rss_mb": _summary([e["peak_rss_mb"] for e in e2e])}
@@ -254,11 +263,16 @@ def markdown(report: dict) -> str:
              "Medians over the repetitions (min–max in brackets); every repetition is a fresh "
              "process. Solve = Ipopt from the rigid-flight guess; eval = casadi's function "
              "evaluations (`t_wall_nlp_*`), the rest is Ipopt's own (linear algebra with "
-             "MUMPS). Warm = one sweep point (vx + 0.5 m/s) warm-started from the solution. "
-             "End to end = `ski-ocp solve NAME --no-figures`, process start to exit, JIT cache "
-             "warm (compile time in its own column: paid once per problem structure).", "",
+             "MUMPS). Warm point = one sweep point (vx + 0.5 m/s) warm-started from the "
+             "solution, `OptimalFlight.solve` wall time. End to end = `ski-ocp solve NAME "
+             "--no-figures`, process start to exit, JIT cache warm. The first run with an "
+             "empty cache (one run, JIT forced on) compiles the interval functions with the "
+             "system C compiler: paid once per problem structure (take-off conditions are "
+             "NLP constants and share the library); with `solver.jit: auto`, the default, a "
+             "first run does not wait for it but solves interpreted while it compiles in the "
+             "background (at the speed of the scaling study's rows without JIT).", "",
              "| problem | build [s] | solve [s] | iterations | eval share | warm point [s] | "
-             "end to end [s] | peak RSS [MB] | JIT compile [s] | distance [m] |",
+             "end to end [s] | peak RSS [MB] | first run, empty JIT cache [s] | distance [m] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
     for p in report["problems"]:
         lines.append(
@@ -266,7 +280,7 @@ def markdown(report: dict) -> str:
             f"{_spread(p['iterations'], '{:.0f}')} | {_spread(p['eval_share'], '{:.2f}')} | "
             f"{_spread(p['warm_s'])} | {_spread(p['end_to_end_s'], '{:.2f}')} | "
             f"{_fmt(p['end_to_end_peak_rss_mb'], 'max', '{:.0f}')} | "
-            f"{p['jit_compile_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
+            f"{p['cold_cache_run_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
     lines += ["", "Targets (issue 7, medians): end to end ≤ 2.5 s, build ≤ 0.5 s, solve ≤ 1.5 s, "
               "≤ 40 iterations, eval share ≤ 0.25, peak memory ≤ 400 MB, warm point ≤ 0.5 s.", ""]
     if report.get("scaling"):

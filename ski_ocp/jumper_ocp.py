@@ -294,18 +294,19 @@ _RIGID_INTEGRATORS: dict = {}
 
 def _rigid_integrators(jumper):
     """cvodes on a 0.02 s grid and over one variable step, of the rigid flight x' = f(x)."""
-    key = id(jumper.functions["rhs_rigid"])
-    if key not in _RIGID_INTEGRATORS:
+    rhs = jumper.functions["rhs_rigid"]
+    key = id(rhs)      # the cached entry holds rhs itself, so the id cannot be reused
+    if key not in _RIGID_INTEGRATORS or _RIGID_INTEGRATORS[key][0] is not rhs:
         x, dt = ca.SX.sym("x", 12), ca.SX.sym("dt")
-        f = jumper.functions["rhs_rigid"](x, ca.DM.zeros(3))
+        f = rhs(x, ca.DM.zeros(3))
         opts = {"reltol": 1e-10, "abstol": 1e-10, "max_num_steps": 100000}
         step = ca.integrator("rigid_step", "cvodes", {"x": x, "p": dt, "ode": dt * f}, 0.0, 1.0,
                              opts)
         # the flight is autonomous: one chunk of the grid, called again from where it ended
         chunk = ca.integrator("rigid_chunk", "cvodes", {"x": x, "ode": f}, 0.0,
                               _GUESS_DT * np.arange(1, _GUESS_CHUNK + 1), opts)
-        _RIGID_INTEGRATORS[key] = (step, chunk)
-    return _RIGID_INTEGRATORS[key]
+        _RIGID_INTEGRATORS[key] = (rhs, step, chunk)
+    return _RIGID_INTEGRATORS[key][1:]
 
 
 _GUESS_DT, _GUESS_CHUNK = 0.02, 25
@@ -336,7 +337,7 @@ def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> RigidGuess:
         m = X.shape[1]
         tq = np.array(jumper.functions["rigid_torques"].map(m)(X[:6], X[6:]).full())
         return RigidGuess(grid[:m], X[:6], X[6:], tq, float("nan"), float("nan"), None)
-    k = int(below[0])
+    k = max(int(below[0]), 1)      # (a point already below the hill at take-off: first step)
     xa = X[:, k - 1]
     best = None
     for point in np.flatnonzero(C[:, k] < 0):

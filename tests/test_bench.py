@@ -45,6 +45,7 @@ def test_bench_command_writes_json_and_a_table_with_the_machine(tmp_path, monkey
     def fake_problem(name, repeat, quiet=False, sets=()):
         runs = [dict(one_run), dict(one_run, solve_s=one_run["solve_s"] * 2)]
         out = {"problem": name, "set": [], "repeat": repeat, "jit_compile_s": 0.0,
+               "cold_cache_run_s": 9.0,
                "jit_messages": [], "runs": runs,
                "end_to_end": [{"wall_s": 2.0, "peak_rss_mb": 100.0, "exit_code": 0}],
                "end_to_end_s": bench._summary([2.0, 3.0, 4.0]),

@@ -722,10 +722,18 @@ class CollocationNLP:
             tf = guess.final_time
             get = lambda name, t: guess.sample(name, t)  # noqa: E731
             p_get = guess.parameters
-            if (guess.mesh.same_as(self.mesh) and guess.transcription.describe() == self.tr.describe()
-                    and guess._lam_x is not None and guess._lam_x.size == self.nw
-                    and guess._lam_g.size == self.ng and guess.success):
+            same_nlp = (guess.mesh.same_as(self.mesh)
+                        and guess.transcription.describe() == self.tr.describe()
+                        and guess._lam_x is not None and guess._lam_x.size == self.nw
+                        and guess._lam_g.size == self.ng)
+            if same_nlp and guess.success:
                 lam = (guess._lam_x, guess._lam_g)
+            if same_nlp and guess._blocks is not None:
+                # the same unknowns: take them as they are (what sampling the solution at its
+                # own nodes gives, without interpolating every variable on every interval)
+                b = guess._blocks
+                w0 = self.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"], b["U"])
+                return np.clip(w0, self.lbw, self.ubw), lam
         elif guess is None:
             tf = self.ocp.final_time_bounds[2]
             get, p_get = (lambda name, t: None), {}
