@@ -54,6 +54,27 @@ SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
                 "solve_time_s", "start", "attempts", "max_interval_defect", "reason")
+# skier push sweeps add the stroke's numbers (names of skier_ocp.point_numbers)
+SKIER_POINT_FIELDS = ("distance_with_glide_m", "final_speed_mps", "no_push_distance_m",
+                      "no_push_distance_with_glide_m", "distance_gain_m",
+                      "distance_with_glide_gain_m", "distance_with_glide_gain_percent",
+                      "mean_speed_gain_mps", "peak_F_leg_N", "peak_F_leg_body_weights",
+                      "t_peak_F_leg_s", "push_impulse_Ns", "push_work_J",
+                      "push_work_centroid_s", "mean_F_leg_body_weights", "max_extension_m",
+                      "driver_work_J", "friction_loss_J", "drag_loss_J",
+                      "energy_balance_residual_J", "objective", "max_constraint_drift",
+                      "max_velocity_drift", "max_drift_at_nodes", "nlp_reused",
+                      "final_mesh_iterations", "total_iterations")
+# problem fields that enter the skier push NLP only as constants (skier_ocp.constants_for):
+# a chain that varies only these re-solves one built NLP
+PUSH_CONSTANT_FIELDS = (("stroke", "v0"), ("snow", "mu"), ("air", "cda"),
+                        ("control", "max_work"), ("control", "glide_time"))
+SKIER_PUSH_TASKS = ("max-distance", "min-effort")
+
+
+def point_fields(kind: str) -> tuple[str, ...]:
+    """The summary columns (after key and the varied fields) of a sweep of this kind."""
+    return POINT_FIELDS + (SKIER_POINT_FIELDS if kind == "skier-push" else ())
 
 
 # --------------------------------------------------------------------------- definition
@@ -190,7 +211,11 @@ class SweepPlan:
     @property
     def kind(self) -> str:
         p = self.problem
-        return "jumper-optimal" if (p.model == "jumper" and p.task == "optimal") else "generic"
+        if p.model == "jumper" and p.task == "optimal":
+            return "jumper-optimal"
+        if p.model == "skier" and p.task in SKIER_PUSH_TASKS:
+            return "skier-push"
+        return "generic"
 
 
 def _problem_hash(data: dict) -> str:
@@ -321,6 +346,9 @@ class _JumperChain:
     def __init__(self):
         self.flight, self.signature = None, None
 
+    def guess_from_csv(self, path: Path):
+        return _guess_from_csv(path)
+
     def flight_for(self, problem, data):
         from .jumper_ocp import OptimalFlight
         sig = _nlp_signature(data)
@@ -367,6 +395,115 @@ class _JumperChain:
         return out, csv_text(solution_columns(flight.jumper, sol))
 
 
+def _push_signature(data: dict) -> str:
+    """What the skier push NLP depends on: everything but its constants (v0, mu, CdA, work
+    budget, glide time), the name and the sweep block."""
+    rest = copy.deepcopy({k: v for k, v in data.items()
+                          if k not in ("name", "description", "sweep")})
+    for section, key in PUSH_CONSTANT_FIELDS:
+        if isinstance(rest.get(section), dict):
+            rest[section].pop(key, None)
+    return json.dumps(rest, sort_keys=True)
+
+
+def _push_guess_from_csv(path: Path, labels):
+    """A primal warm start from a saved neighbour's push trajectory (after a resume): the
+    coordinates, their rates, F_leg and the work state; multipliers start from their init."""
+    from .results import read_csv
+    try:
+        cols = read_csv(path)
+        g = {"t": cols["t"], "final_time": float(cols["t"][-1]),
+             "q": np.column_stack([cols[n] for n in labels]),
+             "v": np.column_stack([cols[n + "_d"] for n in labels]),
+             "F_leg": cols["F_leg"], "W_push": cols["W_push"]}
+    except (OSError, ValueError, IndexError, KeyError):
+        return None
+    return g
+
+
+class _SkierChain:
+    """Solves skier push points (skate-push-max-distance / -min-effort), reusing one built NLP
+    while only OCP constants vary (``PUSH_CONSTANT_FIELDS``: a v0 sweep), rebuilding it when
+    anything else changes (e.g. the ski yaw). Warm: the neighbour's Solution (primal values
+    and, on the same NLP, multipliers). Cold: ``skier_ocp.solve_push`` from the point's own
+    no-push stroke (via the coarse mesh), as ``ski-ocp solve`` does — without the Baumgarte
+    comparison solve, which a sweep point does not need (the drift-free numbers are the
+    result)."""
+
+    def __init__(self):
+        self.po, self.nlp, self.signature = None, None, None
+        self.current = None      # (settings, constants, reference, nlp reused?) of the point
+
+    def setup(self, problem, data):
+        from .ocp.solve import CollocationNLP
+        from .skier_ocp import build_push_ocp, constants_for, reference_stroke, settings
+        st = settings(problem)
+        sig = _push_signature(data)
+        reused = sig == self.signature and self.po is not None
+        if reused:
+            c, ref = constants_for(self.po, v0=st.v0, mu=st.mu, CdA=st.CdA,
+                                   max_work=st.max_work, glide_time=st.glide_time)
+            # the objective's X_cm(0) is a number of the build: reuse only at the same start
+            # position (v0 moves the initial velocity, not the position)
+            reused = np.allclose(c["q_init"], self.po.constants["q_init"], atol=1e-12)
+        if not reused:
+            ref = reference_stroke(st)
+            self.po = build_push_ocp(st, ref)
+            self.nlp = CollocationNLP(self.po.ocp, st.transcription, st.intervals)
+            self.signature = sig
+            c = dict(self.po.constants)
+        self.current = (st, c, ref, reused)
+        return self.current
+
+    def attempt(self, problem, data, guess, label):
+        from .skier_ocp import point_numbers, solve_push
+        t0 = time.perf_counter()
+        st, c, ref, reused = self.setup(problem, data)
+        po, nlp = self.po, self.nlp
+        n_before = len(po.stages)
+        if guess is None:
+            _, _, sol, _ = solve_push(st, ref, po=po, nlp=nlp, constants=c)
+            label = "cold"
+        else:
+            sol = nlp.solve(guess=guess, solver_options=st.ipopt, constants=c)
+            po.stages.append({"intervals": nlp.sizes["N"], "status": sol.status,
+                              "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
+        stages = po.stages[n_before:]
+        self.last_attempt = rec = {"start": label, "status": sol.status, "success": bool(sol.success),
+               # every Ipopt iteration of this attempt (a cold start's coarse stage too)
+               "iterations": int(sum(x["iterations"] for x in stages)),
+               "final_mesh_iterations": int(sol.iterations), "stages": stages,
+               "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        nums = None
+        if sol.success:
+            nums = point_numbers(po, sol, c, ref)
+        else:
+            rec["reason"] = (f"solver did not converge: {sol.status} after {sol.iterations} "
+                             f"iterations, worst constraint violation "
+                             f"{sol.constraint_violation:.2e}")
+        return sol, rec, nums
+
+    def finish(self, problem, sol, nums):
+        from .results import csv_text
+        numbers, ps = nums
+        out = {k: v for k, v in numbers.items()
+               if k not in ("status", "success", "iterations")}
+        # the DAE's quality is its constraint drift (in the record); the interval
+        # re-integration of the index-1 DAE (~8 s a point at 40 intervals) is left to
+        # ``ski-ocp solve``
+        out["max_interval_defect"] = None
+        out["nlp_reused"] = self.current[3]
+        out["final_mesh_iterations"] = self.last_attempt["final_mesh_iterations"]
+        return out, csv_text(ps.columns)
+
+    def guess_from_csv(self, path: Path):
+        from .models.skier import SkaterParameters, Skier
+        # the coordinate labels are those of the model, whatever its parameters
+        labels = (self.po.skier if self.po is not None
+                  else Skier(SkaterParameters())).system.coordinate_labels()
+        return _push_guess_from_csv(path, labels)
+
+
 def _generic_point(problem):
     """Any other problem (skier, jumper simulate/rigid/calibrate): one cold run."""
     from .results import csv_text
@@ -394,7 +531,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     for a parent that does not share the folder)."""
     from .problems import JumperProblem, SkierProblem
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chain = _JumperChain()
+    chains = {"jumper-optimal": _JumperChain(), "skier-push": _SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -411,8 +548,17 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         if on_point is not None:
             on_point(rec)
 
-    def solve_jumper(entry, guesses):
+    def kind_of(entry):
+        d = entry["data"]
+        if d["model"] == "jumper" and d.get("task") == "optimal":
+            return "jumper-optimal"
+        if d["model"] == "skier" and d.get("task") in SKIER_PUSH_TASKS:
+            return "skier-push"
+        return "generic"
+
+    def solve_chained(entry, guesses):
         problem, data = problem_of(entry)
+        chain = chains[kind_of(entry)]
         attempts, best = [], None
         for label, guess in guesses:
             try:
@@ -427,7 +573,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
                 break
         return problem, attempts, best
 
-    def record_of(attempts, best, problem):
+    def record_of(attempts, best, problem, kind):
         rec = {"attempts": attempts, "total_iterations": sum(a.get("iterations") or 0
                                                             for a in attempts),
                "total_solve_time_s": sum(a.get("solve_time_s") or 0.0 for a in attempts)}
@@ -439,19 +585,19 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
                                         for x in attempts))
             return rec, None, None
         sol, att, nums = best
-        numbers, csv = chain.finish(problem, sol, nums)
+        numbers, csv = chains[kind].finish(problem, sol, nums)
         rec.update(success=True, status=att["status"], start=att["start"],
                    iterations=att["iterations"], solve_time_s=att["solve_time_s"],
                    guess_used=att.get("guess_used"), **numbers)
         return rec, csv, sol
 
-    def guess_of(src):
+    def guess_of(src, kind):
         if src is None:
             return None
-        kind, val = src
-        if kind == "solution":
+        how, val = src
+        if how == "solution":
             return val
-        return _guess_from_csv(points_dir(out) / f"{val}.csv")
+        return chains[kind].guess_from_csv(points_dir(out) / f"{val}.csv")
 
     for entry in entries:
         key = entry["key"]
@@ -459,7 +605,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
             done = read_point(out, key, entry["hash"])
             last = ("saved", key) if done and done.get("success") else last
             continue
-        if entry["data"]["model"] != "jumper" or entry["data"].get("task") != "optimal":
+        kind = kind_of(entry)
+        if kind == "generic":
             problem, _ = problem_of(entry)
             try:
                 att, numbers, csv = _generic_point(problem)
@@ -476,12 +623,12 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
             continue
         guesses = []
         if last is not None and task.get("continuation", True):
-            g = guess_of(last)
+            g = guess_of(last, kind)
             if g is not None:
                 guesses.append(("warm" if last[0] == "solution" else "warm (saved neighbour)", g))
         guesses.append(("cold", None))
-        problem, attempts, best = solve_jumper(entry, guesses)
-        rec, csv, sol = record_of(attempts, best, problem)
+        problem, attempts, best = solve_chained(entry, guesses)
+        rec, csv, sol = record_of(attempts, best, problem, kind)
         if sol is None:
             if not task.get("continuation", True):
                 emit(entry, rec, None)
@@ -495,9 +642,9 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         if pending is not None:              # retry the failed point from this neighbour
             p_entry, p_rec, _ = pending
             pending = None
-            p_problem, more, p_best = solve_jumper(
+            p_problem, more, p_best = solve_chained(
                 p_entry, [("warm (other neighbour)", sol)])
-            rec2, csv2, sol2 = record_of(p_rec["attempts"] + more, p_best, p_problem)
+            rec2, csv2, sol2 = record_of(p_rec["attempts"] + more, p_best, p_problem, kind)
             emit(p_entry, rec2, csv2)
     if pending is not None:
         emit(*pending)
@@ -739,7 +886,7 @@ def collect(plan: SweepPlan) -> list[dict]:
         if rec is None:
             row.update(status="missing", success=False, reason="not computed")
         else:
-            row.update({k: rec.get(k) for k in POINT_FIELDS if k != "key"})
+            row.update({k: rec.get(k) for k in point_fields(plan.kind) if k != "key"})
             row["attempts"] = len(rec.get("attempts") or [])
         rows.append(row)
     return rows
@@ -750,7 +897,8 @@ def write_summary(plan: SweepPlan, rows: list[dict]) -> Path:
     import io
 
     from .results import write_atomic
-    cols = ["key"] + [a.path for a in plan.axes] + [c for c in POINT_FIELDS if c != "key"]
+    cols = ["key"] + [a.path for a in plan.axes] + [c for c in point_fields(plan.kind)
+                                                      if c != "key"]
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(cols)

@@ -1,5 +1,8 @@
 """Figures of a sweep: distance and flight time against the varied field (a heat map for a
-2-D grid); failed points marked, the nominal point's parametric tangent drawn."""
+2-D grid); failed points marked, the nominal point's parametric tangent drawn. Skier push
+sweeps add the optimal push profiles of every point overlaid (F_leg, extension, push power,
+coloured by the varied field) and the gain over the no-push stroke, the peak force and its
+timing against the varied field."""
 
 from __future__ import annotations
 
@@ -10,7 +13,9 @@ import numpy as np
 LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "takeoff.vy": "take-off CM velocity vy [m/s]",
           "takeoff.omega": "take-off angular velocity omega [rad/s]",
-          "stroke.v0": "initial glide speed v0 [m/s]"}
+          "stroke.v0": "initial glide speed v0 [m/s]",
+          "stroke.ski_yaw_deg": "ski yaw [deg]", "snow.mu": "snow friction coefficient mu",
+          "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]"}
 QUANTITIES = (("distance_m", "distance", "jump distance [m]"),
               ("flight_time_s", "flight-time", "flight time [s]"))
 
@@ -33,6 +38,8 @@ def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
     import matplotlib.pyplot as plt
     out, paths = Path(plan.out), []
     axes = plan.axes
+    if getattr(plan, "kind", None) == "skier-push":
+        paths += plot_push_sweep(plan, rows)
     if len(axes) == 1:
         path = axes[0].path
         x = np.array([_num(r[path]) for r in rows])
@@ -102,3 +109,148 @@ def _edges(v):
         return np.array([v[0] - 0.5, v[0] + 0.5])
     mid = 0.5 * (v[1:] + v[:-1])
     return np.concatenate([[2 * v[0] - mid[0]], mid, [2 * v[-1] - mid[-1]]])
+
+
+# --------------------------------------------------------------------------- skier push sweeps
+def _point_trajectories(plan, rows):
+    """(row, columns) of every solved point whose trajectory file is readable."""
+    from .results import read_csv
+    from .sweep import points_dir
+    out = []
+    for r in rows:
+        if not r.get("success"):
+            continue
+        try:
+            out.append((r, read_csv(points_dir(plan.out) / f"{r['key']}.csv")))
+        except (OSError, ValueError, IndexError):
+            continue
+    return out
+
+
+def plot_push_sweep(plan, rows) -> list[Path]:
+    """``push-profiles-vs-X.png`` (F_leg(t), l(t) and the push power F_leg d' of every point,
+    coloured by the first varied field) and, for a 1-D sweep, ``gain-vs-X.png`` (distance gain
+    over the no-push stroke, with and without the glide term) and ``peak-force-vs-X.png``
+    (peak F_leg, its time and the centroid of the push work)."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import cm, colors
+    out, paths = Path(plan.out), []
+    axis = plan.axes[0]
+    short = axis.path.split(".")[-1]
+    traj = _point_trajectories(plan, rows)
+    if traj:
+        vals = np.array([float(r[axis.path]) for r, _ in traj])
+        lo, hi = float(vals.min()), float(vals.max())
+        norm = colors.Normalize(lo - 0.5, hi + 0.5) if hi == lo else colors.Normalize(lo, hi)
+        cmap = plt.get_cmap("viridis")
+        fig, axs = plt.subplots(4, 1, figsize=(7.0, 10.4), sharex=True)
+        bw = None
+        # the profiles can nearly coincide (without air drag the push problem does not depend
+        # on v0 at all: Galilean invariance along the ski), so their differences from the
+        # first point's profile get a panel of their own
+        (r_base, c_base), v_base = traj[int(np.argmin(vals))], float(vals.min())
+        for (r, c), v in zip(traj, vals):
+            col = cmap(norm(v))
+            axs[0].plot(c["t"], c["F_leg"], color=col, lw=1.4)
+            if c["t"].shape == c_base["t"].shape and np.allclose(c["t"], c_base["t"]):
+                axs[1].plot(c["t"], c["F_leg"] - c_base["F_leg"], color=col, lw=1.4)
+            axs[2].plot(c["t"], c["l"], color=col, lw=1.4)
+            if "power_push" in c:
+                axs[3].plot(c["t"], c["power_push"], color=col, lw=1.4)
+            if r.get("peak_F_leg_body_weights"):
+                bw = float(r["peak_F_leg_N"]) / float(r["peak_F_leg_body_weights"])
+        if bw:
+            axs[0].axhline(bw, color="0.5", ls=":", lw=1)
+            axs[0].text(axs[0].get_xlim()[0], bw, " body weight", va="bottom", fontsize=8,
+                        color="0.4")
+        axs[0].set_ylabel("leg force F_leg [N]")
+        axs[1].set_ylabel(f"F_leg − F_leg at {short} = {v_base:g} [N]")
+        axs[2].set_ylabel("leg extension l [m]")
+        axs[3].set_ylabel("push power F_leg d' [W]")
+        axs[3].set_xlabel("time in the stroke t [s]")
+        for a in axs:
+            a.grid(alpha=0.3)
+        axs[0].set_title(f"{plan.name}: optimal push of every point")
+        sm = cm.ScalarMappable(norm=norm, cmap=cmap)
+        fig.colorbar(sm, ax=list(axs), label=_label(axis.path), shrink=0.9)
+        p = out / f"push-profiles-vs-{short}.png"
+        fig.savefig(p, dpi=120)
+        plt.close(fig)
+        paths.append(p)
+    if len(plan.axes) != 1:
+        return paths
+    ok = [r for r in rows if r.get("success")]
+    if not ok:
+        return paths
+    x = np.array([_num(r[axis.path]) for r in ok])
+    failed = [float(r[axis.path]) for r in rows if not r.get("success")]
+
+    def col(name):
+        return np.array([_num(r.get(name)) for r in ok])
+
+    # two panels, each on its own scale: the gains can change by far less than their size
+    fig, (ax, a_s) = plt.subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
+    ax.plot(x, 1e3 * col("distance_with_glide_gain_m"), "o-", color="tab:blue",
+            label="stroke + glide (the objective) [mm]")
+    a_s.plot(x, 1e3 * col("distance_gain_m"), "s-", color="tab:green",
+             label="stroke only [mm]")
+    for a in (ax, a_s):
+        for xf in failed:
+            a.axvline(xf, color="tab:red", ls=":", lw=1)
+        a.grid(alpha=0.3)
+        a.ticklabel_format(axis="y", useOffset=False)
+    ax.set_ylabel("gain, stroke + glide [mm]")
+    a_s.set_ylabel("gain over the stroke [mm]")
+    a_s.set_xlabel(_label(axis.path))
+    ax2 = ax.twinx()
+    ax2.plot(x, col("distance_with_glide_gain_percent"), "^:", color="tab:orange",
+             label="stroke + glide gain [%]")
+    ax2.set_ylabel("% of the no-push stroke + glide", color="tab:orange")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
+    a_s.legend(fontsize=8, loc="best")
+    ax.set_title(f"{plan.name}: gain over the no-push stroke")
+    fig.tight_layout()
+    p = out / f"gain-vs-{short}.png"
+    fig.savefig(p, dpi=120)
+    plt.close(fig)
+    paths.append(p)
+
+    def flat_aware(a, y):
+        """Values equal to solver tolerance (a force or work bound active at every point)
+        are drawn flat, not as noise magnified by the axis offset."""
+        a.ticklabel_format(axis="y", useOffset=False)
+        y = y[np.isfinite(y)]
+        if y.size and np.ptp(y) <= 1e-5 * max(abs(float(np.mean(y))), 1e-12):
+            m = float(np.mean(y))
+            a.set_ylim(m - 0.05 * abs(m) - 1e-12, m + 0.05 * abs(m) + 1e-12)
+
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True)
+    a1.plot(x, col("peak_F_leg_N"), "o-", color="tab:purple", label="peak F_leg")
+    flat_aware(a1, col("peak_F_leg_N"))
+    a1.set_ylabel("peak leg force [N]")
+    a1.grid(alpha=0.3)
+    a1b = a1.twinx()
+    a1b.plot(x, col("push_work_J"), "s--", color="tab:gray", label="push work")
+    flat_aware(a1b, col("push_work_J"))
+    a1b.set_ylabel("net push work [J]", color="tab:gray")
+    h1, l1 = a1.get_legend_handles_labels()
+    h2, l2 = a1b.get_legend_handles_labels()
+    a1.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
+    a2.plot(x, col("t_peak_F_leg_s"), "o-", color="tab:purple", label="time of the peak force")
+    a2.plot(x, col("push_work_centroid_s"), "s--", color="tab:brown",
+            label="centroid of the push work")
+    a2.set_ylabel("time in the stroke [s]")
+    a2.set_xlabel(_label(axis.path))
+    a2.grid(alpha=0.3)
+    a2.legend(fontsize=8, loc="best")
+    a1.set_title(f"{plan.name}: peak force and its timing vs {short}")
+    fig.tight_layout()
+    p = out / f"peak-force-vs-{short}.png"
+    fig.savefig(p, dpi=120)
+    plt.close(fig)
+    paths.append(p)
+    return paths
