@@ -1170,6 +1170,31 @@ def sensitivity_lines(sens: dict | None) -> list[str]:
     return lines
 
 
+def _push_readme_table(rows) -> list[str]:
+    """The skier push sweep's table: the stroke's gain over the no-push stroke and the push."""
+    lines = ["Distances are of the CoM in X: over the stroke, and with the glide term "
+             "`v_X,cm(T) T_glide` (the objective); gains are over the no-push stroke at the same "
+             "point. Iterations: every Ipopt iteration of the point (a cold start's coarse "
+             "stage too); warm points start from their neighbour's optimum on the same NLP "
+             "when only OCP constants vary.", "",
+             "| point | status | start | distance + glide [m] | gain [m] | gain [%] | "
+             "final speed [m/s] | peak F_leg [N] | at t [s] | push work [J] | work centroid "
+             "[s] | iterations | solve [s] | max drift at nodes |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['key']} | {r.get('status')} | {r.get('start') or ''} | "
+            f"{_fmt(r.get('distance_with_glide_m'), '.4f')} | "
+            f"{_fmt(r.get('distance_with_glide_gain_m'), '.5f')} | "
+            f"{_fmt(r.get('distance_with_glide_gain_percent'), '.3f')} | "
+            f"{_fmt(r.get('final_speed_mps'), '.4f')} | {_fmt(r.get('peak_F_leg_N'), '.1f')} | "
+            f"{_fmt(r.get('t_peak_F_leg_s'), '.3f')} | {_fmt(r.get('push_work_J'), '.2f')} | "
+            f"{_fmt(r.get('push_work_centroid_s'), '.3f')} | "
+            f"{r.get('iterations') if r.get('iterations') is not None else ''} | "
+            f"{_fmt(r.get('solve_time_s'), '.2f')} | {_fmt(r.get('max_drift_at_nodes'), '.1e')} |")
+    return lines
+
+
 def write_readme(result: SweepResult) -> Path:
     from .results import write_atomic
     plan, rows = result.plan, result.rows
@@ -1190,11 +1215,14 @@ def write_readme(result: SweepResult) -> Path:
              f"sum of the points' solve times {sum(r.get('solve_time_s') or 0 for r in rows):.1f} s.",
              "",
              "Files: `summary.csv` (one row per point), `points/<key>.json` and "
-             "`points/<key>.csv` (each point's record and trajectory), figures `*.png`, "
-             "`sensitivity.json`.", "",
-             "| point | status | start | distance [m] | flight time [s] | iterations | "
-             "solve [s] | max interval defect |", "|---|---|---|---|---|---|---|---|"]
-    for r in rows:
+             "`points/<key>.csv` (each point's record and trajectory), figures `*.png`"
+             + (", `sensitivity.json`." if plan.kind == "jumper-optimal" else "."), ""]
+    if plan.kind == "skier-push":
+        lines += _push_readme_table(rows)
+    else:
+        lines += ["| point | status | start | distance [m] | flight time [s] | iterations | "
+                  "solve [s] | max interval defect |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows if plan.kind != "skier-push" else ():
         lines.append(f"| {r['key']} | {r.get('status')} | {r.get('start') or ''} | "
                      f"{_fmt(r.get('distance_m'))} | {_fmt(r.get('flight_time_s'))} | "
                      f"{r.get('iterations') if r.get('iterations') is not None else ''} | "
