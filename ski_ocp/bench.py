@@ -85,23 +85,29 @@ def _worker(spec: dict) -> dict:
     return out
 
 
-def _end_to_end(name: str, sets=()) -> dict:
-    """``ski-ocp solve NAME --no-figures`` timed from process start to exit."""
+def _child_env() -> dict:
+    """This process's environment, with this copy of ski_ocp first on the path."""
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get(
         "PYTHONPATH", "")
+    return env
+
+
+def _end_to_end(name: str, sets=()) -> dict:
+    """``ski-ocp solve NAME --no-figures`` timed from process start to exit."""
+    env = _child_env()
     with tempfile.TemporaryDirectory() as tmp:
         argv = [sys.executable, "-m", "ski_ocp.cli", "solve", name, "--out",
                 str(Path(tmp) / "out"), "--no-figures", "-q"]
         for s in sets:
             argv += ["--set", s]
         t0 = time.perf_counter()
-        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
+        # (no pipes: a child blocked on a full pipe would never be reaped by wait4)
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 env=env, cwd=tmp)
         _, status, usage = os.wait4(proc.pid, 0)
         wall = time.perf_counter() - t0
         proc.returncode = os.waitstatus_to_exitcode(status)
-        proc.stderr.close()
     return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0,
             "exit_code": proc.returncode}
 
@@ -109,11 +115,9 @@ def _end_to_end(name: str, sets=()) -> dict:
 def _worker_rss(spec: dict, cache: str | None = None) -> dict:
     """A worker run with its own rusage (peak memory of that child only); ``cache``: another
     JIT cache directory (SKI_OCP_CACHE) for that run."""
-    env = dict(os.environ)
+    env = _child_env()
     if cache:
         env["SKI_OCP_CACHE"] = cache
-    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get(
-        "PYTHONPATH", "")
     t0 = time.perf_counter()
     proc = subprocess.Popen([sys.executable, "-m", "ski_ocp.bench", "--worker",
                              json.dumps(spec)], stdout=subprocess.PIPE,

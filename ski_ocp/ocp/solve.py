@@ -42,8 +42,10 @@ __all__ = ["solve", "transcribe", "CollocationNLP", "Solution", "interval_defect
 # (hubbard1989, nykanen1988, ulaga1988, edwards1988, vx 22 and 26): with MUMPS's automatic
 # choices Ipopt needed 34-333 iterations (one inertia correction after another) at ~100 ms each,
 # with these 20-32 iterations at ~40 ms, to the same optimum (distances equal to 3e-9).
+# mumps_mem_percent: workspace 20 % above MUMPS's estimate, not Ipopt's 1000 % (allocating and
+# clearing that every factorization was ~10 % of Ipopt's time; MUMPS asks for more if needed).
 _DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps",
-                  "mumps_permuting_scaling": 0, "mumps_pivot_order": 6}
+                  "mumps_permuting_scaling": 0, "mumps_pivot_order": 6, "mumps_mem_percent": 20}
 _STAT_KEYS = ("t_wall_nlp_f", "t_wall_nlp_g", "t_wall_nlp_grad_f", "t_wall_nlp_jac_g",
               "t_wall_nlp_hess_l", "t_wall_nlp_grad")
 
