@@ -443,7 +443,8 @@ def solve_push(st: PushSettings, reference=None, dae: str | None = None, progres
     return po, nlp, sol, reference
 
 
-def point_numbers(po: PushOCP, sol, constants: dict | None = None, reference=None) -> tuple[dict, "PushStroke"]:
+def point_numbers(po: PushOCP, sol, constants: dict | None = None,
+                  reference=None) -> tuple[dict, PushStroke]:
     """The scalar results of one solved push stroke, under the names of ``run``'s summary:
     distances with and without the glide term beside the no-push reference (of the same
     constants), the push profile's peak, timing, impulse and work, the energy budget and the
@@ -456,7 +457,8 @@ def point_numbers(po: PushOCP, sol, constants: dict | None = None, reference=Non
     ps = evaluate(po, sol, c)
     v0 = float(ps.columns["sd"][0])      # the glide speed the constants start from
     if reference is None:
-        reference = reference_stroke(replace(st, v0=v0, params=replace(st.params, mu=c["mu"], CdA=c["CdA"])))
+        params = replace(st.params, mu=c["mu"], CdA=c["CdA"])
+        reference = reference_stroke(replace(st, v0=v0, params=params))
     T, bw = sol.final_time, st.params.body_weight
     ref = reference
     ref_obj = ref.distance + float(ref.com_velocity[0, -1]) * c["glide_time"]
@@ -467,7 +469,8 @@ def point_numbers(po: PushOCP, sol, constants: dict | None = None, reference=Non
         "iterations": sol.iterations, "nlp_constraint_violation": sol.constraint_violation,
         "dae": st.dae, "intervals": sol._nlp.sizes["N"] if sol._nlp is not None else None,
         "v0_mps": v0, "duration_s": T, "ski_yaw_deg": st.params.ski_yaw_deg,
-        "mu": c["mu"], "CdA": c["CdA"], "max_work_J": c["max_work"], "glide_time_s": c["glide_time"],
+        "mu": c["mu"], "CdA": c["CdA"], "max_work_J": c["max_work"],
+        "glide_time_s": c["glide_time"],
         "distance_m": ps.distance, "distance_with_glide_m": ps.objective_distance,
         "final_speed_mps": ps.final_speed, "final_vx_cm_mps": float(ps.columns["vx_cm"][-1]),
         "mean_vx_cm_mps": ps.mean_speed,
@@ -479,16 +482,19 @@ def point_numbers(po: PushOCP, sol, constants: dict | None = None, reference=Non
         "mean_speed_gain_mps": ps.mean_speed - ref.distance / T,
         "peak_F_leg_N": float(np.max(F)), "peak_F_leg_body_weights": float(np.max(F)) / bw,
         "t_peak_F_leg_s": float(sol.t[int(np.argmax(F))]),
-        "push_impulse_Ns": quadrature(sol, F), "mean_F_leg_body_weights": quadrature(sol, F) / T / bw,
+        "push_impulse_Ns": quadrature(sol, F),
+        "mean_F_leg_body_weights": quadrature(sol, F) / T / bw,
         "push_work_J": push_work,
         "push_work_centroid_s": (quadrature(sol, sol.t * ps.columns["power_push"])
                                  / max(abs(push_work), 1e-12)),
         "effort_N2s": ps.energy["effort_N2s"],
-        "driver_work_J": ps.energy["driver_work_J"], "friction_loss_J": ps.energy["friction_loss_J"],
+        "driver_work_J": ps.energy["driver_work_J"],
+        "friction_loss_J": ps.energy["friction_loss_J"],
         "drag_loss_J": ps.energy["drag_loss_J"], "kinetic_change_J": ps.energy["kinetic_change_J"],
         "potential_change_J": ps.energy["potential_change_J"],
         "energy_balance_residual_J": ps.energy["balance_residual_J"],
-        "max_extension_m": float(np.max(ps.columns["l"])), "min_extension_m": float(np.min(ps.columns["l"])),
+        "max_extension_m": float(np.max(ps.columns["l"])),
+        "min_extension_m": float(np.min(ps.columns["l"])),
         "max_constraint_drift": ps.drift.max_position, "max_velocity_drift": ps.drift.max_velocity,
         "max_drift_at_nodes": ps.drift.max_position_at_nodes,
         "max_velocity_drift_at_nodes": ps.drift.max_velocity_at_nodes,

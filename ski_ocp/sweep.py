@@ -13,6 +13,16 @@ constants, so one NLP serves the whole chain). A point that fails is retried col
 flight guess), then from its other neighbour once that one has converged; only then it is
 marked failed, with its reason. A failure never stops the sweep.
 
+Skier push problems (``task: max-distance`` / ``min-effort``) continue the same way: the
+initial glide speed, mu, the drag area, the work budget and the glide time are constants of
+the push NLP (``skier_ocp.constants_for``), so a chain varying only those re-solves one built
+NLP from its neighbour's optimum; varying anything else (the ski yaw, the mesh) rebuilds the
+NLP for the point and still starts from the neighbour's trajectory. A cold start is
+``skier_ocp.solve_push`` from the point's own no-push stroke (via the coarse mesh, as
+``ski-ocp solve`` does, without the Baumgarte comparison solve). The records and
+``summary.csv`` carry the stroke's numbers (``SKIER_POINT_FIELDS``). Other problems (the
+skier replay, jumper simulations) run each point cold through ``ski_ocp.run.run``.
+
 Execution. ``workers=1``: in this process. ``workers=N``: a process pool (``spawn`` context:
 Ipopt is not thread-safe, and forked CasADi state is not to be trusted). ``scheduler=ADDRESS``:
 the same chains on a Dask distributed cluster (dask is optional, imported only then; the
@@ -469,11 +479,12 @@ class _SkierChain:
             po.stages.append({"intervals": nlp.sizes["N"], "status": sol.status,
                               "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
         stages = po.stages[n_before:]
-        self.last_attempt = rec = {"start": label, "status": sol.status, "success": bool(sol.success),
-               # every Ipopt iteration of this attempt (a cold start's coarse stage too)
-               "iterations": int(sum(x["iterations"] for x in stages)),
-               "final_mesh_iterations": int(sol.iterations), "stages": stages,
-               "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        self.last_attempt = rec = {
+            "start": label, "status": sol.status, "success": bool(sol.success),
+            # every Ipopt iteration of this attempt (a cold start's coarse stage too)
+            "iterations": int(sum(x["iterations"] for x in stages)),
+            "final_mesh_iterations": int(sol.iterations), "stages": stages,
+            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
         nums = None
         if sol.success:
             nums = point_numbers(po, sol, c, ref)

@@ -263,12 +263,13 @@ def test_sweep_sensitivity_file_and_figures(reference, tmp_path):
 
 
 @pytest.mark.slow
-def test_a_skier_problem_sweeps_too_each_point_cold(tmp_path):
-    # generic path: every point through ski_ocp.run.run (no continuation for the skier yet)
+def test_a_skier_problem_sweeps_too_the_second_point_warm(tmp_path):
+    # skier push points continue on one NLP (v0 is an NLP constant): tests/test_sweep_skier.py
     plan = plan_sweep("skate-push-max-distance", vary=["stroke.v0=4.5,5.5"],
                       overrides=["transcription.intervals=15"], out=tmp_path)
     res = run_sweep(plan, figures=True, sensitivity=False)
-    assert all(r["success"] and r["start"] == "cold" for r in res.rows)
+    assert all(r["success"] for r in res.rows)
+    assert [r["start"] for r in res.rows] == ["cold", "warm"]
     d = [r["distance_m"] for r in res.rows]
     T = 0.8
     # over one stroke the CoM covers about v0*T (friction, drag and the 2° incline take a bit)
