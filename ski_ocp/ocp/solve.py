@@ -149,15 +149,17 @@ def _compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
         for src in _write_sources(funs, tmp):
             obj = src.with_suffix(".o")
             objects.append(str(obj))
-            running = [p for p in procs if p.poll() is None]
+            running = [p for p, _ in procs if p.poll() is None]
             if len(running) >= (os.cpu_count() or 1):
-                running[0].wait()
-            procs.append(subprocess.Popen([cc, "-c", "-fPIC", *flags, str(src), "-o", str(obj)],
-                                          stderr=subprocess.PIPE))
-        for p in procs:
-            _, err = p.communicate(timeout=900)
-            if p.returncode != 0:
-                raise RuntimeError(err.decode()[:500])
+                running[0].wait(timeout=900)
+            # compiler messages to a file: a full pipe would block a compiler nobody reads yet
+            log = src.with_suffix(".log")
+            with log.open("wb") as fh:
+                procs.append((subprocess.Popen([cc, "-c", "-fPIC", *flags, str(src), "-o",
+                                                str(obj)], stderr=fh), log))
+        for p, log in procs:
+            if p.wait(timeout=900) != 0:
+                raise RuntimeError(log.read_text(errors="replace")[:500])
         out = tmp / "intervals.so"
         res = subprocess.run([cc, "-shared", *objects, "-o", str(out), "-lm"],
                              capture_output=True, timeout=300)
