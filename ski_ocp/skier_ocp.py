@@ -499,9 +499,25 @@ def point_numbers(po: PushOCP, sol, constants: dict | None = None,
         "max_drift_at_nodes": ps.drift.max_position_at_nodes,
         "max_velocity_drift_at_nodes": ps.drift.max_velocity_at_nodes,
     }
+    out.update(_force_bound_timing(po, sol))
     if "mean_speed_min" in c:
         out["mean_speed_target_mps"] = float(c["mean_speed_min"])
     return out, ps
+
+
+def _force_bound_timing(po: PushOCP, sol, rel_tol: float = 1e-4) -> dict:
+    """When the push sits on its upper bound F_leg = max_force: the first time it gets there
+    and the total time it stays. Where the optimum saturates the bound on several intervals,
+    the time of the largest F_leg (``t_peak_F_leg_s``) is picked by solver noise among equal
+    values; these two are not. From the per-interval controls (piecewise constant or, for
+    linear controls, their interval means)."""
+    T = sol.final_time
+    edges = T * np.asarray(sol.mesh.breakpoints, dtype=float)
+    U = np.asarray(sol._blocks["U"], dtype=float).reshape(edges.size - 1, -1).mean(axis=1)
+    at = U >= po.settings.max_force * (1.0 - rel_tol)
+    h = np.diff(edges)
+    return {"t_F_leg_at_bound_s": float(edges[:-1][at][0]) if at.any() else None,
+            "F_leg_at_bound_duration_s": float(h[at].sum())}
 
 
 def _reference_columns(ref) -> dict:

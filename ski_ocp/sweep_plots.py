@@ -45,7 +45,9 @@ def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
         x = np.array([_num(r[path]) for r in rows])
         ok = np.array([bool(r.get("success")) for r in rows])
         short = path.split(".")[-1]
-        for key, stem, ylabel in QUANTITIES:
+        quantities = QUANTITIES if getattr(plan, "kind", None) != "skier-push" else (
+            ("distance_m", "distance", "CoM X distance over the stroke [m]"),)
+        for key, stem, ylabel in quantities:
             y = np.array([_num(r.get(key)) for r in rows])
             if not np.isfinite(y[ok]).any():
                 continue
@@ -231,6 +233,9 @@ def plot_push_sweep(plan, rows) -> list[Path]:
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(6.4, 6.0), sharex=True)
     a1.plot(x, col("peak_F_leg_N"), "o-", color="tab:purple", label="peak F_leg")
     flat_aware(a1, col("peak_F_leg_N"))
+    bound = _force_bound(plan)
+    if bound is not None:
+        a1.axhline(bound, color="tab:purple", ls=":", lw=1, label="force bound")
     a1.set_ylabel("peak leg force [N]")
     a1.grid(alpha=0.3)
     a1b = a1.twinx()
@@ -240,17 +245,34 @@ def plot_push_sweep(plan, rows) -> list[Path]:
     h1, l1 = a1.get_legend_handles_labels()
     h2, l2 = a1b.get_legend_handles_labels()
     a1.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
-    a2.plot(x, col("t_peak_F_leg_s"), "o-", color="tab:purple", label="time of the peak force")
+    onset, dur = col("t_F_leg_at_bound_s"), col("F_leg_at_bound_duration_s")
+    if np.isfinite(onset).any():
+        a2.plot(x, onset, "o-", color="tab:purple",
+                label=f"F_leg first on its bound (on it for {np.nanmean(dur):.3f} s in all)")
     a2.plot(x, col("push_work_centroid_s"), "s--", color="tab:brown",
             label="centroid of the push work")
+    # on a saturated bound the largest value is chosen among equal ones by solver noise
+    a2.plot(x, col("t_peak_F_leg_s"), "x", color="0.5", ms=7,
+            label="time of the largest F_leg (any time on the bound)")
     a2.set_ylabel("time in the stroke [s]")
     a2.set_xlabel(_label(axis.path))
     a2.grid(alpha=0.3)
-    a2.legend(fontsize=8, loc="best")
+    a2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     a1.set_title(f"{plan.name}: peak force and its timing vs {short}")
     fig.tight_layout()
     p = out / f"peak-force-vs-{short}.png"
-    fig.savefig(p, dpi=120)
+    fig.savefig(p, dpi=120, bbox_inches="tight")
     plt.close(fig)
     paths.append(p)
     return paths
+
+
+def _force_bound(plan):
+    """max_force_body_weights * m g of the nominal problem (None if not at hand)."""
+    try:
+        p = plan.problem
+        b = p.skier
+        mass = b.ski_mass + b.leg_mass + b.body_mass
+        return float(p.control.max_force_body_weights * mass * b.g)
+    except AttributeError:
+        return None
