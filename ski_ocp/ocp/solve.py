@@ -575,10 +575,8 @@ class CollocationNLP:
                 return None
             so = target
         else:
-            ok, info = jit_available()
-            if not ok:
-                self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
-                                   "interpreted NLP", jit)
+            info = self._compiler(jit)
+            if info is None:
                 return None
             try:
                 so = _compile_functions(self._sx_funs, cache, info, flags)
@@ -594,6 +592,15 @@ class CollocationNLP:
             return None
         self.messages.append(f"JIT: interval functions compiled in {so}")
         return self._compiled
+
+    def _compiler(self, jit) -> str | None:
+        """The C compiler for ``jit=True``, or None after noting (and warning) why not."""
+        ok, info = jit_available()
+        if ok:
+            return info
+        self._jit_fallback(f"JIT requested but unavailable ({info}); using the interpreted NLP",
+                           jit)
+        return None
 
     def _jit_fallback(self, msg, jit):
         if msg not in self.messages:
@@ -645,10 +652,8 @@ class CollocationNLP:
 
     def _compiled_plain_solver(self, opts, jit, jit_cache, jit_flags):
         """The plain (whole-SX) NLP compiled as one library (cross-checks only)."""
-        ok, info = jit_available()
-        if not ok:
-            self._jit_fallback(f"JIT requested but unavailable ({info}); using the "
-                               "interpreted NLP", jit)
+        info = self._compiler(jit)
+        if info is None:
             return None
         try:
             nlpf = ca.Function("nlp", [self._nlp["x"], self._nlp["p"]],
