@@ -150,7 +150,8 @@ def test_unreachable_scheduler_is_an_input_error(tmp_path):
 
 
 def _sweep_process(out, *extra):
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    # a pause after every point, so that the signals land part-way whatever the machine's speed
+    env = dict(os.environ, PYTHONPATH=str(ROOT), SKI_OCP_TEST_POINT_DELAY="1.5")
     cmd = [sys.executable, "-m", "ski_ocp.cli", "sweep", "hubbard1989-optimal", "--vary", VX,
            "--set", COARSE[0], "--out", str(out), "--no-figures", "-q", *extra]
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
