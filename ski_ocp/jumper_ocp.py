@@ -561,12 +561,28 @@ def _rigid_variant(problem, jumper, takeoff, sol):
     return jumper, build.hill(problem), takeoff
 
 
+def _refine(problem, jo, jumper, sol, progress):
+    """Split the intervals whose re-integration defect exceeds the tolerance and re-solve:
+    ``refine_tol`` bounds position [m] and angle [rad] defects, ten times it the rates."""
+    from .ocp import refine
+    tol = problem.transcription.refine_tol
+    res = refine(jo.ocp, sol, {"position": tol, "angle": tol, "default": 10 * tol},
+                 max_rounds=problem.transcription.refine_rounds,
+                 constants=takeoff_constants(jumper, build.takeoff(problem)),
+                 solver_options=ipopt_options(problem), callback=progress)
+    return res.solution, {"converged": res.converged, "rounds": res.rounds,
+                          "history": res.history, "tolerance": tol}
+
+
 def run(problem: JumperProblem, progress=None) -> RunResult:
     from .run import JUMPER_UNITS, _jumper_summary, _takeoff_dict, hill_table
     t_start = time.perf_counter()
     if problem.task == "optimal":
         sol, jo, jumper, hill, info, _ = solve_optimal(problem, progress)
         extra = info
+        spec = problem.transcription
+        if spec.refine_tol is not None and spec.refine_rounds > 0 and sol.success:
+            sol, extra["refinement"] = _refine(problem, jo, jumper, sol, progress)
     elif problem.task == "rigid-omega":
         sol, jo, jumper, hill, check, history = solve_rigid(problem, ("omega",), None, progress)
         extra = {"touch_history": history}

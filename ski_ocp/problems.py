@@ -199,8 +199,10 @@ class Transcription(_Strict):
     intervals: int = Field(60, ge=2, le=2000)
     controls: Literal["constant", "linear"] = "constant"
     dynamics: Literal["implicit", "explicit"] = "implicit"
-    refine_tol: float | None = Field(None, gt=0, description="interval-defect tolerance")
-    refine_rounds: int = Field(0, ge=0, le=10)
+    refine_tol: float | None = Field(
+        None, gt=0, description="mesh refinement: largest interval defect allowed in positions "
+        "[m] and angles [rad] (rates: ten times it); needs refine_rounds > 0")
+    refine_rounds: int = Field(0, ge=0, le=10, description="re-solves allowed for refinement")
 
 
 class Solver(_Strict):

@@ -154,3 +154,18 @@ def test_calibration_recovers_the_scale_factors_that_made_a_flight():
     assert abs(sol.parameters["lift_factor"] - truth[0]) < 2e-3
     assert abs(sol.parameters["drag_factor"] - truth[1]) < 2e-3
     assert abs(check.distance - made.distance) < 1e-3
+
+
+def test_mesh_refinement_meets_its_tolerance_from_a_coarse_mesh():
+    from ski_ocp.ocp import interval_defects
+    problem, _ = problems.load("hubbard1989-optimal", [
+        "transcription.intervals=15", "transcription.refine_tol=1e-4",
+        "transcription.refine_rounds=4"])
+    result = jumper_ocp.run(problem)
+    ref = result.summary["refinement"]
+    assert result.success and ref["converged"]
+    assert ref["history"][0]["intervals"] == 15 and result.summary["intervals"] > 15
+    d = result.summary["max_interval_defect"]
+    assert d["position"] <= 1e-4 and d["angle"] <= 1e-4 and d["velocity"] <= 1e-3
+    # the coarse solution did not meet it: refinement had work to do
+    assert ref["history"][0]["worst_excess"] > 1.0
