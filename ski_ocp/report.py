@@ -64,6 +64,72 @@ def _summary(results_dir: Path, name: str):
     return None
 
 
+JUMPER_KEY_FIGURES = {
+    "hubbard1989-rigid": ("trajectory.png", "angles.png", "aerodynamics.png"),
+    "hubbard1989-optimal": ("trajectory.png", "angles.png", "torques.png", "aerodynamics.png"),
+    "nykanen1988-optimal": ("trajectory.png", "angles.png"),
+    "ulaga1988-optimal": ("trajectory.png",),
+    "edwards1988-optimal": ("trajectory.png",),
+}
+SKIER_KEY_FIGURES = {
+    "skate-stroke-replay": ("com.png", "forces.png", "push_fit.png"),
+    "skate-push-max-distance": ("push_profile.png", "push_energy.png", "push_com.png"),
+    "skate-push-min-effort": ("push_profile.png", "push_energy.png"),
+}
+
+
+def _figures(results_dir: Path, name: str, key) -> list[str]:
+    """The key figures of a result embedded, the others linked."""
+    folder = results_dir / name
+    pngs = sorted(p.name for p in folder.glob("*.png")) if folder.exists() else []
+    if not pngs:
+        return []
+    out = [f"### {name}", ""]
+    out += [f"![{name}: {png}]({name}/{png})" for png in key if png in pngs]
+    rest = [png for png in pngs if png not in key]
+    if rest:
+        out.append("Also: " + ", ".join(f"[{png}]({name}/{png})" for png in rest))
+    return out + [""]
+
+
+def _landing_numbers(folder: Path):
+    """(skis' angle to the slope 0.3 s before touchdown [deg], lowest tail clearance in the
+    last 0.3 s [m]) from a saved optimal flight, or None."""
+    import numpy as np
+    if not (folder / "trajectory.csv").exists() or not (folder / "hill.csv").exists():
+        return None
+    tr, hill = results.read_csv(folder / "trajectory.csv"), results.read_csv(folder / "hill.csv")
+    slope = np.gradient(hill["y"], hill["x"])
+    t = tr["t"]
+    k = int(np.searchsorted(t, t[-1] - 0.3))
+    rel = np.degrees(tr["th1"][k] - np.arctan(np.interp(tr["x_ankle"][k], hill["x"], slope)))
+    tail = tr["y_ski_tail"] - np.interp(tr["x_ski_tail"], hill["x"], hill["y"])
+    return float(rel), float(tail[t >= t[-1] - 0.3][:-1].min())
+
+
+def _landing_table(results_dir: Path, names) -> list[str]:
+    """How each optimal flight lands, read from its trajectory and hill tables."""
+    rows = []
+    for name in names:
+        nums = _landing_numbers(results_dir / name)
+        if nums is None:
+            continue
+        s = _summary(results_dir, name) or {}
+        rows.append(f"| {name} | {nums[0]:+.1f}° | {1000 * nums[1]:.0f} mm | "
+                    f"{_fmt(s.get('landing_normal_speed_mps'), 'm/s')} | "
+                    f"{_fmt(s.get('landing_equivalent_fall_height_m'), 'm')} | "
+                    f"{s.get('guess_used', '—')} |")
+    if not rows:
+        return []
+    return ["How the optimal flights land (SPEC 1.5 asks this to be reported): the skis' angle "
+            "to the local slope 0.3 s before touchdown (+ = nose up), the ski tail's smallest "
+            "height above the snow in the last 0.3 s, the CM's slope-normal speed at touchdown "
+            "and the fall height it is worth.", "",
+            "| problem | skis to slope at t_f − 0.3 s | lowest tail clearance, last 0.3 s | "
+            "normal speed | equivalent fall | initial guess used |", "|---|---|---|---|---|---|",
+            *rows, ""]
+
+
 def _jumper_section(results_dir: Path, names) -> list[str]:
     out = ["## Ski jumper (seed 000: Hubbard, Hibbard, Yeadon & Komor 1989)", "",
            "| problem | ours: distance | ours: flight time | seed: distance | seed: flight time "
@@ -85,9 +151,7 @@ def _jumper_section(results_dir: Path, names) -> list[str]:
             f"{_fmt(s.get('flight_time_s'), 's')} | {_fmt(ref.get('distance_m'), 'm')} | "
             f"{_fmt(ref.get('flight_time_s'), 's')} | {s.get('status')} | "
             f"{s.get('iterations', '—')} | {defect or '—'} | {s.get('touch_point') or '—'} |")
-        for png in ("trajectory.png", "angles.png", "torques.png", "aerodynamics.png"):
-            if (results_dir / name / png).exists():
-                figs.append((name, png))
+        figs.append(name)
     out.append("")
     extras = []
     for name in names:
@@ -99,9 +163,9 @@ def _jumper_section(results_dir: Path, names) -> list[str]:
             extras.append(f"- `{name}` objective terms: " + ", ".join(
                 f"{k} = {v:.6g}" for k, v in s["objective_terms"].items()))
     out += extras + ([""] if extras else [])
-    for name, png in figs:
-        out.append(f"![{name} {png}]({name}/{png})")
-    out.append("")
+    out += _landing_table(results_dir, [n for n in names if n.endswith("-optimal")])
+    for name in figs:
+        out += _figures(results_dir, name, JUMPER_KEY_FIGURES.get(name, ("trajectory.png",)))
     return out
 
 
@@ -119,13 +183,50 @@ def _skier_section(results_dir: Path, names) -> list[str]:
                    f"{_fmt(s.get('final_speed_mps'), 'm/s', 3)} | "
                    f"{_fmt(s.get('max_constraint_drift'), '', 1) if s.get('max_constraint_drift') is None else format(s['max_constraint_drift'], '.1e')} | "
                    f"{_fmt(s.get('objective'), '', 4)} | {s.get('iterations', '—')} |")
-        for png in sorted((results_dir / name).glob("*.png")):
-            figs.append((name, png.name))
     out.append("")
-    for name, png in figs:
-        out.append(f"![{name} {png}]({name}/{png})")
-    out.append("")
+    out += _push_table(results_dir, [n for n in names if n != "skate-stroke-replay"])
+    for name in names:
+        out += _figures(results_dir, name, SKIER_KEY_FIGURES.get(name, ()))
     return out
+
+
+def _push_table(results_dir: Path, names) -> list[str]:
+    rows = []
+    for name in names:
+        s = _summary(results_dir, name)
+        if not s or "energy_budget_J" not in s:
+            continue
+        e = s["energy_budget_J"]
+        drift_b = ((s.get("dae_comparison") or {}).get("drift") or {}).get("max_position_at_nodes")
+
+        def j(k):
+            v = e.get(k)
+            return "—" if v is None else f"{v:.1f}"
+        rows.append(
+            f"| {name} | {_fmt(s.get('distance_with_glide_m'), 'm', 3)} "
+            f"({_fmt(s.get('no_push_distance_with_glide_m'), 'm', 3)}) | "
+            f"{_fmt(s.get('distance_with_glide_gain_percent'), '%', 2)} | "
+            f"{_fmt(s.get('mean_vx_cm_mps'), 'm/s', 3)} "
+            f"({_fmt(s.get('no_push_mean_vx_cm_mps'), 'm/s', 3)}) | "
+            f"{_fmt(s.get('peak_F_leg_N'), 'N', 0)} | {j('push_work_J')} | {j('driver_work_J')} | "
+            f"{j('friction_loss_J')} | {j('drag_loss_J')} | {j('potential_change_J')} | "
+            f"{j('kinetic_change_J')} | {_sci(e.get('balance_residual_J'))} | "
+            f"{_sci((s.get('drift_at_nodes') or {}).get('position') if isinstance(s.get('drift_at_nodes'), dict) else s.get('max_constraint_drift'))}"
+            f" / {_sci(drift_b)} |")
+    if not rows:
+        return []
+    return ["Push problems (SPEC 2.4): CoM X distance over the stroke plus the following glide, "
+            "with the no-push reference (leg held at l = 0.5 m) in brackets; energy budget in J "
+            "(push + drivers − friction − drag − potential change = kinetic change); position "
+            "drift at the nodes, drift-free method / Baumgarte variant.", "",
+            "| problem | distance + glide | gain | mean CoM X speed | peak F_leg | push | drivers | "
+            "friction loss | drag loss | potential change | kinetic change | balance residual | "
+            "node drift: drift-free / Baumgarte |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
+def _sci(v):
+    return "—" if v is None else f"{v:.1e}"
 
 
 def _get(results_dir, name, *keys):
@@ -193,30 +294,96 @@ def discussion(results_dir: Path) -> list[str]:
             "actual jump). " + _alpha_sentence(results_dir / "hubbard1989-optimal")
             + (f" The touchdown is hard: the slope-normal speed is worth a {h:.2f} m fall." if h
                else ""))
-    rows = []
+    rows, ours = [], []
     for name, who, measured in (("nykanen1988-optimal", "M.N.", 89.5),
                                 ("ulaga1988-optimal", "P.U.", 72.0),
                                 ("edwards1988-optimal", "M.E.", 55.0)):
         d = g(name, "distance_m")
         if d is not None:
             rows.append(f"{who} {d:.1f} m (measured {measured} m)")
+            ours.append(d)
+    order = ("the order of the three jumpers is the measured one" if ours == sorted(ours, reverse=True)
+             else "the order of the three jumpers differs from the measured one")
     if rows:
         out.append(
             "- **The 1988 take-offs.** Optimal flights from the measured take-offs: "
             + "; ".join(rows) + ". These take-offs leave the table crouched (theta ≈ 85–99°) "
-            "with the skis nose-down and 1.8–2.9 m/s downward, so under this model the jumper "
-            "spends the first second rotating into a flight position; the optima approach "
-            "tail-low and pivot onto the slope at the end with the ski tail riding the "
-            "clearance — a known limitation of a flight model without ground contact "
-            "(SPEC 1.5), reported, not hidden. The measured distances were flown on the real "
-            "hill with the real air; the gap is the surrogate's and the stand-in hill's, and "
-            "the ranking of the three jumpers is what the model can speak to.")
+            "with the skis nose-down and 1.8–2.9 m/s downward, far from Table 3's flight "
+            "position at vy = 0, so they fly much shorter under this model; " + order + ". The measured jumps were flown on the real hill "
+            "in real air with the jumpers' own technique, which the stand-in hill and the "
+            "aerodynamic surrogate do not reproduce, so the absolute gap is not a verdict on "
+            "the jumpers.")
+    angles = [n[0] for n in (_landing_numbers(results_dir / m) for m in JUMPER_PROBLEMS
+                             if m.endswith("-optimal")) if n is not None]
+    if angles:
+        out.append(
+            "- **Landing, a known limitation** (SPEC 1.5). Every optimum approaches tail-low, "
+            f"the skis {min(angles):.0f}–{max(angles):.0f}° nose-up to the slope 0.3 s before "
+            "touchdown, and pivots onto the slope at the end with the ski tail riding the "
+            "clearance (table above): a flight model without ground contact rewards it. "
+            "Reported, not hidden.")
+    push = g("skate-push-max-distance", "distance_with_glide_gain_percent")
+    if push is not None:
+        e = g("skate-push-max-distance", "energy_budget_J") or {}
+        out.append(
+            f"- **Skate push.** The optimal push gains {push:.2f} % of stroke-plus-glide "
+            f"distance over the no-push stroke, with the whole {e.get('push_work_J', 0):.0f} J "
+            f"budget used; the prescribed roll/pitch drivers exchange "
+            f"{e.get('driver_work_J', 0):.0f} J with the body (SPEC 2.4: gains of a few per "
+            "cent, ~90 J of driver work). Only the push's component that shifts the body "
+            "sideways, times sin(ski yaw), moves the CoM forward in this model, and most of "
+            "F_leg carries body weight. The energy budget closes to the residual in the table.")
     out += ["- **Accuracy.** Every optimal solution is checked by re-integrating each mesh "
             "interval from its own start with its own controls (cvodes, rtol 1e-10); the "
             "largest defects are in the table. The whole-flight open-loop re-simulation is "
             "stored in each `solution.json` but not used as the accuracy measure: the flight "
             "is open-loop unstable.", ""]
     return out
+
+
+def _sensitivity(results_dir: Path) -> list[str]:
+    p = results_dir / "sweeps" / "sweep-takeoff-vx" / "sensitivity.json"
+    if not p.exists():
+        return []
+    sens = json.loads(p.read_text())
+    out = ["### Sensitivity of the optimal distance to the take-off velocity", "",
+           "At the nominal take-off (hubbard1989-optimal), in m per m/s: the NLP's parametric "
+           "sensitivity (implicit-function theorem on the KKT system), finite differences of "
+           "re-solves, and differences over the sweep points.", "",
+           "| derivative | parametric (IFT) | FD of re-solves | FD over the sweep |",
+           "|---|---|---|---|"]
+    for key in ("d_distance_d_vx", "d_distance_d_vy"):
+        d = sens.get(key) or {}
+        fd = (d.get("finite_difference_resolves") or {}).get("value")
+        sw = (d.get("finite_difference_sweep") or {}).get("value") \
+            if isinstance(d.get("finite_difference_sweep"), dict) else None
+        out.append(f"| {key} | {_fmt(d.get('parametric_ift'))} | {_fmt(fd)} | {_fmt(sw)} |")
+    dvy = (sens.get("d_distance_d_vy") or {}).get("parametric_ift")
+    if dvy is not None:
+        out += ["", f"Linearised, 1.1 m/s more vertical take-off velocity is worth "
+                f"{1.1 * dvy:+.1f} m here; the seed's sensitivity studies: ≈ +7 m."]
+    return out + [""]
+
+
+def _bench(results_dir: Path) -> list[str]:
+    p = results_dir / "bench.json"
+    if not p.exists():
+        return []
+    out = ["## Performance", "", "From `ski-ocp bench` (details, scaling study and machine in "
+           "[BENCH.md](BENCH.md)):", ""]
+    try:
+        data = json.loads(p.read_text())
+        for row in data.get("problems", []):
+            def med(k):
+                v = row.get(k)
+                return v.get("median") if isinstance(v, dict) else v
+            out.append(f"- `{row.get('problem')}`: build {_fmt(med('build_s'), 's', 3)}, solve "
+                       f"{_fmt(med('solve_s'), 's', 3)}, {med('iterations'):.0f} Ipopt iterations, "
+                       f"warm-started sweep point {_fmt(med('warm_s'), 's', 3)}, end to end {_fmt(med('end_to_end_s'), 's')}, peak memory "
+                       f"{_fmt(med('end_to_end_peak_rss_mb'), 'MB', 0)}.")
+    except (ValueError, AttributeError):
+        pass
+    return out + [""]
 
 
 def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Path:
@@ -242,8 +409,8 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Pat
             for png in sorted(p.parent.glob("*.png")):
                 lines.append(f"  ![{png.name}]({rel}/{png.name})")
         lines.append("")
-    if (results_dir / "BENCH.md").exists():
-        lines += ["## Benchmarks", "", "See [BENCH.md](BENCH.md).", ""]
+    lines += _sensitivity(results_dir)
+    lines += _bench(results_dir)
     lines += discussion(results_dir)
     path = results_dir / "REPORT.md"
     write_atomic(path, "\n".join(lines))
