@@ -22,6 +22,15 @@ from .results import read_csv  # noqa: E402
 DEG = 180.0 / np.pi
 
 
+def label_axes(ax, xlabel, ylabel, title, **legend):
+    """Labels, title, legend and a light grid: every panel of the project's figures."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_title(title)
+    ax.legend(**legend)
+    ax.grid(alpha=0.3)
+
+
 def _save(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -97,19 +106,11 @@ def jumper_angles(summary, tr, path):
     for name, label in (("th1", "AS (skis)"), ("th2", "AL (legs)"), ("th3", "AT (torso)"),
                         ("th4", "AU (arms)")):
         a1.plot(t, tr[name] * DEG, label=label)
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("segment angle from +x [deg]")
-    a1.set_title("Segment angles (seed Figs. 5, 8)")
-    a1.legend()
-    a1.grid(alpha=0.3)
+    label_axes(a1, "t [s]", "segment angle from +x [deg]", "Segment angles (seed Figs. 5, 8)")
     a2.plot(t, tr["th1"] * DEG, label="ski angle th1")
     a2.plot(t, tr["th0"] * DEG, label="flight-path angle th0")
     a2.plot(t, tr["alpha"] * DEG, ls=":", lw=2, label="angle of attack alpha")
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("[deg]")
-    a2.set_title("Ski, flight-path and attack angles (seed Fig. 7a)")
-    a2.legend()
-    a2.grid(alpha=0.3)
+    label_axes(a2, "t [s]", "[deg]", "Ski, flight-path and attack angles (seed Fig. 7a)")
     fig.suptitle(_title(summary))
     _save(fig, path)
 
@@ -119,19 +120,11 @@ def jumper_torques(summary, tr, path):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.4))
     for name, label in (("Ta", "ankle Ta"), ("Th", "hip Th"), ("Ts", "shoulder Ts")):
         a1.step(t, tr[name], where="post", label=label)
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("joint torque [N m]")
-    a1.set_title("Joint torques")
-    a1.legend()
-    a1.grid(alpha=0.3)
+    label_axes(a1, "t [s]", "joint torque [N m]", "Joint torques")
     for name, label in (("theta", "theta (ankle)"), ("sigma", "sigma (hip)"),
                         ("phi", "phi (shoulder)")):
         a2.plot(t, tr[name] * DEG, label=label)
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("relative joint angle [deg]")
-    a2.set_title("Joint angles (seed eq. 12)")
-    a2.legend()
-    a2.grid(alpha=0.3)
+    label_axes(a2, "t [s]", "relative joint angle [deg]", "Joint angles (seed eq. 12)")
     fig.suptitle(_title(summary))
     _save(fig, path)
 
@@ -141,11 +134,7 @@ def jumper_aero(summary, tr, path):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(12, 4.4))
     a1.plot(t, tr["L"], label="lift L")
     a1.plot(t, tr["D"], label="drag D")
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("[N]")
-    a1.set_title("Aerodynamic forces")
-    a1.legend()
-    a1.grid(alpha=0.3)
+    label_axes(a1, "t [s]", "[N]", "Aerodynamic forces")
     a2.plot(t, tr["H"], label="angular momentum about CM [kg m²/s]")
     a2.plot(t, tr["PM"], ls="--", label="pitching moment PM [N m]")
     a2.set_xlabel("t [s]")

@@ -10,6 +10,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from .plots import label_axes  # noqa: E402
 from .results import read_csv  # noqa: E402
 
 
@@ -29,20 +30,12 @@ def com_path_and_speed(result_dir, summary, tr, ref):
     a1.plot(tr["x_cm"], tr["y_cm"], label="with push")
     if ref is not None:
         a1.plot(ref["x_cm"], ref["y_cm"], ls="--", label="no-push reference")
-    a1.set_xlabel("X [m] (forward)")
-    a1.set_ylabel("Y [m] (left)")
-    a1.set_title("CoM path (top view)")
-    a1.legend()
-    a1.grid(alpha=0.3)
+    label_axes(a1, "X [m] (forward)", "Y [m] (left)", "CoM path (top view)")
     a2.plot(tr["t"], tr["vx_cm"], label="CoM X speed (push)")
     a2.plot(tr["t"], tr["speed_cm"], label="CoM speed (push)")
     if ref is not None:
         a2.plot(ref["t"], ref["vx_cm"], ls="--", label="CoM X speed (no push)")
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("[m/s]")
-    a2.set_title("CoM speed")
-    a2.legend()
-    a2.grid(alpha=0.3)
+    label_axes(a2, "t [s]", "[m/s]", "CoM speed")
     fig.suptitle(summary.get("problem", ""))
     _save(fig, Path(result_dir) / "com.png")
 
@@ -52,20 +45,12 @@ def forces(result_dir, summary, tr):
     for name in [c for c in tr if c.startswith("reaction_") and c.endswith("_z")]:
         a1.plot(tr["t"], tr[name], label=name[9:-2] + " (z)")
     a1.plot(tr["t"], tr["N"], ls="--", color="k", label="snow normal reaction N")
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("[N]")
-    a1.set_title("Reaction forces on the upper body / snow")
-    a1.legend(fontsize=8)
-    a1.grid(alpha=0.3)
+    label_axes(a1, "t [s]", "[N]", "Reaction forces on the upper body / snow", fontsize=8)
     fr = np.sqrt(tr["friction_x"] ** 2 + tr["friction_y"] ** 2 + tr["friction_z"] ** 2)
     dr = np.sqrt(tr["drag_x"] ** 2 + tr["drag_y"] ** 2 + tr["drag_z"] ** 2)
     a2.plot(tr["t"], fr, label="|snow friction|")
     a2.plot(tr["t"], dr, label="|air drag|")
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("[N]")
-    a2.set_title("Resistive forces")
-    a2.legend()
-    a2.grid(alpha=0.3)
+    label_axes(a2, "t [s]", "[N]", "Resistive forces")
     fig.suptitle(summary.get("problem", ""))
     _save(fig, Path(result_dir) / "forces.png")
 
@@ -79,11 +64,9 @@ def push_fit(result_dir, summary):
     for k, c in (("Fx", "tab:blue"), ("Fy", "tab:orange"), ("Fz", "tab:green")):
         ax.plot(ft["t"], ft[f"{k}_data"], ".", ms=3, color=c, alpha=0.5, label=f"{k} data")
         ax.plot(ft["t"], ft[f"{k}_fit"], color=c, label=f"{k} Fourier fit")
-    ax.set_xlabel("t from stroke start [s]")
-    ax.set_ylabel("force in the ski frame [N]")
-    ax.set_title("Force-binding data (SYNTHETIC) and Fourier fit (seed Fig. 2.16)")
-    ax.legend(fontsize=8, ncol=2)
-    ax.grid(alpha=0.3)
+    label_axes(ax, "t from stroke start [s]", "force in the ski frame [N]",
+               "Force-binding data (SYNTHETIC) and Fourier fit (seed Fig. 2.16)",
+               fontsize=8, ncol=2)
     _save(fig, Path(result_dir) / "push_fit.png")
 
 
