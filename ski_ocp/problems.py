@@ -553,7 +553,16 @@ def load(name_or_file, overrides: list[str] | None = None):
         applied = apply_overrides(data, overrides)
     except InputError as err:
         raise InputError(err.message, file=path, field=err.field) from None
-    problem = validate(data, file=path, lines=lines)
+    try:
+        problem = validate(data, file=path, lines=lines)
+    except InputError as err:
+        hit = next((p for p, _ in applied if err.field and (err.field == p or err.field.startswith(
+            p + ".") or p.startswith(err.field + "."))), None)
+        if hit is None:
+            raise
+        # the bad value came from the command line, not from the file's line
+        raise InputError(f"{err.message} (from --set {hit})", file=path, field=err.field) \
+            from None
     _check_files(problem, path, lines)
     return problem, applied
 

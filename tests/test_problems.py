@@ -129,6 +129,7 @@ def test_bad_set_value_is_rejected(capsys):
     assert main(["show", "hubbard1989-optimal", "--set", "takeoff.vx=-3"]) == 2
     err = capsys.readouterr().err
     assert "takeoff.vx" in err and "greater than 0" in err
+    assert "from --set takeoff.vx" in err
     assert main(["show", "hubbard1989-optimal", "--set", "noequals"]) == 2
 
 
