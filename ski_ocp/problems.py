@@ -16,6 +16,7 @@ import os
 from pathlib import Path
 from typing import Annotated, Any, Literal, Union
 
+import numpy as np
 import yaml
 from pydantic import (BaseModel, ConfigDict, Field, ValidationError, field_validator,
                       model_validator)
@@ -583,9 +584,30 @@ def _check_files(problem, path, lines):
                              line=lines.get(loc))
 
 
+def resolved(problem) -> dict:
+    """The problem with every default filled in: for a jumper, the links, the effective lift
+    and drag scales and the take-off a preset stands for are written out too."""
+    data = problem.model_dump(mode="json")
+    if isinstance(problem, JumperProblem):
+        from . import build
+        links = build.jumper_links(problem)
+        data["jumper"]["links"] = {k: v for k, v in links.items() if k != "g"}
+        if problem.aerodynamics.kind != "table":
+            aero = build.aerodynamics(problem)
+            data["aerodynamics"]["lift_scale"] = aero.lift_scale
+            data["aerodynamics"]["drag_scale"] = aero.drag_scale
+        else:
+            data["aerodynamics"]["lift_scale"] = problem.aerodynamics.lift_scale or 1.0
+            data["aerodynamics"]["drag_scale"] = problem.aerodynamics.drag_scale or 1.0
+        t = build.takeoff(problem)
+        data["takeoff"].update(vx=t.vx, vy=t.vy, angles_deg=list(t.th_deg),
+                               omega=t.omega if np.ndim(t.omega) == 0 else list(t.omega))
+    return data
+
+
 def resolved_yaml(problem) -> str:
     """The problem with every default filled in, as YAML."""
-    return yaml.safe_dump(problem.model_dump(mode="json"), sort_keys=False)
+    return yaml.safe_dump(resolved(problem), sort_keys=False)
 
 
 def problem_schema() -> dict:

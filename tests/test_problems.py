@@ -6,6 +6,7 @@ import json
 import textwrap
 
 import pytest
+import yaml
 
 from ski_ocp import problems
 from ski_ocp.cli import main
@@ -154,3 +155,20 @@ def test_list_names_every_problem(capsys):
 def test_validate_accepts_every_shipped_file(capsys):
     files = [str(p) for p in problems.named_problems().values()]
     assert main(["validate", *files]) == 0
+
+
+@pytest.mark.parametrize("name", ["hubbard1989-optimal", "nykanen1988-optimal",
+                                  "skate-push-max-distance"])
+def test_show_prints_a_problem_that_round_trips(tmp_path, capsys, name):
+    assert main(["show", name]) == 0
+    text = capsys.readouterr().out
+    data = yaml.safe_load(text)
+    if data["model"] == "jumper":   # what the defaults and the preset stand for is written out
+        assert all(isinstance(v, float) for v in data["jumper"]["links"].values())
+        assert None not in (data["takeoff"]["vx"], data["takeoff"]["vy"],
+                            data["aerodynamics"]["lift_scale"])
+    path = tmp_path / f"{name}.yaml"
+    path.write_text(text)
+    assert main(["show", str(path)]) == 0
+    again = capsys.readouterr().out
+    assert again.replace(f"name: {name}", "") == text.replace(f"name: {name}", "")
