@@ -501,8 +501,10 @@ class OptimalFlight:
             tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
                           "distance_m": _ankle_distance(jumper, hill, sol) if sol.success
                           else None})
-            better = best is None or (sol.success and (not best[1].success
-                                                       or sol.objective < best[1].objective))
+            # another start must be better beyond the solver's tolerance to replace the first
+            better = best is None or (sol.success and (
+                not best[1].success
+                or sol.objective < best[1].objective - 1e-7 * abs(best[1].objective)))
             if better:
                 best = (label, sol)
         info["guess_used"], info["starts"] = best[0], tried
