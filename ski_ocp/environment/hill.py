@@ -138,21 +138,20 @@ class ICR1992Profile:
             ("outrun", xU, self.x_end, lambda x: self.U[1] + 0 * x, lambda x: 0 * x),
         ]
 
-    def height(self, x):
+    def _piecewise(self, x, which: int):
+        """Evaluate the analytic pieces' height (which=3) or slope (which=4); NaN outside."""
         x = np.asarray(x, dtype=float)
-        y = np.full(x.shape, np.nan)
-        for _, a, b, fh, _ in self.pieces():
-            sel = (x >= a) & (x <= b)
-            y[sel] = fh(x[sel])
-        return y
+        out = np.full(x.shape, np.nan)
+        for piece in self.pieces():
+            sel = (x >= piece[1]) & (x <= piece[2])
+            out[sel] = piece[which](x[sel])
+        return out
+
+    def height(self, x):
+        return self._piecewise(x, 3)
 
     def slope(self, x):
-        x = np.asarray(x, dtype=float)
-        d = np.full(x.shape, np.nan)
-        for _, a, b, _, fs in self.pieces():
-            sel = (x >= a) & (x <= b)
-            d[sel] = fs(x[sel])
-        return d
+        return self._piecewise(x, 4)
 
 
 class Hill:
