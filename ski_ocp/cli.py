@@ -131,8 +131,10 @@ def cmd_run(args):
     from . import problems, results
     from .run import run
     problem, applied = problems.load(args.problem, args.set)
-    if getattr(problem, "sweep", None) is not None and args.command == "solve" and not args.set:
-        pass  # a sweep file solved as one problem: its nominal point
+    if args.command == "simulate" and problem.task not in ("simulate", "replay"):
+        raise InputError(f"task '{problem.task}' is an optimisation: use 'ski-ocp solve "
+                         f"{args.problem}'", field="task")
+    # a file with a sweep: block solved alone is its nominal point (`ski-ocp sweep` runs it all)
     out = Path(args.out) if args.out else _default_out(problem)
     progress = _progress(args)
     try:

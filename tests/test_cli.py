@@ -97,3 +97,9 @@ def test_bad_flag_is_exit_2():
     r = subprocess.run([sys.executable, "-m", "ski_ocp.cli", "solve", "--bogus"],
                        capture_output=True, text=True)
     assert r.returncode == 2 and "error" in r.stderr
+
+
+def test_simulate_refuses_an_optimisation_and_names_solve(tmp_path, capsys):
+    assert main(["simulate", "hubbard1989-optimal", "--out", str(tmp_path / "x")]) == 2
+    assert "ski-ocp solve" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
