@@ -133,7 +133,7 @@ def cmd_run(args):
     problem, applied = problems.load(args.problem, args.set)
     if args.command == "simulate" and problem.task not in ("simulate", "replay"):
         raise InputError(f"task '{problem.task}' is an optimisation: use 'ski-ocp solve "
-                         f"{args.problem}'", field="task")
+                         f"{args.problem}'")
     # a file with a sweep: block solved alone is its nominal point (`ski-ocp sweep` runs it all)
     out = Path(args.out) if args.out else _default_out(problem)
     progress = _progress(args)
