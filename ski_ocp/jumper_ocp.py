@@ -398,10 +398,8 @@ def solution_columns(jumper, sol: Solution, n: int = 401):
     t = np.linspace(0.0, sol.final_time, n)
     q = np.vstack([sol.sample(name, t).ravel() for name in Q_NAMES])
     qd = np.vstack([sol.sample(name, t).ravel() for name in QD_NAMES])
-    if all(name in sol.controls for name in U_NAMES):
-        torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
-    else:
-        torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
+    # torques are controls (optimal flight) or algebraics (rigid flights): sample finds both
+    torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
     return jumper_columns(jumper, t, q, qd, torques)
 
 
@@ -418,16 +416,19 @@ def _accuracy(sol: Solution) -> dict:
     return out
 
 
-def _ankle_distance(jumper, hill, sol: Solution) -> float:
+def _final_ankle_x(jumper, sol: Solution):
+    """(q at t_f, the ankle's x there) of a solution."""
     qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
     P = np.array(jumper.functions["points"](qf).full())
-    return float(hill.jump_distance(P[0, POINT_NAMES.index("ankle")]))
+    return qf, float(P[0, POINT_NAMES.index("ankle")])
+
+
+def _ankle_distance(jumper, hill, sol: Solution) -> float:
+    return float(hill.jump_distance(_final_ankle_x(jumper, sol)[1]))
 
 
 def _summary_numbers(jumper, hill, sol: Solution) -> dict:
-    qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
-    P = np.array(jumper.functions["points"](qf).full())
-    xa = P[0, POINT_NAMES.index("ankle")]
+    qf, xa = _final_ankle_x(jumper, sol)
     out = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
            "objective_terms": sol.objective_terms, "iterations": sol.iterations,
            "solve_time_s": sol.timings.get("solve_s"), "build_time_s": sol.timings.get("build_s"),
