@@ -209,9 +209,7 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.subject_to_final(qd[2:6], -land.max_link_rate, land.max_link_rate,
                              name="landing link rates")
     if land.equivalent_fall_height is not None:
-        v = jumper.chain.com_velocity(q, qd)
-        slope = hill.slope(x_ankle)
-        normal_speed = -(v[1] - slope * v[0]) / ca.sqrt(1 + slope ** 2)
+        normal_speed = hill.normal_speed(x_ankle, jumper.chain.com_velocity(q, qd))
         ocp.subject_to_final(normal_speed, -np.inf,
                              math.sqrt(2 * jumper.links["g"] * land.equivalent_fall_height),
                              name="landing normal speed")
@@ -437,13 +435,9 @@ def _summary_numbers(jumper, hill, sol: Solution) -> dict:
            "ski_angle_to_slope_deg": float(np.degrees(qf[2] - math.atan(hill.slope(xa)))),
            "parameters": {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()},
            "transcription": sol.transcription.describe(), "intervals": sol.mesh.intervals}
-    # landing hardness: CM speed normal to the slope and the equivalent fall height
+    from .run import landing_hardness
     qdf = np.array([sol.states[n][-1] for n in QD_NAMES]).ravel()
-    v = np.asarray(jumper.chain.com_velocity(qf, qdf), dtype=float).ravel()
-    h1 = float(hill.slope(xa))
-    vn = (h1 * v[0] - v[1]) / math.hypot(1.0, h1)
-    out["landing_normal_speed_mps"] = vn
-    out["landing_equivalent_fall_height_m"] = vn ** 2 / (2 * jumper.links["g"])
+    out.update(landing_hardness(jumper, hill, xa, jumper.chain.com_velocity(qf, qdf)))
     return out
 
 

@@ -74,6 +74,13 @@ def _jumper_summary(problem: JumperProblem, **numbers) -> dict:
     return out
 
 
+def landing_hardness(jumper, hill, x_ankle, v_cm) -> dict:
+    """The CM's slope-normal speed at touchdown and the fall height it is worth, v² / 2g."""
+    vn = float(hill.normal_speed(x_ankle, np.asarray(v_cm, dtype=float).ravel()))
+    return {"landing_normal_speed_mps": vn,
+            "landing_equivalent_fall_height_m": vn ** 2 / (2 * jumper.links["g"])}
+
+
 def hill_table(hill, x_max=None) -> dict[str, np.ndarray]:
     x_end = hill.x_max if x_max is None else x_max
     x = np.linspace(0.0, x_end, 1001)
@@ -95,13 +102,8 @@ def simulate_jumper(problem: JumperProblem, progress=None) -> RunResult:
     X = flight.dense(t)
     torques = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:6], X[6:]).full())
     cols = jumper_columns(jumper, t, X[:6], X[6:], torques)
-    landing = {}
-    if landed:
-        v = flight.com_velocity[:, -1]
-        h1 = float(hill.slope(flight.touchdown_x))
-        vn = (h1 * v[0] - v[1]) / np.hypot(1.0, h1)
-        landing = {"landing_normal_speed_mps": vn,
-                   "landing_equivalent_fall_height_m": vn ** 2 / (2 * jumper.links["g"])}
+    landing = (landing_hardness(jumper, hill, flight.touchdown_x, flight.com_velocity[:, -1])
+               if landed else {})
     summary = _jumper_summary(
         problem, status="touchdown" if landed else flight.message, success=landed, **landing,
         objective=None, iterations=0, solve_time_s=elapsed, distance_m=flight.distance,

@@ -320,6 +320,13 @@ class Hill:
         p = np.asarray(point, dtype=float)
         return p[1] - self.height(p[0])
 
+    def normal_speed(self, x, v):
+        """Speed into the slope at ``x`` of a velocity ``v = (vx, vy)`` (positive = towards
+        the snow): the landing-hardness measure of SPEC 1.5. Symbolic or numeric."""
+        s = self.slope(x)
+        lib = ca if _is_symbolic(x) or _is_symbolic(v) else np
+        return (s * v[0] - v[1]) / lib.sqrt(1.0 + s ** 2)
+
     @property
     def height_function(self) -> ca.Function:
         return self._height
