@@ -1,12 +1,22 @@
-"""Direct-collocation optimal control: statement, transcriptions, NLP solve, mesh refinement.
+"""The generic optimal-control engine: an OCP statement, its direct-collocation transcription,
+the NLP and its solve, the structured solution and its accuracy checks, mesh refinement,
+parametric sensitivity and index-3 multibody DAEs. Nothing in it knows of skiing.
 
     from ski_ocp.ocp import OCP, LGR, solve, interval_defects
 """
 
-from ski_ocp.ocp.collocation import LGR, HermiteSimpson, Trapezoidal, Transcription
-from ski_ocp.ocp.mesh import Mesh, RefinementResult, refine
-from ski_ocp.ocp.solve import (CollocationNLP, IntervalDefects, Resimulation, Solution,
-                               interval_defects, jit_available, resimulate, solve, transcribe)
+from ski_ocp.ocp.accuracy import (
+           IntervalDefects,
+           Resimulation,
+           interval_defects,
+           resimulate,
+)
+from ski_ocp.ocp.collocation import LGR, HermiteSimpson, Transcription, Trapezoidal
+from ski_ocp.ocp.jit import jit_available
+from ski_ocp.ocp.mesh import Mesh
+from ski_ocp.ocp.nlp import CollocationNLP, solve, transcribe
+from ski_ocp.ocp.refine import RefinementResult, refine
+from ski_ocp.ocp.solution import Solution
 from ski_ocp.ocp.statement import OCP, CanonicalOCP, Variable
 
 __all__ = ["OCP", "CanonicalOCP", "Variable", "LGR", "HermiteSimpson", "Trapezoidal",

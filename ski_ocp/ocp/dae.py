@@ -163,7 +163,7 @@ def _point_inputs(sol, mv: MultibodyVariables):
 
 
 def mv_name(sol, symbol) -> str:
-    for name, var in sol._nlp.ocp.variables.items():
+    for name, var in sol.nlp.ocp.variables.items():
         if var.symbol.numel() == symbol.numel() and ca.is_equal(var.symbol, symbol):
             return name
     raise InputError("not a variable of this solution", field=str(symbol))

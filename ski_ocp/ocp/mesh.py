@@ -1,20 +1,17 @@
-"""Meshes (interval breakpoints as fractions of the final time) and mesh refinement.
+"""Meshes (interval breakpoints as fractions of the final time) .
 
 A mesh is the increasing sequence 0 = xi_0 < xi_1 < ... < xi_N = 1; interval k spans
-[xi_k tf, xi_{k+1} tf], so one mesh serves a free final time. Refinement splits the intervals
-whose re-integration defect (``solve.interval_defects``) exceeds a tolerance and re-solves,
-warm-started from the previous solution interpolated onto the new mesh.
+[xi_k tf, xi_{k+1} tf], so one mesh serves a free final time. Refinement (``refine.py``) splits
+intervals of a mesh and interpolates a solution onto the new one.
 """
 
 from __future__ import annotations
-
-from dataclasses import dataclass
 
 import numpy as np
 
 from ski_ocp.errors import InputError
 
-__all__ = ["Mesh", "refine", "RefinementResult"]
+__all__ = ["Mesh"]
 
 
 class Mesh:
@@ -80,54 +77,3 @@ class Mesh:
 
     def __repr__(self):
         return f"Mesh(intervals={self.intervals})"
-
-
-@dataclass
-class RefinementResult:
-    solution: object
-    rounds: int
-    history: list          # per round: intervals, max defect (scaled), success
-    converged: bool
-
-
-def _excess(defects, tol) -> np.ndarray:
-    """Per interval, the largest defect divided by its tolerance (by state, kind or global)."""
-    per = defects.per_interval          # (N, nx_scalar)
-    if isinstance(tol, dict):
-        limits = np.array([tol.get(name, tol.get(kind, tol.get("default", np.inf)))
-                           for name, kind in zip(defects.component_names, defects.component_kinds)])
-    else:
-        limits = np.full(per.shape[1], float(tol))
-    return np.max(per / limits[None, :], axis=1)
-
-
-def refine(ocp, solution, tol, max_rounds: int = 5, max_split_fraction: float = 1.0,
-           **solve_options) -> RefinementResult:
-    """Split the intervals whose re-integration defect exceeds ``tol`` and re-solve.
-
-    ``tol``: a number (same units as every state) or a dict keyed by state name or kind
-    ('position': 1e-3, 'angle': 1e-3, 'default': ...). Each round splits every offending interval
-    (at most ``max_split_fraction`` of the intervals, worst first) and warm-starts the new solve
-    from the previous solution. Stops when all defects are within tolerance or after
-    ``max_rounds`` re-solves.
-    """
-    from ski_ocp.ocp.solve import interval_defects, solve
-
-    history = []
-    current = solution
-    for rounds in range(max_rounds + 1):
-        defects = interval_defects(current)
-        excess = _excess(defects, tol)
-        history.append({"intervals": current.mesh.intervals, "max_defect": defects.max,
-                        "worst_excess": float(excess.max()), "success": current.success})
-        if np.all(excess <= 1.0):
-            return RefinementResult(current, rounds, history, True)
-        if rounds == max_rounds:
-            break
-        bad = np.flatnonzero(excess > 1.0)
-        limit = max(1, int(max_split_fraction * current.mesh.intervals))
-        bad = bad[np.argsort(-excess[bad])][:limit]
-        mesh = current.mesh.split(bad)
-        current = solve(ocp, current.transcription, intervals=mesh, guess=current,
-                        **solve_options)
-    return RefinementResult(current, max_rounds, history, False)

@@ -11,7 +11,7 @@ from ski_ocp.errors import InputError
 from ski_ocp.ocp import (OCP, LGR, HermiteSimpson, Mesh, Trapezoidal, interval_defects, refine,
                          resimulate, solve, transcribe)
 
-solve_module = importlib.import_module("ski_ocp.ocp.solve")   # the module, not the function
+solve_module = importlib.import_module("ski_ocp.ocp.jit")   # the module, not the function
 
 G = 9.81
 

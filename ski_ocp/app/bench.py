@@ -1,0 +1,346 @@
+"""``ski-ocp bench``: how long a named problem takes to build and solve, and where the time goes.
+
+Every repetition runs in a fresh Python process (``python -m ski_ocp.app.bench --worker SPEC``), so
+the numbers include nothing cached in memory and the peak resident memory is that one run's
+(``os.wait4`` gives each child's own rusage). Per problem:
+
+- ``build_s``: wall time of the NLP build (``CollocationNLP``: canonical form, interval SX
+  functions, their derivatives, the mapped graph);
+- ``solve_s``: wall time inside Ipopt for the solve from the rigid-flight guess, split into
+  function evaluations (casadi's ``t_wall_nlp_*`` statistics) and the rest (Ipopt's own linear
+  algebra and bookkeeping);
+- Ipopt iterations, the optimum (distance) to show that every run found the same point;
+- ``warm_s``: one sweep point, take-off vx + 0.5 m/s, warm-started from the solution;
+- ``end_to_end_s``: ``ski-ocp solve NAME --no-figures`` from process start to exit.
+
+The JIT library (``solver.jit``, default ``auto``) is compiled once before the timed runs: the
+timed runs are those of a user whose cache is warm, which is every run after the first on a
+machine; the first run with an empty cache is timed on its own (``cold_cache_run_s``).
+``--scaling`` adds the mesh study (intervals 30-240, LGR degrees 2-5, explicit vs implicit
+dynamics, with and without JIT), one run per configuration.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import resource
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi
+
+from ski_ocp import problems
+from ski_ocp.app.run import run
+from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.model import Takeoff
+from ski_ocp.jumper.tables import distance_of
+
+WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
+SCALING_INTERVALS = (30, 60, 120, 240)
+SCALING_DEGREES = (2, 3, 4, 5)
+
+
+# --------------------------------------------------------------------------- one run (child)
+def _worker(spec: dict) -> dict:
+    """Build and solve one problem in this (fresh) process; return the measurements."""
+    t_start = time.perf_counter()
+
+    sets = list(spec.get("set", []))
+    problem, _ = problems.load(spec["problem"], sets)
+    out = {"problem": spec["problem"], "set": sets}
+    if problem.model != "jumper" or problem.task != "optimal":
+        t0 = time.perf_counter()
+        res = run(problem)
+        out.update(total_s=time.perf_counter() - t0, success=bool(res.success),
+                   iterations=res.summary.get("iterations"),
+                   solve_s=res.summary.get("solve_time_s"),
+                   build_s=res.summary.get("build_time_s"))
+    else:
+        t0 = time.perf_counter()
+        flight = OptimalFlight(problem)
+        out["setup_s"] = time.perf_counter() - t0 - flight.nlp.build_s
+        out["build_s"] = flight.nlp.build_s
+        sol, info = flight.solve(multistart=1)
+        stats = {k: float(v) for k, v in sol.timings.items()}
+        out.update(success=bool(sol.success), status=sol.status, iterations=sol.iterations,
+                   solve_s=stats["solve_s"], nlp_eval_s=stats["nlp_eval_s"],
+                   ipopt_rest_s=stats["linear_algebra_s"],
+                   eval_share=stats["nlp_eval_s"] / stats["solve_s"] if stats["solve_s"] else None,
+                   distance_m=distance_of(flight.jumper, flight.hill, sol),
+                   objective=sol.objective, messages=list(sol.messages),
+                   jit=any("compiled in" in m for m in sol.messages),
+                   n_variables=flight.nlp.nw, n_constraints=flight.nlp.ng)
+        if spec.get("warm", True) and sol.success:
+            base = flight.takeoff
+            near = Takeoff(base.vx + WARM_DVX, base.vy, base.th_deg, base.omega,
+                           base.ankle_position)
+            t1 = time.perf_counter()
+            warm, _ = flight.solve(takeoff=near, guess=sol, multistart=1)
+            out.update(warm_s=time.perf_counter() - t1, warm_solve_s=warm.timings["solve_s"],
+                       warm_iterations=warm.iterations, warm_success=bool(warm.success))
+    out["process_s"] = time.perf_counter() - t_start
+    out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    return out
+
+
+def _child_env() -> dict:
+    """This process's environment, with this copy of ski_ocp first on the path."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[1]) + os.pathsep + env.get(
+        "PYTHONPATH", "")
+    return env
+
+
+def _end_to_end(name: str, sets=()) -> dict:
+    """``ski-ocp solve NAME --no-figures`` timed from process start to exit."""
+    env = _child_env()
+    with tempfile.TemporaryDirectory() as tmp:
+        argv = [sys.executable, "-m", "ski_ocp.app.cli", "solve", name, "--out",
+                str(Path(tmp) / "out"), "--no-figures", "-q"]
+        for s in sets:
+            argv += ["--set", s]
+        t0 = time.perf_counter()
+        # (no pipes: a child blocked on a full pipe would never be reaped by wait4)
+        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                                env=env, cwd=tmp)
+        _, status, usage = os.wait4(proc.pid, 0)
+        wall = time.perf_counter() - t0
+        proc.returncode = os.waitstatus_to_exitcode(status)
+    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0,
+            "exit_code": proc.returncode}
+
+
+def _worker_rss(spec: dict, cache: str | None = None) -> dict:
+    """A worker run with its own rusage (peak memory of that child only); ``cache``: another
+    JIT cache directory (SKI_OCP_CACHE) for that run."""
+    env = _child_env()
+    if cache:
+        env["SKI_OCP_CACHE"] = cache
+    t0 = time.perf_counter()
+    proc = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.bench", "--worker",
+                             json.dumps(spec)], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, env=env, text=True)
+    stdout = proc.stdout.read()
+    _, status, usage = os.wait4(proc.pid, 0)
+    proc.stdout.close()
+    try:
+        out = json.loads(stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        out = {"error": stdout[-300:]}
+    out["wall_s"] = time.perf_counter() - t0
+    out["child_peak_rss_mb"] = usage.ru_maxrss / 1024.0
+    out["exit_code"] = os.waitstatus_to_exitcode(status)
+    return out
+
+
+# --------------------------------------------------------------------------- statistics
+def _summary(values) -> dict | None:
+    vals = [float(v) for v in values if isinstance(v, (int, float))]
+    if not vals:
+        return None
+    return {"median": statistics.median(vals), "min": min(vals), "max": max(vals),
+            "n": len(vals)}
+
+
+def _compile_jit(name: str, sets=(), cold: bool = False) -> dict:
+    """Compile (or find) the problem's JIT library in a child, before any timed run; ``cold``:
+    in an empty cache of its own, to time what the first run on a new machine pays."""
+    spec = {"problem": name, "set": list(sets) + ["solver.jit=true"], "warm": False}
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        out = _worker_rss(spec, cache=tmp if cold else None)
+        wall = time.perf_counter() - t0
+    return {"wall_s": wall, "jit": out.get("jit"), "messages": out.get("messages", []),
+            "solve_s": out.get("solve_s"), "build_s": out.get("build_s")}
+
+
+def machine() -> dict:
+    cpu = platform.processor() or "unknown"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    try:
+        load = os.getloadavg()
+    except OSError:
+        load = None
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
+            "casadi": casadi.__version__, "platform": platform.platform(),
+            "load_average_at_start": load}
+
+
+def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
+    say(f"{name}: first run with an empty JIT cache (compiles the library)")
+    cold = _compile_jit(name, sets, cold=True)
+    say(f"{name}: preparing (JIT library in the user's cache)")
+    prep = _compile_jit(name, sets)
+    runs = []
+    for i in range(repeat):
+        r = _worker_rss({"problem": name, "set": list(sets)})
+        runs.append(r)
+        say(f"{name}: run {i + 1}/{repeat}: build {r.get('build_s', float('nan')):.3f} s, "
+            f"solve {r.get('solve_s', float('nan')):.3f} s, {r.get('iterations')} iterations")
+    e2e = []
+    for i in range(repeat):
+        e = _end_to_end(name, sets)
+        e2e.append(e)
+        say(f"{name}: end to end {i + 1}/{repeat}: {e['wall_s']:.2f} s")
+    keys = ("build_s", "solve_s", "nlp_eval_s", "ipopt_rest_s", "eval_share", "iterations",
+            "warm_s", "warm_solve_s", "warm_iterations", "child_peak_rss_mb", "setup_s",
+            "process_s", "distance_m")
+    out = {"problem": name, "set": list(sets), "repeat": repeat,
+           "cold_cache_run_s": cold["wall_s"], "jit_messages": prep["messages"],
+           "jit_compile_s": (cold["wall_s"] - prep["wall_s"]) if prep.get("jit") else None,
+           "runs": runs, "end_to_end": e2e,
+           "end_to_end_s": _summary([e["wall_s"] for e in e2e]),
+           "end_to_end_peak_rss_mb": _summary([e["peak_rss_mb"] for e in e2e])}
+    for k in keys:
+        out[k] = _summary([r.get(k) for r in runs])
+    out["all_succeeded"] = all(r.get("success") for r in runs) and all(
+        e["exit_code"] == 0 for e in e2e)
+    return out
+
+
+def scaling_study(name: str, quiet: bool = False) -> list[dict]:
+    """One run per configuration: mesh size, LGR degree, dynamics form, JIT on/off."""
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
+    configs = []
+    for n in SCALING_INTERVALS:
+        configs.append({"intervals": n, "degree": 3, "dynamics": "implicit"})
+    for d in SCALING_DEGREES:
+        if d != 3:
+            configs.append({"intervals": 60, "degree": d, "dynamics": "implicit"})
+    configs.append({"intervals": 60, "degree": 3, "dynamics": "explicit"})
+    rows = []
+    for cfg in configs:
+        sets = [f"transcription.intervals={cfg['intervals']}",
+                f"transcription.degree={cfg['degree']}",
+                f"transcription.dynamics={cfg['dynamics']}"]
+        for jit in (True, False):
+            spec = {"problem": name, "set": sets + [f"solver.jit={'true' if jit else 'false'}"],
+                    "warm": False}
+            t0 = time.perf_counter()
+            if jit:
+                _compile_jit(name, sets)     # compile first: time the warm-cache run
+            compile_s = time.perf_counter() - t0 if jit else None
+            r = _worker_rss(spec)
+            row = dict(cfg, jit=jit, jit_compile_s=compile_s,
+                       **{k: r.get(k) for k in ("build_s", "solve_s", "iterations", "nlp_eval_s",
+                                                "eval_share", "distance_m", "success",
+                                                "child_peak_rss_mb", "n_variables",
+                                                "n_constraints")})
+            row["ms_per_iteration"] = (1e3 * r["solve_s"] / r["iterations"]
+                                       if r.get("iterations") else None)
+            rows.append(row)
+            say(f"scaling {cfg} jit={jit}: build {r.get('build_s')}, solve {r.get('solve_s')}, "
+                f"{r.get('iterations')} iterations")
+    return rows
+
+
+# --------------------------------------------------------------------------- report
+def _fmt(s, key="median", f="{:.3f}"):
+    if s is None:
+        return "–"
+    return f.format(s[key])
+
+
+def _spread(s, f="{:.3f}"):
+    if s is None:
+        return "–"
+    return f"{f.format(s['median'])} ({f.format(s['min'])}–{f.format(s['max'])})"
+
+
+def markdown(report: dict) -> str:
+    m = report["machine"]
+    lines = ["# ski_ocp benchmark", "",
+             f"Written by `ski-ocp bench` on {report['date']}. Machine: {m['cpu']}, "
+             f"{m['cores']} cores, Python {m['python']}, casadi {m['casadi']}; load average at "
+             f"start {m['load_average_at_start']} (other processes share the cores: spreads "
+             "are wide when they run).", "",
+             "Medians over the repetitions (min–max in brackets); every repetition is a fresh "
+             "process. Solve = Ipopt from the rigid-flight guess; eval = casadi's function "
+             "evaluations (`t_wall_nlp_*`), the rest is Ipopt's own (linear algebra with "
+             "MUMPS). Warm point = one sweep point (vx + 0.5 m/s) warm-started from the "
+             "solution, `OptimalFlight.solve` wall time. End to end = `ski-ocp solve NAME "
+             "--no-figures`, process start to exit, JIT cache warm. The first run with an "
+             "empty cache (one run, JIT forced on) compiles the interval functions with the "
+             "system C compiler: paid once per problem structure (take-off conditions are "
+             "NLP constants and share the library); with `solver.jit: auto`, the default, a "
+             "first run does not wait for it but solves interpreted while it compiles in the "
+             "background (at the speed of the scaling study's rows without JIT).", "",
+             "| problem | build [s] | solve [s] | iterations | eval share | warm point [s] | "
+             "end to end [s] | peak RSS [MB] | first run, empty JIT cache [s] | distance [m] |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for p in report["problems"]:
+        lines.append(
+            f"| {p['problem']} | {_spread(p['build_s'])} | {_spread(p['solve_s'])} | "
+            f"{_spread(p['iterations'], '{:.0f}')} | {_spread(p['eval_share'], '{:.2f}')} | "
+            f"{_spread(p['warm_s'])} | {_spread(p['end_to_end_s'], '{:.2f}')} | "
+            f"{_fmt(p['end_to_end_peak_rss_mb'], 'max', '{:.0f}')} | "
+            f"{p['cold_cache_run_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
+    lines += ["", "Targets (issue 7, medians): end to end ≤ 2.5 s, build ≤ 0.5 s, solve ≤ 1.5 s, "
+              "≤ 40 iterations, eval share ≤ 0.25, peak memory ≤ 400 MB, warm point ≤ 0.5 s.", ""]
+    if report.get("scaling"):
+        lines += ["## Scaling study", "", f"Problem {report['scaling_problem']}, one run per "
+                  "row (fresh process), JIT library compiled before the timed run.", "",
+                  "| intervals | degree | dynamics | JIT | variables | build [s] | solve [s] | "
+                  "iterations | ms / iteration | eval share | peak RSS [MB] | distance [m] |",
+                  "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+
+        def n(v, f):
+            return f.format(v) if isinstance(v, (int, float)) else "–"
+        for r in report["scaling"]:
+            lines.append(
+                f"| {r['intervals']} | {r['degree']} | {r['dynamics']} | "
+                f"{'yes' if r['jit'] else 'no'} | {n(r.get('n_variables'), '{:d}')} | "
+                f"{n(r.get('build_s'), '{:.3f}')} | {n(r.get('solve_s'), '{:.3f}')} | "
+                f"{n(r.get('iterations'), '{:d}')} | {n(r.get('ms_per_iteration'), '{:.1f}')} | "
+                f"{n(r.get('eval_share'), '{:.2f}')} | {n(r.get('child_peak_rss_mb'), '{:.0f}')} "
+                f"| {n(r.get('distance_m'), '{:.4f}')} |")
+        lines.append("")
+    return "\n".join(lines)
+
+
+def run_bench_cli(args) -> int:
+    names = list(args.problems or ["hubbard1989-optimal"])
+    repeat = max(1, int(args.repeat))
+    quiet = bool(getattr(args, "quiet", False))
+    report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine(),
+              "problems": [bench_problem(n, repeat, quiet) for n in names]}
+    if getattr(args, "scaling", False):
+        report["scaling_problem"] = names[0]
+        report["scaling"] = scaling_study(names[0], quiet)
+    out_dir = Path("results")
+    out_dir.mkdir(exist_ok=True)
+    targets = [out_dir / "bench.json"] + ([Path(args.json_out)] if args.json_out else [])
+    text = json.dumps(report, indent=1, default=str)
+    for t in targets:
+        t.parent.mkdir(parents=True, exist_ok=True)
+        t.write_text(text)
+    (out_dir / "BENCH.md").write_text(markdown(report))
+    if not quiet:
+        print(markdown(report))
+    return 0 if all(p["all_succeeded"] for p in report["problems"]) else 1
+
+
+def _main(argv):
+    if len(argv) >= 2 and argv[0] == "--worker":
+        print(json.dumps(_worker(json.loads(argv[1])), default=str))
+        return 0
+    print("usage: ski-ocp bench [PROBLEM ...] (this module runs the timed children: "
+          "python -m ski_ocp.app.bench --worker SPEC)", file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))

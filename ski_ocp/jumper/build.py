@@ -1,0 +1,90 @@
+"""Validated problem → model and environment objects (the stage after ``problems.py``)."""
+
+from __future__ import annotations
+
+import json
+from functools import lru_cache
+
+from ski_ocp.environment import aero
+from ski_ocp.environment.hill import Hill
+from ski_ocp.errors import InputError
+from ski_ocp.jumper import model as jm
+from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff
+from ski_ocp.problems.schema import JumperProblem
+
+
+def jumper_links(problem: JumperProblem) -> dict:
+    body = problem.jumper
+    if body.anthropometry is not None:
+        a = body.anthropometry
+        links = jm.links_from_anthropometry(height=a.height, mass=a.mass,
+                                            equipment_mass=a.equipment_mass,
+                                            ski_length=a.ski_length)
+    else:
+        links = dict(jm.DEFAULT_LINKS)
+    links.update({k: v for k, v in body.links.model_dump().items() if v is not None})
+    links["g"] = body.g
+    return links
+
+
+def aerodynamics(problem: JumperProblem):
+    spec = problem.aerodynamics
+    if spec.kind == "table":
+        return aero.TableAero.from_csv(spec.table,
+                                       lift_scale=spec.lift_scale or 1.0,
+                                       drag_scale=spec.drag_scale or 1.0, rho=spec.rho)
+    fields = dict(spec.coefficients)
+    fields["rho"] = spec.rho
+    if spec.lift_scale is not None:
+        fields["lift_scale"] = spec.lift_scale
+    if spec.drag_scale is not None:
+        fields["drag_scale"] = spec.drag_scale
+    if spec.kind == "none":
+        fields["lift_scale"] = 0.0
+        fields["drag_scale"] = 0.0
+        fields["pm_alpha"] = 0.0
+        fields["pm_phi"] = 0.0
+    known = set(aero.Hubbard1989Aero.__dataclass_fields__)
+    unknown = sorted(set(fields) - known)
+    if unknown:
+        raise InputError(f"unknown coefficient '{unknown[0]}'; known: {', '.join(sorted(known))}",
+                         field="aerodynamics.coefficients")
+    return aero.Hubbard1989Aero(**fields)
+
+
+def hill(problem: JumperProblem):
+    spec = problem.hill
+    return _hill(spec.model_dump_json())
+
+
+@lru_cache(maxsize=8)
+def _hill(spec_json: str):
+
+    spec = json.loads(spec_json)
+    if spec["kind"] == "profile":
+        return Hill.from_csv(spec["profile"])
+    if spec["name"] == "k89" and all(spec[k] == v for k, v in _K89.items()):
+        return Hill.k89()
+    return Hill.icr1992(w=spec["w"], h_over_n=spec["h_over_n"], s=spec["s"],
+                        beta_p_deg=spec["beta_p_deg"], beta0_deg=spec["beta0_deg"],
+                        l1=spec["l1"], l2=spec["l2"], r2=spec["r2"], x_end=spec["x_end"])
+
+
+_K89 = dict(w=89.0, h_over_n=0.54, s=3.2, beta_p_deg=37.0, beta0_deg=None, l1=12.0, l2=15.0,
+            r2=95.0, x_end=250.0)
+
+
+def jumper(problem: JumperProblem):
+    return Jumper(links=jumper_links(problem), aero=aerodynamics(problem),
+                  wind=(problem.wind.x, problem.wind.y), ski_length=problem.jumper.ski_length)
+
+
+def takeoff(problem: JumperProblem):
+    spec = problem.takeoff
+    base = TAKEOFFS[spec.preset] if spec.preset else None
+    vx = spec.vx if spec.vx is not None else base.vx
+    vy = spec.vy if spec.vy is not None else base.vy
+    th = spec.angles_deg if spec.angles_deg is not None else base.th_deg
+    omega = spec.omega if spec.omega is not None else (base.omega if base else -0.34)
+    return Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
+                   ankle_position=tuple(spec.position))

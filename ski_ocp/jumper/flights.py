@@ -1,0 +1,140 @@
+"""Solving the jumper OCPs: the optimal flight (built once, re-solved at other take-offs,
+multi-start) and the rigid flights (restated for the point that touches first)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ski_ocp.jumper import build
+from ski_ocp.jumper.guess import guess_from_flight, perturbed_guess, rigid_guess
+from ski_ocp.jumper.model import Takeoff, simulate_flight
+from ski_ocp.jumper.statements import (
+    build_optimal,
+    build_rigid,
+    ipopt_options,
+    takeoff_constants,
+    transcription_of,
+)
+from ski_ocp.jumper.tables import distance_of
+from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.ocp.refine import refine
+from ski_ocp.problems.schema import JumperProblem
+
+
+def _solver_call(problem, nlp: CollocationNLP, guess, progress, constants=None):
+    return nlp.solve(guess=guess, solver_options=ipopt_options(problem), jit=problem.solver.jit,
+                     callback=progress, constants=constants)
+
+
+class OptimalFlight:
+    """``task: optimal`` for one problem: the NLP is built once and can be solved again at
+    other take-off conditions (they enter as NLP constants), warm-started from a neighbour."""
+
+    def __init__(self, problem: JumperProblem):
+        self.problem = problem
+        self.jumper, self.hill = build.jumper(problem), build.hill(problem)
+        self.takeoff = build.takeoff(problem)
+        self._rigid = (self.takeoff, self._rigid_guess(self.takeoff))
+        rigid = self._rigid[1]
+        tf0 = rigid.flight_time if rigid.success else 3.5
+        self.jo = build_optimal(problem, self.jumper, self.hill, self.takeoff, tf0)
+        self.nlp = CollocationNLP(self.jo.ocp, transcription_of(problem),
+                                  intervals=problem.transcription.intervals)
+
+    def rigid_flight(self, takeoff):
+        return simulate_flight(self.jumper, self.hill, takeoff,
+                               t_max=self.problem.simulation_t_max)
+
+    def _rigid_guess(self, takeoff):
+        if getattr(self, "_rigid", (None,))[0] == takeoff:
+            return self._rigid[1]
+        return rigid_guess(self.jumper, self.hill, takeoff, t_max=self.problem.simulation_t_max)
+
+    def solve(self, takeoff: Takeoff | None = None, guess=None, progress=None,
+              multistart: int | None = None):
+        """Best of the starts (the rigid flight first, then rigid flights with other take-off
+        omegas); ``guess`` (e.g. a neighbour's Solution) replaces the first start.
+        Returns (Solution, info) with the guess used and every start's outcome."""
+        takeoff = takeoff or self.takeoff
+        problem, jumper, hill = self.problem, self.jumper, self.hill
+        n_starts = problem.guess.multistart if multistart is None else multistart
+        info = {}
+        if guess is None:
+            rigid = self._rigid_guess(takeoff)
+            label = ("rigid flight from the take-off (rigid-maintenance torques): touchdown "
+                     f"{rigid.flight_time:.3f} s, {rigid.distance:.2f} m")
+            starts = [(label, guess_from_flight(jumper, rigid))]
+        else:
+            starts = [("warm start from a neighbouring solution", guess)]
+        for k in range(1, n_starts):
+            starts.append(perturbed_guess(jumper, hill, takeoff, problem, k))
+        constants = takeoff_constants(jumper, takeoff)
+        best, tried = None, []
+        for label, g in starts:
+            sol = _solver_call(problem, self.nlp, g, progress, constants)
+            tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
+                          "distance_m": distance_of(jumper, hill, sol) if sol.success
+                          else None})
+            # another start must be better beyond the solver's tolerance to replace the first
+            better = best is None or (sol.success and (
+                not best[1].success
+                or sol.objective < best[1].objective - 1e-7 * abs(best[1].objective)))
+            if better:
+                best = (label, sol)
+        info["guess_used"], info["starts"] = best[0], tried
+        return best[1], info
+
+
+def solve_optimal(problem: JumperProblem, progress=None, guess=None):
+    """Solve ``task: optimal``; returns (Solution, JumperOCP, jumper, hill, info, nlp)."""
+    flight = OptimalFlight(problem)
+    sol, info = flight.solve(guess=guess, progress=progress)
+    return sol, flight.jo, flight.jumper, flight.hill, info, flight.nlp
+
+
+def solve_rigid(problem: JumperProblem, free, targets=None, progress=None, takeoff=None,
+                jumper=None):
+    jumper = jumper or build.jumper(problem)
+    hill, takeoff = build.hill(problem), takeoff or build.takeoff(problem)
+    flight = simulate_flight(jumper, hill, takeoff, t_max=problem.simulation_t_max)
+    touch = flight.touch_point or "ski_tail"
+    history = []
+    for _ in range(3):
+        jo = build_rigid(problem, jumper, hill, takeoff, flight.flight_time, touch, free, targets)
+        nlp = CollocationNLP(jo.ocp, transcription_of(problem),
+                             intervals=problem.transcription.intervals)
+        sol = _solver_call(problem, nlp, guess_from_flight(jumper, flight), progress)
+        history.append({"touch_point": touch, "status": sol.status,
+                        "iterations": sol.iterations})
+        if not sol.success:
+            break
+        # check the event with a forward simulation at the optimum
+        check = simulate_flight(*_rigid_variant(problem, jumper, takeoff, sol),
+                                t_max=problem.simulation_t_max)
+        if check.touch_point == touch:
+            return sol, jo, jumper, hill, check, history
+        touch, flight = check.touch_point, check
+    return sol, jo, jumper, hill, None, history
+
+
+def _rigid_variant(problem, jumper, takeoff, sol):
+    """(jumper, hill, takeoff) of a rigid flight with the solution's parameters applied."""
+    p = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
+    if "lift_factor" in p or "drag_factor" in p:
+        jumper = jumper.with_aero_factors(p.get("lift_factor", 1.0), p.get("drag_factor", 1.0))
+    if "omega" in p:
+        takeoff = Takeoff(takeoff.vx, takeoff.vy, takeoff.th_deg, p["omega"],
+                          takeoff.ankle_position)
+    return jumper, build.hill(problem), takeoff
+
+
+def refine_optimal(problem, jo, jumper, sol, progress):
+    """Split the intervals whose re-integration defect exceeds the tolerance and re-solve:
+    ``refine_tol`` bounds position [m] and angle [rad] defects, ten times it the rates."""
+    tol = problem.transcription.refine_tol
+    res = refine(jo.ocp, sol, {"position": tol, "angle": tol, "default": 10 * tol},
+                 max_rounds=problem.transcription.refine_rounds,
+                 constants=takeoff_constants(jumper, build.takeoff(problem)),
+                 solver_options=ipopt_options(problem), callback=progress)
+    return res.solution, {"converged": res.converged, "rounds": res.rounds,
+                          "history": res.history, "tolerance": tol}

@@ -1,0 +1,518 @@
+"""Four-link planar ski jumper of Hubbard, Hibbard, Yeadon & Komor (1989), SPEC section 1.
+
+Links (seed symbols): 1 skis (with boots, bindings and feet), 2 legs, 3 torso+head, 4 arms.
+``q = [x, y, th1, th2, th3, th4]`` with ``(x, y)`` the rear tip of the skis P0 and ``th_i`` the
+absolute link angles from +x, counter-clockwise positive. Joints: P1 ankle, P2 hip, P3
+shoulder, P4 wrist. Relative angles (seed eq. 12): ``theta = th2 - th1`` (ankle),
+``sigma = th2 - th3`` (hip), ``phi = th3 - th4`` (shoulder); flight-path angle
+``th0 = -atan2(u_y, u_x)`` and angle of attack ``alpha = th1 + th0`` with ``u = v_cm - wind``.
+
+Generalised forces (seed eq. 13): the aerodynamic force ``F = L + D`` acts at P0 together with
+``MB = PM + ((r_cm - P0) x F)_z``; ``Ta, Th, Ts`` are the ankle, hip and shoulder torques, each
+the torque of link i on link i+1, counter-clockwise positive:
+``Q = [Fx, Fy, MB - Ta, Ta - Th, Th - Ts, Ts]``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import weakref
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.mechanics.planar_chain import Link, PlanarChain
+from ski_ocp.mechanics.planar_chain import _is_symbolic as _symbolic
+
+LINK_NAMES = ("skis", "legs", "torso", "arms")
+LINK_KEYS = tuple(f"{p}{i}" for p in "lbmI" for i in range(1, 5)) + ("g",)
+
+#: SPEC 1.3 table (seed Table 3 jumper: 1.77 m, 60 kg body, 12.5 kg equipment).
+DEFAULT_LINKS = {
+    "l1": 1.105, "l2": 0.869, "l3": 0.510, "l4": 0.588,
+    "b1": 1.200, "b2": 0.543, "b3": 0.336, "b4": 0.311,
+    "m1": 14.24, "m2": 17.58, "m3": 34.68, "m4": 6.00,
+    "I1": 3.97, "I2": 1.05, "I3": 2.28, "I4": 0.281,
+    "g": 9.81,
+}
+
+POINT_NAMES = ("ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist")
+
+
+# -- anthropometry -----------------------------------------------------------------------------
+def links_from_anthropometry(height: float = 1.77, mass: float = 60.0,
+                             equipment_mass: float = 12.5, ski_length: float = 2.57,
+                             ski_mass: float = 7.0, g: float = 9.81) -> dict:
+    """Link parameters from body height and mass (Winter 2009 / Dempster fractions, SPEC 1.3).
+
+    Body links, fractions of body mass ``mass`` and height ``height``:
+
+    - legs (both thighs + shanks, no feet): mass 2 x (0.100 + 0.0465) = 0.293, length
+      0.245 H + 0.246 H = 0.491 H; CM and centroidal inertia composed from the thigh and the
+      shank (CM 0.433 of each segment from its proximal end, radii of gyration 0.323 and
+      0.302 of segment length) by the parallel-axis theorem;
+    - torso+head (trunk-head-neck): mass 0.578, length 0.288 H, CM 0.660 of the length from
+      the hip, radius of gyration 0.503 of the length;
+    - arms (both total arms): mass 0.100, length 0.332 H, CM 0.530 from the shoulder,
+      radius of gyration 0.368 of the length;
+    - feet: mass 0.029, lumped with the skis at the ankle.
+
+    Link 1 (skis, boots, bindings, feet), a rule reverse-engineered from SPEC's table: the
+    skis are a uniform rod of ``ski_length`` and ``ski_mass`` (a pair of 1980s jumping skis,
+    about 3.5 kg each); boots and bindings (``equipment_mass - ski_mass``) and the feet are a
+    point mass at the ankle, which sits 0.43 ``ski_length`` from the rear tip (binding set back
+    from the ski middle). For the defaults this gives l1 = 1.105, b1 = 1.194, I1 = 3.97
+    (SPEC table: 1.105, 1.200, 3.97); every other entry reproduces the table to its rounding.
+    """
+    H, mb = float(height), float(mass)
+    if min(H, mb, ski_length) <= 0 or equipment_mass < ski_mass or ski_mass <= 0:
+        raise ValueError("need height, mass, ski_length > 0 and 0 < ski_mass <= equipment_mass")
+    # legs: thigh (hip -> knee) + shank (knee -> ankle), both legs together
+    l_th, l_sh = 0.245 * H, 0.246 * H
+    m_th, m_sh = 2 * 0.100 * mb, 2 * 0.0465 * mb            # both legs
+    c_th, c_sh = 0.433 * l_th, l_th + 0.433 * l_sh          # from the hip
+    m2 = m_th + m_sh
+    c2 = (m_th * c_th + m_sh * c_sh) / m2
+    I2 = (m_th * (0.323 * l_th) ** 2 + m_sh * (0.302 * l_sh) ** 2
+          + m_th * (c_th - c2) ** 2 + m_sh * (c_sh - c2) ** 2)
+    l2 = l_th + l_sh
+    b2 = l2 - c2                                             # chain runs ankle -> hip
+    l3, m3 = 0.288 * H, 0.578 * mb
+    b3, I3 = 0.660 * l3, m3 * (0.503 * l3) ** 2
+    l4, m4 = 0.332 * H, 0.100 * mb
+    b4, I4 = 0.530 * l4, m4 * (0.368 * l4) ** 2
+    # skis + boots + feet
+    m_feet = 0.029 * mb
+    m_lump = equipment_mass - ski_mass + m_feet
+    l1 = 0.43 * ski_length
+    m1 = ski_mass + m_lump
+    b1 = (ski_mass * 0.5 * ski_length + m_lump * l1) / m1
+    I1 = (ski_mass * ski_length ** 2 / 12 + ski_mass * (0.5 * ski_length - b1) ** 2
+          + m_lump * (l1 - b1) ** 2)
+    return {"l1": l1, "l2": l2, "l3": l3, "l4": l4, "b1": b1, "b2": b2, "b3": b3, "b4": b4,
+            "m1": m1, "m2": m2, "m3": m3, "m4": m4, "I1": I1, "I2": I2, "I3": I3, "I4": I4,
+            "g": g}
+
+
+def _check_links(links) -> dict:
+    missing = [k for k in LINK_KEYS if k not in links]
+    if missing:
+        raise KeyError(f"link parameters missing: {', '.join(missing)}")
+    return {k: float(links[k]) for k in LINK_KEYS}
+
+
+def _links_key(links) -> tuple:
+    return tuple(_check_links(links)[k] for k in LINK_KEYS)
+
+
+_CHAINS: dict = {}
+
+
+def jumper_chain(links) -> PlanarChain:
+    """The four-link ``PlanarChain`` of a link-parameter dict (cached)."""
+    key = _links_key(links)
+    if key not in _CHAINS:
+        p = dict(zip(LINK_KEYS, key))
+        _CHAINS[key] = PlanarChain(
+            [Link(name, p[f"l{i}"], p[f"b{i}"], p[f"m{i}"], p[f"I{i}"])
+             for i, name in enumerate(LINK_NAMES, start=1)], g=p["g"])
+    return _CHAINS[key]
+
+
+def _rigid_torque_expr(chain: PlanarChain, q, qd, aero):
+    """Torques making th1'' = th2'' = th3'' = th4'' (SPEC 1.2), by one 6x6 linear solve.
+
+    With ``q'' = G z``, ``z = [x'', y'', w]`` (one angular acceleration for all links), the
+    equations ``M G z - B T = Q_aero - bias`` determine ``z`` and ``T`` together.
+    """
+    M = chain.mass_matrix(q)
+    b = chain.bias(q, qd)
+    G = np.zeros((6, 3))
+    G[0, 0] = G[1, 1] = 1.0
+    G[2:, 2] = 1.0
+    A = ca.horzcat(ca.mtimes(M, G), -chain.torque_map)
+    rhs = ca.vertcat(aero[0], aero[1], aero[2], 0, 0, 0) - b
+    return ca.solve(A, rhs)[3:]
+
+
+_FD_CACHE: dict = {}
+
+
+def forward_dynamics(links) -> ca.Function:
+    """``forward_dynamics(q[6], qd[6], aero[3] = (Fx, Fy, MB), torques[3] = (Ta, Th, Ts)) -> qdd``."""
+    key = ("fd", _links_key(links))
+    if key not in _FD_CACHE:
+        chain = jumper_chain(links)
+        q, qd = ca.SX.sym("q", 6), ca.SX.sym("qd", 6)
+        aero, T = ca.SX.sym("aero", 3), ca.SX.sym("torques", 3)
+        Q = chain.generalized_forces(q, aero[:2], aero[2], T)
+        qdd = ca.solve(chain.mass_matrix(q), Q - chain.bias(q, qd))
+        _FD_CACHE[key] = ca.Function("forward_dynamics", [q, qd, aero, T], [qdd],
+                                     ["q", "qd", "aero", "torques"], ["qdd"])
+    return _FD_CACHE[key]
+
+
+def rigid_torques(links) -> ca.Function:
+    """``rigid_torques(q[6], qd[6], aero[3]) -> (Ta, Th, Ts)``: rigid-body maintenance torques."""
+    key = ("rigid", _links_key(links))
+    if key not in _FD_CACHE:
+        chain = jumper_chain(links)
+        q, qd, aero = ca.SX.sym("q", 6), ca.SX.sym("qd", 6), ca.SX.sym("aero", 3)
+        _FD_CACHE[key] = ca.Function("rigid_torques", [q, qd, aero],
+                                     [_rigid_torque_expr(chain, q, qd, aero)],
+                                     ["q", "qd", "aero"], ["torques"])
+    return _FD_CACHE[key]
+
+
+# -- the jumper ----------------------------------------------------------------------------------
+AERO_OUTPUTS = ("u_x", "u_y", "speed", "th0", "alpha", "theta", "sigma", "phi",
+                "L", "D", "PM", "Fx", "Fy", "MB")
+
+_JUMPER_CACHE: dict = {}
+
+
+class Jumper:
+    """Four-link jumper = planar chain + aerodynamics + (constant) wind.
+
+    Expression-building methods accept SX/MX (returning expressions) or numbers (returning
+    numpy); numeric work goes through the cached ``casadi.Function``s in ``functions``.
+    """
+
+    def __init__(self, links=DEFAULT_LINKS, aero=None, wind=(0.0, 0.0),
+                 ski_length: float = 2.57):
+        self.links = _check_links(links)
+        self.aero = Hubbard1989Aero() if aero is None else aero
+        self.wind = tuple(float(w) for w in wind)
+        self.ski_length = float(ski_length)
+        self.chain = jumper_chain(self.links)
+        key = (_links_key(self.links), self.aero, self.wind, self.ski_length)
+        if key not in _JUMPER_CACHE:
+            _JUMPER_CACHE[key] = _build_functions(self)
+        self.functions: dict = _JUMPER_CACHE[key]
+
+    @property
+    def total_mass(self) -> float:
+        return self.chain.total_mass
+
+    # -- expressions --------------------------------------------------------------------------
+    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0):
+        ch = self.chain
+        r_cm, v_cm = ch.com(q), ch.com_velocity(q, qd)
+        u = v_cm - ca.DM(self.wind)
+        speed = ca.sqrt(ca.dot(u, u))
+        th0 = -ca.atan2(u[1], u[0])
+        alpha = q[2] + th0
+        theta, sigma, phi = q[3] - q[2], q[3] - q[4], q[4] - q[5]
+        qdyn = 0.5 * self.aero.rho * speed ** 2
+        L, D, PM = self.aero.loads(alpha, theta, sigma, phi, qdyn)
+        L, D = lift_factor * L, drag_factor * D
+        e = u / speed
+        # Lift is u rotated +90 deg, drag along -u (seed eqs. 10a, 10b).
+        F = L * ca.vertcat(-e[1], e[0]) - D * e
+        d = r_cm - ca.vertcat(q[0], q[1])
+        MB = PM + d[0] * F[1] - d[1] * F[0]
+        return [u[0], u[1], speed, th0, alpha, theta, sigma, phi, L, D, PM, F[0], F[1], MB]
+
+    def aero_state(self, q, qd) -> dict:
+        """Relative wind, flight-path and posture angles and aerodynamic loads (SPEC 1.1, 1.4).
+
+        Keys: u (2-vector), speed, th0, alpha, theta, sigma, phi, L, D, PM, Fx, Fy, MB.
+        """
+        vals = self._call("aero", q, qd)
+        out = dict(zip(AERO_OUTPUTS, [vals[i] for i in range(len(AERO_OUTPUTS))]))
+        out["u"] = (ca.vertcat(out["u_x"], out["u_y"]) if _symbolic(q, qd)
+                    else np.array([out["u_x"], out["u_y"]]))
+        return out
+
+    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0) -> dict:
+        """Symbolic aero state (keys of ``AERO_OUTPUTS``) with lift and drag multiplied by
+        factors that may be decision variables (calibration of the lift and drag scales)."""
+        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor)))
+
+    def with_aero_factors(self, lift_factor: float, drag_factor: float) -> "Jumper":
+        """The same jumper with the aerodynamic model's lift and drag scales multiplied."""
+        scales = dict(lift_scale=self.aero.lift_scale * lift_factor,
+                      drag_scale=self.aero.drag_scale * drag_factor)
+        if dataclasses.is_dataclass(self.aero):
+            aero = dataclasses.replace(self.aero, **scales)
+        else:  # a TableAero: same grid, new scales
+            aero = type(self.aero)(self.aero.axes, self.aero.values, rho=self.aero.rho,
+                                   source=self.aero.source, **scales)
+        return Jumper(self.links, aero=aero, wind=self.wind, ski_length=self.ski_length)
+
+    def points(self, q) -> dict:
+        """Named points: ski_tail (P0), ski_tip, ankle (P1), hip (P2), shoulder (P3), wrist (P4)."""
+        P = self._call("points", q, raw=True)
+        return {name: P[:, k] for k, name in enumerate(POINT_NAMES)}
+
+    def dynamics_residual(self, q, qd, qdd, torques):
+        """``M q'' + bias - Q`` (zero on a trajectory): the implicit form for optimisers."""
+        return self._call("residual", q, qd, qdd, torques)
+
+    def qdd(self, q, qd, torques):
+        """Explicit accelerations for given joint torques (Ta, Th, Ts)."""
+        return self._call("qdd", q, qd, torques)
+
+    def rigid_torques(self, q, qd):
+        """Rigid-body maintenance torques (Ta, Th, Ts) for the current state and aero loads."""
+        return self._call("rigid_torques", q, qd)
+
+    def _call(self, name, *args, raw=False):
+        fun = self.functions[name]
+        if _symbolic(*args):
+            return fun(*args)
+        out = np.array(fun(*[np.asarray(a, dtype=float) for a in args]).full())
+        if raw:
+            return out
+        return out[:, 0] if out.shape[1] == 1 else out
+
+    def clearance_function(self, hill) -> ca.Function:
+        """``q -> [y - h(x)]`` for the six named points (cached per hill, shared by equal jumpers)."""
+        cache = self.functions["clearance"]
+        if hill not in cache:
+            q = ca.SX.sym("q", 6)
+            P = self.functions["points"](q)
+            c = ca.vertcat(*[P[1, k] - hill.height(P[0, k]) for k in range(len(POINT_NAMES))])
+            cache[hill] = ca.Function("clearance", [q], [c], ["q"], ["c"])
+        return cache[hill]
+
+
+def _build_functions(jumper: Jumper) -> dict:
+    ch = jumper.chain
+    q, qd, qdd = ca.SX.sym("q", 6), ca.SX.sym("qd", 6), ca.SX.sym("qdd", 6)
+    T, dT = ca.SX.sym("torques", 3), ca.SX.sym("dT", 3)
+    aero = jumper._aero_expr(q, qd)
+    F_MB = ca.vertcat(aero[11], aero[12], aero[13])
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    Q = ch.generalized_forces(q, F_MB[:2], F_MB[2], T)
+    P = ch.joint_points(q)
+    th1 = q[2]
+    tip = P[0] + jumper.ski_length * ca.vertcat(ca.cos(th1), ca.sin(th1))
+    points = ca.horzcat(P[0], tip, P[1], P[2], P[3], P[4])
+    fd = forward_dynamics(jumper.links)
+    qdd_expr = fd(q, qd, F_MB, T)
+    T_rigid = rigid_torques(jumper.links)(q, qd, F_MB)
+    qdd_rigid = fd(q, qd, F_MB, T_rigid + dT)
+    x = ca.vertcat(q, qd)
+    fun = {
+        "aero": ca.Function("aero_state", [q, qd], [ca.vertcat(*aero)], ["q", "qd"], ["aero"]),
+        "points": ca.Function("points", [q], [points], ["q"], ["points"]),
+        "residual": ca.Function("dynamics_residual", [q, qd, qdd, T], [ca.mtimes(M, qdd) + b - Q],
+                                ["q", "qd", "qdd", "torques"], ["residual"]),
+        "qdd": ca.Function("qdd", [q, qd, T], [qdd_expr], ["q", "qd", "torques"], ["qdd"]),
+        "rigid_torques": ca.Function("rigid_torques", [q, qd], [T_rigid], ["q", "qd"],
+                                     ["torques"]),
+        # state derivatives for the integrator: absolute torques, or rigid + perturbation
+        "rhs": ca.Function("rhs", [x, T], [ca.vertcat(qd, qdd_expr)], ["x", "torques"], ["xdot"]),
+        "rhs_rigid": ca.Function("rhs_rigid", [x, dT], [ca.vertcat(qd, qdd_rigid)],
+                                 ["x", "dT"], ["xdot"]),
+        "outputs": ca.Function("outputs", [q, qd],
+                               [ca.vertcat(ch.com(q), ch.com_velocity(q, qd), *aero,
+                                           ch.angular_momentum_about_com(q, qd))],
+                               ["q", "qd"], ["outputs"]),
+        "clearance": weakref.WeakKeyDictionary(),     # hill -> Function, see clearance_function
+    }
+    return fun
+
+
+# -- take-off ------------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Takeoff:
+    """Take-off state (SPEC 1.6): CM velocity ``(vx, vy)`` [m/s], absolute link angles
+    ``th_deg`` [deg], link angular velocity ``omega`` [rad/s] (one value for all links, or four),
+    ankle position at t = 0."""
+
+    vx: float
+    vy: float
+    th_deg: tuple
+    omega: float | tuple = -0.34
+    ankle_position: tuple = (0.0, 0.0)
+
+
+TAKEOFFS = {
+    "hubbard1989": Takeoff(23.7, 0.0, (30.0, 50.0, 30.0, 225.0)),
+    "nykanen1988": Takeoff(23.8, -1.8, (-13.0, 72.0, 37.0, 174.0)),
+    "ulaga1988": Takeoff(23.8, -2.6, (-12.0, 83.0, 37.0, 178.0)),
+    "edwards1988": Takeoff(24.0, -2.9, (-13.0, 86.0, 46.0, 174.0)),
+}
+
+
+def _wrap_pm180(a):
+    """Angle in degrees into (-180, 180]."""
+    return 180.0 - (180.0 - a) % 360.0
+
+
+def normalised_angles_deg(th_deg) -> np.ndarray:
+    """Absolute angles made consistent with theta, sigma in (-180, 180], phi in [0, 360) (SPEC 1.1).
+
+    th1 is kept; th2 = th1 + theta, th3 = th2 - sigma, th4 = th3 - phi with the wrapped
+    relative angles (Table 3's th4 = 225 deg becomes -135 deg, phi = 165 deg).
+    """
+    th1, th2, th3, th4 = (float(a) for a in th_deg)
+    theta = _wrap_pm180(th2 - th1)
+    sigma = _wrap_pm180(th2 - th3)
+    phi = (th3 - th4) % 360.0
+    a2 = th1 + theta
+    a3 = a2 - sigma
+    return np.array([th1, a2, a3, a3 - phi])
+
+
+def initial_state(jumper: Jumper, takeoff: Takeoff):
+    """``(q0, qd0)``: ankle at ``takeoff.ankle_position``, all links at omega, CM at (vx, vy)."""
+    th = np.radians(normalised_angles_deg(takeoff.th_deg))
+    l1 = jumper.links["l1"]
+    ankle = np.asarray(takeoff.ankle_position, dtype=float)
+    P0 = ankle - l1 * np.array([math.cos(th[0]), math.sin(th[0])])
+    q0 = np.concatenate([P0, th])
+    omega = np.broadcast_to(np.asarray(takeoff.omega, dtype=float), (4,))
+    # CM velocity = v_P0 + (rotational part); the latter follows from v_P0 = 0.
+    v_rot = jumper.chain.com_velocity(q0, np.concatenate([[0.0, 0.0], omega]))
+    qd0 = np.concatenate([np.array([takeoff.vx, takeoff.vy]) - v_rot, omega])
+    return q0, qd0
+
+
+# -- forward simulation --------------------------------------------------------------------------
+@dataclass
+class Flight:
+    """Result of ``simulate_flight``: time histories (columns = samples) and touchdown data."""
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    com: np.ndarray
+    com_velocity: np.ndarray
+    alpha: np.ndarray
+    th0: np.ndarray
+    theta: np.ndarray
+    sigma: np.ndarray
+    phi: np.ndarray
+    L: np.ndarray
+    D: np.ndarray
+    PM: np.ndarray
+    Fx: np.ndarray
+    Fy: np.ndarray
+    MB: np.ndarray
+    angular_momentum: np.ndarray
+    torques: np.ndarray
+    points: dict
+    distance: float
+    flight_time: float
+    touch_point: str | None
+    touchdown_x: float
+    ski_angle_to_slope: float
+    status: int
+    message: str
+    dense: Callable | None = field(default=None, repr=False)
+    n_rhs: int = 0
+
+    @property
+    def success(self) -> bool:
+        return self.touch_point is not None
+
+    @property
+    def speed(self) -> np.ndarray:
+        return np.hypot(self.com_velocity[0], self.com_velocity[1])
+
+
+def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, perturbation=None,
+                    t_max: float = 10.0, rtol: float = 1e-10, atol: float = 1e-10,
+                    max_step: float = 0.05, method: str = "DOP853",
+                    t_eval: Sequence[float] | None = None) -> Flight:
+    """Integrate a flight from take-off to the first contact of any named point with the hill.
+
+    ``torques=None``: rigid-body maintenance torques, plus ``perturbation(t) -> 3 values`` if
+    given; otherwise ``torques(t) -> (Ta, Th, Ts)`` absolute. The touchdown event is
+    ``y - h(x)`` of each of the six points; points behind the edge (x < 0) are compared with the
+    tangent continuation of the profile, far below the take-off table. The distance is the arc
+    length from F to the ankle's x at that instant.
+    """
+    if torques is not None and perturbation is not None:
+        raise ValueError("give either absolute torques or a perturbation of the rigid torques")
+    from scipy.integrate import (
+        solve_ivp,  # here: its import costs ~0.6 s of every CLI run
+    )
+    q0, qd0 = initial_state(jumper, takeoff)
+    x0 = np.concatenate([q0, qd0])
+    fun = jumper.functions
+    n_calls = [0]
+    if torques is None:
+        f_rhs = fun["rhs_rigid"]
+        zero = np.zeros(3)
+
+        def control(t):
+            return zero if perturbation is None else np.asarray(perturbation(t), dtype=float)
+    else:
+        f_rhs = fun["rhs"]
+
+        def control(t):
+            return np.asarray(torques(t), dtype=float)
+
+    def rhs(t, x):
+        n_calls[0] += 1
+        return f_rhs(x, control(t)).full().ravel()
+
+    f_clear = jumper.clearance_function(hill)
+    memo = {}
+
+    def clearances(x):
+        key = x[:6].tobytes()
+        if key not in memo:
+            if len(memo) > 64:
+                memo.clear()
+            memo[key] = f_clear(x[:6]).full().ravel()
+        return memo[key]
+
+    def make_event(k):
+        def event(t, x):
+            return clearances(x)[k]
+        event.terminal = True
+        event.direction = -1
+        return event
+
+    events = [make_event(k) for k in range(len(POINT_NAMES))]
+    sol = solve_ivp(rhs, (0.0, t_max), x0, method=method, t_eval=t_eval, dense_output=True,
+                    events=events, rtol=rtol, atol=atol, max_step=max_step)
+    hits = [(te[0], k) for k, te in enumerate(sol.t_events) if len(te)]
+    t_arr, X = sol.t, sol.y
+    if hits:
+        t_td, k_td = min(hits)
+        touch_point = POINT_NAMES[k_td]
+        x_td = sol.y_events[k_td][0]
+        if t_arr.size == 0 or t_arr[-1] < t_td:
+            t_arr = np.append(t_arr, t_td)
+            X = np.hstack([X, x_td[:, None]])
+        message = f"touchdown of the {touch_point.replace('_', ' ')} at t = {t_td:.4f} s"
+    else:
+        t_td, touch_point, x_td = float("nan"), None, None
+        message = sol.message if sol.status < 0 else f"no touchdown before t_max = {t_max:g} s"
+    N = t_arr.size
+    Q, QD = X[:6], X[6:]
+    outs = np.array(fun["outputs"].map(N)(Q, QD).full())
+    named = {name: outs[4 + i] for i, name in enumerate(AERO_OUTPUTS)}
+    if torques is None:
+        tq = np.array(fun["rigid_torques"].map(N)(Q, QD).full())
+        if perturbation is not None:
+            tq = tq + np.column_stack([control(t) for t in t_arr])
+    else:
+        tq = np.column_stack([control(t) for t in t_arr]) if N else np.zeros((3, 0))
+    pts_all = np.array(fun["points"].map(N)(Q).full())      # 2 x (6 N)
+    points = {name: pts_all[:, k::len(POINT_NAMES)] for k, name in enumerate(POINT_NAMES)}
+    if x_td is not None:
+        P_td = np.array(fun["points"](x_td[:6]).full())
+        x_ankle = float(P_td[0, 2])
+        distance = float(hill.jump_distance(x_ankle))
+        ski_angle = float(x_td[2] - math.atan(hill.slope(x_ankle)))
+    else:
+        x_ankle = distance = ski_angle = float("nan")
+    return Flight(t=t_arr, q=Q, qd=QD, com=outs[0:2], com_velocity=outs[2:4],
+                  alpha=named["alpha"], th0=named["th0"], theta=named["theta"],
+                  sigma=named["sigma"], phi=named["phi"], L=named["L"], D=named["D"],
+                  PM=named["PM"], Fx=named["Fx"], Fy=named["Fy"], MB=named["MB"],
+                  angular_momentum=outs[4 + len(AERO_OUTPUTS)], torques=tq, points=points,
+                  distance=distance, flight_time=float(t_td), touch_point=touch_point,
+                  touchdown_x=x_ankle, ski_angle_to_slope=ski_angle, status=int(sol.status),
+                  message=message, dense=sol.sol, n_rhs=n_calls[0])

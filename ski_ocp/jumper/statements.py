@@ -1,0 +1,270 @@
+"""The jumper's optimal-control problems (SPEC 1.5, 3), stated on the OCP engine.
+
+- ``optimal``: joint torques free within bounds, maximise the jump distance along the hill; the
+  flight ends with the skis flat on the hill (ankle on the profile, skis parallel to the local
+  slope) in a landing posture; every point of the jumper keeps a clearance above the hill on
+  the way; joint-angle and joint-rate limits hold.
+- ``rigid-omega``: rigid flight (rigid-maintenance torques), the take-off angular velocity omega
+  the only decision variable, maximise distance.
+- ``calibrate``: rigid flight with the lift and drag scales as decision variables, fitted so
+  that the flight reaches the target distance and flight time (the seed's calibration).
+
+The rigid flights end at the first contact of any point with the hill (SPEC 1.5). That event is
+not smooth in the decision variables where the touching point changes, so the rigid problems
+are stated for a given touching point (its clearance is zero at t_f, every point's is ≥ 0 on
+the way) found by forward simulation at the guess; if the optimum is touched first by another
+point, the problem is restated for that point and solved again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.jumper.model import POINT_NAMES, Jumper, Takeoff, initial_state
+from ski_ocp.ocp.options import ipopt_options as _ipopt_options
+from ski_ocp.ocp.options import transcription_of as _transcription_of
+from ski_ocp.ocp.statement import OCP
+from ski_ocp.problems.schema import JumperProblem
+
+DEG = math.pi / 180.0
+Q_NAMES = ("x", "y", "th1", "th2", "th3", "th4")
+QD_NAMES = ("xd", "yd", "th1d", "th2d", "th3d", "th4d")
+U_NAMES = ("Ta", "Th", "Ts")
+Q_KIND = ("position", "position", "angle", "angle", "angle", "angle")
+Q_SCALE = (50.0, 20.0, 1.0, 1.0, 1.0, 1.0)
+QD_SCALE = (25.0, 15.0, 1.0, 1.0, 1.0, 1.0)
+
+
+def transcription_of(problem):
+    """The transcription of a problem's ``transcription:`` section."""
+    return _transcription_of(problem.transcription)
+
+
+def ipopt_options(problem) -> dict:
+    """Ipopt options of a jumper problem: a warm start from a neighbour's Solution takes its
+    primal point (and mu_init 1e-6) only. Measured at vx + 0.5 m/s: 17 iterations; with its
+    multipliers too (warm_start_init_point) 24-55 depending on the pushes and mu_init, against
+    24 from the rigid flight."""
+    return _ipopt_options(problem.solver, warm_start_init_point="no")
+
+
+@dataclass
+class JumperOCP:
+    """An OCP statement plus the symbols the jumper problems need to read a solution."""
+    ocp: OCP
+    q: ca.SX
+    qd: ca.SX
+    torques: ca.SX | None
+    kind: str
+    touch_point: str | None = None
+
+
+def _declare_states(ocp: OCP, q0=None):
+    q = ca.vertcat(*[ocp.state(n, scale=s, kind=k) for n, s, k in zip(Q_NAMES, Q_SCALE, Q_KIND)])
+    qd = ca.vertcat(*[ocp.state(n, scale=s, kind="velocity") for n, s in zip(QD_NAMES, QD_SCALE)])
+    return q, qd
+
+
+def _aero_loads(jumper: Jumper, q, qd, lift_factor=1.0, drag_factor=1.0):
+    """Force at P0 and moment about P0 of the (optionally re-scaled) aerodynamic loads."""
+    st = jumper.aero_expressions(q, qd, lift_factor=lift_factor, drag_factor=drag_factor)
+    return ca.vertcat(st["Fx"], st["Fy"]), st["MB"]
+
+
+# Residual scales: the translational rows are forces (~ m g), the rotational rows moments.
+RESIDUAL_SCALE = (700.0, 700.0, 100.0, 100.0, 100.0, 30.0)
+
+
+def _set_dynamics(ocp, jumper, q, qd, torques, F, MB, explicit=False):
+    """q' = qd explicitly; M(q) qd' + bias - Q = 0 implicitly (no matrix inverse in the NLP,
+    der(qd) are algebraic unknowns), or with ``explicit`` qd' = M(q)^-1 (Q - bias) (the
+    symbolic 6x6 solve inside every collocation point; for the benchmark's comparison)."""
+    ch = jumper.chain
+    for i, name in enumerate(Q_NAMES):
+        ocp.set_der(q[i], qd[i])
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    Q = ch.generalized_forces(q, F, MB, torques)
+    if explicit:
+        qdd = ca.solve(M, Q - b)
+        for i in range(6):
+            ocp.set_der(qd[i], qdd[i])
+        ocp.set_simulation_rhs(ca.vertcat(qd, qdd))
+        return qdd
+    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(6)])
+    ocp.set_implicit(ca.mtimes(M, qdd) + b - Q, scale=RESIDUAL_SCALE)
+    # explicit form for re-integration checks only
+    ocp.set_simulation_rhs(ca.vertcat(qd, ca.solve(M, Q - b)))
+    return qdd
+
+
+def _points(jumper, q):
+    return jumper.functions["points"](q)
+
+
+def _clearances(jumper, hill, q):
+    P = _points(jumper, q)
+    return [P[1, k] - hill.height(P[0, k]) for k in range(len(POINT_NAMES))]
+
+
+def _initial_conditions(ocp, jumper, takeoff, q, qd, omega=None):
+    """x(0) from the take-off. The take-off state enters as NLP constants ``q0``, ``qd0`` so
+    that a sweep over take-off conditions reuses one NLP (and warm-starts it)."""
+    q0, qd0 = initial_state(jumper, takeoff)
+    q0c = ocp.constant("q0", 6, q0)
+    if omega is None:
+        qd0c = ocp.constant("qd0", 6, qd0)
+        for i in range(6):
+            ocp.initial_state(q[i], q0c[i])
+            ocp.initial_state(qd[i], qd0c[i])
+        return q0, qd0
+    for i in range(6):
+        ocp.initial_state(q[i], q0c[i])
+    # all links at omega; the CM velocity (vx, vy) fixed: xd, yd are linear in omega
+    vc = ocp.constant("v_cm0", 2, [takeoff.vx, takeoff.vy])
+    unit = np.asarray(jumper.chain.com_velocity(q0, np.array([0, 0, 1.0, 1, 1, 1]))).ravel()
+    ocp.initial_state(qd[0], vc[0] - omega * unit[0])
+    ocp.initial_state(qd[1], vc[1] - omega * unit[1])
+    for i in range(2, 6):
+        ocp.initial_state(qd[i], omega)
+    return q0, qd0
+
+
+def takeoff_constants(jumper, takeoff) -> dict:
+    """Values of the NLP constants of a take-off (for re-solving one NLP at another take-off)."""
+    q0, qd0 = initial_state(jumper, takeoff)
+    return {"q0": q0, "qd0": qd0}
+
+
+def clearance_margin(t, tf, clearance, time_constant):
+    """c(t) = c (1 - exp(-(tf - t)/tau)): touching is landing, so before tf keep clear."""
+    return clearance * (1.0 - ca.exp(-(tf - t) / time_constant))
+
+
+def _time_scale(tf_guess: float) -> float:
+    """Scale of t_f: the power of two nearest the guess. Scales are baked into the compiled NLP
+    functions, so a scale that follows the guess exactly would make every take-off (every CLI
+    run of a sweep point) compile its own library; this one is shared by nearby take-offs."""
+    return float(2.0 ** round(math.log2(min(max(tf_guess, 0.5), 10.0))))
+
+
+def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
+                  tf_guess: float) -> JumperOCP:
+    ocp = OCP()
+    q, qd = _declare_states(ocp)
+    c = problem.controls
+    torques = ca.vertcat(
+        ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
+        ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
+        ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
+    F, MB = _aero_loads(jumper, q, qd)
+    _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
+                  explicit=problem.transcription.dynamics == "explicit")
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
+    _initial_conditions(ocp, jumper, takeoff, q, qd)
+
+    t, tf = ocp.time, ocp.final_time
+    lim = problem.joint_limits
+    theta, sigma, phi = q[3] - q[2], q[3] - q[4], q[4] - q[5]
+    ocp.subject_to_path(ca.vertcat(theta, sigma, phi),
+                        lb=np.radians([lim.theta_deg[0], lim.sigma_deg[0], lim.phi_deg[0]]),
+                        ub=np.radians([lim.theta_deg[1], lim.sigma_deg[1], lim.phi_deg[1]]),
+                        name="joint angles")
+    rates = ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5])
+    ocp.subject_to_path(rates, lb=-lim.rate_limit, ub=lim.rate_limit, name="joint rates")
+    land = problem.landing
+    margin = clearance_margin(t, tf, land.clearance, land.clearance_time)
+    clear = _clearances(jumper, hill, q)
+    body = [clear[POINT_NAMES.index(n)] for n in ("ankle", "hip", "shoulder", "wrist")]
+    ski_ends = [clear[POINT_NAMES.index(n)] for n in ("ski_tail", "ski_tip")]
+    ocp.subject_to_path(ca.vertcat(*body) - margin, lb=0.0, name="body clearance", scale=0.1)
+    # at t_f the ski ends are exempt: flat on a curved transition they cannot both touch
+    ocp.subject_to_path(ca.vertcat(*ski_ends) - margin, lb=0.0, name="ski clearance", scale=0.1,
+                        at_final=False)
+
+    P = _points(jumper, q)
+    x_ankle, y_ankle = P[0, POINT_NAMES.index("ankle")], P[1, POINT_NAMES.index("ankle")]
+    ocp.subject_to_final(y_ankle - hill.height(x_ankle), 0.0, 0.0, name="ankle on the hill")
+    ocp.subject_to_final(q[2] - ca.atan(hill.slope(x_ankle)), 0.0, 0.0,
+                         name="skis parallel to the slope")
+    if land.posture:
+        ocp.subject_to_final(theta, *np.radians(land.theta_deg), name="landing theta")
+        ocp.subject_to_final(sigma, *np.radians(land.sigma_deg), name="landing sigma")
+        ocp.subject_to_final(q[4] - q[2], *np.radians(land.torso_to_ski_deg),
+                             name="torso above the ski line")
+        ocp.subject_to_final(qd[2:6], -land.max_link_rate, land.max_link_rate,
+                             name="landing link rates")
+    if land.equivalent_fall_height is not None:
+        normal_speed = hill.normal_speed(x_ankle, jumper.chain.com_velocity(q, qd))
+        ocp.subject_to_final(normal_speed, -np.inf,
+                             math.sqrt(2 * jumper.links["g"] * land.equivalent_fall_height),
+                             name="landing normal speed")
+    ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
+    reg = problem.objective.torque_regularisation
+    if reg > 0:
+        ocp.minimize_lagrange(reg * ca.sumsqr(torques), name="regulariser")
+    return JumperOCP(ocp, q, qd, torques, "optimal")
+
+
+def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, tf_guess: float,
+                touch_point: str, free=("omega",), targets=None) -> JumperOCP:
+    """Rigid flight; decision variables among omega, lift_scale, drag_scale."""
+    ocp = OCP()
+    q, qd = _declare_states(ocp)
+    omega = None
+    if "omega" in free:
+        spec = problem.free_parameters.get("omega")
+        lb, ub = (spec.lb, spec.ub) if spec else (-3.0, 3.0)
+        init = spec.init if spec and spec.init is not None else float(np.ravel(takeoff.omega)[0])
+        omega = ocp.parameter("omega", lb=lb, ub=ub, init=init)
+    lift = ocp.parameter("lift_factor", lb=0.2, ub=5.0, init=1.0) if "lift_scale" in free else 1.0
+    drag = ocp.parameter("drag_factor", lb=0.2, ub=5.0, init=1.0) if "drag_scale" in free else 1.0
+    torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in U_NAMES])
+    F, MB = _aero_loads(jumper, q, qd, lift, drag)
+    qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
+    # rigid-maintenance torques: the four links share one angular acceleration
+    ocp.set_implicit(ca.vertcat(qdd[3] - qdd[2], qdd[4] - qdd[2], qdd[5] - qdd[2]), scale=1.0)
+    # the simulation rhs above assumed given torques; for re-integration use the rigid ones
+    ocp.set_simulation_rhs(_rigid_rhs(jumper, q, qd, F, MB))
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
+    _initial_conditions(ocp, jumper, takeoff, q, qd, omega=omega)
+    clear = ca.vertcat(*_clearances(jumper, hill, q))
+    ocp.subject_to_path(clear, lb=0.0, name="clearance", scale=0.1)
+    k = POINT_NAMES.index(touch_point)
+    ocp.subject_to_final(clear[k], 0.0, 0.0, name=f"touchdown of the {touch_point}")
+    P = _points(jumper, q)
+    x_ankle = P[0, POINT_NAMES.index("ankle")]
+    if targets is None:
+        ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
+    else:
+        d_target, t_target = targets
+        ocp.minimize_mayer(((hill.jump_distance(x_ankle) - d_target) / 1.0) ** 2
+                           + ((ocp.final_time - t_target) / 0.1) ** 2, name="misfit")
+    return JumperOCP(ocp, q, qd, torques, "rigid", touch_point)
+
+
+def _rigid_rhs(jumper, q, qd, F, MB):
+    """x' for a rigid flight: unknowns xdd, ydd, the common angular acceleration and Ta, Th, Ts."""
+    ch = jumper.chain
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    T = ca.SX.sym("T", 3)
+    Q = ch.generalized_forces(q, F, MB, T)
+    B = ca.jacobian(Q, T)                      # Q is affine in the torques
+    Q0 = ca.substitute(Q, T, ca.DM.zeros(3))
+    E = ca.DM([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1], [0, 0, 1], [0, 0, 1]])
+    sol = ca.solve(ca.horzcat(ca.mtimes(M, E), -B), Q0 - b)
+    return ca.vertcat(qd, ca.mtimes(E, sol[:3]))
+
+
+# --------------------------------------------------------------------------- guesses
+
+
+# --------------------------------------------------------------------------- results
+
+
+# --------------------------------------------------------------------------- tasks
+
+

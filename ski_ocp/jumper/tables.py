@@ -1,0 +1,149 @@
+"""Run a validated problem: simulate or solve it, and package the outcome as a RunResult."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ski_ocp.jumper.model import AERO_OUTPUTS, POINT_NAMES
+from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
+from ski_ocp.ocp.accuracy import interval_defects, resimulate
+from ski_ocp.ocp.solution import Solution
+from ski_ocp.problems.schema import JumperProblem
+
+# Seed reference numbers (SPEC 1.7), shown beside ours — never used as results.
+SEED_REFERENCE = {
+    "hubbard1989-rigid": {"distance_m": 91.86, "flight_time_s": 3.62,
+                          "source": "seed 000, Fig. 6 (rigid flight, Table 3)"},
+    "hubbard1989-optimal": {"distance_m": 95.3, "flight_time_s": 4.4,
+                            "source": "seed 000, Fig. 8c (preliminary optimised flight)"},
+    "nykanen1988-optimal": {"distance_m": 89.5, "source": "seed 000, Table 1 (measured, M.N.)"},
+    "ulaga1988-optimal": {"distance_m": 72.0,
+                          "source": "seed 000, Table 1 (measured, P.U., second round)"},
+    "edwards1988-optimal": {"distance_m": 55.0, "flight_time_s": 2.0,
+                            "source": "seed 000, Table 1 and text (measured, M.E.)"},
+}
+SEED_REFERENCE["hubbard1989-rigid-omega"] = SEED_REFERENCE["hubbard1989-rigid"]
+SEED_REFERENCE["calibrate-hubbard1989"] = SEED_REFERENCE["hubbard1989-rigid"]
+
+JUMPER_UNITS = {
+    "t": "s", "x": "m", "y": "m", "th1": "rad", "th2": "rad", "th3": "rad", "th4": "rad",
+    "xd": "m/s", "yd": "m/s", "th1d": "rad/s", "th2d": "rad/s", "th3d": "rad/s",
+    "th4d": "rad/s", "Ta": "N m", "Th": "N m", "Ts": "N m", "x_cm": "m", "y_cm": "m",
+    "vx_cm": "m/s", "vy_cm": "m/s", "alpha": "rad", "th0": "rad", "theta": "rad",
+    "sigma": "rad", "phi": "rad", "L": "N", "D": "N", "PM": "N m", "Fx": "N", "Fy": "N",
+    "MB": "N m", "H": "kg m^2/s (angular momentum about the CM)",
+    "x_<point>, y_<point>": "m (ski_tail, ski_tip, ankle, hip, shoulder, wrist)",
+}
+
+
+def jumper_columns(jumper, t, q, qd, torques) -> dict[str, np.ndarray]:
+    """Trajectory columns of a jumper flight from states and torques at times t."""
+    t = np.asarray(t, dtype=float)
+    q = np.asarray(q, dtype=float).reshape(6, -1)
+    qd = np.asarray(qd, dtype=float).reshape(6, -1)
+    torques = np.asarray(torques, dtype=float).reshape(3, -1)
+    cols = {"t": t}
+    for i, n in enumerate(("x", "y", "th1", "th2", "th3", "th4")):
+        cols[n] = q[i]
+    for i, n in enumerate(("xd", "yd", "th1d", "th2d", "th3d", "th4d")):
+        cols[n] = qd[i]
+    for i, n in enumerate(("Ta", "Th", "Ts")):
+        cols[n] = torques[i]
+    N = t.size
+    outs = np.array(jumper.functions["outputs"].map(N)(q, qd).full())
+    cols.update({"x_cm": outs[0], "y_cm": outs[1], "vx_cm": outs[2], "vy_cm": outs[3]})
+    named = dict(zip(AERO_OUTPUTS, outs[4:4 + len(AERO_OUTPUTS)]))
+    for n in ("alpha", "th0", "theta", "sigma", "phi", "L", "D", "PM", "Fx", "Fy", "MB"):
+        cols[n] = named[n]
+    cols["H"] = outs[4 + len(AERO_OUTPUTS)]
+    pts = np.array(jumper.functions["points"].map(N)(q).full())
+    for k, name in enumerate(POINT_NAMES):
+        cols[f"x_{name}"] = pts[0, k::len(POINT_NAMES)]
+        cols[f"y_{name}"] = pts[1, k::len(POINT_NAMES)]
+    return cols
+
+
+def summary_of(problem: JumperProblem, **numbers) -> dict:
+    ref = SEED_REFERENCE.get(problem.name)
+    out = {"problem": problem.name, "description": problem.description, "model": "jumper",
+           "task": problem.task, "resolved_problem": problem.model_dump(mode="json")}
+    out.update(numbers)
+    if ref:
+        out["seed_reference"] = ref
+    return out
+
+
+def landing_hardness(jumper, hill, x_ankle, v_cm) -> dict:
+    """The CM's slope-normal speed at touchdown and the fall height it is worth, v² / 2g."""
+    vn = float(hill.normal_speed(x_ankle, np.asarray(v_cm, dtype=float).ravel()))
+    return {"landing_normal_speed_mps": vn,
+            "landing_equivalent_fall_height_m": vn ** 2 / (2 * jumper.links["g"])}
+
+
+def hill_table(hill, x_max=None) -> dict[str, np.ndarray]:
+    x_end = hill.x_max if x_max is None else x_max
+    x = np.linspace(0.0, x_end, 1001)
+    return {"x": x, "y": np.asarray(hill.height(x), dtype=float).ravel(),
+            "distance": np.asarray(hill.arc_length(x), dtype=float).ravel()}
+
+
+def takeoff_dict(takeoff) -> dict:
+    return {"vx": takeoff.vx, "vy": takeoff.vy, "th_deg": list(takeoff.th_deg),
+            "omega": takeoff.omega, "ankle_position": list(takeoff.ankle_position)}
+
+
+def solution_columns(jumper, sol: Solution, n: int = 401):
+    t = np.linspace(0.0, sol.final_time, n)
+    q = np.vstack([sol.sample(name, t).ravel() for name in Q_NAMES])
+    qd = np.vstack([sol.sample(name, t).ravel() for name in QD_NAMES])
+    # torques are controls (optimal flight) or algebraics (rigid flights): sample finds both
+    torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
+    return jumper_columns(jumper, t, q, qd, torques)
+
+
+def accuracy_numbers(sol: Solution) -> dict:
+    """Largest interval defect by kind (position, angle, velocity), and the whole-flight
+    open-loop re-simulation (informative only: the flight is open-loop unstable)."""
+    d = interval_defects(sol)
+    out = {"max_interval_defect": d.max_by_kind, "worst_interval": d.worst_interval,
+           "interval_defect_by_state": d.max_by_state}
+    try:
+        out["whole_flight_resimulation_deviation"] = resimulate(sol).deviation
+    except Exception as exc:  # pragma: no cover - informative only
+        out["whole_flight_resimulation_deviation"] = f"not available: {exc}"
+    return out
+
+
+def final_ankle_x(jumper, sol: Solution):
+    """(q at t_f, the ankle's x there) of a solution."""
+    qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
+    P = np.array(jumper.functions["points"](qf).full())
+    return qf, float(P[0, POINT_NAMES.index("ankle")])
+
+
+def distance_of(jumper, hill, sol: Solution) -> float:
+    return float(hill.jump_distance(final_ankle_x(jumper, sol)[1]))
+
+
+def solution_numbers(jumper, hill, sol: Solution) -> dict:
+    qf, xa = final_ankle_x(jumper, sol)
+    out = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+           "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+           "solve_time_s": sol.timings.get("solve_s"), "build_time_s": sol.timings.get("build_s"),
+           "timings": sol.timings, "constraint_violation": sol.constraint_violation,
+           "distance_m": float(hill.jump_distance(xa)), "flight_time_s": float(sol.final_time),
+           "ski_angle_to_slope_deg": float(np.degrees(qf[2] - math.atan(hill.slope(xa)))),
+           "parameters": {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()},
+           "transcription": sol.transcription.describe(), "intervals": sol.mesh.intervals}
+    qdf = np.array([sol.states[n][-1] for n in QD_NAMES]).ravel()
+    out.update(landing_hardness(jumper, hill, xa, jumper.chain.com_velocity(qf, qdf)))
+    return out
+
+
+def node_table(sol: Solution) -> dict:
+    cols = {"t": np.ravel(sol.t)}
+    for n in Q_NAMES + QD_NAMES:
+        cols[n] = np.ravel(sol.states[n])
+    return cols

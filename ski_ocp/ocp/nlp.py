@@ -1,0 +1,678 @@
+"""NLP assembly and the Ipopt call: an OCP transcribed on a mesh, built once, solved many times.
+
+Fast path (``assembly='mapped'``, the default): the SX Function of one interval
+(``collocation.interval_function``) is ``map``-ped over the mesh and called once from an MX
+graph. Its exact derivatives are generated ONCE, symbolically in SX, for one interval (sparse
+Jacobian, gradient of its quadrature, upper-triangular Hessian of its Lagrangian), mapped over
+the mesh, and their nonzeros scattered into the NLP's sparse Jacobian and Hessian by constant
+0/1 matrices; they are handed to nlpsol as ``grad_f``/``jac_g``/``hess_lag``. (Letting casadi
+differentiate the MX map itself was measured 7x slower per Hessian evaluation; expanding the
+whole NLP to SX costs seconds of build time.)
+Plain path (``assembly='plain'``): the same interval Function is inlined interval by interval
+into one SX NLP; used to cross-check the fast path.
+
+Decision variables are optimised scaled, w = scale * w~ with the ``scale`` of each variable;
+defects are divided by the state scales, algebraic residuals and constraints by their own.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+import warnings
+from pathlib import Path
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.errors import InputError
+from ski_ocp.ocp import jit as _jit
+from ski_ocp.ocp.collocation import (
+    LGR,
+    Transcription,
+    interval_function,
+    interval_layout,
+)
+from ski_ocp.ocp.mesh import Mesh
+from ski_ocp.ocp.solution import Solution
+
+__all__ = ["solve", "transcribe", "CollocationNLP", "DEFAULT_IPOPT"]
+
+
+# MUMPS: no MC64 permutation/scaling and the QAMD ordering. Measured on the jumper OCPs
+# (hubbard1989, nykanen1988, ulaga1988, edwards1988, vx 22 and 26): with MUMPS's automatic
+# choices Ipopt needed 34-333 iterations (one inertia correction after another) at ~100 ms each,
+# with these 20-32 iterations at ~40 ms, to the same optimum (distances equal to 3e-9).
+# mumps_mem_percent: workspace 20 % above MUMPS's estimate, not Ipopt's 1000 % (allocating and
+# clearing that every factorization was ~10 % of Ipopt's time; MUMPS asks for more if needed).
+DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps",
+                  "mumps_permuting_scaling": 0, "mumps_pivot_order": 6, "mumps_mem_percent": 20}
+
+
+# --------------------------------------------------------------------------------------------
+# The transcribed NLP
+# --------------------------------------------------------------------------------------------
+class _IterationCallback(ca.Callback):
+    """Reports (iteration, objective, inf_pr, inf_du) to a user function each Ipopt iteration."""
+
+    def __init__(self, nw, ng, npar, user, residual_fun, bounds):
+        ca.Callback.__init__(self)
+        self.nw, self.ng, self.npar = nw, ng, npar
+        self.user, self.residual_fun, self.bounds = user, residual_fun, bounds
+        self.iteration = 0
+        self.construct("iteration_callback", {})
+
+    def get_n_in(self):
+        return ca.nlpsol_n_out()
+
+    def get_n_out(self):
+        return 1
+
+    def get_name_in(self, i):
+        return ca.nlpsol_out(i)
+
+    def get_name_out(self, i):
+        return "ret"
+
+    def get_sparsity_in(self, i):
+        n = ca.nlpsol_out(i)
+        if n == "f":
+            return ca.Sparsity.scalar()
+        if n in ("x", "lam_x"):
+            return ca.Sparsity.dense(self.nw)
+        if n in ("g", "lam_g"):
+            return ca.Sparsity.dense(self.ng)
+        return ca.Sparsity.dense(self.npar)
+
+    def eval(self, arg):
+        d = dict(zip([ca.nlpsol_out(i) for i in range(ca.nlpsol_n_out())], arg))
+        lbw, ubw, lbg, ubg, cval = self.bounds
+        w, g = np.array(d["x"]).ravel(), np.array(d["g"]).ravel()
+        inf_pr = max(float(np.max(np.maximum(lbg - g, g - ubg), initial=0.0)),
+                     float(np.max(np.maximum(lbw - w, w - ubw), initial=0.0)))
+        grad = np.array(self.residual_fun(d["x"], d["lam_g"], cval)).ravel() \
+            + np.array(d["lam_x"]).ravel()
+        self.user(self.iteration, float(d["f"]), inf_pr, float(np.max(np.abs(grad), initial=0)))
+        self.iteration += 1
+        return [0]
+
+
+class CollocationNLP:
+    """An OCP transcribed on a mesh; build once, solve many times (sweeps, warm starts)."""
+
+    def __init__(self, ocp, transcription: Transcription | None = None, intervals=60,
+                 assembly: str = "mapped", map_parallelization: str = "serial"):
+        t_build = time.perf_counter()
+        if assembly not in ("mapped", "plain"):
+            raise InputError("assembly must be 'mapped' or 'plain'", field="assembly")
+        self.ocp = ocp
+        self.tr = transcription if transcription is not None else LGR(3)
+        self.mesh = Mesh.coerce(intervals)
+        self.assembly = assembly
+        self.canon = cn = ocp.canonical()
+        N, tr = self.mesh.intervals, self.tr
+        nx, nz, nu, npar = cn.nx, cn.nz, cn.nu, cn.np_
+        s, npt = len(tr.state_points), len(tr.points)
+        nU = N if tr.controls == "constant" else N + 1
+        self.sizes = dict(N=N, nx=nx, nz=nz, nu=nu, np=npar, s=s, npt=npt, nU=nU)
+
+        # ---- layout of the decision vector, by block name --------------------------------
+        blocks = [("tf", 1 if ocp.time_is_free else 0), ("p", npar), ("x0", nx),
+                  ("Xc", nx * s * N), ("Z", nz * npt * N), ("U", nu * nU)]
+        self.slices, off = {}, 0
+        for name, n in blocks:
+            self.slices[name] = slice(off, off + n)
+            off += n
+        self.nw = off
+        xs, zs = cn.bounds("state", "scale"), cn.bounds("algebraic", "scale")
+        us, ps = cn.bounds("control", "scale"), cn.bounds("parameter", "scale")
+        tf_lb, tf_ub, _ = ocp.final_time_bounds
+        scale = np.concatenate([[ocp.final_time_scale] if ocp.time_is_free else [],
+                                ps, xs, np.tile(xs, s * N), np.tile(zs, npt * N), np.tile(us, nU)])
+        lb = np.concatenate([[tf_lb] if ocp.time_is_free else [], cn.bounds("parameter", "lb"),
+                             cn.bounds("state", "lb"), np.tile(cn.bounds("state", "lb"), s * N),
+                             np.tile(cn.bounds("algebraic", "lb"), npt * N),
+                             np.tile(cn.bounds("control", "lb"), nU)])
+        ub = np.concatenate([[tf_ub] if ocp.time_is_free else [], cn.bounds("parameter", "ub"),
+                             cn.bounds("state", "ub"), np.tile(cn.bounds("state", "ub"), s * N),
+                             np.tile(cn.bounds("algebraic", "ub"), npt * N),
+                             np.tile(cn.bounds("control", "ub"), nU)])
+        self.w_scale, self.lbw, self.ubw = scale, lb / scale, ub / scale
+
+        # ---- functions of one interval and of the boundaries -----------------------------
+        free = ocp.time_is_free
+        layout = interval_layout(cn, tr, free)
+        v_scale = np.concatenate([xs, np.tile(xs, s), np.tile(zs, npt), np.tile(us, tr.n_control_values),
+                                  ps, [ocp.final_time_scale] if free else []])
+        self.F, self.Fd = interval_function(cn, tr, v_scale, free)
+        for where, cons in (("initial", ocp.initial_constraints), ("final", ocp.final_constraints)):
+            cn.check_boundary([c.expr for c in cons], where)
+        cn.check_boundary([t.expr for t in cn.mayer], "mayer")
+        self.Fb = self._boundary_function(v_scale)
+        self.idx = self._interval_indices(layout)            # (nv, N) global indices
+        self.idx_b = np.concatenate([self.idx[:nx, 0], self.idx[nx * s:nx * s + nx, -1],
+                                     np.arange(self.nw)[self.slices["p"]],
+                                     np.arange(self.nw)[self.slices["tf"]]])
+        self.term_names = [t.name for t in cn.lagrange] + [t.name for t in cn.mayer]
+
+        # ---- bounds and scales of the constraint rows (interval-major, then boundary) -----
+        def _cat(cons, attr, divide=True):
+            if not cons:
+                return np.zeros(0)
+            return np.concatenate([getattr(c, attr) / (c.scale if divide else 1.0) for c in cons])
+        npp = len(tr.path_points)
+        path_lb, path_ub = _cat(cn.path, "lb"), _cat(cn.path, "ub")
+        path_sc = _cat(cn.path, "scale", False)
+        zeros_k = np.zeros(nx * s + nz * npt)
+        bnd = ocp.initial_constraints + ocp.final_constraints
+        self.ngk = nx * s + nz * npt + path_lb.size * npp
+        self.lbg = np.concatenate([np.tile(np.concatenate([zeros_k, np.tile(path_lb, npp)]), N),
+                                   _cat(bnd, "lb")])
+        self.ubg = np.concatenate([np.tile(np.concatenate([zeros_k, np.tile(path_ub, npp)]), N),
+                                   _cat(bnd, "ub")])
+        self.g_scale = np.concatenate([np.tile(np.concatenate([np.tile(xs, s), np.tile(cn.g_scale, npt),
+                                                               np.tile(path_sc, npp)]), N),
+                                       _cat(bnd, "scale", False)])
+        self.ng = self.lbg.size
+        self.n_defect_rows = nx * s
+        # path constraints exempt at t = tf: free the rows of the last interval's end point
+        if tr.points[-1] == 1.0 and any(not c.at_final for c in cn.path):
+            first = (N - 1) * self.ngk + zeros_k.size + (npp - 1) * path_lb.size
+            off = 0
+            for c in cn.path:
+                n = c.lb.size
+                if not c.at_final:
+                    self.lbg[first + off:first + off + n] = -np.inf
+                    self.ubg[first + off:first + off + n] = np.inf
+                off += n
+
+        # ---- assemble ---------------------------------------------------------------------
+        self.map_parallelization = map_parallelization
+        self._derivative_options = {}
+        if assembly == "mapped":
+            self._sx_funs = self._symbolic_functions()
+            self._scatter_maps(self._sx_funs)
+            self._nlp, self._derivative_options = self._assemble(self._sx_funs,
+                                                                 map_parallelization)
+        else:
+            W = ca.SX.sym("w", self.nw)
+            C = ca.SX.sym("c", cn.c.numel())
+            xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+            tff = ocp.final_time_bounds[0]
+            outs = [self.F(W[self.idx[:, k].tolist()], xi0[k], dxi[k], tff, C) for k in range(N)]
+            G, quad = ca.horzcat(*[o[0] for o in outs]), ca.horzcat(*[o[1] for o in outs])
+            gb, mayer = self.Fb(W[self.idx_b.tolist()], tff, C)
+            lagrange = ca.sum2(quad) if cn.lagrange else ca.SX(0, 1)
+            terms = ca.vertcat(lagrange, mayer)
+            g = ca.vertcat(ca.vec(G), gb)
+            f = ca.sum1(terms) if terms.numel() else ca.SX(0)
+            self._nlp = {"x": W, "p": C, "f": f, "g": g}
+            self.terms_fun = ca.Function("terms", [W, C], [terms])
+        self._compiled = None       # (nlp, derivative options) with compiled interval functions
+        self._background_started = False
+        self._solvers: dict = {}
+        self.build_s = time.perf_counter() - t_build
+        self.messages: list[str] = []
+
+    @property
+    def symbolic(self) -> dict:
+        """The NLP as casadi expressions: ``x`` (scaled unknowns), ``p`` (constants), ``f``, ``g``."""
+        return self._nlp
+
+    @property
+    def derivative_functions(self) -> dict:
+        """The exact derivative functions handed to the solver (``grad_f``, ``jac_g``,
+        ``hess_lag``; empty on the plain path, where casadi differentiates the expressions)."""
+        return self._derivative_options
+
+    def _boundary_function(self, v_scale) -> ca.Function:
+        """[initial; final] constraints and the Mayer terms of vb = [x0, x(tf), p, tf] (scaled)."""
+        cn, ocp = self.canon, self.ocp
+        nx, npar = cn.nx, cn.np_
+        free = ocp.time_is_free
+        sc = np.concatenate([v_scale[:nx], v_scale[:nx], v_scale[-(npar + free):] if npar + free
+                             else []])
+        vb = ca.SX.sym("vb", 2 * nx + npar + free)
+        vp = vb * ca.DM(sc)
+        x0, xf, p = vp[:nx], vp[nx:2 * nx], vp[2 * nx:2 * nx + npar]
+        tf_fixed = ca.SX.sym("tf_fixed")
+        tf = vp[-1] if free else tf_fixed
+        c = ca.SX.sym("c", cn.c.numel())
+        sub_from = ca.vertcat(cn.x, cn.p, cn.tf, cn.c)
+
+        def at(expr, x):
+            return ca.substitute([expr], [sub_from], [ca.vertcat(x, p, tf, c)])[0]
+        rows = [at(k.expr / k.scale, x0) for k in ocp.initial_constraints]
+        rows += [at(k.expr / k.scale, xf) for k in ocp.final_constraints]
+        mayer = [at(t.expr, xf) for t in cn.mayer]
+        return ca.Function("boundary", [vb, tf_fixed, c],
+                           [ca.vertcat(*rows) if rows else ca.SX(0, 1),
+                            ca.vertcat(*mayer) if mayer else ca.SX(0, 1)])
+
+    def _interval_indices(self, layout) -> np.ndarray:
+        """Global decision-vector indices of each interval's variables v_k (columns)."""
+        sz, sl = self.sizes, self.slices
+        N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]
+        ar = np.arange(self.nw)
+        ncu = self.tr.n_control_values
+        cols = []
+        for k in range(N):
+            x_start = ar[sl["x0"]] if k == 0 else \
+                sl["Xc"].start + (k - 1) * nx * s + (s - 1) * nx + np.arange(nx)
+            cols.append(np.concatenate([
+                x_start, sl["Xc"].start + k * nx * s + np.arange(nx * s),
+                sl["Z"].start + k * nz * npt + np.arange(nz * npt),
+                sl["U"].start + k * nu + np.arange(nu * ncu), ar[sl["p"]], ar[sl["tf"]]]))
+        return np.array(cols, dtype=int).T.reshape(-1, N)
+
+    def _symbolic_functions(self) -> dict:
+        """The SX Functions of ONE interval and of the boundary with their exact derivatives
+        (sparse Jacobian, gradient of the quadrature, upper-triangular Hessian of the
+        Lagrangian): generated once, whatever the number of intervals."""
+        v, a_xi0, a_dxi, a_tff, a_c = self.F.sx_in()
+        Gk, quadk = self.F(v, a_xi0, a_dxi, a_tff, a_c)
+        lam = ca.SX.sym("lam", Gk.numel())
+        sigma = ca.SX.sym("sigma")
+        qk = ca.sum1(quadk) if quadk.numel() else ca.SX(0)
+        base = [v, a_xi0, a_dxi, a_tff, a_c]
+        # (the Hessian first: under JIT the largest translation unit starts compiling first)
+        funs = {"interval_hess": ca.Function(
+                    "interval_hess", base + [lam, sigma],
+                    [ca.triu(ca.hessian(sigma * qk + ca.dot(lam, Gk), v)[0])]),
+                "interval_jac": ca.Function("interval_jac", base, [ca.jacobian(Gk, v)]),
+                "interval": self.F,
+                "interval_grad": ca.Function("interval_grad", base, [ca.gradient(qk, v)])}
+        vb, b_tff, b_c = self.Fb.sx_in()
+        gb, mb = self.Fb(vb, b_tff, b_c)
+        lamb = ca.SX.sym("lamb", gb.numel())
+        mbs = ca.sum1(mb) if mb.numel() else ca.SX(0)
+        funs.update({
+            "boundary": self.Fb,
+            "boundary_jac": ca.Function("boundary_jac", [vb, b_tff, b_c], [ca.jacobian(gb, vb)]),
+            "boundary_grad": ca.Function("boundary_grad", [vb, b_tff, b_c],
+                                         [ca.gradient(mbs, vb)]),
+            "boundary_hess": ca.Function(
+                "boundary_hess", [vb, b_tff, b_c, lamb, sigma],
+                [ca.triu(ca.hessian(sigma * mbs + ca.dot(lamb, gb), vb)[0])])})
+        return funs
+
+    def _scatter_maps(self, funs) -> None:
+        """Constant 0/1 matrices taking the mapped local nonzeros to the NLP's global ones
+        (computed once from the sparsity patterns; they do not depend on how the interval
+        functions are evaluated, interpreted or compiled)."""
+        N, nw, ngk = self.sizes["N"], self.nw, self.ngk
+
+        def triplets(sp):
+            return (np.array(x, dtype=int) for x in sp.get_triplet())
+
+        def scatter(n_rows, n_cols, g_rows, g_cols, symmetric=False):
+            if symmetric:   # keep the upper triangle of the global matrix
+                g_rows, g_cols = np.minimum(g_rows, g_cols), np.maximum(g_rows, g_cols)
+            sp = ca.Sparsity.triplet(n_rows, n_cols, g_rows.tolist(), g_cols.tolist())
+            gr, gc = triplets(sp)
+            keys = gc * n_rows + gr
+            pos = np.searchsorted(keys, g_cols * n_rows + g_rows)
+            A = ca.DM.triplet(pos.tolist(), list(range(pos.size)), [1.0] * pos.size,
+                              sp.nnz(), pos.size)
+            return sp, ca.sparsify(A)
+
+        # mapped local nonzeros are stored interval after interval, each in the local order
+        r, c = triplets(funs["interval_jac"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_jac"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        r, c = np.tile(r, N), np.tile(c, N)
+        J_rows = np.concatenate([k * ngk + r, ngk * N + rb])
+        J_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
+        self._spJ, self._AJ = scatter(self.ng, nw, J_rows, J_cols)
+        gq_rows = np.concatenate([self.idx.ravel(order="F"), self.idx_b])
+        self._Agrad = ca.sparsify(ca.DM.triplet(gq_rows.tolist(), list(range(gq_rows.size)),
+                                                [1.0] * gq_rows.size, nw, gq_rows.size))
+        r, c = triplets(funs["interval_hess"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_hess"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        r, c = np.tile(r, N), np.tile(c, N)
+        H_rows = np.concatenate([self.idx[r, k], self.idx_b[rb]])
+        H_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
+        self._spH, self._AH = scatter(nw, nw, H_rows, H_cols, symmetric=True)
+
+    def _assemble(self, funs, parallel="serial") -> tuple[dict, dict]:
+        """The NLP (f, g) and nlpsol's ``grad_f``/``jac_g``/``hess_lag`` as MX graphs calling
+        the interval and boundary functions ``funs`` mapped over the mesh."""
+        N = self.sizes["N"]
+        tff = self.ocp.final_time_bounds[0]
+        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
+        W = ca.MX.sym("w", self.nw)
+        C = ca.MX.sym("c", self.canon.c.numel())
+        LAM = ca.MX.sym("lam_g", self.ng)
+        SIG = ca.MX.sym("lam_f")
+        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
+        Vb = W[self.idx_b.tolist()]
+        G, quad = funs["interval"].map(N, parallel)(V, xi0, dxi, tff, C)
+        gb, mayer = funs["boundary"](Vb, tff, C)
+        lagrange = ca.sum2(quad) if self.canon.lagrange else ca.MX(0, 1)
+        terms = ca.vertcat(lagrange, mayer)
+        g = ca.vertcat(ca.vec(G), gb)
+        f = ca.sum1(terms) if terms.numel() else ca.MX(0)
+        ngk = self.ngk
+        Jm = funs["interval_jac"].map(N, parallel)(V, xi0, dxi, tff, C)
+        Gm = funs["interval_grad"].map(N, parallel)(V, xi0, dxi, tff, C)
+        Hm = funs["interval_hess"].map(N, parallel)(V, xi0, dxi, tff, C,
+                                                    ca.reshape(LAM[:ngk * N], ngk, N), SIG)
+        Jb = funs["boundary_jac"](Vb, tff, C)
+        Gb = funs["boundary_grad"](Vb, tff, C)
+        Hb = funs["boundary_hess"](Vb, tff, C, LAM[ngk * N:], SIG)
+        jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(Jm.nz[:], Jb.nz[:])))
+        grad = ca.mtimes(self._Agrad, ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
+        hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
+        nlp = {"x": W, "p": C, "f": f, "g": g}
+        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"],
+                                        ["f", "grad"]),
+                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
+                  "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
+                                          ["x", "p", "lam_f", "lam_g"], ["hess"])}
+        self.terms_fun = ca.Function("terms", [W, C], [terms])
+        return nlp, derivs
+
+    def unpack(self, w_scaled) -> dict:
+        """Numeric blocks by name from a scaled decision vector (physical units)."""
+        sz, sl = self.sizes, self.slices
+        w = np.asarray(w_scaled, dtype=float).ravel() * self.w_scale
+        N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]
+        tf = float(w[sl["tf"]][0]) if self.ocp.time_is_free else self.ocp.final_time_bounds[0]
+        # column-major reshapes, as casadi's reshape
+        Xc = w[sl["Xc"]].reshape(N, s, nx)
+        Z = w[sl["Z"]].reshape(N, npt, nz)
+        U = w[sl["U"]].reshape(sz["nU"], nu)
+        return {"tf": tf, "p": w[sl["p"]], "x0": w[sl["x0"]], "Xc": Xc, "Z": Z, "U": U}
+
+    def pack(self, tf, p, x0, Xc, Z, U) -> np.ndarray:
+        """Scaled decision vector from physical blocks (inverse of ``unpack``)."""
+        w = np.concatenate([[tf] if self.ocp.time_is_free else [], np.ravel(p), np.ravel(x0),
+                            np.ravel(Xc), np.ravel(Z), np.ravel(U)])
+        return w / self.w_scale
+
+    # ---- times of the unknowns -----------------------------------------------------------
+    def state_times(self, tf) -> np.ndarray:
+        xi = self.mesh.starts[:, None] + self.tr.state_points[None, :] * self.mesh.lengths[:, None]
+        return tf * np.concatenate([[0.0], xi.ravel()])
+
+    def point_times(self, tf) -> np.ndarray:
+        return tf * (self.mesh.starts[:, None] + self.tr.points[None, :] * self.mesh.lengths[:, None])
+
+    def control_times(self, tf) -> np.ndarray:
+        if self.tr.controls == "constant":
+            return tf * (self.mesh.starts + 0.5 * self.mesh.lengths)
+        return tf * self.mesh.breakpoints
+
+    # ---- solver ---------------------------------------------------------------------------
+    def _compiled_functions(self, jit, jit_cache, jit_flags):
+        """(nlp, derivative options) calling the compiled interval and boundary functions, or
+        None (with a message) when they are not available. ``jit=True`` compiles now (seconds,
+        once per problem structure) and warns if it cannot; ``jit='auto'`` uses a cached
+        library, otherwise starts compiling it in the background and solves interpreted."""
+        if self._compiled is not None:
+            return self._compiled
+        cache = Path(jit_cache) if jit_cache else _jit.default_cache()
+        flags = list(jit_flags)
+        if jit == "auto":
+            target = _jit.library_path(self._sx_funs, cache, flags)
+            if not target.exists():
+                ok, info = _jit.jit_available()
+                if not ok:
+                    self._jit_fallback(f"JIT unavailable ({info}); using the interpreted NLP",
+                                       jit)
+                    return None
+                if not self._background_started:
+                    self._background_started = True
+                    try:
+                        self.messages.append(_jit.compile_in_background(self._sx_funs, cache, info,
+                                                                    flags))
+                    except OSError as exc:
+                        self._jit_fallback(f"JIT: background compilation failed ({exc})", jit)
+                return None
+            so = target
+        else:
+            info = self._compiler(jit)
+            if info is None:
+                return None
+            try:
+                so = _jit.compile_functions(self._sx_funs, cache, info, flags)
+            except Exception as exc:  # a broken toolchain must not stop the solve
+                self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
+                                   jit)
+                return None
+        try:
+            ext = {name: ca.external(f.name(), str(so)) for name, f in self._sx_funs.items()}
+            self._compiled = self._assemble(ext, self.map_parallelization)
+        except Exception as exc:  # e.g. a truncated or foreign library in the cache
+            self._jit_fallback(f"JIT: cannot load {so} ({exc}); using the interpreted NLP", jit)
+            return None
+        self.messages.append(f"JIT: interval functions compiled in {so}")
+        return self._compiled
+
+    def _compiler(self, jit) -> str | None:
+        """The C compiler for ``jit=True``, or None after noting (and warning) why not."""
+        ok, info = _jit.jit_available()
+        if ok:
+            return info
+        self._jit_fallback(f"JIT requested but unavailable ({info}); using the interpreted NLP",
+                           jit)
+        return None
+
+    def _jit_fallback(self, msg, jit):
+        if msg not in self.messages:
+            self.messages.append(msg)
+        if jit is True:
+            warnings.warn(msg, RuntimeWarning, stacklevel=4)
+
+    def _solver(self, ipopt_options: dict, jit, jit_cache, jit_flags, callback) -> ca.Function:
+        compiled = None
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, jit_flags)
+        key = (tuple(sorted((k, repr(v)) for k, v in ipopt_options.items())), bool(jit),
+               compiled is not None, callback is not None)
+        if key in self._solvers and callback is None:
+            return self._solvers[key]
+        # calc_lam_p off: the multipliers of the constants are never used, and computing them
+        # would need the reverse derivative of the whole mapped graph once more per solve
+        opts = {"ipopt": dict(ipopt_options), "print_time": False, "error_on_fail": False,
+                "calc_lam_p": False}
+        nlp, derivs = compiled if compiled is not None else (self._nlp,
+                                                             self._derivative_options)
+        opts.update(derivs)
+        if callback is not None:
+            self._callback = _IterationCallback(self.nw, self.ng, self.canon.c.numel(), callback,
+                                                self._lagrangian_gradient(nlp, derivs),
+                                                self._bounds_for_callback)
+            opts["iteration_callback"] = self._callback
+        solver = None
+        if jit and self.assembly == "plain":
+            solver = self._compiled_plain_solver(opts, jit, jit_cache, jit_flags)
+        if solver is None:
+            solver = ca.nlpsol("nlp", "ipopt", nlp, opts)
+        if callback is None:
+            self._solvers[key] = solver
+        return solver
+
+    def _lagrangian_gradient(self, nlp, derivs) -> ca.Function:
+        """grad f + J^T lam_g, for the progress display (only built when one is shown): from
+        the derivative functions already there, not by differentiating the mapped graph."""
+        x, p = nlp["x"], nlp["p"]
+        lam_g = type(x).sym("lam_g", self.ng)
+        if derivs:
+            grad = derivs["grad_f"](x, p)[1]
+            jac = derivs["jac_g"](x, p)[1]
+            resid = grad + ca.mtimes(jac.T, lam_g)
+        else:
+            resid = ca.gradient(nlp["f"] + ca.dot(lam_g, nlp["g"]), x)
+        return ca.Function("grad_lag", [x, lam_g, p], [resid])
+
+    def _compiled_plain_solver(self, opts, jit, jit_cache, jit_flags):
+        """The plain (whole-SX) NLP compiled as one library (cross-checks only)."""
+        info = self._compiler(jit)
+        if info is None:
+            return None
+        try:
+            nlpf = ca.Function("nlp", [self._nlp["x"], self._nlp["p"]],
+                               [self._nlp["f"], self._nlp["g"]])
+            digest = hashlib.sha256((ca.__version__ + self.assembly + repr(jit_flags)
+                                     + nlpf.serialize()).encode()).hexdigest()[:20]
+            cache = Path(jit_cache) if jit_cache else _jit.default_cache()
+            so = cache / f"nlp_{digest}.so"
+            if not so.exists():
+                base = ca.nlpsol("nlp", "ipopt", self._nlp, opts)
+                so = _jit.compile_nlp(base, digest, cache, info, jit_flags)
+            solver = ca.nlpsol("nlp", "ipopt", str(so), opts)
+            self.messages.append(f"JIT: using compiled NLP {so}")
+            return solver
+        except Exception as exc:
+            self._jit_fallback(f"JIT compilation failed ({exc}); using the interpreted NLP",
+                               jit)
+            return None
+
+    def solve(self, guess=None, solver_options: dict | None = None, jit: bool | str = False,
+              jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
+              callback=None, warm_start: bool = True) -> "Solution":
+        """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
+        dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
+        the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
+        ``jit``: True compiles the interval and boundary functions and their derivatives with
+        the system C compiler (cached on disk, see ``_jit.compile_functions``) and warns if that
+        is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``;
+        False evaluates them in casadi's SX virtual machine.
+        """
+        t0 = time.perf_counter()
+        ipopt = dict(DEFAULT_IPOPT)
+        ipopt.update(solver_options or {})
+        cval = self.canon.c_value.copy()
+        for name, value in (constants or {}).items():
+            if name not in self.ocp.constants:
+                raise InputError("not a declared constant", field=name)
+            off = 0
+            for cname, (sym, _) in self.ocp.constants.items():
+                if cname == name:
+                    cval[off:off + sym.numel()] = np.ravel(value)
+                off += sym.numel()
+        w0, lam = self.initial_guess(guess)
+        args = {"x0": w0, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg,
+                "p": cval}
+        if lam is not None and warm_start:
+            args["lam_x0"], args["lam_g0"] = lam
+            ipopt.setdefault("warm_start_init_point", "yes")
+            ipopt.setdefault("mu_init", 1e-6)
+            ipopt.setdefault("warm_start_bound_push", 1e-9)
+            ipopt.setdefault("warm_start_mult_bound_push", 1e-9)
+            ipopt.setdefault("warm_start_slack_bound_push", 1e-9)
+        self._bounds_for_callback = (self.lbw, self.ubw, self.lbg, self.ubg, cval)
+        solver = self._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
+        build_extra = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        error = None
+        try:
+            res = solver(**args)
+            stats = solver.stats()
+        except RuntimeError as exc:   # keep the failure inside the Solution, never lose it
+            error = str(exc).splitlines()[0] if str(exc) else repr(exc)
+            res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(self.nw), "lam_g": ca.DM.zeros(self.ng),
+                   "g": ca.DM.zeros(self.ng), "f": ca.DM(np.nan)}
+            stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
+        solve_s = time.perf_counter() - t1
+        return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
+                                  solve_s=solve_s)
+
+    # ---- initial guess -------------------------------------------------------------------
+    def initial_guess(self, guess):
+        cn, sz = self.canon, self.sizes
+        lam = None
+        if isinstance(guess, Solution):
+            tf = guess.final_time
+            get = lambda name, t: guess.sample(name, t)  # noqa: E731
+            p_get = guess.parameters
+            lam_x, lam_g = guess.multipliers["lam_x"], guess.multipliers["lam_g"]
+            same_nlp = (guess.mesh.same_as(self.mesh)
+                        and guess.transcription.describe() == self.tr.describe()
+                        and lam_x is not None and lam_x.size == self.nw
+                        and lam_g.size == self.ng)
+            if same_nlp and guess.success:
+                lam = (lam_x, lam_g)
+            if same_nlp and guess.blocks is not None:
+                # the same unknowns: take them as they are (what sampling the solution at its
+                # own nodes gives, without interpolating every variable on every interval)
+                b = guess.blocks
+                w0 = self.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"], b["U"])
+                return np.clip(w0, self.lbw, self.ubw), lam
+        elif guess is None:
+            tf = self.ocp.final_time_bounds[2]
+            get, p_get = (lambda name, t: None), {}
+        elif callable(guess):
+            tf = self.ocp.final_time_bounds[2]
+            samples = {}
+
+            def get(name, t):
+                if name not in samples:
+                    samples[name] = None
+                vals = [guess(float(ti)) for ti in np.atleast_1d(t)]
+                if not vals or name not in vals[0]:
+                    return None
+                return np.array([np.ravel(v[name]) for v in vals])
+            p_get = {}
+            probe = guess(0.0)
+            tf = float(probe.get("final_time", tf))
+            p_get = {v.name: probe[v.name] for v in cn.parameters if v.name in probe}
+        elif isinstance(guess, dict):
+            if "t" not in guess:
+                raise InputError("a sampled guess needs the sample times 't'", field="guess")
+            t_samples = np.asarray(guess["t"], dtype=float)
+            tf = float(guess.get("final_time", t_samples[-1] if self.ocp.time_is_free
+                                 else self.ocp.final_time_bounds[0]))
+
+            def get(name, t):
+                if name not in guess:
+                    return None
+                vals = np.asarray(guess[name], dtype=float).reshape(t_samples.size, -1)
+                return np.column_stack([np.interp(t, t_samples, vals[:, i])
+                                        for i in range(vals.shape[1])])
+            p_get = {v.name: guess[v.name] for v in cn.parameters if v.name in guess}
+        else:
+            raise InputError("guess must be None, a Solution, a callable or a dict", field="guess")
+        if self.ocp.time_is_free:
+            lo, hi, _ = self.ocp.final_time_bounds
+            tf = float(np.clip(tf, lo, hi))
+        else:
+            tf = self.ocp.final_time_bounds[0]
+
+        def fill(vars_, t):
+            cols = []
+            for v in vars_:
+                val = get(v.name, t)
+                if val is None:
+                    val = np.tile(v.init, (len(t), 1))
+                cols.append(np.asarray(val, dtype=float).reshape(len(t), v.size))
+            return np.hstack(cols) if cols else np.zeros((len(t), 0))
+        N, s, npt = sz["N"], sz["s"], sz["npt"]
+        ts = self.state_times(tf)
+        X = fill(cn.states, ts)
+        Xc = X[1:].reshape(N, s, sz["nx"])
+        Z = fill(cn.algebraics, self.point_times(tf).ravel()).reshape(N, npt, sz["nz"])
+        U = fill(cn.controls, self.control_times(tf))
+        p = np.concatenate([np.ravel(p_get.get(v.name, v.init)) for v in cn.parameters]) \
+            if cn.parameters else np.zeros(0)
+        w0 = self.pack(tf, p, X[0], Xc, Z, U)
+        return np.clip(w0, self.lbw, self.ubw), lam
+
+
+def transcribe(ocp, transcription: Transcription | None = None, intervals=60,
+               assembly: str = "mapped") -> CollocationNLP:
+    """Build the NLP once (reuse it for sweeps: ``nlp.solve(guess=..., constants=...)``)."""
+    return CollocationNLP(ocp, transcription, intervals, assembly)
+
+
+def solve(ocp, transcription: Transcription | None = None, intervals=60, guess=None,
+          solver_options: dict | None = None, jit: bool = False, assembly: str = "mapped",
+          callback=None, constants: dict | None = None, **kwargs) -> "Solution":
+    """Transcribe ``ocp`` on ``intervals`` (a count, breakpoints or a Mesh) and solve it."""
+    nlp = CollocationNLP(ocp, transcription, intervals, assembly)
+    return nlp.solve(guess=guess, solver_options=solver_options, jit=jit, callback=callback,
+                     constants=constants, **kwargs)
+
+

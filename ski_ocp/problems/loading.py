@@ -1,0 +1,253 @@
+"""Problem files: YAML → merged data (``extends:``, ``--set`` overrides) → validated problem.
+
+Every mistake becomes one :class:`~ski_ocp.errors.InputError` line naming the file, the line
+(when the YAML parser knows it), the field path and what is wrong.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from ski_ocp.errors import InputError
+from ski_ocp.problems.schema import JumperProblem, SkierProblem
+
+# the named problems ship inside the package (``named/``); SKI_OCP_PROBLEMS points elsewhere
+PROBLEMS_DIR = Path(os.environ.get("SKI_OCP_PROBLEMS", Path(__file__).resolve().parent / "named"))
+
+
+class _LineLoader(yaml.SafeLoader):
+    """SafeLoader that remembers the line of every mapping key and sequence item."""
+
+
+def _construct_mapping(loader, node, deep=False):
+    mapping = yaml.SafeLoader.construct_mapping(loader, node, deep=True)
+    lines = {}
+    for key_node, value_node in node.value:
+        lines[key_node.value] = key_node.start_mark.line + 1
+    mapping["__lines__"] = lines
+    return mapping
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _strip_lines(obj, path=(), table=None):
+    """Remove the ``__lines__`` entries, collecting a map field path → line."""
+    if table is None:
+        table = {}
+    if isinstance(obj, dict):
+        lines = obj.pop("__lines__", {})
+        for k, v in obj.items():
+            table[path + (str(k),)] = lines.get(k)
+            _strip_lines(v, path + (str(k),), table)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            _strip_lines(v, path + (str(i),), table)
+    return obj, table
+
+
+def _read_yaml(path: Path) -> tuple[dict, dict]:
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise InputError("file not found", file=path) from None
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", file=path) from None
+    try:
+        data = yaml.load(text, Loader=_LineLoader)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        what = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise InputError(f"malformed YAML: {what}", file=path,
+                         line=mark.line + 1 if mark else None) from None
+    if data is None:
+        raise InputError("empty problem file", file=path)
+    if not isinstance(data, dict):
+        raise InputError("a problem file must be a mapping of fields", file=path)
+    return _strip_lines(data)
+
+
+def named_problems() -> dict[str, Path]:
+    """Named problems: every ``problems/*.yaml`` by its file stem."""
+    return {p.stem: p for p in sorted(PROBLEMS_DIR.glob("*.yaml"))}
+
+
+def locate(name_or_file: str | os.PathLike) -> Path:
+    """A problem name (``hubbard1989-optimal``) or a path to a YAML file."""
+    text = str(name_or_file)
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or os.sep in text or path.exists():
+        return path
+    named = named_problems()
+    if text not in named:
+        close = ", ".join(sorted(named)) or "(none)"
+        raise InputError(f"unknown problem '{text}'; named problems: {close}")
+    return named[text]
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_paths(data: dict, directory: Path):
+    """Make data-file fields absolute, relative to the file that named them."""
+    for section, key in (("aerodynamics", "table"), ("hill", "profile"), ("push", "data")):
+        sec = data.get(section)
+        if isinstance(sec, dict) and isinstance(sec.get(key), str):
+            p = Path(sec[key])
+            if not p.is_absolute():
+                sec[key] = str((directory / p).resolve())
+
+
+def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
+    """Read a problem file and everything it ``extends:``, merged, before validation.
+
+    Returns the merged data, the field-path → line table of the file itself, and its path.
+    """
+    path = locate(name_or_file)
+    data, lines = _read_yaml(path)
+    _resolve_paths(data, path.parent)
+    _seen = set() if _seen is None else _seen
+    key = path.resolve()
+    if key in _seen:
+        raise InputError("'extends' forms a cycle", file=path, field="extends",
+                         line=lines.get(("extends",)))
+    _seen.add(key)
+    own_name = data.get("name", path.stem)
+    parent = data.pop("extends", None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise InputError("must be a problem name or file", file=path, field="extends",
+                             line=lines.get(("extends",)))
+        target = parent
+        if parent.endswith((".yaml", ".yml")) and not Path(parent).is_absolute():
+            target = str(path.parent / parent)
+        try:
+            base, _, _ = load_raw(target, _seen)
+        except InputError as err:
+            if err.file is None:
+                raise InputError(err.message, file=path, field="extends",
+                                 line=lines.get(("extends",))) from None
+            raise
+        base.pop("description", None)
+        base.pop("sweep", None)  # a sweep block describes its own file, not its children
+        data = _deep_merge(base, data)
+    data["name"] = own_name
+    return data, lines, path
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``path.to.field=value`` with the value read as YAML (numbers, lists, booleans)."""
+    if "=" not in text:
+        raise InputError(f"--set expects path=value, got '{text}'", field="--set")
+    path, value = text.split("=", 1)
+    path = path.strip()
+    if not path or any(not part for part in path.split(".")):
+        raise InputError(f"bad field path '{path}'", field="--set")
+    try:
+        parsed = yaml.safe_load(value) if value.strip() else None
+    except yaml.YAMLError:
+        raise InputError(f"cannot read value '{value}'", field=path) from None
+    return path, parsed
+
+
+def apply_overrides(data: dict, assignments: list[str] | None) -> list[tuple[str, Any]]:
+    done = []
+    for text in assignments or []:
+        path, value = parse_assignment(text)
+        node = data
+        parts = path.split(".")
+        for part in parts[:-1]:
+            if not isinstance(node.get(part, {}), dict):
+                raise InputError(f"'{part}' is not a section", field=path)
+            node = node.setdefault(part, {})
+        node[parts[-1]] = value
+        done.append((path, value))
+    return done
+
+
+def validate(data: dict, *, file=None, lines=None):
+    """Validate merged problem data; raise one InputError for the first problem found."""
+    lines = lines or {}
+    model = data.get("model")
+    if model not in ("jumper", "skier"):
+        raise InputError("must be 'jumper' or 'skier'" if model is not None
+                         else "missing (jumper or skier)", file=file, field="model",
+                         line=lines.get(("model",)))
+    cls = JumperProblem if model == "jumper" else SkierProblem
+    try:
+        return cls.model_validate(data)
+    except ValidationError as err:
+        first = err.errors()[0]
+        loc = tuple(str(p) for p in first["loc"])
+        field = ".".join(loc) or None
+        line = None
+        for n in range(len(loc), 0, -1):
+            if lines.get(loc[:n]):
+                line = lines[loc[:n]]
+                break
+        msg = first["msg"]
+        if first["type"] == "missing" and loc and loc[-1].isdigit():
+            loc = loc[:-1]
+            field = ".".join(loc)
+            msg = f"too few values (item {int(first['loc'][-1]) + 1} is missing)"
+        elif first["type"] == "extra_forbidden":
+            msg = "unknown field"
+        elif first["type"] == "missing":
+            msg = "required field missing"
+        elif "input" in first and first["type"] not in ("value_error",):
+            shown = repr(first["input"])
+            if len(shown) > 40:
+                shown = shown[:37] + "..."
+            msg = f"{msg} (got {shown})"
+        msg = msg.replace("Value error, ", "")
+        raise InputError(msg, file=file, field=field, line=line) from None
+
+
+def load(name_or_file, overrides: list[str] | None = None):
+    """Load, merge, override and validate a problem. Returns (problem, applied overrides)."""
+    data, lines, path = load_raw(name_or_file)
+    try:
+        applied = apply_overrides(data, overrides)
+    except InputError as err:
+        raise InputError(err.message, file=path, field=err.field) from None
+    try:
+        problem = validate(data, file=path, lines=lines)
+    except InputError as err:
+        hit = next((p for p, _ in applied if err.field and (err.field == p or err.field.startswith(
+            p + ".") or p.startswith(err.field + "."))), None)
+        if hit is None:
+            raise
+        # the bad value came from the command line, not from the file's line
+        raise InputError(f"{err.message} (from --set {hit})", file=path, field=err.field) \
+            from None
+    check_files(problem, path, lines)
+    return problem, applied
+
+
+def check_files(problem, path, lines):
+    refs = []
+    if isinstance(problem, JumperProblem):
+        if problem.aerodynamics.kind == "table":
+            refs.append((("aerodynamics", "table"), problem.aerodynamics.table))
+        if problem.hill.kind == "profile":
+            refs.append((("hill", "profile"), problem.hill.profile))
+    else:
+        if problem.task == "replay" and problem.push.data:
+            refs.append((("push", "data"), problem.push.data))
+    for loc, ref in refs:
+        if ref and not Path(ref).exists():
+            raise InputError(f"file not found: {ref}", file=path, field=".".join(loc),
+                             line=lines.get(loc))

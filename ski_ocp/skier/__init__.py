@@ -1,0 +1,3 @@
+"""The three-body 3-D skate skier DAE: the model, force-binding data, its setup from a
+problem, the push-profile OCP, tasks, result tables, figures and its part in sweeps. Imports
+the engine, the mechanics, the environment and the schema; never the jumper or the app."""

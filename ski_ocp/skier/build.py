@@ -1,0 +1,18 @@
+"""Validated skier problem → model parameters."""
+
+from __future__ import annotations
+
+from ski_ocp.problems.schema import SkierProblem
+
+
+def skier_options(problem: SkierProblem) -> dict:
+    """SkaterParameters fields from the problem file."""
+    b, st, sn, air = problem.skier, problem.stroke, problem.snow, problem.air
+    return dict(ski_mass=b.ski_mass, ski_length=b.ski_length, leg_mass=b.leg_mass,
+                leg_length=b.leg_length, body_mass=b.body_mass,
+                body_inertia=tuple(b.body_inertia), g=b.g, edge_angle_deg=st.edge_deg,
+                ski_yaw_deg=st.ski_yaw_deg, track=st.track, track_height=(0.0, st.track_rise),
+                track_slope_deg=st.track_slope_deg, leg_roll_deg=tuple(st.leg_roll_deg),
+                leg_pitch_deg=tuple(st.leg_pitch_deg), leg_extension=tuple(st.extension),
+                law=st.laws, normal_force=sn.normal_force.replace("-", "_"),
+                friction_eps=sn.epsilon, rho=air.rho, CdA=air.cda)

@@ -1,0 +1,149 @@
+"""The skier in sweeps: solving push points on one built NLP while only OCP constants vary
+(v0, mu, CdA, work budget, glide time), rebuilding it otherwise."""
+
+from __future__ import annotations
+
+import copy
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.results.tables import csv_text, read_csv
+from ski_ocp.skier.model import SkaterParameters, Skier
+from ski_ocp.skier.push import (
+    build_push_ocp,
+    constants_for,
+    point_numbers,
+    reference_stroke,
+    settings,
+    solve_push,
+)
+
+# skier push sweeps add the stroke's numbers (names of skier_ocp.point_numbers)
+SKIER_POINT_FIELDS = ("distance_with_glide_m", "final_speed_mps", "no_push_distance_m",
+                      "no_push_distance_with_glide_m", "distance_gain_m",
+                      "distance_with_glide_gain_m", "distance_with_glide_gain_percent",
+                      "mean_speed_gain_mps", "peak_F_leg_N", "peak_F_leg_body_weights",
+                      "t_peak_F_leg_s", "t_F_leg_at_bound_s", "F_leg_at_bound_duration_s",
+                      "push_impulse_Ns", "push_work_J",
+                      "push_work_centroid_s", "mean_F_leg_body_weights", "max_extension_m",
+                      "driver_work_J", "friction_loss_J", "drag_loss_J",
+                      "energy_balance_residual_J", "objective", "max_constraint_drift",
+                      "max_velocity_drift", "max_drift_at_nodes", "nlp_reused",
+                      "final_mesh_iterations", "total_iterations")
+
+
+# problem fields that enter the skier push NLP only as constants (skier_ocp.constants_for):
+# a chain that varies only these re-solves one built NLP
+PUSH_CONSTANT_FIELDS = (("stroke", "v0"), ("snow", "mu"), ("air", "cda"),
+                        ("control", "max_work"), ("control", "glide_time"))
+
+
+SKIER_PUSH_TASKS = ("max-distance", "min-effort")
+
+
+def _push_signature(data: dict) -> str:
+    """What the skier push NLP depends on: everything but its constants (v0, mu, CdA, work
+    budget, glide time), the name and the sweep block."""
+    rest = copy.deepcopy({k: v for k, v in data.items()
+                          if k not in ("name", "description", "sweep")})
+    for section, key in PUSH_CONSTANT_FIELDS:
+        if isinstance(rest.get(section), dict):
+            rest[section].pop(key, None)
+    return json.dumps(rest, sort_keys=True)
+
+
+def _push_guess_from_csv(path: Path, labels):
+    """A primal warm start from a saved neighbour's push trajectory (after a resume): the
+    coordinates, their rates, F_leg and the work state; multipliers start from their init."""
+    try:
+        cols = read_csv(path)
+        g = {"t": cols["t"], "final_time": float(cols["t"][-1]),
+             "q": np.column_stack([cols[n] for n in labels]),
+             "v": np.column_stack([cols[n + "_d"] for n in labels]),
+             "F_leg": cols["F_leg"], "W_push": cols["W_push"]}
+    except (OSError, ValueError, IndexError, KeyError):
+        return None
+    return g
+
+
+class _SkierChain:
+    """Solves skier push points (skate-push-max-distance / -min-effort), reusing one built NLP
+    while only OCP constants vary (``PUSH_CONSTANT_FIELDS``: a v0 sweep), rebuilding it when
+    anything else changes (e.g. the ski yaw). Warm: the neighbour's Solution (primal values
+    and, on the same NLP, multipliers). Cold: ``skier_ocp.solve_push`` from the point's own
+    no-push stroke (via the coarse mesh), as ``ski-ocp solve`` does — without the Baumgarte
+    comparison solve, which a sweep point does not need (the drift-free numbers are the
+    result)."""
+
+    def __init__(self):
+        self.po, self.nlp, self.signature = None, None, None
+        self.current = None      # (settings, constants, reference, nlp reused?) of the point
+
+    def setup(self, problem, data):
+        st = settings(problem)
+        sig = _push_signature(data)
+        reused = sig == self.signature and self.po is not None
+        if reused:
+            c, ref = constants_for(self.po, v0=st.v0, mu=st.mu, CdA=st.CdA,
+                                   max_work=st.max_work, glide_time=st.glide_time)
+            # the objective's X_cm(0) is a number of the build: reuse only at the same start
+            # position (v0 moves the initial velocity, not the position)
+            reused = np.allclose(c["q_init"], self.po.constants["q_init"], atol=1e-12)
+        if not reused:
+            ref = reference_stroke(st)
+            self.po = build_push_ocp(st, ref)
+            self.nlp = CollocationNLP(self.po.ocp, st.transcription, st.intervals)
+            self.signature = sig
+            c = dict(self.po.constants)
+        self.current = (st, c, ref, reused)
+        return self.current
+
+    def attempt(self, problem, data, guess, label):
+        t0 = time.perf_counter()
+        st, c, ref, reused = self.setup(problem, data)
+        po, nlp = self.po, self.nlp
+        n_before = len(po.stages)
+        if guess is None:
+            _, _, sol, _ = solve_push(st, ref, po=po, nlp=nlp, constants=c)
+            label = "cold"
+        else:
+            sol = nlp.solve(guess=guess, solver_options=st.ipopt, constants=c)
+            po.stages.append({"intervals": nlp.sizes["N"], "status": sol.status,
+                              "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
+        stages = po.stages[n_before:]
+        self.last_attempt = rec = {
+            "start": label, "status": sol.status, "success": bool(sol.success),
+            # every Ipopt iteration of this attempt (a cold start's coarse stage too)
+            "iterations": int(sum(x["iterations"] for x in stages)),
+            "final_mesh_iterations": int(sol.iterations), "stages": stages,
+            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        nums = None
+        if sol.success:
+            nums = point_numbers(po, sol, c, ref)
+        else:
+            rec["reason"] = (f"solver did not converge: {sol.status} after {sol.iterations} "
+                             f"iterations, worst constraint violation "
+                             f"{sol.constraint_violation:.2e}")
+        return sol, rec, nums
+
+    def finish(self, problem, sol, nums):
+        numbers, ps = nums
+        out = {k: v for k, v in numbers.items()
+               if k not in ("status", "success", "iterations")}
+        # the DAE's quality is its constraint drift (in the record); the interval
+        # re-integration of the index-1 DAE (~8 s a point at 40 intervals) is left to
+        # ``ski-ocp solve``
+        out["max_interval_defect"] = None
+        out["nlp_reused"] = self.current[3]
+        out["final_mesh_iterations"] = self.last_attempt["final_mesh_iterations"]
+        return out, csv_text(ps.columns)
+
+    def guess_from_csv(self, path: Path):
+        # the coordinate labels are those of the model, whatever its parameters
+        labels = (self.po.skier if self.po is not None
+                  else Skier(SkaterParameters())).system.coordinate_labels()
+        return _push_guess_from_csv(path, labels)

@@ -1,0 +1,148 @@
+"""The skier tasks: a validated problem in, a RunResult out (the seed's stroke replay, the push
+optimisations)."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ski_ocp.ocp.dae import cumulative_quadrature, quadrature
+from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.results.record import RunResult
+from ski_ocp.skier import forcedata
+from ski_ocp.skier.build import skier_options
+from ski_ocp.skier.model import ReplayConfig, replay_stroke
+from ski_ocp.skier.push import (
+    evaluate,
+    reference_stroke,
+    resimulation,
+    settings,
+    solve_push,
+)
+from ski_ocp.skier.tables import SKIER_UNITS, simulation_columns
+
+
+def replay(problem: SkierProblem, progress=None) -> RunResult:
+    t0 = time.perf_counter()
+    opts = skier_options(problem)
+    mu = problem.snow.mu
+    cfg = ReplayConfig(v0=problem.stroke.v0, force_file=problem.push.data,
+                       stroke=problem.push.stroke, n_harmonics=problem.push.harmonics,
+                       duration=problem.stroke.duration, mu=mu,
+                       friction=problem.snow.friction, drag=problem.air.drag,
+                       skier={k: v for k, v in opts.items() if k != "duration"})
+    rep = replay_stroke(cfg)
+    sim, ref = rep.simulation, rep.reference
+    summary = {"problem": problem.name, "description": problem.description, "model": "skier",
+               "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+               "status": "simulated", "objective": None, "iterations": 0,
+               "solve_time_s": time.perf_counter() - t0}
+    summary.update(rep.summary())
+    summary["work_J"] = sim.work()
+    summary["no_push_work_J"] = ref.work()
+    cols = simulation_columns(sim)
+    ref_cols = simulation_columns(ref)
+    seg = rep.segment
+    tau = seg.t - seg.t[0]
+    fit_table = {"t": tau, "Fx_data": seg.Fx, "Fy_data": seg.Fy, "Fz_data": seg.Fz}
+    for k in ("Fx", "Fy", "Fz"):
+        fit_table[f"{k}_fit"] = np.array([float(rep.fits[k](ti)) for ti in tau])
+    return RunResult("skier", problem.task, True, summary, cols, SKIER_UNITS,
+                     tables={"reference_no_push.csv": ref_cols, "force_fit.csv": fit_table})
+
+
+def _reference_columns(ref) -> dict:
+    cols = simulation_columns(ref)
+    cols["l"] = np.full(ref.t.size, ref.params.leg_extension[0])
+    return cols
+
+
+def optimise(problem: SkierProblem, progress=None) -> RunResult:
+    """Solve a push problem (``task: max-distance`` or ``min-effort``)."""
+    t_start = time.perf_counter()
+    st = settings(problem)
+    if progress is not None and hasattr(progress, "status"):
+        progress.status("no-push reference stroke")
+    ref = reference_stroke(st)
+    po, nlp, sol, ref = solve_push(st, ref, progress=progress)
+    ps = evaluate(po, sol)
+    resim = resimulation(po, sol)
+    comparison = None
+    if st.dae == "drift-free":
+        # the Baumgarte form beside it, on the same mesh, started from the optimum
+        if progress is not None and hasattr(progress, "status"):
+            progress.status("Baumgarte variant for comparison")
+        pb, _, solb, _ = solve_push(st, ref, dae="baumgarte", guess=sol)
+        pbs = evaluate(pb, solb)
+        comparison = {"dae": "baumgarte", "alpha_beta": list(pb.mv.baumgarte), "status": solb.status,
+                      "success": bool(solb.success), "iterations": solb.iterations,
+                      "solve_time_s": solb.timings["solve_s"], "distance_m": pbs.distance,
+                      "distance_with_glide_m": pbs.objective_distance, "drift": pbs.drift.to_dict()}
+    T = st.params.duration
+    ref_obj = ref.distance + float(ref.com_velocity[0, -1]) * st.glide_time
+    ref_work = ref.work()
+    ref_drivers = sum(v for k, v in ref_work.items() if k.startswith("leg_") or k == "track_height")
+    summary = {
+        "problem": problem.name, "description": problem.description, "model": "skier",
+        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+        "status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+        "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+        "solve_time_s": sum(x["solve_s"] for x in po.stages), "build_time_s": sol.timings["build_s"],
+        "solve_stages": po.stages,
+        "wall_time_s": time.perf_counter() - t_start, "nlp_constraint_violation": sol.constraint_violation,
+        "dae": st.dae, "transcription": st.transcription.describe(), "intervals": nlp.sizes["N"],
+        "v0_mps": st.v0, "duration_s": T, "ski_yaw_deg": st.params.ski_yaw_deg,
+        "mu": st.mu, "CdA": st.CdA, "max_work_J": st.max_work, "glide_time_s": st.glide_time,
+        "distance_m": ps.distance, "distance_with_glide_m": ps.objective_distance,
+        "final_speed_mps": ps.final_speed, "final_vx_cm_mps": float(ps.columns["vx_cm"][-1]),
+        "mean_vx_cm_mps": ps.mean_speed,
+        "no_push_distance_m": ref.distance, "no_push_distance_with_glide_m": ref_obj,
+        "no_push_final_speed_mps": ref.final_speed, "no_push_final_vx_cm_mps": float(ref.com_velocity[0, -1]),
+        "no_push_mean_vx_cm_mps": ref.distance / T,
+        "distance_gain_m": ps.distance - ref.distance,
+        "distance_with_glide_gain_m": ps.objective_distance - ref_obj,
+        "distance_with_glide_gain_percent": 100.0 * (ps.objective_distance - ref_obj) / ref_obj,
+        "mean_speed_gain_mps": ps.mean_speed - ref.distance / T,
+        "max_constraint_drift": ps.drift.max_position, "max_velocity_drift": ps.drift.max_velocity,
+        "drift_at_nodes": {"position": ps.drift.max_position_at_nodes, "velocity": ps.drift.max_velocity_at_nodes},
+        "drift_by_constraint": ps.drift.worst(),
+        "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
+        "dae_comparison": comparison,
+        "energy_budget_J": ps.energy,
+        "no_push_energy_budget_J": {"driver_work_J": ref_drivers, "extension_driver_work_J": ref_work.get("leg_extension", 0.0),
+                                    "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
+                                    "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
+                                    "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
+        "peak_F_leg_N": float(np.max(ps.columns["F_leg"])),
+        "t_peak_F_leg_s": float(sol.t[int(np.argmax(ps.columns["F_leg"]))]),
+        "push_impulse_Ns": quadrature(sol, ps.columns["F_leg"]),
+        "push_work_centroid_s": (quadrature(sol, sol.t * ps.columns["power_push"])
+                                 / max(abs(ps.energy["push_work_J"]), 1e-12)),
+        "mean_F_leg_body_weights": quadrature(sol, ps.columns["F_leg"]) / T / st.params.body_weight,
+        "max_extension_m": float(np.max(ps.columns["l"])), "min_extension_m": float(np.min(ps.columns["l"])),
+        "timings": sol.timings,
+    }
+    if problem.task == "min-effort":
+        summary["mean_speed_target_mps"] = po.constants["mean_speed_min"]
+    # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the seed,
+    # and the same shape scaled to the optimum's mean leg force, for comparison
+    fz_bw = forcedata.synthetic_stroke_shape(sol.t / T)[1]
+    shape = fz_bw * st.params.body_weight
+    grid = np.linspace(0.0, 1.0, 2001)
+    mean_opt = quadrature(sol, ps.columns["F_leg"]) / T
+    shape_scaled = shape * mean_opt / (np.mean(forcedata.synthetic_stroke_shape(grid)[1]) * st.params.body_weight)
+    opt_table = {"t": sol.t, "F_leg": ps.columns["F_leg"], "measured_Fz_synthetic": shape,
+                 "measured_shape_scaled": shape_scaled,
+                 "l": ps.columns["l"], "d": ps.columns["d"], "d_d": ps.columns["d_d"]}
+    node_t = sol.final_time * sol.mesh.breakpoints
+    budget = {"t": node_t}
+    for name in [n for n in ps.columns if n.startswith("power_")]:
+        budget[f"work_{name[6:]}"] = cumulative_quadrature(sol, ps.columns[name])
+    units = dict(SKIER_UNITS)
+    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
+                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "W_push": "J"})
+    success = bool(sol.success)
+    return RunResult("skier", problem.task, success, summary, ps.columns, units,
+                     tables={"reference_no_push.csv": _reference_columns(ref), "optimal_push.csv": opt_table,
+                             "work_budget.csv": budget}, solution=sol)

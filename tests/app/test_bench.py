@@ -1,0 +1,70 @@
+"""``ski-ocp bench``: what one measured run reports, and the files the command writes.
+
+Speed itself is never asserted here (the benchmark measures it); these tests check that the
+numbers are consistent with each other and land in results/bench.json and results/BENCH.md.
+"""
+
+import json
+import os
+
+import pytest
+
+from ski_ocp.app import bench, cli
+
+COARSE = ["transcription.intervals=15", "solver.jit=false"]
+
+
+@pytest.fixture(scope="module")
+def one_run():
+    return bench._worker({"problem": "hubbard1989-optimal", "set": COARSE})
+
+
+def test_a_run_splits_the_solve_into_evaluations_and_ipopt(one_run):
+    r = one_run
+    assert r["success"] and r["iterations"] > 0
+    assert 0 < r["nlp_eval_s"] <= r["solve_s"]
+    assert r["eval_share"] == pytest.approx(r["nlp_eval_s"] / r["solve_s"])
+    assert r["ipopt_rest_s"] == pytest.approx(r["solve_s"] - r["nlp_eval_s"], abs=1e-9)
+    assert r["build_s"] > 0 and r["process_s"] > r["build_s"] + r["solve_s"]
+    assert r["peak_rss_mb"] > 50                      # python + casadi at least
+    assert r["n_variables"] > 0 and r["n_constraints"] > 0
+
+
+def test_the_warm_started_neighbour_flies_farther_with_more_take_off_speed(one_run):
+    r = one_run
+    assert r["warm_success"] and r["warm_iterations"] > 0
+    # a warm start reaches the neighbour's optimum, which needs the +0.5 m/s: not the same
+    # point (the warm start must not return the old solution unchanged)
+    assert r["warm_iterations"] >= 2
+
+
+def test_bench_command_writes_json_and_a_table_with_the_machine(tmp_path, monkeypatch,
+                                                               one_run):
+    monkeypatch.chdir(tmp_path)
+
+    def fake_problem(name, repeat, quiet=False, sets=()):
+        runs = [dict(one_run), dict(one_run, solve_s=one_run["solve_s"] * 2)]
+        out = {"problem": name, "set": [], "repeat": repeat, "jit_compile_s": 0.0,
+               "cold_cache_run_s": 9.0,
+               "jit_messages": [], "runs": runs,
+               "end_to_end": [{"wall_s": 2.0, "peak_rss_mb": 100.0, "exit_code": 0}],
+               "end_to_end_s": bench._summary([2.0, 3.0, 4.0]),
+               "end_to_end_peak_rss_mb": bench._summary([100.0]), "all_succeeded": True}
+        for k in ("build_s", "solve_s", "nlp_eval_s", "ipopt_rest_s", "eval_share",
+                  "iterations", "warm_s", "warm_solve_s", "warm_iterations",
+                  "child_peak_rss_mb", "setup_s", "process_s", "distance_m"):
+            out[k] = bench._summary([r.get(k) for r in runs])
+        return out
+    monkeypatch.setattr(bench, "bench_problem", fake_problem)
+    code = cli.main(["bench", "hubbard1989-optimal", "--repeat", "2", "--json",
+                     str(tmp_path / "copy.json"), "-q"])
+    assert code == 0
+    data = json.loads((tmp_path / "results" / "bench.json").read_text())
+    assert data == json.loads((tmp_path / "copy.json").read_text())
+    p = data["problems"][0]
+    assert p["end_to_end_s"]["median"] == 3.0 and p["end_to_end_s"]["min"] == 2.0
+    assert p["solve_s"]["max"] == pytest.approx(2 * p["solve_s"]["min"])
+    assert data["machine"]["cores"] == os.cpu_count()
+    md = (tmp_path / "results" / "BENCH.md").read_text()
+    assert data["machine"]["cpu"] in md and f"{os.cpu_count()} cores" in md
+    assert "| hubbard1989-optimal |" in md
