@@ -12,7 +12,7 @@ import matplotlib
 import numpy as np
 
 from ski_ocp.app.sweep_points import points_dir
-from ski_ocp.results.figures import subplots
+from ski_ocp.results.figures import flat_if_constant, save_figure, subplots
 from ski_ocp.results.tables import read_csv
 
 LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
@@ -21,6 +21,9 @@ LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "stroke.v0": "initial glide speed v0 [m/s]",
           "stroke.ski_yaw_deg": "ski yaw [deg]", "snow.mu": "snow friction coefficient mu",
           "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]"}
+# a series whose range is below this fraction of its mean is drawn flat, labelled
+# "constant (±x)" (docs/FIGURES.md): a sweep's point is the trend, not the last digits
+CONSTANT_REL_TOL = 1e-3
 QUANTITIES = (("distance_m", "distance", "jump distance [m]"),
               ("flight_time_s", "flight-time", "flight time [s]"))
 
@@ -37,11 +40,12 @@ def _num(v):
     return v if np.isfinite(v) else np.nan
 
 
-def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
+def plot_sweep(plan, rows, sensitivity=None, formats=None) -> list[Path]:
+    """Draw the sweep's figures into ``plan.out``; ``formats`` as in ``save_figure``."""
     out, paths = Path(plan.out), []
     axes = plan.axes
     if getattr(plan, "kind", None) == "skier-push":
-        paths += plot_push_sweep(plan, rows)
+        paths += plot_push_sweep(plan, rows, formats)
     if len(axes) == 1:
         path = axes[0].path
         x = np.array([_num(r[path]) for r in rows])
@@ -68,15 +72,14 @@ def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
                 ax.plot(xt, d0 + s * (xt - x0), "-", color="tab:orange", lw=2,
                         label=f"nominal: d(distance)/d{short} = {s:.2f} m per m/s (IFT)")
                 ax.plot([x0], [d0], "s", color="tab:orange")
+            flat = flat_if_constant(ax, y[ok], rel_tol=CONSTANT_REL_TOL,
+                                    unit=ylabel.rsplit("[", 1)[-1].rstrip("]"))
             ax.set_xlabel(_label(path))
-            ax.set_ylabel(ylabel)
+            ax.set_ylabel(ylabel + (f"\n{flat}" if flat else ""))
             ax.set_title(f"{plan.name}: {ylabel.split(' [')[0]} vs {short}")
             ax.grid(alpha=0.3)
             ax.legend(fontsize=8)
-            fig.tight_layout()
-            p = out / f"{stem}-vs-{short}.png"
-            fig.savefig(p, dpi=120)
-            paths.append(p)
+            paths += save_figure(fig, out / f"{stem}-vs-{short}.png", dpi=120, formats=formats)
         return paths
     if len(axes) == 2:
         a, b = axes
@@ -98,10 +101,8 @@ def plot_sweep(plan, rows, sensitivity=None) -> list[Path]:
             ax.set_xlabel(_label(a.path))
             ax.set_ylabel(_label(b.path))
             ax.set_title(f"{plan.name}: {label.split(' [')[0]} (failed points: x)")
-            fig.tight_layout()
             p = out / f"{stem}-map-{a.path.split('.')[-1]}-{b.path.split('.')[-1]}.png"
-            fig.savefig(p, dpi=120)
-            paths.append(p)
+            paths += save_figure(fig, p, dpi=120, formats=formats)
     return paths
 
 
@@ -127,7 +128,7 @@ def _point_trajectories(plan, rows):
     return out
 
 
-def plot_push_sweep(plan, rows) -> list[Path]:
+def plot_push_sweep(plan, rows, formats=None) -> list[Path]:
     """``push-profiles-vs-X.png`` (F_leg(t), l(t) and the push power F_leg d' of every point,
     coloured by the first varied field) and, for a 1-D sweep, ``gain-vs-X.png`` (distance gain
     over the no-push stroke, with and without the glide term) and ``peak-force-vs-X.png``
@@ -172,9 +173,8 @@ def plot_push_sweep(plan, rows) -> list[Path]:
         axs[0].set_title(f"{plan.name}: optimal push of every point")
         sm = cm.ScalarMappable(norm=norm, cmap=cmap)
         fig.colorbar(sm, ax=list(axs), label=_label(axis.path), shrink=0.9)
-        p = out / f"push-profiles-vs-{short}.png"
-        fig.savefig(p, dpi=120)
-        paths.append(p)
+        paths += save_figure(fig, out / f"push-profiles-vs-{short}.png", dpi=120,
+                             formats=formats, tight=False)
     if len(plan.axes) != 1:
         return paths
     ok = [r for r in rows if r.get("success")]
@@ -188,17 +188,17 @@ def plot_push_sweep(plan, rows) -> list[Path]:
 
     # two panels, each on its own scale: the gains can change by far less than their size
     fig, (ax, a_s) = subplots(2, 1, figsize=(6.4, 6.4), sharex=True)
-    ax.plot(x, 1e3 * col("distance_with_glide_gain_m"), "o-", color="tab:blue",
-            label="stroke + glide (the objective) [mm]")
-    a_s.plot(x, 1e3 * col("distance_gain_m"), "s-", color="tab:green",
-             label="stroke only [mm]")
+    gain_glide, gain_stroke = 1e3 * col("distance_with_glide_gain_m"), 1e3 * col("distance_gain_m")
+    ax.plot(x, gain_glide, "o-", color="tab:blue", label="stroke + glide (the objective) [mm]")
+    a_s.plot(x, gain_stroke, "s-", color="tab:green", label="stroke only [mm]")
     for a in (ax, a_s):
         for xf in failed:
             a.axvline(xf, color="tab:red", ls=":", lw=1)
         a.grid(alpha=0.3)
-        a.ticklabel_format(axis="y", useOffset=False)
-    ax.set_ylabel("gain, stroke + glide [mm]")
-    a_s.set_ylabel("gain over the stroke [mm]")
+    flat_glide = flat_if_constant(ax, gain_glide, rel_tol=CONSTANT_REL_TOL, unit="mm")
+    flat_stroke = flat_if_constant(a_s, gain_stroke, rel_tol=CONSTANT_REL_TOL, unit="mm")
+    ax.set_ylabel("gain, stroke + glide [mm]" + (f"\n{flat_glide}" if flat_glide else ""))
+    a_s.set_ylabel("gain over the stroke [mm]" + (f"\n{flat_stroke}" if flat_stroke else ""))
     a_s.set_xlabel(_label(axis.path))
     ax2 = ax.twinx()
     ax2.plot(x, col("distance_with_glide_gain_percent"), "^:", color="tab:orange",
@@ -209,32 +209,22 @@ def plot_push_sweep(plan, rows) -> list[Path]:
     ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
     a_s.legend(fontsize=8, loc="best")
     ax.set_title(f"{plan.name}: gain over the no-push stroke")
-    fig.tight_layout()
-    p = out / f"gain-vs-{short}.png"
-    fig.savefig(p, dpi=120)
-    paths.append(p)
-
-    def flat_aware(a, y):
-        """Values equal to solver tolerance (a force or work bound active at every point)
-        are drawn flat, not as noise magnified by the axis offset."""
-        a.ticklabel_format(axis="y", useOffset=False)
-        y = y[np.isfinite(y)]
-        if y.size and np.ptp(y) <= 1e-5 * max(abs(float(np.mean(y))), 1e-12):
-            m = float(np.mean(y))
-            a.set_ylim(m - 0.05 * abs(m) - 1e-12, m + 0.05 * abs(m) + 1e-12)
+    paths += save_figure(fig, out / f"gain-vs-{short}.png", dpi=120, formats=formats)
 
     fig, (a1, a2) = subplots(2, 1, figsize=(6.4, 6.0), sharex=True)
     a1.plot(x, col("peak_F_leg_N"), "o-", color="tab:purple", label="peak F_leg")
-    flat_aware(a1, col("peak_F_leg_N"))
+    # a force or work bound active at every point: equal values up to solver tolerance
+    flat_force = flat_if_constant(a1, col("peak_F_leg_N"), rel_tol=CONSTANT_REL_TOL, unit="N")
     bound = _force_bound(plan)
     if bound is not None:
-        a1.axhline(bound, color="tab:purple", ls=":", lw=1, label="force bound")
-    a1.set_ylabel("peak leg force [N]")
+        a1.axhline(bound, color="tab:purple", ls="--", lw=1, label="force bound")
+    a1.set_ylabel("peak leg force [N]" + (f"\n{flat_force}" if flat_force else ""))
     a1.grid(alpha=0.3)
     a1b = a1.twinx()
     a1b.plot(x, col("push_work_J"), "s--", color="tab:gray", label="push work")
-    flat_aware(a1b, col("push_work_J"))
-    a1b.set_ylabel("net push work [J]", color="tab:gray")
+    flat_work = flat_if_constant(a1b, col("push_work_J"), rel_tol=CONSTANT_REL_TOL, unit="J")
+    a1b.set_ylabel("net push work [J]" + (f"\n{flat_work}" if flat_work else ""),
+                   color="tab:gray")
     h1, l1 = a1.get_legend_handles_labels()
     h2, l2 = a1b.get_legend_handles_labels()
     a1.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")
@@ -252,10 +242,8 @@ def plot_push_sweep(plan, rows) -> list[Path]:
     a2.grid(alpha=0.3)
     a2.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2)
     a1.set_title(f"{plan.name}: peak force and its timing vs {short}")
-    fig.tight_layout()
-    p = out / f"peak-force-vs-{short}.png"
-    fig.savefig(p, dpi=120, bbox_inches="tight")
-    paths.append(p)
+    paths += save_figure(fig, out / f"peak-force-vs-{short}.png", dpi=120, formats=formats,
+                         bbox_inches="tight")
     return paths
 
 

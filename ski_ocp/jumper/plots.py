@@ -1,21 +1,38 @@
-"""Figures drawn from a saved result folder only (no model needed), like the seeds' figures.
+"""Figures drawn from a saved result folder only (no model needed).
 
-Jumper: trajectory with stick figures over the hill (seed Fig. 6), segment angles AS/AL/AT/AU
-(Figs. 5, 8), ski angle, flight-path angle and angle of attack (Fig. 7a), joint torques,
-aerodynamic forces and angular momentum with the pitching moment (Fig. 7b).
-Skier: CoM path and speed, reaction forces, push force (fit over data, or optimal profile).
+Jumper: ``trajectory`` (the flight over the hill with stick figures ×3 about their CM, drawn
+lifted above the path; the landing at true scale; the take-off conditions as a table),
+``angles`` (segment angles AS/AL/AT/AU; ski, flight-path and attack angles), ``torques``
+(joint torques and relative joint angles, with the bounds of an optimal flight dashed) and
+``aerodynamics`` (lift and drag, angular momentum, pitching moment: one unit per panel).
+A panel names the seed figure it corresponds to only when it shows the same flight
+(``SEED_FIGURES``). Conventions: ``docs/FIGURES.md``.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+from matplotlib.lines import Line2D
 
-from ski_ocp.results.figures import label_axes, save_figure, subplots
+from ski_ocp.results.figures import bound_lines, label_axes, save_figure, subplots
 from ski_ocp.results.tables import read_csv
 
 DEG = 180.0 / np.pi
+# the figures of the 1989 paper that show the same flight as a named problem (the rigid
+# flight from Table 3; the paper's optimised flight is preliminary but from the same take-off)
+SEED_FIGURES = {
+    "hubbard1989-rigid": {"trajectory": "seed Fig. 6", "segments": "seed Fig. 8b",
+                          "attack": "seed Fig. 7a", "momentum": "seed Fig. 7b"},
+    "hubbard1989-optimal": {"segments": "seed Fig. 8c (the paper's preliminary optimum)"},
+}
+SEGMENT_COLOURS = {"skis": "k", "legs + torso": "tab:red", "arms": "tab:orange"}
+JOINTS = (("Ta", "ankle Ta", "ankle_torque", "theta", "theta (ankle)", "theta_deg"),
+          ("Th", "hip Th", "hip_torque", "sigma", "sigma (hip)", "sigma_deg"),
+          ("Ts", "shoulder Ts", "shoulder_torque", "phi", "phi (shoulder)", "phi_deg"))
+JOINT_COLOURS = ("tab:blue", "tab:orange", "tab:green")
 
 
 def _title(summary):
@@ -28,24 +45,87 @@ def _title(summary):
     return name + (" — " + ", ".join(bits) if bits else "")
 
 
+def seed_figure(summary, which: str) -> str:
+    """The seed figure that shows the same flight as this panel, or "" (a problem changed by
+    ``--set`` overrides is no longer the paper's flight)."""
+    if summary.get("overrides"):
+        return ""
+    return SEED_FIGURES.get(summary.get("problem", ""), {}).get(which, "")
+
+
+def _with_seed(title, summary, which):
+    ref = seed_figure(summary, which)
+    return f"{title} (as {ref})" if ref else title
+
+
 # --------------------------------------------------------------------------- jumper
-def _stick(ax, tr, k, magnify=1.0, alpha=1.0):
-    """One stick figure (skis, legs+torso, arms), optionally magnified about the CM."""
+def stick_points(tr, k, magnify=1.0, lift=0.0):
+    """The stick figure at sample ``k``: {segment: (x, y) arrays} [m], magnified about the CM
+    by ``magnify`` and moved up by ``lift`` [m]."""
     cx, cy = tr["x_cm"][k], tr["y_cm"][k]
 
-    def pt(name):
-        return (cx + magnify * (tr[f"x_{name}"][k] - cx), cy + magnify * (tr[f"y_{name}"][k] - cy))
-    tail, tip = pt("ski_tail"), pt("ski_tip")
-    body = [pt(n) for n in ("ankle", "hip", "shoulder")]
-    arm = [pt(n) for n in ("shoulder", "wrist")]
-    ax.plot([tail[0], tip[0]], [tail[1], tip[1]], color="k", lw=1.6, alpha=alpha)
-    ax.plot(*zip(*body), color="tab:red", lw=1.8, alpha=alpha)
-    ax.plot(*zip(*arm), color="tab:orange", lw=1.4, alpha=alpha)
+    def pts(*names):
+        x = np.array([cx + magnify * (tr[f"x_{n}"][k] - cx) for n in names])
+        y = np.array([cy + lift + magnify * (tr[f"y_{n}"][k] - cy) for n in names])
+        return x, y
+    return {"skis": pts("ski_tail", "ski_tip"), "legs + torso": pts("ankle", "hip", "shoulder"),
+            "arms": pts("shoulder", "wrist")}
 
 
-def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
-    fig, (ax, az) = subplots(2, 1, figsize=(11, 10), gridspec_kw={"height_ratios": [1.5, 1]})
+def _stick(ax, tr, k, magnify=1.0, alpha=1.0, lift=0.0):
+    """One stick figure (skis, legs+torso, arms)."""
+    widths = {"skis": 1.6, "legs + torso": 1.8, "arms": 1.4}
+    for seg, (x, y) in stick_points(tr, k, magnify, lift).items():
+        ax.plot(x, y, color=SEGMENT_COLOURS[seg], lw=widths[seg], alpha=alpha)
+
+
+def lift_above_hill(tr, hill, frames, magnify, clearance=1.0) -> float:
+    """The smallest whole number of metres that lifts every magnified stick figure in
+    ``frames`` at least ``clearance`` [m] above the hill (0 without a hill)."""
+    if hill is None or magnify == 1.0:
+        return 0.0
+    need = 0.0
+    for k in frames:
+        for x, y in stick_points(tr, k, magnify).values():
+            need = max(need, float(np.max(np.interp(x, hill["x"], hill["y"]) + clearance - y)))
+    return float(math.ceil(need))
+
+
+def _segment_legend():
+    return [Line2D([], [], color=c, lw=1.8, label=s) for s, c in SEGMENT_COLOURS.items()]
+
+
+def takeoff_rows(summary):
+    """(quantity, value) rows of the take-off conditions stored in solution.json."""
+    to = summary.get("takeoff") or {}
+    rows = []
+    for key, label, fmt in (("vx", "CM velocity vx [m/s]", "{:.2f}"),
+                            ("vy", "CM velocity vy [m/s]", "{:+.2f}"),
+                            ("omega", "angular velocity ω [rad/s]", "{:+.2f}")):
+        if to.get(key) is not None:
+            rows.append((label, fmt.format(to[key])))
+    th = to.get("th_deg")
+    if th:
+        for i, seg in enumerate(("skis", "legs", "torso", "arms")):
+            rows.append((f"th{i + 1} {seg} [deg]", f"{th[i]:.1f}"))
+        rows.append(("theta, sigma, phi [deg]", f"{th[1] - th[0]:.0f}, {th[1] - th[2]:.0f}, "
+                     f"{(th[2] - th[3]) % 360:.0f}"))
+    if to.get("ankle_position") is not None:
+        x0, y0 = to["ankle_position"]
+        rows.append(("ankle at (x, y) [m]", f"({x0:g}, {y0:g})"))
+    return rows
+
+
+def jumper_trajectory(summary, tr, hill, n_figures=11, magnify=3.0):
+    """The flight over the hill (figure returned, not saved)."""
+    fig = _figure(figsize=(11, 10.5))
+    gs = fig.add_gridspec(2, 2, height_ratios=[1.5, 1], width_ratios=[1.6, 1])
+    ax = fig.add_subplot(gs[0, :])
+    az = fig.add_subplot(gs[1, 0])
+    at = fig.add_subplot(gs[1, 1])
     t = tr["t"]
+    idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
+    lift = lift_above_hill(tr, hill, idx, magnify)
     xmax = max(np.max(tr["x_ski_tip"]), np.max(tr["x_cm"])) + 10
     for a in (ax, az):
         if hill is not None:
@@ -53,20 +133,27 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
             a.plot(hill["x"], hill["y"], color="0.35", lw=1.2, label="hill profile")
         a.plot(tr["x_cm"], tr["y_cm"], color="tab:blue", lw=1, ls="--", label="centre of mass")
         a.set_aspect("equal")
-        a.set_xlabel("x [m]")
-        a.set_ylabel("y [m]")
+        a.set_xlabel("x, forward from the take-off edge [m]")
+        a.set_ylabel("y, up [m]")
         a.grid(alpha=0.3)
-    idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
     for k in idx:
-        _stick(ax, tr, k, magnify)
+        _stick(ax, tr, k, magnify, lift=lift)
+        if lift:
+            ax.plot([tr["x_cm"][k]] * 2, [tr["y_cm"][k], tr["y_cm"][k] + lift], color="0.5",
+                    lw=0.6, ls=":")
+    ax.plot(tr["x_cm"][idx], tr["y_cm"][idx], "o", ms=3, color="tab:blue",
+            label="CM at the drawn instants")
     ax.set_xlim(-5, xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
-        ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + 6)
-    ax.set_title("Trajectory (seed Fig. 6); stick figures every %.2f s, magnified ×%g about the CM"
-                 " (so they may seem to cross the hill)\n%s"
-                 % (t[-1] / max(len(idx) - 1, 1), magnify, _title(summary)))
-    ax.legend(loc="upper right")
+        ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + lift + 6)
+    where = f", drawn {lift:g} m above it (dotted)" if lift else ""
+    handles, _ = ax.get_legend_handles_labels()
+    ax.legend(handles=handles + _segment_legend(), loc="upper right", fontsize=8,
+              title=f"stick figures ×{magnify:g} about the CM{where}", title_fontsize=8)
+    ax.set_title(_with_seed(f"Flight trajectory: stick figures every "
+                            f"{t[-1] / max(len(idx) - 1, 1):.2f} s", summary, "trajectory")
+                 + "\n" + _title(summary))
     # the landing at true scale: the last 0.6 s
     last = np.flatnonzero(t >= t[-1] - 0.6)
     for j, k in enumerate(last[:: max(len(last) // 6, 1)].tolist() + [len(t) - 1]):
@@ -76,64 +163,102 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     if hill is not None:
         sel = (hill["x"] >= x0) & (hill["x"] <= x1)
         az.set_ylim(hill["y"][sel].min() - 1, tr["y_shoulder"][last].max() + 1.5)
-    az.set_title("Landing, true scale: last 0.6 s (touchdown: %s)"
-                 % (summary.get("touch_point") or "—"))
-    save_figure(fig, path)
+    az.legend(handles=_segment_legend(), loc="upper right", fontsize=8)
+    az.set_title("Landing at true scale: last 0.6 s\n(touchdown: %s)"
+                 % (summary.get("touch_point") or "—"), fontsize=10)
+    at.axis("off")
+    rows = takeoff_rows(summary)
+    if rows:
+        table = at.table(cellText=[[v] for _, v in rows], rowLabels=[q for q, _ in rows],
+                         colLabels=["value"], cellLoc="right", bbox=[0.55, 0.05, 0.4, 0.85])
+        table.auto_set_font_size(False)
+        table.set_fontsize(8.5)
+        at.set_title("Take-off conditions (t = 0)", fontsize=10)
+    return fig
 
 
-def jumper_angles(summary, tr, path):
+def _figure(figsize):
+    fig, _ = subplots(figsize=figsize)
+    fig.clear()
+    return fig
+
+
+def jumper_angles(summary, tr):
     t = tr["t"]
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.6))
     for name, label in (("th1", "AS (skis)"), ("th2", "AL (legs)"), ("th3", "AT (torso)"),
                         ("th4", "AU (arms)")):
         a1.plot(t, tr[name] * DEG, label=label)
-    label_axes(a1, "t [s]", "segment angle from +x [deg]", "Segment angles (seed Figs. 5, 8)")
+    label_axes(a1, "t [s]", "segment angle from +x [deg]",
+               _with_seed("Segment angles", summary, "segments"))
     a2.plot(t, tr["th1"] * DEG, label="ski angle th1")
-    a2.plot(t, tr["th0"] * DEG, label="flight-path angle th0")
-    a2.plot(t, tr["alpha"] * DEG, ls=":", lw=2, label="angle of attack alpha")
-    label_axes(a2, "t [s]", "[deg]", "Ski, flight-path and attack angles (seed Fig. 7a)")
+    a2.plot(t, tr["th0"] * DEG, label="flight-path angle th0 (below horizontal)")
+    a2.plot(t, tr["alpha"] * DEG, ls=":", lw=2, label="angle of attack alpha = th1 + th0")
+    label_axes(a2, "t [s]", "angle [deg]",
+               _with_seed("Ski, flight-path and attack angles", summary, "attack"), fontsize=8)
     fig.suptitle(_title(summary))
-    save_figure(fig, path)
+    return fig
 
 
-def jumper_torques(summary, tr, path):
+def _bounds(summary):
+    """Torque bounds {control: (lb, ub)} [N m] and joint limits {field: (lo, hi)} [deg] of an
+    optimal flight (rigid flights have unbounded maintenance torques: none)."""
+    rp = summary.get("resolved_problem") or {}
+    if summary.get("task") != "optimal":
+        return {}, {}
+    torques = {k: (v.get("lb"), v.get("ub")) for k, v in (rp.get("controls") or {}).items()}
+    limits = {k: tuple(v) for k, v in (rp.get("joint_limits") or {}).items()
+              if k.endswith("_deg")}
+    return torques, limits
+
+
+def jumper_torques(summary, tr):
     t = tr["t"]
-    fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
-    for name, label in (("Ta", "ankle Ta"), ("Th", "hip Th"), ("Ts", "shoulder Ts")):
-        a1.step(t, tr[name], where="post", label=label)
-    label_axes(a1, "t [s]", "joint torque [N m]", "Joint torques")
-    for name, label in (("theta", "theta (ankle)"), ("sigma", "sigma (hip)"),
-                        ("phi", "phi (shoulder)")):
-        a2.plot(t, tr[name] * DEG, label=label)
-    label_axes(a2, "t [s]", "relative joint angle [deg]", "Joint angles (seed eq. 12)")
+    torques, limits = _bounds(summary)
+    fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.6))
+    for (col, label, ctrl, ang, alabel, lim), c in zip(JOINTS, JOINT_COLOURS):
+        a1.step(t, tr[col], where="post", color=c, label=label)
+        bound_lines(a1, torques.get(ctrl, ()), color=c, lw=0.9,
+                    label=f"{label.split()[0]} bounds ±{max(map(abs, torques[ctrl])):g} N m"
+                    if ctrl in torques else None)
+        a2.plot(t, tr[ang] * DEG, color=c, label=alabel)
+        bound_lines(a2, limits.get(lim, ()), color=c, lw=0.9,
+                    label=f"{ang} limits {limits[lim][0]:g}…{limits[lim][1]:g}°"
+                    if lim in limits else None)
+    note = " (bounds dashed)" if torques else " (rigid-body maintenance torques)"
+    label_axes(a1, "t [s]", "joint torque [N m]", "Joint torques" + note, fontsize=8)
+    label_axes(a2, "t [s]", "relative joint angle [deg]",
+               "Joint angles" + (" (limits dashed)" if limits else ""), fontsize=8)
     fig.suptitle(_title(summary))
-    save_figure(fig, path)
+    return fig
 
 
-def jumper_aero(summary, tr, path):
+def jumper_aero(summary, tr):
     t = tr["t"]
-    fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
+    fig, (a1, a2, a3) = subplots(1, 3, figsize=(15, 4.4))
     a1.plot(t, tr["L"], label="lift L")
     a1.plot(t, tr["D"], label="drag D")
-    label_axes(a1, "t [s]", "[N]", "Aerodynamic forces")
-    a2.plot(t, tr["H"], label="angular momentum about CM [kg m²/s]")
-    a2.plot(t, tr["PM"], ls="--", label="pitching moment PM [N m]")
-    a2.set_xlabel("t [s]")
-    a2.set_title("Angular momentum and pitching moment (seed Fig. 7b)")
-    a2.legend()
-    a2.grid(alpha=0.3)
+    label_axes(a1, "t [s]", "aerodynamic force [N]", "Lift and drag")
+    momentum = _with_seed("Angular momentum about the CM", summary, "momentum")
+    a2.plot(t, tr["H"], color="tab:purple", label="H")
+    label_axes(a2, "t [s]", "angular momentum H [kg m²/s]", momentum)
+    a3.plot(t, tr["PM"], color="tab:brown", ls="--", label="PM")
+    a3.axhline(0, color="k", lw=0.6)
+    label_axes(a3, "t [s]", "pitching moment PM [N m]", "Pitching moment about the CM\n"
+               "(counter-clockwise +; dH/dt = PM)", fontsize=8)
     fig.suptitle(_title(summary))
-    save_figure(fig, path)
+    return fig
 
 
-def jumper_figures(result_dir: Path, summary, tr):
+def jumper_figures(result_dir: Path, summary, tr, formats=None) -> list[Path]:
+    """Draw and write the jumper's figures of a result folder; returns the files written."""
+    result_dir = Path(result_dir)
     hill = read_csv(result_dir / "hill.csv") if (result_dir / "hill.csv").exists() else None
-    jumper_trajectory(summary, tr, hill, result_dir / "trajectory.png")
-    jumper_angles(summary, tr, result_dir / "angles.png")
-    jumper_torques(summary, tr, result_dir / "torques.png")
-    jumper_aero(summary, tr, result_dir / "aerodynamics.png")
-
-
-# --------------------------------------------------------------------------- skier
-
-
+    figures = (("trajectory.png", lambda: jumper_trajectory(summary, tr, hill)),
+               ("angles.png", lambda: jumper_angles(summary, tr)),
+               ("torques.png", lambda: jumper_torques(summary, tr)),
+               ("aerodynamics.png", lambda: jumper_aero(summary, tr)))
+    paths = []
+    for name, draw in figures:
+        paths += save_figure(draw(), result_dir / name, formats=formats)
+    return paths

@@ -1,10 +1,12 @@
-"""Skier figures from a saved result folder: CoM path and speed, forces, push fit; and the
-optimal push stroke:
+"""Skier figures from a saved result folder: CoM path (top view at equal scale) and speed,
+forces, push fit; and the optimal push stroke:
 
 Each figure sets the optimum beside the no-push reference stroke (leg held at l(0)):
 ``push_profile.png`` (F_leg(t) beside the synthetic measured force shape; extension),
 ``push_com.png`` (CoM path, X speed, distance gained), ``push_resistance.png`` (snow friction,
 normal force and air drag) and ``push_energy.png`` (energy budget and running works).
+Bounds of the push problem (F_leg ≤ 1.5 m g, the extension's range) are dashed lines.
+Conventions: ``docs/FIGURES.md``.
 """
 
 from __future__ import annotations
@@ -13,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ski_ocp.results.figures import label_axes, save_figure, subplots
+from ski_ocp.results.figures import bound_lines, label_axes, save_figure, subplots
 from ski_ocp.results.tables import read_csv
 
 
@@ -22,59 +24,73 @@ def _ref(result_dir):
     return read_csv(p) if p.exists() else None
 
 
-def com_path_and_speed(result_dir, summary, tr, ref):
+def top_view(ax, paths, title="CoM path (top view)"):
+    """CoM paths in the horizontal plane at equal scale in X and Y (lateral motion is a few
+    tenths of a metre over metres of travel: unequal scales would exaggerate it)."""
+    for x, y, kw in paths:
+        ax.plot(x, y, **kw)
+    ax.set_aspect("equal", adjustable="datalim")
+    label_axes(ax, "X, forward [m]", "Y, left [m]", title + ", equal scale", fontsize=8)
+
+
+def com_path_and_speed(summary, tr, ref):
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
-    a1.plot(tr["x_cm"], tr["y_cm"], label="with push")
+    paths = [(tr["x_cm"], tr["y_cm"], {"label": "with push"})]
     if ref is not None:
-        a1.plot(ref["x_cm"], ref["y_cm"], ls="--", label="no-push reference")
-    label_axes(a1, "X [m] (forward)", "Y [m] (left)", "CoM path (top view)")
+        paths.append((ref["x_cm"], ref["y_cm"], {"ls": "--", "label": "no-push reference"}))
+    top_view(a1, paths)
     a2.plot(tr["t"], tr["vx_cm"], label="CoM X speed (push)")
     a2.plot(tr["t"], tr["speed_cm"], label="CoM speed (push)")
     if ref is not None:
         a2.plot(ref["t"], ref["vx_cm"], ls="--", label="CoM X speed (no push)")
-    label_axes(a2, "t [s]", "[m/s]", "CoM speed")
+    label_axes(a2, "t [s]", "speed [m/s]", "CoM speed")
     fig.suptitle(summary.get("problem", ""))
-    save_figure(fig, Path(result_dir) / "com.png")
+    return fig
 
 
-def forces(result_dir, summary, tr):
+def forces(summary, tr):
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
     for name in [c for c in tr if c.startswith("reaction_") and c.endswith("_z")]:
         a1.plot(tr["t"], tr[name], label=name[9:-2] + " (z)")
     a1.plot(tr["t"], tr["N"], ls="--", color="k", label="snow normal reaction N")
-    label_axes(a1, "t [s]", "[N]", "Reaction forces on the upper body / snow", fontsize=8)
+    label_axes(a1, "t [s]", "force, vertical component [N]",
+               "Reaction forces on the upper body / snow", fontsize=8)
     fr = np.sqrt(tr["friction_x"] ** 2 + tr["friction_y"] ** 2 + tr["friction_z"] ** 2)
     dr = np.sqrt(tr["drag_x"] ** 2 + tr["drag_y"] ** 2 + tr["drag_z"] ** 2)
     a2.plot(tr["t"], fr, label="|snow friction|")
     a2.plot(tr["t"], dr, label="|air drag|")
-    label_axes(a2, "t [s]", "[N]", "Resistive forces")
+    label_axes(a2, "t [s]", "force magnitude [N]", "Resistive forces")
     fig.suptitle(summary.get("problem", ""))
-    save_figure(fig, Path(result_dir) / "forces.png")
+    return fig
 
 
-def push_fit(result_dir, summary):
+def push_fit(result_dir):
     p = Path(result_dir) / "force_fit.csv"
     if not p.exists():
-        return
+        return None
     ft = read_csv(p)
     fig, ax = subplots(figsize=(7.5, 4.4))
     for k, c in (("Fx", "tab:blue"), ("Fy", "tab:orange"), ("Fz", "tab:green")):
         ax.plot(ft["t"], ft[f"{k}_data"], ".", ms=3, color=c, alpha=0.5, label=f"{k} data")
         ax.plot(ft["t"], ft[f"{k}_fit"], color=c, label=f"{k} Fourier fit")
     label_axes(ax, "t from stroke start [s]", "force in the ski frame [N]",
-               "Force-binding data (SYNTHETIC) and Fourier fit (seed Fig. 2.16)",
-               fontsize=8, ncol=2)
-    save_figure(fig, Path(result_dir) / "push_fit.png")
+               "Force-binding data (SYNTHETIC) and Fourier fit", fontsize=8, ncol=2)
+    return fig
 
 
-def skier_figures(result_dir, summary, tr):
+def skier_figures(result_dir, summary, tr, formats=None) -> list[Path]:
+    """Draw and write the skier's figures of a result folder; returns the files written."""
+    result_dir = Path(result_dir)
     ref = _ref(result_dir)
-    com_path_and_speed(result_dir, summary, tr, ref)
-    forces(result_dir, summary, tr)
-    push_fit(result_dir, summary)
-    extra = Path(result_dir) / "optimal_push.csv"
-    if extra.exists():
-        optimal_figures(result_dir, summary, tr, ref)
+    figures = [("com.png", com_path_and_speed(summary, tr, ref)),
+               ("forces.png", forces(summary, tr)), ("push_fit.png", push_fit(result_dir))]
+    if (result_dir / "optimal_push.csv").exists():
+        figures += optimal_figures(result_dir, summary, tr, ref)
+    paths = []
+    for name, fig in figures:
+        if fig is not None:
+            paths += save_figure(fig, result_dir / name, formats=formats)
+    return paths
 
 
 OPT, REF = "tab:blue", "tab:gray"
@@ -86,11 +102,17 @@ def _weight(summary) -> float:
     return m * rp.get("g", 9.81)
 
 
+def force_bound_body_weights(summary):
+    """The push problem's bound on F_leg [body weights], or None."""
+    return (summary.get("resolved_problem", {}).get("control") or {}).get(
+        "max_force_body_weights")
+
+
 def _norm(tr, kind):
     return np.sqrt(tr[f"{kind}_x"] ** 2 + tr[f"{kind}_y"] ** 2 + tr[f"{kind}_z"] ** 2)
 
 
-def push_profile(result_dir, summary, tr, ref, opt):
+def push_profile(summary, tr, ref, opt):
     bw = _weight(summary)
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
     a1.step(opt["t"], opt["F_leg"] / bw, where="pre", color=OPT, label="optimal F_leg (control)")
@@ -98,61 +120,53 @@ def push_profile(result_dir, summary, tr, ref, opt):
             label="measured Fz shape (SYNTHETIC data)")
     a1.plot(opt["t"], opt["measured_shape_scaled"] / bw, color="tab:orange",
             label="same shape, scaled to the optimum's mean")
-    a1.axhline(1.0, color="k", lw=0.8, ls="--", label="body weight")
-    a1.set_xlabel("t [s]")
-    a1.set_ylabel("force / body weight")
-    a1.set_title("Push profile")
-    a1.legend(fontsize=8)
-    a1.grid(alpha=0.3)
+    a1.axhline(1.0, color="k", lw=0.8, ls=":", label="body weight")
+    fmax = force_bound_body_weights(summary)
+    bound_lines(a1, [0.0, fmax], color=OPT, label=f"bounds 0 ≤ F_leg ≤ {fmax:g} m g"
+                if fmax is not None else None)
+    label_axes(a1, "t [s]", "force / body weight [–]", "Push profile (bounds dashed)",
+               fontsize=8)
     a2.plot(tr["t"], tr["l"], color=OPT, label="extension l = |R3 - R1| (optimal)")
-    a2.plot(tr["t"], tr["d"], color=OPT, ls="--", label="slider d = |R3 - R2| (optimal)")
+    a2.plot(tr["t"], tr["d"], color=OPT, ls="-.", label="slider d = |R3 - R2| (optimal)")
     if ref is not None and "l" in ref:
         a2.plot(ref["t"], ref["l"], color=REF, label="l, no-push reference (held)")
     lo, hi = summary.get("resolved_problem", {}).get("control", {}).get("extension", (None, None))
-    for b in (lo, hi):
-        if b is not None:
-            a2.axhline(b, color="k", lw=0.8, ls=":")
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("[m]")
-    a2.set_title("Leg extension (bounds dotted)")
-    a2.legend(fontsize=8)
-    a2.grid(alpha=0.3)
-    fig.suptitle(f"{summary.get('problem', '')}: peak {summary.get('peak_F_leg_N', float('nan')):.0f} N, "
-                 f"push work {summary.get('energy_budget_J', {}).get('push_work_J', float('nan')):.1f} J")
-    save_figure(fig, Path(result_dir) / "push_profile.png")
+    bound_lines(a2, [lo, hi], color="k", lw=0.8,
+                label=f"bounds {lo:g} ≤ l ≤ {hi:g} m" if lo is not None else None)
+    label_axes(a2, "t [s]", "length [m]", "Leg extension (bounds dashed)", fontsize=8)
+    fig.suptitle(f"{summary.get('problem', '')}: peak "
+                 f"{summary.get('peak_F_leg_N', float('nan')):.0f} N, push work "
+                 f"{summary.get('energy_budget_J', {}).get('push_work_J', float('nan')):.1f} J")
+    return fig
 
 
-def push_com(result_dir, summary, tr, ref):
+def push_com(summary, tr, ref):
     fig, (a1, a2, a3) = subplots(1, 3, figsize=(15, 4.4))
-    a1.plot(tr["x_cm"], tr["y_cm"], color=OPT, label="optimal push")
+    paths = [(tr["x_cm"], tr["y_cm"], {"color": OPT, "label": "optimal push"})]
     a2.plot(tr["t"], tr["vx_cm"], color=OPT, label="CoM X speed, optimal")
     a2.plot(tr["t"], tr["speed_cm"], color=OPT, ls="--", label="CoM speed, optimal")
     if ref is not None:
-        a1.plot(ref["x_cm"], ref["y_cm"], color=REF, ls="--", label="no-push reference")
+        paths.append((ref["x_cm"], ref["y_cm"],
+                      {"color": REF, "ls": "--", "label": "no-push reference"}))
         a2.plot(ref["t"], ref["vx_cm"], color=REF, label="CoM X speed, reference")
         a2.plot(ref["t"], ref["speed_cm"], color=REF, ls="--", label="CoM speed, reference")
-        gain = (tr["x_cm"] - tr["x_cm"][0]) - np.interp(tr["t"], ref["t"], ref["x_cm"] - ref["x_cm"][0])
+        gain = (tr["x_cm"] - tr["x_cm"][0]) - np.interp(tr["t"], ref["t"],
+                                                          ref["x_cm"] - ref["x_cm"][0])
         a3.plot(tr["t"], 100 * gain, color=OPT)
-    a1.set_xlabel("X [m] (forward)")
-    a1.set_ylabel("Y [m] (left)")
-    a1.set_title("CoM path (top view)")
-    a1.legend(fontsize=8)
-    a2.set_xlabel("t [s]")
-    a2.set_ylabel("[m/s]")
-    a2.set_title("CoM speed")
-    a2.legend(fontsize=8)
+    top_view(a1, paths)
+    label_axes(a2, "t [s]", "speed [m/s]", "CoM speed", fontsize=8)
     a3.set_xlabel("t [s]")
-    a3.set_ylabel("[cm]")
+    a3.set_ylabel("CoM X travel gained [cm]")
     a3.set_title("CoM X travel gained over the reference")
-    for a in (a1, a2, a3):
-        a.grid(alpha=0.3)
-    fig.suptitle(f"{summary.get('problem', '')}: distance {summary.get('distance_m', float('nan')):.4f} m "
-                 f"(reference {summary.get('no_push_distance_m', float('nan')):.4f} m), with glide "
+    a3.grid(alpha=0.3)
+    fig.suptitle(f"{summary.get('problem', '')}: distance "
+                 f"{summary.get('distance_m', float('nan')):.4f} m (reference "
+                 f"{summary.get('no_push_distance_m', float('nan')):.4f} m), with glide "
                  f"+{summary.get('distance_with_glide_gain_percent', float('nan')):.2f} %")
-    save_figure(fig, Path(result_dir) / "push_com.png")
+    return fig
 
 
-def push_resistance(result_dir, summary, tr, ref):
+def push_resistance(summary, tr, ref):
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.4))
     a1.plot(tr["t"], _norm(tr, "friction"), color=OPT, label="|snow friction|, optimal")
     a1.plot(tr["t"], _norm(tr, "drag"), color=OPT, ls="--", label="|air drag|, optimal")
@@ -163,33 +177,39 @@ def push_resistance(result_dir, summary, tr, ref):
         a1.plot(ref["t"], _norm(ref, "drag"), color=REF, ls="--", label="|air drag|, reference")
         a2.plot(ref["t"], ref["N"], color=REF, label="N, reference")
     a2.axhline(_weight(summary), color="k", lw=0.8, ls=":", label="body weight")
-    a1.set_title("Resistive forces")
-    a2.set_title("Normal force (friction's N) and leg force")
-    for a in (a1, a2):
-        a.set_xlabel("t [s]")
-        a.set_ylabel("[N]")
-        a.legend(fontsize=8)
-        a.grid(alpha=0.3)
-    save_figure(fig, Path(result_dir) / "push_resistance.png")
+    fmax = force_bound_body_weights(summary)
+    if fmax is not None:
+        bound_lines(a2, [fmax * _weight(summary)], color="tab:green",
+                    label=f"F_leg bound {fmax:g} m g")
+    label_axes(a1, "t [s]", "force magnitude [N]", "Resistive forces", fontsize=8)
+    label_axes(a2, "t [s]", "force [N]", "Normal force (friction's N) and leg force",
+               fontsize=8)
+    return fig
+
+
+# energy budget terms: (label, key, sign in "push + drivers − losses − potential gain =
+# kinetic change"); a loss is drawn below zero because it takes energy out
+BUDGET = (("push work", "push_work_J", +1), ("driver work", "driver_work_J", +1),
+          ("friction loss", "friction_loss_J", -1), ("drag loss", "drag_loss_J", -1),
+          ("potential energy gain", "potential_change_J", -1))
 
 
 def push_energy(result_dir, summary):
     e = summary.get("energy_budget_J", {})
     r = summary.get("no_push_energy_budget_J", {})
-    labels = ["push work", "driver work", "-friction loss", "-drag loss", "-potential change",
-              "kinetic change"]
-    opt = [e.get("push_work_J", 0.0), e.get("driver_work_J", 0.0), -e.get("friction_loss_J", 0.0),
-           -e.get("drag_loss_J", 0.0), -e.get("potential_change_J", 0.0), e.get("kinetic_change_J", 0.0)]
-    ref = [0.0, r.get("driver_work_J", 0.0), -r.get("friction_loss_J", 0.0), -r.get("drag_loss_J", 0.0),
-           -r.get("potential_change_J", 0.0), r.get("kinetic_change_J", 0.0)]
-    fig, (a1, a2) = subplots(1, 2, figsize=(13, 4.6))
+    labels = [b[0] for b in BUDGET] + ["= kinetic energy change"]
+    opt = [s * e.get(k, 0.0) for _, k, s in BUDGET] + [e.get("kinetic_change_J", 0.0)]
+    ref = [0.0 if k == "push_work_J" else s * r.get(k, 0.0) for _, k, s in BUDGET] \
+        + [r.get("kinetic_change_J", 0.0)]
+    fig, (a1, a2) = subplots(1, 2, figsize=(13, 4.8))
     x = np.arange(len(labels))
     a1.bar(x - 0.2, opt, 0.4, color=OPT, label="optimal push")
     a1.bar(x + 0.2, ref, 0.4, color=REF, label="no-push reference")
-    a1.set_xticks(x, labels, rotation=20, fontsize=8)
+    a1.set_xticks(x, labels, rotation=20, fontsize=8, ha="right")
     a1.axhline(0, color="k", lw=0.8)
-    a1.set_ylabel("[J]")
-    a1.set_title(f"Energy budget: first five sum to the last (residual "
+    a1.set_ylabel("energy into the skier [J] (losses < 0)")
+    a1.set_title("Energy budget: the first five bars sum to the last\n(push + drivers − friction "
+                 "loss − drag loss − potential gain; residual "
                  f"{e.get('balance_residual_J', float('nan')):.1e} J)", fontsize=9)
     a1.legend(fontsize=8)
     a1.grid(alpha=0.3, axis="y")
@@ -198,17 +218,15 @@ def push_energy(result_dir, summary):
         wb = read_csv(p)
         for name in [k for k in wb if k.startswith("work_")]:
             a2.plot(wb["t"], wb[name], label=name[5:])
-        a2.set_xlabel("t [s]")
-        a2.set_ylabel("[J]")
-        a2.set_title("Running work of each force (optimal stroke)")
-        a2.legend(fontsize=8)
-        a2.grid(alpha=0.3)
-    save_figure(fig, Path(result_dir) / "push_energy.png")
+        label_axes(a2, "t [s]", "work done since t = 0 [J]",
+                   "Running work of each force (optimal stroke)", fontsize=8)
+    return fig
 
 
 def optimal_figures(result_dir, summary, tr, ref):
+    """(file name, figure) of the optimal push stroke."""
     opt = read_csv(Path(result_dir) / "optimal_push.csv")
-    push_profile(result_dir, summary, tr, ref, opt)
-    push_com(result_dir, summary, tr, ref)
-    push_resistance(result_dir, summary, tr, ref)
-    push_energy(result_dir, summary)
+    return [("push_profile.png", push_profile(summary, tr, ref, opt)),
+            ("push_com.png", push_com(summary, tr, ref)),
+            ("push_resistance.png", push_resistance(summary, tr, ref)),
+            ("push_energy.png", push_energy(result_dir, summary))]

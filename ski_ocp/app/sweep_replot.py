@@ -1,0 +1,53 @@
+"""Redraw a sweep's figures from its saved point files (no solving): ``ski-ocp plot SWEEP_DIR``.
+
+The points are taken as they are in the folder, whichever problem file version wrote them
+(the sweep command itself re-solves points whose problem changed); the axes and the
+nominal problem come from the sweep's problem, by default the one named like the folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+from pathlib import Path
+
+from ski_ocp.app.sweep import collect, plan_sweep
+from ski_ocp.app.sweep_plots import plot_sweep
+from ski_ocp.errors import InputError
+
+
+def is_sweep_dir(folder) -> bool:
+    """A sweep folder: a ``summary.csv`` and a ``points/`` folder."""
+    folder = Path(folder)
+    return (folder / "summary.csv").is_file() and (folder / "points").is_dir()
+
+
+def replot_sweep(folder, problem_ref=None, formats=None) -> list[Path]:
+    """Draw the figures of the sweep in ``folder`` from its point files; returns the files.
+
+    Parameters
+    ----------
+    folder : path-like
+        The sweep folder (``summary.csv``, ``points/``).
+    problem_ref : str, optional
+        The sweep's problem (name or YAML file); default: the folder's name.
+    formats : sequence of str, optional
+        Figure formats (``"png"``, ``"svg"``), as in ``results.figures.save_figure``.
+    """
+    folder = Path(folder)
+    if not is_sweep_dir(folder):
+        raise InputError("not a sweep folder (no summary.csv and points/)", file=folder)
+    plan = plan_sweep(problem_ref or folder.name, out=folder)
+    # any finished record of a point counts: its problem hash is not checked here
+    plan = dataclasses.replace(plan, point_hash={k: None for k in plan.point_hash})
+    rows = collect(plan)
+    if not any(r.get("success") for r in rows):
+        raise InputError("no solved point in the folder's points/ for this sweep's axes",
+                         file=folder)
+    sens = None
+    if (folder / "sensitivity.json").is_file():
+        try:
+            sens = json.loads((folder / "sensitivity.json").read_text())
+        except ValueError:
+            sens = None
+    return plot_sweep(plan, rows, sens, formats=formats)
