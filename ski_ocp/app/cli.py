@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from ski_ocp import problems
+from ski_ocp.app.animate import animate_result_dir
 from ski_ocp.app.bench import run_bench_cli
 from ski_ocp.app.figures import plot_result_dir, save_result
 from ski_ocp.app.progress import IterationDisplay
@@ -19,8 +20,10 @@ from ski_ocp.app.report import make_report
 from ski_ocp.app.run import run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
+from ski_ocp.app.sweep_replot import is_sweep_dir, replot_sweep
 from ski_ocp.errors import InputError, SolverError
 from ski_ocp.problems.schema import problem_schema
+from ski_ocp.results.figures import FORMATS
 from ski_ocp.results.tables import jsonable
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
@@ -145,7 +148,8 @@ def cmd_run(args):
         if progress is not None:
             progress.close()
     result.summary["overrides"] = {p: v for p, v in applied}
-    where = save_result(result, out, figures=not args.no_figures)
+    where = save_result(result, out, figures=not args.no_figures,
+                        formats=getattr(args, "format", None))
     _report_solution(args, result)
     if not result.success:
         _err(f"{problem.name}: {result.summary.get('status')} — result kept apart in {where}")
@@ -155,16 +159,28 @@ def cmd_run(args):
 
 def cmd_plot(args):
     d = Path(args.result_dir)
+    if not (d / "solution.json").exists() and is_sweep_dir(d):
+        for p in replot_sweep(d, args.problem, formats=args.format):
+            _say(args, p)
+        return EXIT_OK
     if not (d / "solution.json").exists():
         raise InputError("not a result folder (no solution.json)", file=d)
-    for p in plot_result_dir(d):
+    for p in plot_result_dir(d, formats=args.format):
+        _say(args, p)
+    return EXIT_OK
+
+
+def cmd_animate(args):
+    for p in animate_result_dir(args.result_dir, frames=args.frames, dpi=args.dpi,
+                                mp4=not args.no_mp4):
         _say(args, p)
     return EXIT_OK
 
 
 def cmd_report(args):
     path = make_report(Path(args.results), names=args.problems or None,
-                       resolve=not args.no_solve, quiet=args.quiet)
+                       resolve=not args.no_solve, quiet=args.quiet, formats=args.format,
+                       animate=not args.no_animations)
     _say(args, f"report written to {path}")
     return EXIT_OK
 
@@ -178,6 +194,20 @@ def cmd_bench(args):
 
 
 # --------------------------------------------------------------------------- parser
+def _formats(text):
+    """``--format svg`` or ``png,svg``: the figure formats, each one of FORMATS."""
+    out = [f.strip().lower().lstrip(".") for f in text.split(",") if f.strip()]
+    bad = [f for f in out if f not in FORMATS]
+    if not out or bad:
+        raise argparse.ArgumentTypeError(f"must be one or more of {', '.join(FORMATS)} "
+                                         f"separated by commas, got {text!r}")
+    return tuple(dict.fromkeys(out))
+
+
+FORMAT_HELP = ("figure file format(s): png (default), svg, pdf, or several separated by "
+               "commas, e.g. png,svg (each figure is written once per format)")
+
+
 def parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ski-ocp", description=__doc__.splitlines()[0],
                 epilog="Exit codes: 0 solved, 1 solver did not converge, 2 bad input.")
@@ -214,12 +244,32 @@ def parser() -> argparse.ArgumentParser:
                         help="override a field, e.g. --set takeoff.vx=24 (repeatable)")
         sp.add_argument("--out", metavar="DIR", help="result folder (default results/NAME)")
         sp.add_argument("--no-figures", action="store_true", help="skip the figures")
+        sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
         sp.set_defaults(func=cmd_run)
 
     sp = common(sub.add_parser("plot", help="draw the figures of a saved result folder"),
                 json_flag=False)
-    sp.add_argument("result_dir", metavar="RESULT_DIR")
+    sp.add_argument("result_dir", metavar="RESULT_DIR",
+                    help="a result folder, or a sweep folder (summary.csv and points/)")
+    sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
+    sp.add_argument("--problem", metavar="NAME",
+                    help="a sweep folder's problem (default: the folder's name)")
     sp.set_defaults(func=cmd_plot)
+
+    text = ("write an animation of a saved result: the jumper's stick figure flying over the "
+            "hill at true scale (flight.gif), or the skier's stroke in top and side view "
+            "(stroke.gif); an MP4 too when ffmpeg is installed")
+    sp = common(sub.add_parser("animate", help="animate a saved result folder (GIF, MP4)",
+                               description=text,
+                               epilog="example: ski-ocp animate results/hubbard1989-optimal"),
+                json_flag=False)
+    sp.add_argument("result_dir", metavar="RESULT_DIR", help="a folder written by solve")
+    sp.add_argument("--frames", type=int, default=80,
+                    help="frames, evenly spaced in time (default 80; 2-400)")
+    sp.add_argument("--dpi", type=int, default=80,
+                    help="resolution in dots per inch (default 80: 640 pixels wide)")
+    sp.add_argument("--no-mp4", action="store_true", help="GIF only, even with ffmpeg")
+    sp.set_defaults(func=cmd_animate)
 
     sp = common(sub.add_parser("report", help="regenerate results/ and results/REPORT.md"),
                 json_flag=False)
@@ -227,6 +277,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--results", default="results", metavar="DIR")
     sp.add_argument("--no-solve", action="store_true",
                     help="rebuild REPORT.md from the result folders already there")
+    sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
+    sp.add_argument("--no-animations", action="store_true",
+                    help="do not (re)write the headline problems' animations")
     sp.set_defaults(func=cmd_report)
 
     sp = common(sub.add_parser("sweep", help="batch sweep over take-off conditions"))
@@ -239,6 +292,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
     sp.add_argument("--no-figures", action="store_true")
+    sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
     sp.set_defaults(func=cmd_sweep)
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp import problems
+from ski_ocp.app.animate import animate_result_dir, animation_name
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
 from ski_ocp.jumper.tables import SEED_REFERENCE
@@ -25,9 +26,11 @@ JUMPER_PROBLEMS = ["hubbard1989-rigid", "hubbard1989-rigid-omega", "calibrate-hu
                    "hubbard1989-optimal", "nykanen1988-optimal", "ulaga1988-optimal",
                    "edwards1988-optimal"]
 SKIER_PROBLEMS = ["skate-stroke-replay", "skate-push-max-distance", "skate-push-min-effort"]
+# one animation per sport, of its headline problem (``ski-ocp animate``)
+ANIMATED_PROBLEMS = ["hubbard1989-optimal", "skate-push-max-distance"]
 
 
-def _solve_all(results_dir: Path, names, quiet):
+def _solve_all(results_dir: Path, names, quiet, formats=None):
     named = problems.named_problems()
     for name in names:
         if name not in named:
@@ -44,7 +47,7 @@ def _solve_all(results_dir: Path, names, quiet):
             if not quiet:
                 print(f"[report] {name}: not available: {err}", file=sys.stderr)
             continue
-        where = save_result(result, results_dir / name)
+        where = save_result(result, results_dir / name, formats=formats)
         if not quiet:
             print(f"[report] {name}: {result.summary.get('status')} "
                   f"({time.perf_counter() - t0:.1f} s) → {where}", file=sys.stderr)
@@ -89,6 +92,9 @@ def _figures(results_dir: Path, name: str, key) -> list[str]:
     if not pngs:
         return []
     out = [f"### {name}", ""]
+    gifs = {p.name for p in folder.glob("*.gif")}
+    out += [f"![{name}: animation ({gif})]({name}/{gif})" for gif in ("flight.gif", "stroke.gif")
+            if name in ANIMATED_PROBLEMS and gif in gifs]
     out += [f"![{name}: {png}]({name}/{png})" for png in key if png in pngs]
     rest = [png for png in pngs if png not in key]
     if rest:
@@ -387,13 +393,30 @@ def _bench(results_dir: Path) -> list[str]:
     return out + [""]
 
 
-def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Path:
+def _animate(results_dir: Path, names, quiet):
+    """(Re)draw the headline problems' animations from their result folders."""
+    for name in ANIMATED_PROBLEMS:
+        folder = results_dir / name
+        if name not in names or not (folder / "solution.json").is_file():
+            continue
+        for path in animate_result_dir(folder):
+            if not quiet:
+                print(f"[report] {name}: animation → {path}", file=sys.stderr)
+
+
+def make_report(results_dir: Path, names=None, resolve=True, quiet=False, formats=None,
+                animate=True) -> Path:
+    """Solve the named problems into ``results_dir`` (unless ``resolve`` is False), draw the
+    headline problems' animations (unless ``animate`` is False) and write REPORT.md;
+    ``formats`` chooses the figure formats (docs/FIGURES.md)."""
     results_dir = Path(results_dir)
     results_dir.mkdir(parents=True, exist_ok=True)
     jumper = [n for n in JUMPER_PROBLEMS if names is None or n in names]
     skier = [n for n in SKIER_PROBLEMS if names is None or n in names]
     if resolve:
-        _solve_all(results_dir, jumper + skier, quiet)
+        _solve_all(results_dir, jumper + skier, quiet, formats)
+    if animate:
+        _animate(results_dir, jumper + skier, quiet)
     lines = ["# ski_ocp — results and reproduction report", "",
              "Regenerate everything here with `ski-ocp report` (each problem alone with "
              "`ski-ocp solve NAME --out results/NAME`). Seed numbers are quoted from the source "

@@ -585,7 +585,7 @@ def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
 def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
-              connect_timeout: float = 20.0) -> SweepResult:
+              connect_timeout: float = 20.0, formats=None) -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
     ``continuation=False`` solves every point cold (for benchmarks)."""
@@ -664,7 +664,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
         result.sensitivity = sweep_sensitivity(plan, rows)
         write_atomic(out / "sensitivity.json", dumps(result.sensitivity) + "\n")
     if figures:
-        result.figures = plot_sweep(plan, rows, result.sensitivity)
+        result.figures = plot_sweep(plan, rows, result.sensitivity, formats=formats)
     write_readme(result)
     return result
 
@@ -826,7 +826,7 @@ def run_sweep_cli(args) -> int:
     try:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
-                           show_progress=show)
+                           show_progress=show, formats=getattr(args, "format", None))
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
