@@ -1,0 +1,94 @@
+"""``ski-ocp animate`` on saved result folders: a GIF with the asked frame count, a bounded
+size, real-time playback where a GIF allows it; a bad RESULT_DIR is exit 2 with one line
+and nothing written."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from ski_ocp.app.cli import main
+from ski_ocp.results.tables import read_csv
+
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+
+
+def _copy(name, tmp_path):
+    src = RESULTS / name
+    if not (src / "solution.json").exists():
+        pytest.skip(f"no committed results/{name}")
+    dst = tmp_path / name
+    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("*.gif", "*.mp4"))
+    return dst
+
+
+def _durations(im):
+    out = []
+    for i in range(im.n_frames):
+        im.seek(i)
+        out.append(im.info["duration"])
+    return out
+
+
+def test_animate_jumper_writes_gif_with_the_frame_count_size_and_real_time_playback(tmp_path):
+    d = _copy("hubbard1989-optimal", tmp_path)
+    assert main(["animate", str(d), "--frames", "24", "--no-mp4", "-q"]) == 0
+    gif = d / "flight.gif"
+    with Image.open(gif) as im:
+        assert im.format == "GIF" and im.n_frames == 24
+        assert im.size == (640, 400)
+        total = sum(_durations(im)[:-1]) / 1000.0
+    assert 20_000 < gif.stat().st_size < 2_000_000
+    flight_time = read_csv(d / "trajectory.csv")["t"][-1]
+    assert total == pytest.approx(flight_time, rel=0.05)  # 23 intervals span the flight
+    assert not list(d.glob(".*partial*"))
+
+
+@pytest.mark.slow
+def test_animate_jumper_default_frames_stay_under_two_megabytes(tmp_path):
+    d = _copy("hubbard1989-optimal", tmp_path)
+    assert main(["animate", str(d), "--no-mp4", "-q"]) == 0
+    with Image.open(d / "flight.gif") as im:
+        assert 60 <= im.n_frames <= 100
+    assert (d / "flight.gif").stat().st_size < 2_000_000
+
+
+def test_animate_skier_writes_the_stroke_in_slow_motion_when_too_fast_for_a_gif(tmp_path):
+    d = _copy("skate-push-max-distance", tmp_path)
+    assert main(["animate", str(d), "--frames", "41", "--no-mp4", "-q"]) == 0
+    with Image.open(d / "stroke.gif") as im:
+        assert im.n_frames == 41
+        durations = _durations(im)
+    stroke = read_csv(d / "trajectory.csv")["t"][-1]
+    # 40 intervals over 0.8 s would be 20 ms frames, which browsers slow to 100 ms: capped
+    assert min(durations) >= 40 and sum(durations[:-1]) / 1000.0 > stroke
+
+
+@pytest.mark.parametrize("case", ["missing", "file", "empty", "bad-json", "no-trajectory"])
+def test_bad_result_dir_is_exit_2_with_one_line_and_nothing_written(tmp_path, capsys, case):
+    d = tmp_path / "r"
+    if case == "file":
+        d.write_text("x")
+    elif case != "missing":
+        d.mkdir()
+        if case == "bad-json":
+            (d / "solution.json").write_text("{not json")
+            (d / "trajectory.csv").write_text("t\n0\n")
+        if case == "no-trajectory":
+            (d / "solution.json").write_text("{}")
+    before = sorted(p.name for p in d.iterdir()) if d.is_dir() else None
+    assert main(["animate", str(d)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("ski-ocp: error:") and str(d) in err[0]
+    if before is not None:
+        assert sorted(p.name for p in d.iterdir()) == before
+
+
+def test_frame_count_out_of_range_is_exit_2(tmp_path, capsys):
+    d = _copy("hubbard1989-rigid", tmp_path)
+    assert main(["animate", str(d), "--frames", "1"]) == 2
+    assert "--frames" in capsys.readouterr().err
+    assert not (d / "flight.gif").exists()

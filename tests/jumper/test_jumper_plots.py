@@ -1,0 +1,106 @@
+"""Jumper figures read back from their Figure objects: bounds the optimum rides are dashed
+at the resolved values, stick figures clear the hill and have a legend, the take-off table
+is drawn, the seed figure is named only for the flight it shows, one unit per axis."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from matplotlib.table import Table
+
+from ski_ocp.jumper.plots import (
+    jumper_aero,
+    jumper_torques,
+    jumper_trajectory,
+    lift_above_hill,
+    stick_points,
+)
+from ski_ocp.results.tables import read_csv
+
+RESULTS = Path(__file__).resolve().parents[2] / "results"
+
+
+def _load(name):
+    d = RESULTS / name
+    if not (d / "solution.json").exists():
+        pytest.skip(f"no committed results/{name}")
+    return (json.loads((d / "solution.json").read_text()), read_csv(d / "trajectory.csv"),
+            read_csv(d / "hill.csv"))
+
+
+def _dashed_levels(ax):
+    return sorted(float(ln.get_ydata()[0]) for ln in ax.get_lines()
+                  if ln.get_linestyle() == "--" and np.ptp(ln.get_ydata()) == 0)
+
+
+def test_optimal_flight_draws_torque_bounds_and_joint_limits_dashed_at_resolved_values():
+    summary, tr, _ = _load("hubbard1989-optimal")
+    rp = summary["resolved_problem"]
+    fig = jumper_torques(summary, tr)
+    torque_ax, angle_ax = fig.axes
+    expected = sorted(b for c in rp["controls"].values() for b in (c["lb"], c["ub"]))
+    assert _dashed_levels(torque_ax) == expected
+    limits = sorted(v for k, lim in rp["joint_limits"].items() if k.endswith("_deg")
+                    for v in lim)
+    assert _dashed_levels(angle_ax) == limits
+
+
+def test_optimum_rides_the_ankle_bound_drawn_in_its_figure():
+    summary, tr, _ = _load("hubbard1989-optimal")
+    ub = summary["resolved_problem"]["controls"]["ankle_torque"]["ub"]
+    assert np.isclose(np.max(tr["Ta"]), ub, rtol=1e-3)  # so the dashed line is where it rides
+    assert ub in _dashed_levels(jumper_torques(summary, tr).axes[0])
+
+
+def test_rigid_flight_has_no_torque_bounds_drawn():
+    summary, tr, _ = _load("hubbard1989-rigid")
+    assert _dashed_levels(jumper_torques(summary, tr).axes[0]) == []
+
+
+def test_magnified_stick_figures_are_drawn_clear_of_the_hill_and_have_a_segment_legend():
+    summary, tr, hill = _load("hubbard1989-optimal")
+    frames = np.unique(np.round(np.linspace(0, len(tr["t"]) - 1, 11)).astype(int))
+    lift = lift_above_hill(tr, hill, frames, 3.0)
+    for k in frames:
+        for x, y in stick_points(tr, k, 3.0, lift).values():
+            assert np.all(y >= np.interp(x, hill["x"], hill["y"]) + 1.0 - 1e-9)
+    fig = jumper_trajectory(summary, tr, hill)
+    legend = fig.axes[0].get_legend()
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert {"skis", "legs + torso", "arms"} <= set(labels)
+    assert "×3 about the CM" in legend.get_title().get_text()
+
+
+def test_trajectory_figure_draws_the_takeoff_table_from_solution_json():
+    summary, tr, hill = _load("hubbard1989-optimal")
+    fig = jumper_trajectory(summary, tr, hill)
+    tables = [c for ax in fig.axes for c in ax.get_children() if isinstance(c, Table)]
+    assert len(tables) == 1
+    cells = [c.get_text().get_text() for c in tables[0].get_celld().values()]
+    assert f"{summary['takeoff']['vx']:.2f}" in cells
+    assert f"{summary['takeoff']['omega']:+.2f}" in cells
+    assert any("vy [m/s]" in c for c in cells)
+
+
+def test_seed_figure_is_named_only_for_the_flight_it_shows():
+    rigid, tr_r, hill = _load("hubbard1989-rigid")
+    optimal, tr_o, _ = _load("hubbard1989-optimal")
+    assert "Fig. 6" in jumper_trajectory(rigid, tr_r, hill).axes[0].get_title()
+    assert "Fig." not in jumper_trajectory(optimal, tr_o, hill).axes[0].get_title()
+    changed = copy.deepcopy(rigid)
+    changed["overrides"] = {"takeoff.vy": -1.5}
+    assert "Fig." not in jumper_trajectory(changed, tr_r, hill).axes[0].get_title()
+
+
+def test_every_aerodynamics_axis_names_a_quantity_and_exactly_one_unit():
+    summary, tr, _ = _load("hubbard1989-rigid")
+    fig = jumper_aero(summary, tr)
+    for ax in fig.axes:
+        for label in (ax.get_xlabel(), ax.get_ylabel()):
+            assert label.count("[") == 1 and not label.startswith("[")
+    units = {ax.get_ylabel().split("[")[1] for ax in fig.axes}
+    assert units == {"N]", "kg m²/s]", "N m]"}
