@@ -163,6 +163,11 @@ def plot_push_sweep(plan, rows, formats=None) -> list[Path]:
             axs[0].axhline(bw, color="0.5", ls=":", lw=1)
             axs[0].text(axs[0].get_xlim()[0], bw, " body weight", va="bottom", fontsize=8,
                         color="0.4")
+        fbound = _force_bound(plan)
+        if fbound is not None:
+            axs[0].axhline(fbound, color="0.3", ls="--", lw=1)
+            axs[0].text(axs[0].get_xlim()[1], fbound, "F_leg bound ", ha="right",
+                        va="bottom", fontsize=8, color="0.3")
         axs[0].set_ylabel("leg force F_leg [N]")
         axs[1].set_ylabel(f"F_leg − F_leg at {short} = {v_base:g} [N]")
         axs[2].set_ylabel("leg extension l [m]")

@@ -30,7 +30,19 @@ def top_view(ax, paths, title="CoM path (top view)"):
     for x, y, kw in paths:
         ax.plot(x, y, **kw)
     ax.set_aspect("equal", adjustable="datalim")
-    label_axes(ax, "X, forward [m]", "Y, left [m]", title + ", equal scale", fontsize=8)
+    label_axes(ax, "X, forward [m]", "Y, left [m]", title + ", equal scale", fontsize=8,
+               loc="upper left")
+    if len(paths) > 1:
+        # at equal scale two paths a few centimetres apart coincide: their lateral gap inset
+        (x, y, kw), (xr, yr, _) = paths[0], paths[1]
+        order = np.argsort(xr)
+        inset = ax.inset_axes([0.5, 0.08, 0.47, 0.3])
+        inset.plot(x, 100 * (y - np.interp(x, xr[order], yr[order])), color=kw.get("color"),
+                   lw=1)
+        inset.axhline(0, color="0.5", lw=0.6)
+        inset.set_title("Y − Y of the reference at the same X [cm]", fontsize=7, pad=2)
+        inset.tick_params(labelsize=6)
+        inset.grid(alpha=0.3)
 
 
 def com_path_and_speed(summary, tr, ref):
@@ -162,7 +174,7 @@ def push_com(summary, tr, ref):
     fig.suptitle(f"{summary.get('problem', '')}: distance "
                  f"{summary.get('distance_m', float('nan')):.4f} m (reference "
                  f"{summary.get('no_push_distance_m', float('nan')):.4f} m), with glide "
-                 f"+{summary.get('distance_with_glide_gain_percent', float('nan')):.2f} %")
+                 f"{summary.get('distance_with_glide_gain_percent', float('nan')):+.2f} %")
     return fig
 
 
