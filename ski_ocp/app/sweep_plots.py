@@ -208,7 +208,7 @@ def plot_push_sweep(plan, rows, formats=None) -> list[Path]:
     ax2 = ax.twinx()
     ax2.plot(x, col("distance_with_glide_gain_percent"), "^:", color="tab:orange",
              label="stroke + glide gain [%]")
-    ax2.set_ylabel("% of the no-push stroke + glide", color="tab:orange")
+    ax2.set_ylabel("gain [% of the no-push stroke + glide]", color="tab:orange")
     h1, l1 = ax.get_legend_handles_labels()
     h2, l2 = ax2.get_legend_handles_labels()
     ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="best")

@@ -92,3 +92,11 @@ def test_frame_count_out_of_range_is_exit_2(tmp_path, capsys):
     assert main(["animate", str(d), "--frames", "1"]) == 2
     assert "--frames" in capsys.readouterr().err
     assert not (d / "flight.gif").exists()
+
+
+def test_mp4_is_written_beside_the_gif_exactly_when_ffmpeg_is_present(tmp_path):
+    from ski_ocp.results.animation import ffmpeg_available
+    d = _copy("hubbard1989-rigid", tmp_path)
+    assert main(["animate", str(d), "--frames", "4", "-q"]) == 0
+    assert (d / "flight.gif").is_file()
+    assert (d / "flight.mp4").is_file() == ffmpeg_available()
