@@ -26,7 +26,7 @@ DEG = 180.0 / np.pi
 SEED_FIGURES = {
     "hubbard1989-rigid": {"trajectory": "seed Fig. 6", "segments": "seed Fig. 8b",
                           "attack": "seed Fig. 7a", "momentum": "seed Fig. 7b"},
-    "hubbard1989-optimal": {"segments": "seed Fig. 8c (the paper's preliminary optimum)"},
+    "hubbard1989-optimal": {"segments": "seed Fig. 8c, the paper's preliminary optimum"},
 }
 SEGMENT_COLOURS = {"skis": "k", "legs + torso": "tab:red", "arms": "tab:orange"}
 JOINTS = (("Ta", "ankle Ta", "ankle_torque", "theta", "theta (ankle)", "theta_deg"),
@@ -55,7 +55,7 @@ def seed_figure(summary, which: str) -> str:
 
 def _with_seed(title, summary, which):
     ref = seed_figure(summary, which)
-    return f"{title} (as {ref})" if ref else title
+    return f"{title} (counterpart of {ref})" if ref else title
 
 
 # --------------------------------------------------------------------------- jumper
