@@ -557,7 +557,9 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
     y = np.concatenate([q0, qd0])
     k = 0
     if np.isclose(t_eval[0], 0.0) or t_eval[0] <= 0.0:
-        out_q.append(np.array(q0)); out_qd.append(np.array(qd0)); k = 1
+        out_q.append(np.array(q0))
+        out_qd.append(np.array(qd0))
+        k = 1
     solver = DOP853(rhs, 0.0, y, float(t_eval[-1]), rtol=rtol, atol=atol, max_step=max_step)
     n_steps = 0
     while k < len(t_eval):
@@ -569,7 +571,8 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
         while k < len(t_eval) and t_eval[k] <= solver.t + 1e-14:
             yk = dense(t_eval[k]) if t_eval[k] < solver.t else solver.y
             q, qd = record(t_eval[k], yk)
-            out_q.append(q); out_qd.append(qd)
+            out_q.append(q)
+            out_qd.append(qd)
             k += 1
         if projection and solver.status == "running":
             q, qd = num.project(solver.y[:n], solver.y[n:], solver.t)

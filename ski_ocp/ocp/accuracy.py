@@ -116,17 +116,17 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
     X_end = Xc[:, -1, :].T
     args = {"x0": X_start, "p": _interval_inputs(sol)}
     X_sim = None
-    I, plugin = _interval_integrator(nlp, rtol, atol, stiff=False)
+    integ, plugin = _interval_integrator(nlp, rtol, atol, stiff=False)
     if plugin == "cvodes":
         try:
-            X_sim = np.array(I.map(N)(**args)["xf"])
+            X_sim = np.array(integ.map(N)(**args)["xf"])
         except RuntimeError:
-            I, plugin = _interval_integrator(nlp, rtol, atol)
+            integ, plugin = _interval_integrator(nlp, rtol, atol)
     if plugin == "idas":
         args["z0"] = b["Z"][:, 0, :].T
     try:
         if X_sim is None:
-            X_sim = np.array(I.map(N)(**args)["xf"])
+            X_sim = np.array(integ.map(N)(**args)["xf"])
     except RuntimeError:
         # one interval's integration failed (e.g. an unconverged, wild iterate): integrate
         # interval by interval and report the failed ones as infinite defects
@@ -134,7 +134,7 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
         for k in range(N):
             one = {key: val[:, k] for key, val in args.items()}
             try:
-                X_sim[:, k] = np.array(I(**one)["xf"]).ravel()
+                X_sim[:, k] = np.array(integ(**one)["xf"]).ravel()
             except RuntimeError:
                 pass
     names, kinds = _components(nlp.canon)
@@ -156,7 +156,7 @@ def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resim
     N = nlp.sizes["N"]
     P = _interval_inputs(sol)
     for stiff in (False, True):
-        I, plugin = _interval_integrator(nlp, rtol, atol, stiff=stiff)
+        integ, plugin = _interval_integrator(nlp, rtol, atol, stiff=stiff)
         x = b["x0"].copy()
         X = [x]
         for k in range(N):
@@ -164,7 +164,7 @@ def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resim
             if plugin == "idas":
                 args["z0"] = b["Z"][k, 0, :]
             try:
-                x = np.array(I(**args)["xf"]).ravel()
+                x = np.array(integ(**args)["xf"]).ravel()
             except RuntimeError:
                 x = np.full_like(x, np.nan)
             X.append(x)

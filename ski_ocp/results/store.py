@@ -15,7 +15,6 @@ import shutil
 import tempfile
 from pathlib import Path
 
-
 import casadi as ca
 import numpy as np
 

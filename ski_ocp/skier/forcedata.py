@@ -110,7 +110,8 @@ def segment_strokes(data: ForceBindingData, threshold: float | None = None, min_
         if on and start is None:
             start = k
         if not on and start is not None:
-            runs.append([start, k - 1]); start = None
+            runs.append([start, k - 1])
+            start = None
     if start is not None:
         runs.append([start, len(loaded) - 1])
     merged = []

@@ -524,7 +524,8 @@ def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = N
     for sv, sdv, tv in zip(sol.y[0], sol.y[1], sol.t):
         q, qd, _, _ = minimal.state(sv, sdv, tv, g)
         g = q
-        qs.append(q); qds.append(qd)
+        qs.append(q)
+        qds.append(qd)
     return MinimalSimulation(sol.t, sol.y[0], sol.y[1], np.array(qs).T, np.array(qds).T)
 
 

@@ -20,8 +20,18 @@ import numpy as np
 import pytest
 
 from ski_ocp.app import cli
+from ski_ocp.app.sweep import (
+    Axis,
+    collect,
+    continuation_order,
+    parse_values,
+    plan_sweep,
+    points_dir,
+    read_summary,
+    run_sweep,
+    split_chains,
+)
 from ski_ocp.errors import InputError
-from ski_ocp.app.sweep import (Axis, collect, continuation_order, parse_values, plan_sweep, points_dir, read_summary, run_sweep, split_chains)
 
 ROOT = Path(__file__).resolve().parents[2]
 COARSE = ["transcription.intervals=20"]

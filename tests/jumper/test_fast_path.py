@@ -18,8 +18,7 @@ import pytest
 
 from ski_ocp import problems
 from ski_ocp.jumper import build, guess, statements, tables
-from ski_ocp.ocp import LGR, OCP, transcribe
-from ski_ocp.ocp import CollocationNLP
+from ski_ocp.ocp import LGR, OCP, CollocationNLP, transcribe
 
 solve_module = importlib.import_module("ski_ocp.ocp.jit")
 COARSE = ["transcription.intervals=15"]

@@ -9,9 +9,19 @@ import numpy as np
 import pytest
 
 from ski_ocp.environment.hill import Hill
-from ski_ocp.jumper.model import (DEFAULT_LINKS, POINT_NAMES, TAKEOFFS, Jumper, Takeoff,
-                                   forward_dynamics, initial_state, links_from_anthropometry,
-                                   normalised_angles_deg, rigid_torques, simulate_flight)
+from ski_ocp.jumper.model import (
+    DEFAULT_LINKS,
+    POINT_NAMES,
+    TAKEOFFS,
+    Jumper,
+    Takeoff,
+    forward_dynamics,
+    initial_state,
+    links_from_anthropometry,
+    normalised_angles_deg,
+    rigid_torques,
+    simulate_flight,
+)
 
 
 @pytest.fixture(scope="module")
@@ -162,7 +172,10 @@ def test_rigid_torques_keep_all_relative_angles_constant_in_flight(rigid_flight)
 def test_angular_momentum_about_cm_changes_by_the_pitching_moment(jumper, k89):
     """dH_cm/dt = PM: the force F acts at P0 with MB = PM + (r_cm - P0) x F, so its moment about
     the CM is PM; joint torques are internal. Checked with perturbation torques on."""
-    pert = lambda t: np.array([30 * math.sin(3 * t), -20 * math.sin(5 * t), 10 * math.cos(4 * t)])
+    def pert(t):
+        return np.array([30 * math.sin(3 * t), -20 * math.sin(5 * t),
+                         10 * math.cos(4 * t)])
+
     f = simulate_flight(jumper, k89, TAKEOFFS["hubbard1989"], perturbation=pert,
                         t_eval=np.linspace(0, 6, 6001))
     assert np.ptp(f.theta) > 0.05

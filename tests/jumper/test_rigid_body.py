@@ -36,19 +36,19 @@ def _surrogate(u, th):
 @pytest.mark.parametrize("preset", ["hubbard1989", "nykanen1988"])
 def test_rigid_flight_equals_one_rigid_body_with_the_composite_inertia(preset):
     L = DEFAULT_LINKS
-    l = [L[f"l{i}"] for i in range(1, 5)]
+    lengths = [L[f"l{i}"] for i in range(1, 5)]
     b = [L[f"b{i}"] for i in range(1, 5)]
     m = np.array([L[f"m{i}"] for i in range(1, 5)])
     inertia = [L[f"I{i}"] for i in range(1, 5)]
     takeoff = TAKEOFFS[preset]
     th1, th2, th3, th4 = np.asarray(takeoff.th_deg) * DEG
     th0 = np.array([th1, th2, th3, th4 - 2 * np.pi])     # phi into [0, 360): Table 2 and 3
-    P0 = -l[0] * np.array([np.cos(th0[0]), np.sin(th0[0])])
+    P0 = -lengths[0] * np.array([np.cos(th0[0]), np.sin(th0[0])])
     joints, cms = [P0], []
     for i in range(4):
         e = np.array([np.cos(th0[i]), np.sin(th0[i])])
         cms.append(joints[-1] + b[i] * e)
-        joints.append(joints[-1] + l[i] * e)
+        joints.append(joints[-1] + lengths[i] * e)
     M = m.sum()
     r0 = (m[:, None] * np.array(cms)).sum(0) / M
     I_cm = sum(inertia) + sum(m[i] * np.sum((cms[i] - r0) ** 2) for i in range(4))
@@ -66,7 +66,8 @@ def test_rigid_flight_equals_one_rigid_body_with_the_composite_inertia(preset):
 
     events = []
     for k in range(6):
-        ev = (lambda t, s, k=k: point(s, k)[1] - float(hill.height(point(s, k)[0])))
+        def ev(t, s, k=k):
+            return point(s, k)[1] - float(hill.height(point(s, k)[0]))
         ev.terminal, ev.direction = True, -1
         events.append(ev)
     s0 = np.concatenate([r0, [takeoff.vx, takeoff.vy, 0.0, takeoff.omega]])

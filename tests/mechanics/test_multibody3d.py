@@ -8,9 +8,18 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ski_ocp.mechanics.multibody3d import (ConstantLaw, CosineLaw, FourierLaw, LinearLaw,
-                                           NumericSystem, RigidBody, System, body_angular_velocity,
-                                           rotation_zxy, simulate)
+from ski_ocp.mechanics.multibody3d import (
+    ConstantLaw,
+    CosineLaw,
+    FourierLaw,
+    LinearLaw,
+    NumericSystem,
+    RigidBody,
+    System,
+    body_angular_velocity,
+    rotation_zxy,
+    simulate,
+)
 
 G = 9.81
 

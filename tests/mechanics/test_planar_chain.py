@@ -125,7 +125,7 @@ def test_joint_points_follow_the_chain_geometry():
         np.testing.assert_allclose(np.arctan2(*(P[i + 1] - P[i])[::-1]), q[2 + i])
         r = chain.link_com(q, i + 1)
         np.testing.assert_allclose(r, P[i] + link.com_distance / link.length * (P[i + 1] - P[i]))
-    com = sum(l.mass * chain.link_com(q, i + 1) for i, l in enumerate(chain.links)) / 72.5
+    com = sum(lk.mass * chain.link_com(q, i + 1) for i, lk in enumerate(chain.links)) / 72.5
     np.testing.assert_allclose(chain.com(q), com)
 
 

@@ -15,9 +15,15 @@ import numpy as np
 import pytest
 
 from ski_ocp.errors import InputError
-from ski_ocp.ocp import OCP, LGR, HermiteSimpson, CollocationNLP
-from ski_ocp.ocp.dae import (MultibodyDAE, acceleration_terms, add_multibody_dynamics,
-                             check_transcription, constraint_drift, quadrature)
+from ski_ocp.ocp import LGR, OCP, CollocationNLP, HermiteSimpson
+from ski_ocp.ocp.dae import (
+    MultibodyDAE,
+    acceleration_terms,
+    add_multibody_dynamics,
+    check_transcription,
+    constraint_drift,
+    quadrature,
+)
 
 TIGHT = {"tol": 1e-12}
 

@@ -11,7 +11,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-from ski_ocp.ocp import OCP, LGR, HermiteSimpson, Trapezoidal, solve
+from ski_ocp.ocp import LGR, OCP, HermiteSimpson, Trapezoidal, solve
 
 T, TH_END = 1.5, 1.0
 

@@ -8,8 +8,18 @@ import numpy as np
 import pytest
 
 from ski_ocp.errors import InputError
-from ski_ocp.ocp import (OCP, LGR, HermiteSimpson, Mesh, Trapezoidal, interval_defects, refine,
-                         resimulate, solve, transcribe)
+from ski_ocp.ocp import (
+    LGR,
+    OCP,
+    HermiteSimpson,
+    Mesh,
+    Trapezoidal,
+    interval_defects,
+    refine,
+    resimulate,
+    solve,
+    transcribe,
+)
 
 solve_module = importlib.import_module("ski_ocp.ocp.jit")   # the module, not the function
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
-from ski_ocp.ocp import OCP, LGR, HermiteSimpson, Trapezoidal, solve
+from ski_ocp.ocp import LGR, OCP, HermiteSimpson, Trapezoidal, solve
 
 G = 9.81
 TRANSCRIPTIONS = [LGR(3), LGR(3, controls="linear"), HermiteSimpson(), HermiteSimpson("linear"),
@@ -114,7 +114,7 @@ def test_static_parameter_found_at_its_analytic_optimum(tr):
                                 Trapezoidal("linear"), LGR(3)], ids=repr)
 def test_bryson_denham_path_constraint_is_active_and_optimum_is_4_over_9l(tr):
     # x(0)=0, v(0)=1 -> x(1)=0, v(1)=-1, x <= l: J* = 4/(9 l) for l <= 1/6 (Bryson & Ho)
-    l = 1.0 / 9.0
+    wall = 1.0 / 9.0
     ocp = OCP()
     x = ocp.state("x")
     v = ocp.state("v")
@@ -126,17 +126,17 @@ def test_bryson_denham_path_constraint_is_active_and_optimum_is_4_over_9l(tr):
     ocp.initial_state(v, 1.0)
     ocp.subject_to_final(x, 0.0, 0.0)
     ocp.subject_to_final(v, -1.0, -1.0)
-    ocp.subject_to_path(x, ub=l, name="wall")
+    ocp.subject_to_path(x, ub=wall, name="wall")
     ocp.minimize_lagrange(0.5 * u ** 2, name="effort")
     sol = solve(ocp, tr, intervals=60)
     assert sol.success
-    assert sol.objective == pytest.approx(4.0 / (9.0 * l), rel=5e-3)
-    # active: the state rides the wall over the middle third (1/3 <= t <= 2/3 for l = 1/9)
+    assert sol.objective == pytest.approx(4.0 / (9.0 * wall), rel=5e-3)
+    # active: the state rides the wall over the middle third (1/3 <= t <= 2/3 for wall = 1/9)
     mid = (sol.t > 0.4) & (sol.t < 0.6)
     # (the constraint holds at the collocation points only; between them the discrete optimum
     # stays a little inside the wall)
-    assert np.all(np.abs(sol.states["x"][mid] - l) < 3e-4)
-    assert np.max(sol.states["x"]) <= l + 1e-7
+    assert np.all(np.abs(sol.states["x"][mid] - wall) < 3e-4)
+    assert np.max(sol.states["x"]) <= wall + 1e-7
 
 
 def test_infeasible_problem_returns_unsuccessful_solution_with_status():

@@ -6,8 +6,8 @@ import casadi as ca
 import numpy as np
 import pytest
 
-from ski_ocp.skier import forcedata as fd
 from ski_ocp.errors import InputError
+from ski_ocp.skier import forcedata as fd
 
 SHIPPED = Path(__file__).resolve().parents[2] / "problems" / "data" / "synthetic_force_binding.csv"
 

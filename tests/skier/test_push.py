@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
+from ski_ocp.ocp import CollocationNLP
 from ski_ocp.skier import push as so
 from ski_ocp.skier.model import SkaterParameters, Skier
-from ski_ocp.ocp import CollocationNLP
 
 N = 15
 
@@ -54,8 +54,8 @@ def test_actuated_initial_state_is_consistent_with_two_free_coordinates():
     s = sk.system
     f = ca.Function("f", [s.q, s.qd], [sk.extension_length(), sk.slider_rate(),
                                        ca.mtimes(ca.jacobian(sk.glide_coordinate, s.q), s.qd)])
-    l, dd, sd = (float(x) for x in f(q, qd))
-    assert l == pytest.approx(0.5, abs=1e-12) and dd == pytest.approx(0.0, abs=1e-12)
+    ext, dd, sd = (float(x) for x in f(q, qd))
+    assert ext == pytest.approx(0.5, abs=1e-12) and dd == pytest.approx(0.0, abs=1e-12)
     assert sd == pytest.approx(5.0, abs=1e-12)
 
 
@@ -96,11 +96,11 @@ def test_energy_balance_of_the_optimal_stroke_closes(max_distance):
 
 def test_bounds_on_force_extension_and_work_hold(max_distance):
     st, _, _, _, sol, ps = max_distance
-    F, l = ps.columns["F_leg"], ps.columns["l"]
+    F, ext = ps.columns["F_leg"], ps.columns["l"]
     assert np.all(F >= -1e-6) and np.all(F <= st.max_force + 1e-6)
     lo, hi = st.extension_bounds
-    assert np.all(l[1:] >= lo - 1e-7) and np.all(l[1:] <= hi + 1e-7)
-    assert l[0] == pytest.approx(st.extension0, abs=1e-12)
+    assert np.all(ext[1:] >= lo - 1e-7) and np.all(ext[1:] <= hi + 1e-7)
+    assert ext[0] == pytest.approx(st.extension0, abs=1e-12)
     assert ps.energy["push_work_J"] <= st.max_work + 1e-4
     # with this much budget the optimum uses it all (the budget is the binding resource)
     assert ps.energy["push_work_J"] == pytest.approx(st.max_work, abs=1e-3)
