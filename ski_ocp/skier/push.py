@@ -42,7 +42,7 @@ from ski_ocp.ocp.dae import (
     quadrature,
 )
 from ski_ocp.ocp.nlp import CollocationNLP
-from ski_ocp.ocp.options import transcription_of
+from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.skier.build import skier_options
@@ -93,14 +93,10 @@ def settings(problem: SkierProblem) -> PushSettings:
                          "force data, which only the replay does)", field="snow.mu")
     params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
     c, s = problem.control, problem.solver
-    ipopt = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
-             "print_level": s.print_level}
-    if s.linear_solver == "mumps":
-        # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
-        # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
-        # inertia-corrected steps), and factorises faster on these chained dense blocks
-        ipopt["mumps_pivot_order"] = 0
-    ipopt.update(s.options)
+    # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
+    # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
+    # inertia-corrected steps), and factorises faster on these chained dense blocks
+    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0} if s.linear_solver == "mumps" else {}))
     l0 = float(problem.stroke.extension[0])
     lo, hi = (float(x) for x in c.extension)
     if not lo - 1e-12 <= l0 <= hi + 1e-12:

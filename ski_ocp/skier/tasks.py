@@ -15,6 +15,7 @@ from ski_ocp.skier.build import skier_options
 from ski_ocp.skier.model import ReplayConfig, replay_stroke
 from ski_ocp.skier.push import (
     evaluate,
+    point_numbers,
     reference_stroke,
     resimulation,
     settings,
@@ -65,8 +66,7 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
     if progress is not None and hasattr(progress, "status"):
         progress.status("no-push reference stroke")
     ref = reference_stroke(st)
-    po, nlp, sol, ref = solve_push(st, ref, progress=progress)
-    ps = evaluate(po, sol)
+    po, _, sol, ref = solve_push(st, ref, progress=progress)
     resim = resimulation(po, sol)
     comparison = None
     if st.dae == "drift-free":
@@ -80,32 +80,24 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
                       "solve_time_s": solb.timings["solve_s"], "distance_m": pbs.distance,
                       "distance_with_glide_m": pbs.objective_distance, "drift": pbs.drift.to_dict()}
     T = st.params.duration
-    ref_obj = ref.distance + float(ref.com_velocity[0, -1]) * st.glide_time
     ref_work = ref.work()
     ref_drivers = sum(v for k, v in ref_work.items() if k.startswith("leg_") or k == "track_height")
+    # the scalar numbers a sweep point records, then what only a single run reports
+    numbers, ps = point_numbers(po, sol, reference=ref)
     summary = {
         "problem": problem.name, "description": problem.description, "model": "skier",
         "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
-        "status": sol.status, "success": bool(sol.success), "objective": sol.objective,
-        "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+        "objective_terms": sol.objective_terms,
         "solve_time_s": sum(x["solve_s"] for x in po.stages), "build_time_s": sol.timings["build_s"],
-        "solve_stages": po.stages,
-        "wall_time_s": time.perf_counter() - t_start, "nlp_constraint_violation": sol.constraint_violation,
-        "dae": st.dae, "transcription": st.transcription.describe(), "intervals": nlp.sizes["N"],
-        "v0_mps": st.v0, "duration_s": T, "ski_yaw_deg": st.params.ski_yaw_deg,
-        "mu": st.mu, "CdA": st.CdA, "max_work_J": st.max_work, "glide_time_s": st.glide_time,
-        "distance_m": ps.distance, "distance_with_glide_m": ps.objective_distance,
-        "final_speed_mps": ps.final_speed, "final_vx_cm_mps": float(ps.columns["vx_cm"][-1]),
-        "mean_vx_cm_mps": ps.mean_speed,
-        "no_push_distance_m": ref.distance, "no_push_distance_with_glide_m": ref_obj,
-        "no_push_final_speed_mps": ref.final_speed, "no_push_final_vx_cm_mps": float(ref.com_velocity[0, -1]),
+        "solve_stages": po.stages, "transcription": st.transcription.describe(),
+    }
+    summary.update(numbers)
+    summary.update({
+        "wall_time_s": time.perf_counter() - t_start,
+        "no_push_final_vx_cm_mps": float(ref.com_velocity[0, -1]),
         "no_push_mean_vx_cm_mps": ref.distance / T,
-        "distance_gain_m": ps.distance - ref.distance,
-        "distance_with_glide_gain_m": ps.objective_distance - ref_obj,
-        "distance_with_glide_gain_percent": 100.0 * (ps.objective_distance - ref_obj) / ref_obj,
-        "mean_speed_gain_mps": ps.mean_speed - ref.distance / T,
-        "max_constraint_drift": ps.drift.max_position, "max_velocity_drift": ps.drift.max_velocity,
-        "drift_at_nodes": {"position": ps.drift.max_position_at_nodes, "velocity": ps.drift.max_velocity_at_nodes},
+        "drift_at_nodes": {"position": ps.drift.max_position_at_nodes,
+                           "velocity": ps.drift.max_velocity_at_nodes},
         "drift_by_constraint": ps.drift.worst(),
         "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
         "dae_comparison": comparison,
@@ -114,17 +106,8 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
                                     "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
                                     "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
                                     "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
-        "peak_F_leg_N": float(np.max(ps.columns["F_leg"])),
-        "t_peak_F_leg_s": float(sol.t[int(np.argmax(ps.columns["F_leg"]))]),
-        "push_impulse_Ns": quadrature(sol, ps.columns["F_leg"]),
-        "push_work_centroid_s": (quadrature(sol, sol.t * ps.columns["power_push"])
-                                 / max(abs(ps.energy["push_work_J"]), 1e-12)),
-        "mean_F_leg_body_weights": quadrature(sol, ps.columns["F_leg"]) / T / st.params.body_weight,
-        "max_extension_m": float(np.max(ps.columns["l"])), "min_extension_m": float(np.min(ps.columns["l"])),
         "timings": sol.timings,
-    }
-    if problem.task == "min-effort":
-        summary["mean_speed_target_mps"] = po.constants["mean_speed_min"]
+    })
     # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the seed,
     # and the same shape scaled to the optimum's mean leg force, for comparison
     fz_bw = forcedata.synthetic_stroke_shape(sol.t / T)[1]
