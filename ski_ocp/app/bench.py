@@ -37,9 +37,11 @@ import casadi
 
 from ski_ocp import problems
 from ski_ocp.app.run import run
+from ski_ocp.environment.hill import Hill
 from ski_ocp.jumper.flights import OptimalFlight
-from ski_ocp.jumper.model import Takeoff
+from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff, simulate_flight
 from ski_ocp.jumper.tables import distance_of
+from ski_ocp.skier import model as skier_model
 
 WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
 SCALING_INTERVALS = (30, 60, 120, 240)
@@ -83,7 +85,8 @@ def _worker(spec: dict) -> dict:
             t1 = time.perf_counter()
             warm, _ = flight.solve(takeoff=near, guess=sol, multistart=1)
             out.update(warm_s=time.perf_counter() - t1, warm_solve_s=warm.timings["solve_s"],
-                       warm_iterations=warm.iterations, warm_success=bool(warm.success))
+                       warm_iterations=warm.iterations, warm_success=bool(warm.success),
+                       warm_distance_m=distance_of(flight.jumper, flight.hill, warm))
     out["process_s"] = time.perf_counter() - t_start
     out["peak_rss_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     return out
@@ -137,6 +140,28 @@ def _worker_rss(spec: dict, cache: str | None = None) -> dict:
     out["child_peak_rss_mb"] = usage.ru_maxrss / 1024.0
     out["exit_code"] = os.waitstatus_to_exitcode(status)
     return out
+
+
+def forward_simulations(repeat: int = 1) -> dict:
+    """Wall time [s] of the forward simulations, in this process (the rigid-flight functions
+    built once before): the rigid flight from every named take-off to touchdown on k89, and
+    the seed's skier stroke (DAE with projection, v0 = 5 m/s). Medians over ``repeat``."""
+    jumper, hill = Jumper(), Hill.k89()
+    simulate_flight(jumper, hill, TAKEOFFS["hubbard1989"])       # build the functions once
+    flights = {}
+    for name, takeoff in TAKEOFFS.items():
+        times = []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            f = simulate_flight(jumper, hill, takeoff)
+            times.append(time.perf_counter() - t0)
+        flights[name] = {"wall_s": statistics.median(times), "flight_time_s": f.flight_time,
+                         "distance_m": f.distance, "success": bool(f.success)}
+    strokes = [skier_model.simulate(5.0) for _ in range(repeat)]
+    return {"rigid_flights": flights,
+            "skier_stroke": {"wall_s": statistics.median(s.wall_time for s in strokes),
+                             "duration_s": float(strokes[0].t[-1]),
+                             "max_drift": float(strokes[0].max_drift)}}
 
 
 # --------------------------------------------------------------------------- statistics
@@ -308,6 +333,18 @@ def markdown(report: dict) -> str:
                 f"{n(r.get('eval_share'), '{:.2f}')} | {n(r.get('child_peak_rss_mb'), '{:.0f}')} "
                 f"| {n(r.get('distance_m'), '{:.4f}')} |")
         lines.append("")
+    sims = report.get("simulations")
+    if sims:
+        lines += ["## Forward simulations", "", "Wall time in one process, the model's "
+                  "functions built before (median over the repetitions).", "",
+                  "| simulation | simulated [s] | wall [s] |", "|---|---|---|"]
+        for name, f in sims["rigid_flights"].items():
+            lines.append(f"| rigid flight, {name} take-off, to touchdown "
+                         f"({f['distance_m']:.2f} m) | {f['flight_time_s']:.3f} | "
+                         f"{f['wall_s']:.3f} |")
+        s = sims["skier_stroke"]
+        lines += [f"| skier stroke (DAE, projection) | {s['duration_s']:.3f} | "
+                  f"{s['wall_s']:.3f} |", ""]
     return "\n".join(lines)
 
 
@@ -316,7 +353,8 @@ def run_bench_cli(args) -> int:
     repeat = max(1, int(args.repeat))
     quiet = bool(getattr(args, "quiet", False))
     report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine(),
-              "problems": [bench_problem(n, repeat, quiet) for n in names]}
+              "problems": [bench_problem(n, repeat, quiet) for n in names],
+              "simulations": forward_simulations(repeat)}
     if getattr(args, "scaling", False):
         report["scaling_problem"] = names[0]
         report["scaling"] = scaling_study(names[0], quiet)

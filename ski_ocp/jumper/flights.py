@@ -41,10 +41,6 @@ class OptimalFlight:
         self.nlp = CollocationNLP(self.jo.ocp, transcription_of(problem),
                                   intervals=problem.transcription.intervals)
 
-    def rigid_flight(self, takeoff):
-        return simulate_flight(self.jumper, self.hill, takeoff,
-                               t_max=self.problem.simulation_t_max)
-
     def _rigid_guess(self, takeoff):
         if getattr(self, "_rigid", (None,))[0] == takeoff:
             return self._rigid[1]

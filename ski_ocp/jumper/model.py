@@ -418,33 +418,212 @@ class Flight:
         return np.hypot(self.com_velocity[0], self.com_velocity[1])
 
 
+_RIGID_DT, _RIGID_CHUNK = 0.02, 25
+_RIGID_INTEGRATORS: dict = {}
+
+
+def _rigid_integrators(jumper: Jumper, rtol: float, atol: float):
+    """cvodes over one variable step and on a 0.02 s grid, of the rigid flight x' = f(x), and
+    the (ode, options) to build one on any other grid."""
+    rhs = jumper.functions["rhs_rigid"]
+    key = (id(rhs), rtol, atol)     # the cached entry holds rhs itself, so the id is not reused
+    if key not in _RIGID_INTEGRATORS or _RIGID_INTEGRATORS[key][0] is not rhs:
+        x, dt = ca.SX.sym("x", 12), ca.SX.sym("dt")
+        f = rhs(x, ca.DM.zeros(3))
+        opts = {"reltol": rtol, "abstol": atol, "max_num_steps": 100000}
+        step = ca.integrator("rigid_step", "cvodes", {"x": x, "p": dt, "ode": dt * f}, 0.0, 1.0,
+                             opts)
+        # the flight is autonomous: one chunk of the grid, called again from where it ended
+        chunk = ca.integrator("rigid_chunk", "cvodes", {"x": x, "ode": f}, 0.0,
+                              _RIGID_DT * np.arange(1, _RIGID_CHUNK + 1), opts)
+        _RIGID_INTEGRATORS[key] = (rhs, step, chunk, ({"x": x, "ode": f}, opts))
+    return _RIGID_INTEGRATORS[key][1:]
+
+
+def _rigid_states(jumper: Jumper, hill, takeoff: Takeoff, t_max: float, rtol: float,
+                  atol: float):
+    """The rigid flight (rigid-maintenance torques) to the first contact of any point with the
+    hill: casadi's cvodes on a 0.02 s grid, the touchdown found by the secant method on the
+    clearance of each point that went below between two grid times.
+
+    Returns (t [s], states (12, n), index of the touching point or None, status, message,
+    dense): status 1 touchdown, 0 no touchdown before ``t_max``, -1 integration stopped; the
+    last sample is the touchdown; ``dense(t)`` integrates from the grid sample before t."""
+    step, chunk, (ode, opts) = _rigid_integrators(jumper, rtol, atol)
+    dt = _RIGID_DT
+    q0, qd0 = initial_state(jumper, takeoff)
+    f_clear = jumper.clearance_function(hill)
+    X = np.concatenate([q0, qd0])[:, None]
+    C = np.array(f_clear(X[:6]).full())                   # (points, samples)
+    below = np.zeros(0, dtype=int)
+    stopped = None
+    while below.size == 0 and (X.shape[1] - 1) * dt < t_max:
+        try:
+            Xn = np.array(chunk(x0=X[:, -1])["xf"])
+        except RuntimeError:   # the integration stopped: keep what is there
+            stopped = (X.shape[1] - 1) * dt
+            break
+        X = np.hstack([X, Xn])
+        C = np.hstack([C, np.array(f_clear.map(Xn.shape[1])(Xn[:6]).full())])
+        below = np.flatnonzero((C < 0).any(axis=0))
+    grid = dt * np.arange(X.shape[1])
+
+    def dense_from(t_grid, X_grid):
+        def dense(t):
+            # one integration from the grid sample before the earliest time asked for, with
+            # output at every time asked for (a step per time costs a cvodes start each)
+            ts = np.atleast_1d(np.asarray(t, dtype=float)).ravel()
+            order = np.argsort(ts, kind="stable")
+            k = int(np.clip(np.searchsorted(t_grid, ts[order[0]], side="right") - 1, 0,
+                            t_grid.size - 1))
+            grid_out = ca.integrator("rigid_dense", "cvodes", ode, 0.0,
+                                     ts[order] - t_grid[k], opts)
+            out = np.empty((X_grid.shape[0], ts.size))
+            out[:, order] = np.array(grid_out(x0=X_grid[:, k])["xf"])
+            return out[:, 0] if np.ndim(t) == 0 else out
+        return dense
+
+    if below.size == 0:
+        keep = grid <= t_max
+        grid, X = grid[keep], X[:, keep]
+        if stopped is not None:
+            message = f"the integration stopped at t = {stopped:.4f} s"
+            return grid, X, None, -1, message, dense_from(grid, X)
+        message = f"no touchdown before t_max = {t_max:g} s"
+        return grid, X, None, 0, message, dense_from(grid, X)
+    k = max(int(below[0]), 1)      # (a point already below the hill at take-off: first step)
+    xa = X[:, k - 1]
+    best = None
+    for point in np.flatnonzero(C[:, k] < 0):
+        # secant on the clearance of this point over [t_{k-1}, t_k]
+        def clearance(tau, point=point):
+            xt = np.array(step(x0=xa, p=tau)["xf"]).ravel()
+            return float(f_clear(xt[:6])[point]), xt
+        a, b = 0.0, dt
+        ca_, cb = float(C[point, k - 1]), float(C[point, k])
+        for _ in range(60):
+            tau = b - cb * (b - a) / (cb - ca_)
+            if not a < tau < b:
+                tau = 0.5 * (a + b)
+            ct, _ = clearance(tau)
+            if abs(ct) < 1e-12 or b - a < 1e-13:
+                break
+            if ct > 0:
+                a, ca_ = tau, ct
+            else:
+                b, cb = tau, ct
+        if best is None or tau < best[0]:
+            best = (tau, point)
+    tau, point = best
+    _, x_td = clearance(tau, point)
+    t = np.append(grid[:k], grid[k - 1] + tau)
+    X = np.hstack([X[:, :k], x_td[:, None]])
+    if t[-1] > t_max:      # the last chunk ran past t_max
+        keep = t[:-1] <= t_max
+        return (t[:-1][keep], X[:, :-1][:, keep], None, 0,
+                f"no touchdown before t_max = {t_max:g} s", dense_from(t, X))
+    message = f"touchdown of the {POINT_NAMES[point].replace('_', ' ')} at t = {t[-1]:.4f} s"
+    return t, X, int(point), 1, message, dense_from(t, X)
+
+
+def _flight(jumper: Jumper, hill, t_arr, X, torques, touch, t_td, status, message, dense,
+            n_rhs=0) -> Flight:
+    """A Flight from state samples (the last one the touchdown if ``touch`` is not None)."""
+    fun = jumper.functions
+    N = t_arr.size
+    Q, QD = X[:6], X[6:]
+    outs = np.array(fun["outputs"].map(N)(Q, QD).full())
+    named = {name: outs[4 + i] for i, name in enumerate(AERO_OUTPUTS)}
+    pts_all = np.array(fun["points"].map(N)(Q).full())      # 2 x (6 N)
+    points = {name: pts_all[:, k::len(POINT_NAMES)] for k, name in enumerate(POINT_NAMES)}
+    if touch is not None:
+        x_td = X[:, -1]
+        P_td = np.array(fun["points"](x_td[:6]).full())
+        x_ankle = float(P_td[0, POINT_NAMES.index("ankle")])
+        distance = float(hill.jump_distance(x_ankle))
+        ski_angle = float(x_td[2] - math.atan(hill.slope(x_ankle)))
+        touch_point = POINT_NAMES[touch]
+    else:
+        x_ankle = distance = ski_angle = t_td = float("nan")
+        touch_point = None
+    return Flight(t=t_arr, q=Q, qd=QD, com=outs[0:2], com_velocity=outs[2:4],
+                  alpha=named["alpha"], th0=named["th0"], theta=named["theta"],
+                  sigma=named["sigma"], phi=named["phi"], L=named["L"], D=named["D"],
+                  PM=named["PM"], Fx=named["Fx"], Fy=named["Fy"], MB=named["MB"],
+                  angular_momentum=outs[4 + len(AERO_OUTPUTS)], torques=torques, points=points,
+                  distance=distance, flight_time=float(t_td), touch_point=touch_point,
+                  touchdown_x=x_ankle, ski_angle_to_slope=ski_angle, status=int(status),
+                  message=message, dense=dense, n_rhs=n_rhs)
+
+
 def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, perturbation=None,
-                    t_max: float = 10.0, rtol: float = 1e-10, atol: float = 1e-10,
+                    t_max: float = 10.0, rtol: float = 1e-12, atol: float = 1e-12,
                     max_step: float = 0.05, method: str = "DOP853",
                     t_eval: Sequence[float] | None = None) -> Flight:
     """Integrate a flight from take-off to the first contact of any named point with the hill.
 
-    ``torques=None``: rigid-body maintenance torques, plus ``perturbation(t) -> 3 values`` if
-    given; otherwise ``torques(t) -> (Ta, Th, Ts)`` absolute. The touchdown event is
-    ``y - h(x)`` of each of the six points; points behind the edge (x < 0) are compared with the
-    tangent continuation of the profile, far below the take-off table. The distance is the arc
-    length from F to the ankle's x at that instant.
+    Parameters
+    ----------
+    jumper, hill, takeoff
+        The jumper, the hill profile and the take-off state.
+    torques : callable, optional
+        ``torques(t) -> (Ta, Th, Ts)`` [N m], absolute joint torques.
+    perturbation : callable, optional
+        ``perturbation(t) -> 3 values`` [N m] added to the rigid-body maintenance torques.
+    t_max : float
+        Longest flight [s].
+    rtol, atol : float
+        Integrator tolerances.
+    max_step, method : float, str
+        scipy's ``solve_ivp`` step limit [s] and method, for flights with ``torques`` or a
+        ``perturbation``.
+    t_eval : sequence of float, optional
+        Times [s] to sample (the touchdown is appended); default the integrator's own steps.
+
+    Returns
+    -------
+    Flight
+        Time histories and the touchdown: the distance is the arc length from F to the ankle's
+        x at that instant (docs/MODELLING.md).
+
+    Notes
+    -----
+    With neither ``torques`` nor ``perturbation`` this is the rigid flight (rigid-maintenance
+    torques): integrated by casadi's cvodes, the same integrator and touchdown search that
+    give the optimal flight its initial guess (``jumper.guess.rigid_guess``). Otherwise
+    scipy's ``solve_ivp`` integrates the Python callables, with a touchdown event ``y - h(x)``
+    for each of the six points; points behind the edge (x < 0) are compared with the tangent
+    continuation of the profile, far below the take-off table.
     """
     if torques is not None and perturbation is not None:
         raise ValueError("give either absolute torques or a perturbation of the rigid torques")
+    fun = jumper.functions
+    if torques is None and perturbation is None:
+        t_arr, X, touch, status, message, dense = _rigid_states(jumper, hill, takeoff, t_max,
+                                                                 rtol, atol)
+        t_td = t_arr[-1] if touch is not None else float("nan")
+        if t_eval is not None:
+            t_end = t_td if touch is not None else t_arr[-1]
+            ts = np.asarray(t_eval, dtype=float)
+            ts = ts[(ts >= 0.0) & (ts <= t_end)]
+            x_last = X[:, -1]
+            X = dense(ts) if ts.size else np.zeros((12, 0))
+            if touch is not None and (ts.size == 0 or ts[-1] < t_td):
+                ts, X = np.append(ts, t_td), np.hstack([X, x_last[:, None]])
+            t_arr = ts
+        tq = np.array(fun["rigid_torques"].map(t_arr.size)(X[:6], X[6:]).full())
+        return _flight(jumper, hill, t_arr, X, tq, touch, t_td, status, message, dense)
     from scipy.integrate import (
         solve_ivp,  # here: its import costs ~0.6 s of every CLI run
     )
     q0, qd0 = initial_state(jumper, takeoff)
     x0 = np.concatenate([q0, qd0])
-    fun = jumper.functions
     n_calls = [0]
     if torques is None:
         f_rhs = fun["rhs_rigid"]
-        zero = np.zeros(3)
 
         def control(t):
-            return zero if perturbation is None else np.asarray(perturbation(t), dtype=float)
+            return np.asarray(perturbation(t), dtype=float)
     else:
         f_rhs = fun["rhs"]
 
@@ -467,7 +646,7 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
         return memo[key]
 
     def make_event(k):
-        def event(t, x):
+        def event(_t, x):
             return clearances(x)[k]
         event.terminal = True
         event.direction = -1
@@ -480,39 +659,20 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
     t_arr, X = sol.t, sol.y
     if hits:
         t_td, k_td = min(hits)
-        touch_point = POINT_NAMES[k_td]
         x_td = sol.y_events[k_td][0]
         if t_arr.size == 0 or t_arr[-1] < t_td:
             t_arr = np.append(t_arr, t_td)
             X = np.hstack([X, x_td[:, None]])
-        message = f"touchdown of the {touch_point.replace('_', ' ')} at t = {t_td:.4f} s"
+        message = (f"touchdown of the {POINT_NAMES[k_td].replace('_', ' ')} at "
+                   f"t = {t_td:.4f} s")
     else:
-        t_td, touch_point, x_td = float("nan"), None, None
+        t_td, k_td = float("nan"), None
         message = sol.message if sol.status < 0 else f"no touchdown before t_max = {t_max:g} s"
     N = t_arr.size
-    Q, QD = X[:6], X[6:]
-    outs = np.array(fun["outputs"].map(N)(Q, QD).full())
-    named = {name: outs[4 + i] for i, name in enumerate(AERO_OUTPUTS)}
     if torques is None:
-        tq = np.array(fun["rigid_torques"].map(N)(Q, QD).full())
-        if perturbation is not None:
-            tq = tq + np.column_stack([control(t) for t in t_arr])
+        tq = np.array(fun["rigid_torques"].map(N)(X[:6], X[6:]).full())
+        tq = tq + np.column_stack([control(t) for t in t_arr])
     else:
         tq = np.column_stack([control(t) for t in t_arr]) if N else np.zeros((3, 0))
-    pts_all = np.array(fun["points"].map(N)(Q).full())      # 2 x (6 N)
-    points = {name: pts_all[:, k::len(POINT_NAMES)] for k, name in enumerate(POINT_NAMES)}
-    if x_td is not None:
-        P_td = np.array(fun["points"](x_td[:6]).full())
-        x_ankle = float(P_td[0, 2])
-        distance = float(hill.jump_distance(x_ankle))
-        ski_angle = float(x_td[2] - math.atan(hill.slope(x_ankle)))
-    else:
-        x_ankle = distance = ski_angle = float("nan")
-    return Flight(t=t_arr, q=Q, qd=QD, com=outs[0:2], com_velocity=outs[2:4],
-                  alpha=named["alpha"], th0=named["th0"], theta=named["theta"],
-                  sigma=named["sigma"], phi=named["phi"], L=named["L"], D=named["D"],
-                  PM=named["PM"], Fx=named["Fx"], Fy=named["Fy"], MB=named["MB"],
-                  angular_momentum=outs[4 + len(AERO_OUTPUTS)], torques=tq, points=points,
-                  distance=distance, flight_time=float(t_td), touch_point=touch_point,
-                  touchdown_x=x_ankle, ski_angle_to_slope=ski_angle, status=int(sol.status),
-                  message=message, dense=sol.sol, n_rhs=n_calls[0])
+    return _flight(jumper, hill, t_arr, X, tq, k_td, t_td, sol.status, message, sol.sol,
+                   n_calls[0])

@@ -10,6 +10,7 @@ import os
 import pytest
 
 from ski_ocp.app import bench, cli
+from ski_ocp.jumper.model import TAKEOFFS
 
 COARSE = ["transcription.intervals=15", "solver.jit=false"]
 
@@ -32,10 +33,21 @@ def test_a_run_splits_the_solve_into_evaluations_and_ipopt(one_run):
 
 def test_the_warm_started_neighbour_flies_farther_with_more_take_off_speed(one_run):
     r = one_run
-    assert r["warm_success"] and r["warm_iterations"] > 0
-    # a warm start reaches the neighbour's optimum, which needs the +0.5 m/s: not the same
-    # point (the warm start must not return the old solution unchanged)
-    assert r["warm_iterations"] >= 2
+    assert r["warm_success"]
+    # +0.5 m/s of take-off speed is worth metres, far above the solver's tolerance: a warm
+    # start that returned the old solution unchanged would fail this
+    assert r["warm_distance_m"] > r["distance_m"] + 0.1
+
+
+def test_forward_simulations_are_reported_for_every_take_off_and_the_stroke():
+    sims = bench.forward_simulations()
+    assert set(sims["rigid_flights"]) == set(TAKEOFFS)
+    for f in sims["rigid_flights"].values():
+        assert f["success"] and f["wall_s"] > 0 and f["flight_time_s"] > 1.0
+    assert sims["skier_stroke"]["wall_s"] > 0 and sims["skier_stroke"]["max_drift"] < 1e-8
+    md = bench.markdown({"machine": bench.machine(), "date": "today", "problems": [],
+                         "simulations": sims})
+    assert md.count("| rigid flight, ") == len(TAKEOFFS) and "| skier stroke" in md
 
 
 def test_bench_command_writes_json_and_a_table_with_the_machine(tmp_path, monkeypatch,

@@ -2,7 +2,6 @@
 forward simulation of a flight to touchdown."""
 
 import math
-import time
 
 import casadi as ca
 import numpy as np
@@ -220,7 +219,7 @@ def test_touchdown_is_located_to_a_millimetre(rigid_flight, jumper, k89):
 
     # no point touched earlier: sample the whole trajectory densely
     ts = np.linspace(0, f.flight_time, 4001)[:-1]
-    all_c = np.array(clear.map(ts.size)(np.array([f.dense(t)[:6] for t in ts]).T).full())
+    all_c = np.array(clear.map(ts.size)(f.dense(ts)[:6]).full())
     assert np.all(all_c > 0)
     # bisection on the same trajectory
     a, b = f.flight_time - 0.05, f.flight_time + 0.005
@@ -229,16 +228,21 @@ def test_touchdown_is_located_to_a_millimetre(rigid_flight, jumper, k89):
         m = 0.5 * (a + b)
         a, b = (m, b) if c(m) > 0 else (a, m)
     assert np.linalg.norm(point(a) - f.points[f.touch_point][:, -1]) < 1e-3
-    # and an independent integrator lands in the same place
-    g = simulate_flight(jumper, k89, TAKEOFFS["hubbard1989"], method="Radau")
+    # and an independent integrator (scipy's Radau on a zero perturbation; the rigid flight
+    # itself is cvodes) lands in the same place
+    g = simulate_flight(jumper, k89, TAKEOFFS["hubbard1989"], method="Radau",
+                        perturbation=lambda t: np.zeros(3))
     assert g.touch_point == f.touch_point
     assert abs(g.distance - f.distance) < 1e-3
 
 
 def test_absolute_torques_and_zero_perturbation(jumper, k89, rigid_flight):
     to = TAKEOFFS["hubbard1989"]
+    # a zero perturbation is the rigid flight, integrated by scipy's DOP853 instead of cvodes:
+    # the two integrators agree to well below a micrometre (4e-9 m measured)
     same = simulate_flight(jumper, k89, to, perturbation=lambda t: np.zeros(3))
-    assert same.distance == pytest.approx(rigid_flight.distance, abs=1e-9)
+    assert same.distance == pytest.approx(rigid_flight.distance, abs=1e-7)
+    assert same.flight_time == pytest.approx(rigid_flight.flight_time, abs=1e-9)
     relaxed = simulate_flight(jumper, k89, to, torques=lambda t: np.zeros(3), t_max=1.0)
     assert np.ptp(relaxed.theta) > 0.01                      # without torques the body folds
     assert relaxed.touch_point is None and math.isnan(relaxed.distance)
@@ -255,10 +259,12 @@ def test_dense_output_on_a_given_time_grid(jumper, k89, rigid_flight):
     assert f.distance == pytest.approx(rigid_flight.distance, abs=1e-9)
 
 
-def test_all_take_offs_simulate_quickly(jumper, k89):
+def test_every_named_take_off_flies_until_one_point_touches_the_hill(jumper, k89):
+    # (how long these take is measured by ``ski-ocp bench``, not asserted here)
+    clear = jumper.clearance_function(k89)
     for name, to in TAKEOFFS.items():
-        start = time.perf_counter()
         f = simulate_flight(jumper, k89, to)
-        elapsed = time.perf_counter() - start
-        assert f.success, name
-        assert elapsed < 2.0, (name, elapsed)   # ~0.2 s measured for a 3.7-s flight
+        assert f.success and f.flight_time > 1.0, name
+        c = np.array(clear(f.q[:, -1]).full()).ravel()
+        assert c[POINT_NAMES.index(f.touch_point)] == pytest.approx(0, abs=1e-9), name
+        assert np.all(c > -1e-9), name

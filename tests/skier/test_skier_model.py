@@ -70,10 +70,6 @@ def test_baumgarte_without_projection_also_keeps_drift_bounded(model):
     assert sim.max_drift < 1e-8
 
 
-def test_stroke_is_fast(seed_stroke):
-    assert seed_stroke.wall_time < 3.0
-
-
 def test_drivers_reach_their_final_values(seed_stroke):
     qT = seed_stroke.q[:, -1]
     assert qT[2] == pytest.approx(0.14, abs=1e-10)
