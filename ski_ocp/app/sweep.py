@@ -311,9 +311,6 @@ def _generic_point(problem):
     return att, out, csv_text(res.columns)
 
 
-_TEST_POINT_DELAY = float(os.environ.get("SKI_OCP_TEST_POINT_DELAY", "0") or 0)
-
-
 def run_chain(task: dict, on_point=None) -> list[dict]:
     """Solve one chain of neighbouring points in order (worker side). ``task``: the out folder,
     the points (key, values, problem data, hash) and the keys to skip (already finished).
@@ -336,8 +333,6 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         records.append({"record": rec, "csv": csv})
         if on_point is not None:
             on_point(rec)
-        if _TEST_POINT_DELAY:  # test hook: keeps a sweep running long enough to be killed
-            time.sleep(_TEST_POINT_DELAY)
 
     def kind_of(entry):
         d = entry["data"]

@@ -158,10 +158,24 @@ def test_unreachable_scheduler_is_an_input_error(tmp_path):
                   connect_timeout=2)
 
 
+# ``ski-ocp sweep`` with a pause after every point written, so that the signals land part-way
+# whatever the machine's speed (the pause wraps the point writer here, not in the package)
+_SLOW_SWEEP = """
+import sys, time
+import ski_ocp.app.sweep as sweep
+write = sweep.write_point
+def slow_write(*args, **kwargs):
+    write(*args, **kwargs)
+    time.sleep(1.5)
+sweep.write_point = slow_write
+from ski_ocp.app.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
+
+
 def _sweep_process(out, *extra):
-    # a pause after every point, so that the signals land part-way whatever the machine's speed
-    env = dict(os.environ, PYTHONPATH=str(ROOT), SKI_OCP_TEST_POINT_DELAY="1.5")
-    cmd = [sys.executable, "-m", "ski_ocp.app.cli", "sweep", "hubbard1989-optimal", "--vary", VX,
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-c", _SLOW_SWEEP, "sweep", "hubbard1989-optimal", "--vary", VX,
            "--set", COARSE[0], "--out", str(out), "--no-figures", "-q", *extra]
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
