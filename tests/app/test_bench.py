@@ -12,12 +12,11 @@ import pytest
 from ski_ocp.app import bench, cli
 from ski_ocp.jumper.model import TAKEOFFS
 
-COARSE = ["transcription.intervals=15", "solver.jit=false"]
-
 
 @pytest.fixture(scope="module")
-def one_run():
-    return bench._worker({"problem": "hubbard1989-optimal", "set": COARSE})
+def one_run(coarse):
+    return bench._worker({"problem": "hubbard1989-optimal",
+                          "set": coarse("jumper") + ["solver.jit=false"]})
 
 
 def test_a_run_splits_the_solve_into_evaluations_and_ipopt(one_run):

@@ -12,7 +12,6 @@ import pytest
 from ski_ocp.app.cli import main
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
-COARSE = ["--set", "transcription.intervals=20"]
 
 
 def _png_ok(path):
@@ -39,9 +38,11 @@ def test_simulate_rigid_flight_writes_result_and_figures(tmp_path, capsys):
         assert _png_ok(out / png), png
 
 
-def test_solve_then_plot_round_trip_and_overrides_recorded(tmp_path, capsys):
+def test_solve_then_plot_round_trip_and_overrides_recorded(tmp_path, capsys, coarse):
     out = tmp_path / "opt"
-    code = main(["solve", "hubbard1989-optimal", *COARSE, "--set", "takeoff.vx=24.0",
+    mesh = coarse("jumper")[0]
+    intervals = int(mesh.split("=")[1])
+    code = main(["solve", "hubbard1989-optimal", "--set", mesh, "--set", "takeoff.vx=24.0",
                  "--out", str(out), "--no-figures", "--json"])
     assert code == 0
     brief = json.loads(capsys.readouterr().out)
@@ -49,22 +50,23 @@ def test_solve_then_plot_round_trip_and_overrides_recorded(tmp_path, capsys):
                 "flight_time_s"):
         assert key in brief
     summary = json.loads((out / "solution.json").read_text())
-    assert summary["overrides"] == {"transcription.intervals": 20, "takeoff.vx": 24.0}
+    assert summary["overrides"] == {"transcription.intervals": intervals, "takeoff.vx": 24.0}
     assert summary["resolved_problem"]["takeoff"]["vx"] == 24.0
     assert summary["takeoff"]["vx"] == 24.0
-    assert summary["intervals"] == 20
+    assert summary["intervals"] == intervals
     assert not list(out.glob("*.png"))
     assert main(["plot", str(out)]) == 0
     for png in ("trajectory.png", "angles.png", "torques.png", "aerodynamics.png"):
         assert _png_ok(out / png), png
 
 
-def test_failed_solve_exits_1_and_never_overwrites_a_good_result(tmp_path, capsys):
+def test_failed_solve_exits_1_and_never_overwrites_a_good_result(tmp_path, capsys, coarse):
     out = tmp_path / "opt"
-    assert main(["solve", "hubbard1989-optimal", *COARSE, "--out", str(out),
+    mesh = ["--set", *coarse("jumper")]
+    assert main(["solve", "hubbard1989-optimal", *mesh, "--out", str(out),
                  "--no-figures", "-q"]) == 0
     good = (out / "solution.json").read_text()
-    code = main(["solve", "hubbard1989-optimal", *COARSE, "--set", "solver.max_iter=3",
+    code = main(["solve", "hubbard1989-optimal", *mesh, "--set", "solver.max_iter=3",
                  "--out", str(out), "--no-figures"])
     err = capsys.readouterr().err
     assert code == 1

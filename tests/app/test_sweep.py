@@ -34,7 +34,6 @@ from ski_ocp.app.sweep import (
 from ski_ocp.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]
-COARSE = ["transcription.intervals=20"]
 VX = "takeoff.vx=22.5,23.5,24.5,25.5"
 
 
@@ -43,10 +42,10 @@ def _distances(rows):
 
 
 @pytest.fixture(scope="module")
-def reference(tmp_path_factory):
+def reference(tmp_path_factory, coarse):
     """An uninterrupted serial sweep: the numbers every other way of running must reproduce."""
     out = tmp_path_factory.mktemp("ref")
-    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=COARSE, out=out)
+    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=coarse("jumper"), out=out)
     return run_sweep(plan, workers=1, figures=False, sensitivity=False)
 
 
@@ -120,8 +119,8 @@ def test_small_sweep_distance_rises_with_vx_and_warm_starts(reference):
     assert np.allclose([float(r["distance_m"]) for r in disk], d, rtol=1e-9)
 
 
-def test_two_workers_give_the_same_numbers_as_one(reference, tmp_path):
-    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=COARSE, out=tmp_path)
+def test_two_workers_give_the_same_numbers_as_one(reference, tmp_path, coarse):
+    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=coarse("jumper"), out=tmp_path)
     res = run_sweep(plan, workers=2, figures=False, sensitivity=False)
     assert res.chains == 2 and res.executor.startswith("process pool")
     assert [r["start"] for r in res.rows] == ["cold", "warm", "cold", "warm"]
@@ -134,12 +133,13 @@ def test_two_workers_give_the_same_numbers_as_one(reference, tmp_path):
     assert len(pids) == 2 and os.getpid() not in pids
 
 
-def test_dask_local_cluster_gives_the_pool_numbers(reference, tmp_path, monkeypatch):
+def test_dask_local_cluster_gives_the_pool_numbers(reference, tmp_path, monkeypatch, coarse):
     distributed = pytest.importorskip("dask.distributed")
     monkeypatch.setenv("PYTHONPATH", str(ROOT))      # the workers import ski_ocp
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
                                   dashboard_address=None) as cluster:
-        plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=COARSE, out=tmp_path)
+        plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=coarse("jumper"),
+                          out=tmp_path)
         res = run_sweep(plan, scheduler=cluster.scheduler_address, figures=False,
                         sensitivity=False)
     assert res.chains == 2 and res.executor.startswith("dask")
@@ -149,9 +149,9 @@ def test_dask_local_cluster_gives_the_pool_numbers(reference, tmp_path, monkeypa
     assert [r["status"] for r in res.rows] == [r["status"] for r in reference.rows]
 
 
-def test_unreachable_scheduler_is_an_input_error(tmp_path):
+def test_unreachable_scheduler_is_an_input_error(tmp_path, coarse):
     pytest.importorskip("dask.distributed")
-    plan = plan_sweep("hubbard1989-optimal", vary=["takeoff.vx=23"], overrides=COARSE,
+    plan = plan_sweep("hubbard1989-optimal", vary=["takeoff.vx=23"], overrides=coarse("jumper"),
                       out=tmp_path)
     with pytest.raises(InputError, match="scheduler"):
         run_sweep(plan, scheduler="tcp://127.0.0.1:9", figures=False, sensitivity=False,
@@ -173,10 +173,10 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-def _sweep_process(out, *extra):
+def _sweep_process(coarse, out, *extra):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-c", _SLOW_SWEEP, "sweep", "hubbard1989-optimal", "--vary", VX,
-           "--set", COARSE[0], "--out", str(out), "--no-figures", "-q", *extra]
+           "--set", coarse("jumper")[0], "--out", str(out), "--no-figures", "-q", *extra]
     return subprocess.Popen(cmd, cwd=ROOT, env=env, stdout=subprocess.DEVNULL,
                             stderr=subprocess.PIPE)
 
@@ -195,15 +195,16 @@ def _wait_for(proc, out, n, timeout=90):
     return False
 
 
-def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(reference, tmp_path):
+def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(reference, tmp_path,
+                                                                        coarse):
     out = tmp_path / "sweep"
-    p = _sweep_process(out)
+    p = _sweep_process(coarse, out)
     assert _wait_for(p, out, 1), "no point finished"
     p.send_signal(signal.SIGTERM)
     p.wait(timeout=30)
     after_term = _finished(out)
     assert 1 <= len(after_term) < 4
-    p = _sweep_process(out, "--resume")
+    p = _sweep_process(coarse, out, "--resume")
     assert _wait_for(p, out, len(after_term) + 1), "the resumed sweep finished no point"
     p.kill()                                         # SIGKILL: no clean-up at all
     p.wait(timeout=30)
@@ -212,7 +213,7 @@ def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(referenc
     # a damaged record is never half-read: the point is recomputed
     damaged = after_kill[0]
     (points_dir(out) / f"{damaged}.json").write_text('{"key": "' + damaged + '", "succ')
-    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=COARSE, out=out)
+    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=coarse("jumper"), out=out)
     res = run_sweep(plan, resume=True, figures=False, sensitivity=False)
     assert res.skipped == len(after_kill) - 1
     keys = [r["key"] for r in res.rows]
@@ -224,10 +225,10 @@ def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(referenc
     assert [r["key"] for r in collect(plan)] == [r["key"] for r in reference.rows]
 
 
-def test_an_infeasible_point_fails_with_its_reason_and_the_rest_complete(tmp_path):
+def test_an_infeasible_point_fails_with_its_reason_and_the_rest_complete(tmp_path, coarse):
     # theta must open from 20 deg to >= 45 deg for the landing: at 0.01 rad/s that takes 44 s
     plan = plan_sweep("hubbard1989-optimal", vary=["joint_limits.rate_limit=10,0.01"],
-                      overrides=COARSE + ["solver.max_iter=60"], out=tmp_path)
+                      overrides=coarse("jumper") + ["solver.max_iter=60"], out=tmp_path)
     res = run_sweep(plan, figures=False, sensitivity=False)
     by = {r["key"]: r for r in res.rows}
     ok, bad = by["joint_limits.rate_limit=10"], by["joint_limits.rate_limit=0.01"]
@@ -241,12 +242,12 @@ def test_an_infeasible_point_fails_with_its_reason_and_the_rest_complete(tmp_pat
 
 
 # --------------------------------------------------------------------------- sensitivity
-def test_parametric_sensitivity_matches_finite_differences_and_the_envelope():
+def test_parametric_sensitivity_matches_finite_differences_and_the_envelope(coarse):
     from ski_ocp import problems
     from ski_ocp.jumper import build
     from ski_ocp.jumper.flights import OptimalFlight
     from ski_ocp.ocp.sensitivity import parametric_sensitivity
-    problem, _ = problems.load("hubbard1989-optimal", COARSE)
+    problem, _ = problems.load("hubbard1989-optimal", coarse("jumper"))
     flight = OptimalFlight(problem)
     sol, _ = flight.solve()
     assert sol.success

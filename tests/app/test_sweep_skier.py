@@ -22,25 +22,25 @@ from ski_ocp.app.sweep_points import points_dir
 from ski_ocp.results.tables import read_csv
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS
 
-COARSE = ["transcription.intervals=10"]
 V0 = "stroke.v0=4.5:5.5:0.5"
 T, T_GLIDE, YAW_DEG = 0.8, 0.5, 15.0     # skate-push-max-distance's stroke
 
 
-def _sweep(out, vary=V0, extra=(), **kw):
-    plan = plan_sweep("skate-push-max-distance", vary=[vary], overrides=COARSE + list(extra),
+def _sweep(coarse, out, vary=V0, extra=(), **kw):
+    plan = plan_sweep("skate-push-max-distance", vary=[vary],
+                      overrides=coarse("skier") + list(extra),
                       out=out)
     return run_sweep(plan, sensitivity=False, **kw)
 
 
 @pytest.fixture(scope="module")
-def warm(tmp_path_factory):
-    return _sweep(tmp_path_factory.mktemp("warm"), figures=True)
+def warm(tmp_path_factory, coarse):
+    return _sweep(coarse, tmp_path_factory.mktemp("warm"), figures=True)
 
 
 @pytest.fixture(scope="module")
-def cold(tmp_path_factory):
-    return _sweep(tmp_path_factory.mktemp("cold"), figures=False, continuation=False)
+def cold(tmp_path_factory, coarse):
+    return _sweep(coarse, tmp_path_factory.mktemp("cold"), figures=False, continuation=False)
 
 
 def _profiles(res):
@@ -85,8 +85,8 @@ def test_summary_carries_the_stroke_numbers_and_they_obey_the_bounds(warm):
     assert d[0] < d[1] < d[2]
 
 
-def test_air_drag_alone_makes_the_optimal_push_depend_on_v0(warm, tmp_path):
-    nodrag = _sweep(tmp_path, vary="stroke.v0=4.5,5.5", extra=["air.drag=false"],
+def test_air_drag_alone_makes_the_optimal_push_depend_on_v0(warm, tmp_path, coarse):
+    nodrag = _sweep(coarse, tmp_path, vary="stroke.v0=4.5,5.5", extra=["air.drag=false"],
                     figures=False)
     a, b = nodrag.rows
     assert a["success"] and b["success"]
@@ -120,12 +120,12 @@ def test_skier_sweep_figures(warm):
     assert "peak F_leg" in readme and "stroke.v0=5" in readme
 
 
-def test_a_lost_point_resumes_warm_from_its_saved_neighbour(warm, tmp_path):
+def test_a_lost_point_resumes_warm_from_its_saved_neighbour(warm, tmp_path, coarse):
     out = tmp_path / "resumed"
     shutil.copytree(warm.plan.out, out)
     lost = warm.rows[-1]["key"]
     (points_dir(out) / f"{lost}.json").unlink()
-    plan = plan_sweep("skate-push-max-distance", vary=[V0], overrides=COARSE, out=out)
+    plan = plan_sweep("skate-push-max-distance", vary=[V0], overrides=coarse("skier"), out=out)
     res = run_sweep(plan, resume=True, figures=False, sensitivity=False)
     assert res.skipped == 2
     row = res.rows[-1]
@@ -135,10 +135,10 @@ def test_a_lost_point_resumes_warm_from_its_saved_neighbour(warm, tmp_path):
                                                          abs=1e-6)
 
 
-def test_a_yaw_sweep_rebuilds_the_nlp_and_a_larger_yaw_gains_more(tmp_path):
+def test_a_yaw_sweep_rebuilds_the_nlp_and_a_larger_yaw_gains_more(tmp_path, coarse):
     # the yaw is not an NLP constant: every point is rebuilt, still warm from its neighbour;
     # the push moves the CoM's X only through the sideways shift times sin(yaw) (SPEC 2.4)
-    res = _sweep(tmp_path, vary="stroke.ski_yaw_deg=10,15", figures=False)
+    res = _sweep(coarse, tmp_path, vary="stroke.ski_yaw_deg=10,15", figures=False)
     a, b = res.rows
     assert a["success"] and b["success"]
     assert [a["nlp_reused"], b["nlp_reused"]] == [False, False]
@@ -146,11 +146,11 @@ def test_a_yaw_sweep_rebuilds_the_nlp_and_a_larger_yaw_gains_more(tmp_path):
     assert b["distance_with_glide_gain_m"] > a["distance_with_glide_gain_m"] > 0
 
 
-def test_a_sweep_point_is_the_optimum_a_single_solve_finds(warm):
+def test_a_sweep_point_is_the_optimum_a_single_solve_finds(warm, coarse):
     # ski-ocp solve's path (ski_ocp.app.run.run, cold, own NLP) against the warm-started point
     from ski_ocp import problems
     from ski_ocp.app.run import run
-    problem, _ = problems.load("skate-push-max-distance", COARSE + ["stroke.v0=5.0"])
+    problem, _ = problems.load("skate-push-max-distance", coarse("skier") + ["stroke.v0=5.0"])
     summary = run(problem).summary
     point = warm.rows[1]
     assert point["stroke.v0"] == 5.0 and summary["success"]

@@ -1,8 +1,8 @@
 """The fast path of the OCP engine against independent evaluations of the same NLP.
 
 - mapped interval derivatives (the default) vs the whole NLP inlined in SX (``assembly='plain'``)
-  on the jumper's hubbard1989-optimal (15 intervals: the plain path's symbolic Hessian of the
-  whole NLP is slow at the default 60);
+  on the jumper's hubbard1989-optimal (the tests' coarse mesh: the plain path's symbolic
+  Hessian of the whole NLP is slow at the default 60 intervals);
 - implicit multibody dynamics (der(qd) as algebraics) vs explicit qd' = M^-1 (Q - b): the same
   collocation equations at the same points, so the same discrete optimum;
 - compiled (JIT) interval functions vs interpreted ones, the on-disk cache, the background
@@ -21,11 +21,10 @@ from ski_ocp.jumper import build, guess, statements, tables
 from ski_ocp.ocp import LGR, OCP, CollocationNLP, transcribe
 
 solve_module = importlib.import_module("ski_ocp.ocp.jit")
-COARSE = ["transcription.intervals=15"]
 
 
-def _jumper_nlp(sets=(), assembly="mapped"):
-    problem, _ = problems.load("hubbard1989-optimal", list(COARSE) + list(sets))
+def _jumper_nlp(coarse, sets=(), assembly="mapped"):
+    problem, _ = problems.load("hubbard1989-optimal", list(coarse("jumper")) + list(sets))
     jumper, hill, takeoff = build.jumper(problem), build.hill(problem), build.takeoff(problem)
     rigid = guess.rigid_guess(jumper, hill, takeoff)
     jo = statements.build_optimal(problem, jumper, hill, takeoff, rigid.flight_time)
@@ -39,16 +38,16 @@ def _distance(jumper, hill, sol):
 
 
 @pytest.fixture(scope="module")
-def mapped_optimum():
-    problem, jumper, hill, nlp, guess = _jumper_nlp()
+def mapped_optimum(coarse):
+    problem, jumper, hill, nlp, guess = _jumper_nlp(coarse)
     sol = nlp.solve(guess=guess, solver_options=statements.ipopt_options(problem), jit=False)
     assert sol.success
     return sol, _distance(jumper, hill, sol)
 
 
-def test_mapped_and_plain_assembly_reach_the_same_jumper_optimum(mapped_optimum):
+def test_mapped_and_plain_assembly_reach_the_same_jumper_optimum(mapped_optimum, coarse):
     sol, d_mapped = mapped_optimum
-    problem, jumper, hill, nlp, guess = _jumper_nlp(assembly="plain")
+    problem, jumper, hill, nlp, guess = _jumper_nlp(coarse, assembly="plain")
     plain = nlp.solve(guess=guess, solver_options=statements.ipopt_options(problem))
     assert plain.success
     d_plain = _distance(jumper, hill, plain)
@@ -59,9 +58,9 @@ def test_mapped_and_plain_assembly_reach_the_same_jumper_optimum(mapped_optimum)
         assert np.max(np.abs(plain.controls[name] - sol.controls[name])) < 1e-3 * 300
 
 
-def test_explicit_and_implicit_dynamics_collocate_the_same_flight(mapped_optimum):
+def test_explicit_and_implicit_dynamics_collocate_the_same_flight(mapped_optimum, coarse):
     sol, d_implicit = mapped_optimum
-    problem, jumper, hill, nlp, guess = _jumper_nlp(["transcription.dynamics=explicit"])
+    problem, jumper, hill, nlp, guess = _jumper_nlp(coarse, ["transcription.dynamics=explicit"])
     assert nlp.canon.nz == 0            # no der(qd) unknowns: qd' = M^-1 (Q - b)
     explicit = nlp.solve(guess=guess, solver_options=statements.ipopt_options(problem),
                          jit=False)
