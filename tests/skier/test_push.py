@@ -12,6 +12,7 @@ import pytest
 
 from ski_ocp import problems
 from ski_ocp.ocp import CollocationNLP
+from ski_ocp.skier import forcedata
 from ski_ocp.skier import push as so
 from ski_ocp.skier.model import SkaterParameters, Skier
 
@@ -202,8 +203,17 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
         assert c in res.columns
     opt = res.tables["optimal_push.csv"]
     assert {"t", "F_leg", "measured_shape_scaled"} <= set(opt)
-    # the scaled measured shape has the optimum's mean force (same quadrature as F_leg)
-    assert np.mean(opt["measured_shape_scaled"]) > 0
+    # the scaled measured shape is the measured one times a constant, chosen so that its time
+    # average over the stroke (closed form, averaged here on a fine grid of its own) equals the
+    # optimum's mean leg force, impulse / T
+    fz, scaled = opt["measured_Fz_synthetic"], opt["measured_shape_scaled"]
+    k = int(np.argmax(fz))
+    np.testing.assert_allclose(scaled, scaled[k] / fz[k] * fz, rtol=1e-12, atol=1e-9)
+    tau = np.linspace(0.0, 1.0, 20001)
+    bw = so.settings(pr).params.body_weight
+    shape_mean = np.trapezoid(forcedata.synthetic_stroke_shape(tau)[1], tau) * bw
+    assert scaled[k] / fz[k] * shape_mean == pytest.approx(
+        s["push_impulse_Ns"] / s["duration_s"], rel=1e-3)
     # the reference starts from the same state as the optimum
     assert res.columns["x_cm"][0] == pytest.approx(ref["x_cm"][0], abs=1e-12)
     assert res.columns["vx_cm"][0] == pytest.approx(ref["vx_cm"][0], abs=1e-12)
