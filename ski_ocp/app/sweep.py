@@ -62,15 +62,14 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp import problems
-from ski_ocp.app.bench import _main
 from ski_ocp.app.run import run
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.sweep import _JumperChain, sweep_sensitivity
+from ski_ocp.jumper.sweep import JumperChain, sweep_sensitivity
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
-from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, _SkierChain
+from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, SkierChain
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
                 "solve_time_s", "start", "attempts", "max_interval_defect", "reason")
@@ -317,7 +316,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     Each finished point is written at once; returns the records (with the trajectory text,
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chains = {"jumper-optimal": _JumperChain(), "skier-push": _SkierChain()}
+    chains = {"jumper-optimal": JumperChain(), "skier-push": SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -932,4 +931,4 @@ def main(argv=None):
 
 
 if __name__ == "__main__":
-    sys.exit(_main())
+    sys.exit(main())

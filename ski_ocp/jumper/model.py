@@ -25,8 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
-from ski_ocp.mechanics.planar_chain import Link, PlanarChain
-from ski_ocp.mechanics.planar_chain import _is_symbolic as _symbolic
+from ski_ocp.mechanics.planar_chain import Link, PlanarChain, is_symbolic
 
 LINK_NAMES = ("skis", "legs", "torso", "arms")
 LINK_KEYS = tuple(f"{p}{i}" for p in "lbmI" for i in range(1, 5)) + ("g",)
@@ -224,7 +223,7 @@ class Jumper:
         """
         vals = self._call("aero", q, qd)
         out = dict(zip(AERO_OUTPUTS, [vals[i] for i in range(len(AERO_OUTPUTS))]))
-        out["u"] = (ca.vertcat(out["u_x"], out["u_y"]) if _symbolic(q, qd)
+        out["u"] = (ca.vertcat(out["u_x"], out["u_y"]) if is_symbolic(q, qd)
                     else np.array([out["u_x"], out["u_y"]]))
         return out
 
@@ -263,7 +262,7 @@ class Jumper:
 
     def _call(self, name, *args, raw=False):
         fun = self.functions[name]
-        if _symbolic(*args):
+        if is_symbolic(*args):
             return fun(*args)
         out = np.array(fun(*[np.asarray(a, dtype=float) for a in args]).full())
         if raw:

@@ -44,7 +44,7 @@ def _guess_from_csv(path: Path):
     return g
 
 
-class _JumperChain:
+class JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
     def __init__(self):

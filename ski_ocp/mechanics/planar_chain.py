@@ -37,13 +37,14 @@ class Link:
     inertia: float
 
 
-def _is_symbolic(*args) -> bool:
+def is_symbolic(*args) -> bool:
+    """Whether any argument is a CasADi SX or MX expression (else numbers are returned)."""
     return any(isinstance(a, (ca.SX, ca.MX)) for a in args)
 
 
 def _call(fun: ca.Function, *args):
     """Call a cached Function: symbolic in, symbolic out; numeric in, numpy out."""
-    if _is_symbolic(*args):
+    if is_symbolic(*args):
         return fun(*args)
     res = fun(*[np.asarray(a, dtype=float) for a in args])
     if isinstance(res, tuple):
@@ -78,7 +79,7 @@ class PlanarChain:
     def joint_points(self, q):
         """``[P0, P1, ..., Pn]``, each a 2-vector (P0 = (x, y), Pn the free distal end)."""
         pts = _call(self._fun["points"], q)
-        return [_squeeze(pts[:, i]) if not _is_symbolic(q) else pts[:, i]
+        return [_squeeze(pts[:, i]) if not is_symbolic(q) else pts[:, i]
                 for i in range(self.n + 1)]
 
     def link_com(self, q, i: int):
@@ -86,7 +87,7 @@ class PlanarChain:
         if not 1 <= i <= self.n:
             raise IndexError(f"link index {i} outside 1..{self.n}")
         coms = _call(self._fun["link_coms"], q)
-        return coms[:, i - 1] if _is_symbolic(q) else _squeeze(coms[:, i - 1])
+        return coms[:, i - 1] if is_symbolic(q) else _squeeze(coms[:, i - 1])
 
     def com(self, q):
         """System CM ``r_cm``."""
@@ -125,7 +126,7 @@ class PlanarChain:
         """
         del q
         args = (force_P0, moment_P0, joint_torques)
-        symbolic = _is_symbolic(*args)
+        symbolic = is_symbolic(*args)
         if symbolic:
             F = ca.vec(ca.vertcat(force_P0))
             T = ca.vec(ca.vertcat(joint_torques)) if self.n > 1 else ca.SX(0, 1)

@@ -65,7 +65,7 @@ def save(result, out: Path) -> Path:
             (staging / name).write_text(csv_text(table))
         old = None
         if target.exists():
-            old = target.with_name("." + target.name + ".old-" + next(tempfile._get_candidate_names()))
+            old = target.with_name("." + target.name + ".old-" + os.urandom(4).hex())
             os.replace(target, old)
         os.replace(staging, target)
         if old is not None:

@@ -70,7 +70,7 @@ def _push_guess_from_csv(path: Path, labels):
     return g
 
 
-class _SkierChain:
+class SkierChain:
     """Solves skier push points (skate-push-max-distance / -min-effort), reusing one built NLP
     while only OCP constants vary (``PUSH_CONSTANT_FIELDS``: a v0 sweep), rebuilding it when
     anything else changes (e.g. the ski yaw). Warm: the neighbour's Solution (primal values
