@@ -327,14 +327,6 @@ class Hill:
         lib = ca if _is_symbolic(x) or _is_symbolic(v) else np
         return (s * v[0] - v[1]) / lib.sqrt(1.0 + s ** 2)
 
-    @property
-    def height_function(self) -> ca.Function:
-        return self._height
-
-    @property
-    def slope_function(self) -> ca.Function:
-        return self._slope
-
     def __repr__(self) -> str:
         return f"Hill({self.name!r}, {len(self.x_points)} points, x in [{self.x_min:g}, {self.x_max:g}])"
 

@@ -63,7 +63,7 @@ class JumperOCP:
     touch_point: str | None = None
 
 
-def _declare_states(ocp: OCP, q0=None):
+def _declare_states(ocp: OCP):
     q = ca.vertcat(*[ocp.state(n, scale=s, kind=k) for n, s, k in zip(Q_NAMES, Q_SCALE, Q_KIND)])
     qd = ca.vertcat(*[ocp.state(n, scale=s, kind="velocity") for n, s in zip(QD_NAMES, QD_SCALE)])
     return q, qd

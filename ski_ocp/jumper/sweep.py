@@ -93,7 +93,7 @@ class JumperChain:
         return out, csv_text(solution_columns(flight.jumper, sol))
 
 
-def _sweep_fd(plan, rows, path, nominal_value, other_nominal):
+def _sweep_fd(rows, path, nominal_value, other_nominal):
     """d(distance)/d(field) at the nominal value from the sweep's own points: the derivative
     at the nominal value of the quadratic through the three converged points nearest to it
     (along ``path``, the other axes at their nominal values)."""
@@ -189,7 +189,7 @@ def sweep_sensitivity(plan, rows, h: float = 0.01) -> dict:
         if any(a.path == path for a in plan.axes):
             others = {a.path: _nominal_of(problem, a.path) for a in plan.axes if a.path != path}
             if all(v is not None for v in others.values()):
-                entry["finite_difference_sweep"] = _sweep_fd(plan, rows, path,
+                entry["finite_difference_sweep"] = _sweep_fd(rows, path,
                                                              getattr(nominal, var), others)
         else:
             entry["finite_difference_sweep"] = {"value": None, "note": f"{path} is not swept"}

@@ -241,10 +241,6 @@ class System:
         s = self.body(body)
         return s.R + ca.mtimes(s.A, ca.DM(local_point))
 
-    def point_velocity(self, body, local_point) -> ca.SX:
-        r = self.point_position(body, local_point)
-        return ca.mtimes(ca.jacobian(r, self.q), self.qd)
-
     def total_mass(self) -> float:
         return float(sum(b.mass for b in self.bodies))
 

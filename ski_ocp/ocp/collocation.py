@@ -232,8 +232,8 @@ def interval_layout(canon, tr: Transcription, free_time: bool) -> list[tuple[str
             ("p", canon.np_), ("tf", 1 if free_time else 0)]
 
 
-def interval_function(canon, tr: Transcription, v_scale: np.ndarray, free_time: bool,
-                      tf_scale: float = 1.0) -> tuple[ca.Function, ca.Function]:
+def interval_function(canon, tr: Transcription, v_scale: np.ndarray,
+                      free_time: bool) -> tuple[ca.Function, ca.Function]:
     """One SX Function of an interval, and one giving f at its points (for dense output).
 
     Inputs: v (the interval's scaled variables, blocks of ``interval_layout``; physical value =

@@ -31,7 +31,6 @@ from ski_ocp.ocp.collocation import (
     LGR,
     Transcription,
     interval_function,
-    interval_layout,
 )
 from ski_ocp.ocp.mesh import Mesh
 from ski_ocp.ocp.solution import Solution
@@ -141,7 +140,6 @@ class CollocationNLP:
 
         # ---- functions of one interval and of the boundaries -----------------------------
         free = ocp.time_is_free
-        layout = interval_layout(cn, tr, free)
         v_scale = np.concatenate([xs, np.tile(xs, s), np.tile(zs, npt), np.tile(us, tr.n_control_values),
                                   ps, [ocp.final_time_scale] if free else []])
         self.F, self.Fd = interval_function(cn, tr, v_scale, free)
@@ -149,7 +147,7 @@ class CollocationNLP:
             cn.check_boundary([c.expr for c in cons], where)
         cn.check_boundary([t.expr for t in cn.mayer], "mayer")
         self.Fb = self._boundary_function(v_scale)
-        self.idx = self._interval_indices(layout)            # (nv, N) global indices
+        self.idx = self._interval_indices()            # (nv, N) global indices
         self.idx_b = np.concatenate([self.idx[:nx, 0], self.idx[nx * s:nx * s + nx, -1],
                                      np.arange(self.nw)[self.slices["p"]],
                                      np.arange(self.nw)[self.slices["tf"]]])
@@ -249,7 +247,7 @@ class CollocationNLP:
                            [ca.vertcat(*rows) if rows else ca.SX(0, 1),
                             ca.vertcat(*mayer) if mayer else ca.SX(0, 1)])
 
-    def _interval_indices(self, layout) -> np.ndarray:
+    def _interval_indices(self) -> np.ndarray:
         """Global decision-vector indices of each interval's variables v_k (columns)."""
         sz, sl = self.sizes, self.slices
         N, nx, nz, nu, s, npt = sz["N"], sz["nx"], sz["nz"], sz["nu"], sz["s"], sz["npt"]

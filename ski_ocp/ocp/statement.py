@@ -391,9 +391,6 @@ class CanonicalOCP:
         """Symbols every pointwise expression may use, in a fixed order."""
         return [self.x, self.z, self.u, self.p, self.t, self.tf, self.c]
 
-    def boundary_inputs(self):
-        return [self.x, self.p, self.tf, self.c]
-
     def check_boundary(self, exprs, where):
         allowed = ca.vertcat(self.x, self.p, self.tf, self.c)
         bad = ca.vertcat(self.z, self.u, self.t)

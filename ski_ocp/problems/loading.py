@@ -25,7 +25,7 @@ class _LineLoader(yaml.SafeLoader):
     """SafeLoader that remembers the line of every mapping key and sequence item."""
 
 
-def _construct_mapping(loader, node, deep=False):
+def _construct_mapping(loader, node):
     mapping = yaml.SafeLoader.construct_mapping(loader, node, deep=True)
     lines = {}
     for key_node, value_node in node.value:

@@ -17,7 +17,7 @@ class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
 
 
-def _check_interval(value, name="interval"):
+def _check_interval(value):
     if value is None:
         return value
     lo, hi = value
@@ -63,11 +63,6 @@ class JumperBody(_Strict):
     links: LinkTable = Field(default_factory=LinkTable)
     ski_length: float = Field(2.57, gt=0, description="ski length for the ski tip point [m]")
     g: float = Field(9.81, gt=0, description="gravity [m/s²]")
-
-
-class Hubbard1989Coefficients(_Strict):
-    """Overrides of the SPEC 1.4 surrogate's coefficients (names as in ski_ocp.environment.aero)."""
-    model_config = ConfigDict(extra="allow")
 
 
 class Aerodynamics(_Strict):

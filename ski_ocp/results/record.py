@@ -31,7 +31,7 @@ class RunResult:
         out["output"] = self.summary.get("output")
         return out
 
-    def save(self, out, *, force: bool = False) -> Path:
+    def save(self, out) -> Path:
         """Write this result's folder (``solution.json``, ``trajectory.csv``, tables) atomically;
         a failed run goes to ``<out>.failed/``. Returns the folder written. Figures are drawn
         by the application layer (``ski_ocp.app.figures``), not here."""

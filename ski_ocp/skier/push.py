@@ -212,7 +212,7 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
         constants["mean_speed_min"] = target
         ocp.subject_to_final((com[0] - x0_cm) / T - speed_c, 0.0, np.inf, name="mean speed")
         ocp.minimize_lagrange((F / bw) ** 2, name="effort")
-    outputs, names = _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag)
+    outputs, names = _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag)
     return PushOCP(ocp, mv, skier, F, W, st, outputs, names, constants)
 
 
@@ -237,7 +237,7 @@ def constants_for(po: PushOCP, v0: float | None = None, **changes) -> tuple[dict
     return c, ref
 
 
-def _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
+def _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
     """Named pointwise outputs of (q, v, t, lam, F, mu, CdA): what the result tables hold."""
     s = skier.system
     v1, v3 = s.body(skier.ski).Rd, s.body(skier.upper).Rd
