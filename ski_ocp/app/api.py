@@ -112,7 +112,8 @@ def solve(problem, set=None, progress=None) -> Result:
         Field overrides, as for :func:`load`.
     progress : callable, optional
         Called with (iteration, objective, primal infeasibility, dual infeasibility) at every
-        solver iteration.
+        solver iteration; the objective in the problem's own units (the jumper's: minus the
+        distance [m] plus the torque regulariser).
 
     Returns
     -------
@@ -126,7 +127,8 @@ def solve(problem, set=None, progress=None) -> Result:
 
 
 def sweep(problem, vary: dict, set=None, out=None, workers: int = 1, resume: bool = False,
-          figures: bool = True, scheduler: str | None = None) -> SweepResult:
+          figures: bool = True, scheduler: str | None = None,
+          sensitivity: bool = True) -> SweepResult:
     """Solve a problem at every point of a grid of field values, each point warm-started from
     its neighbour.
 
@@ -149,6 +151,9 @@ def sweep(problem, vary: dict, set=None, out=None, workers: int = 1, resume: boo
         Draw the sweep's figures.
     scheduler : str, optional
         Address of a Dask distributed scheduler to run the chains on.
+    sensitivity : bool
+        For the jumper's optimal flight: d(distance)/d(take-off velocity) [m per m/s] at the
+        nominal take-off, into ``sensitivity.json`` (a few extra solves).
 
     Returns
     -------
@@ -166,7 +171,7 @@ def sweep(problem, vary: dict, set=None, out=None, workers: int = 1, resume: boo
     else:
         plan = plan_sweep(problem, vary=axes, overrides=_assignments(set), out=out)
     return run_sweep(plan, workers=workers, scheduler=scheduler, resume=resume,
-                     figures=figures)
+                     figures=figures, sensitivity=sensitivity)
 
 
 __all__ = ["load", "solve", "sweep", "Result", "InputError"]

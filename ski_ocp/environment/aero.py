@@ -1,4 +1,5 @@
-"""Aerodynamics of the ski jumper: the ``hubbard1989`` surrogate and tabulated data (SPEC 1.4).
+"""Aerodynamics of the ski jumper: the ``hubbard1989`` surrogate and tabulated data
+(docs/MODELLING.md).
 
 Both models answer the same question: given the angle of attack ``alpha`` (skis vs relative
 wind) and the posture angles ``theta`` (ankle), ``sigma`` (hip), ``phi`` (shoulder) of seed
@@ -39,7 +40,7 @@ def _softplus(z, lib):
 class Hubbard1989Aero:
     """Smooth surrogate of the Tani & Iuchi (1971) wind-tunnel data used by Hubbard et al. 1989.
 
-    Tani & Iuchi's tables are not public; this is SPEC 1.4's documented stand-in. Angles inside
+    Tani & Iuchi's tables are not public; this is the stand-in of docs/MODELLING.md. Angles inside
     the formulas are in degrees (``a = alpha`` in deg), as in the fit they come from:
 
     - lift plateau above ``plateau_deg``: ``a_s = a - w softplus((a - plateau_deg)/w)``, ``w =

@@ -1,4 +1,4 @@
-"""Landing hill profile ``y = h(x)`` and jump distance (SPEC 1.5).
+"""Landing hill profile ``y = h(x)`` and jump distance (docs/MODELLING.md).
 
 Origin at the take-off edge T, x forward, y up. The profile is a C^2 cubic B-spline (CasADi
 ``interpolant(..., 'bspline')``) through sampled points, so a surveyed profile and the
@@ -261,7 +261,7 @@ class Hill:
                 beta0_deg: float | None = None, l1: float = 12.0, l2: float = 15.0,
                 r2: float = 95.0, x_end: float = 250.0, spacing: float = 0.25,
                 name: str = "icr1992") -> "Hill":
-        """FIS ICR-1992-style profile sampled every ``spacing`` metres (SPEC 1.5).
+        """FIS ICR-1992-style profile sampled every ``spacing`` metres (docs/MODELLING.md).
 
         ``w`` is the hill size measured along the chord from T to K, ``h_over_n`` its slope
         ratio, ``s`` the height of the edge above the knoll base F, ``beta_p_deg`` the landing
@@ -306,7 +306,7 @@ class Hill:
         return _eval(self._s, x)
 
     def jump_distance(self, x_ankle):
-        """Jump distance of SPEC 1.5: arc length from F to the ankle's x at touchdown."""
+        """Jump distance (docs/MODELLING.md): arc length from F to the ankle's x at touchdown."""
         return self.arc_length(x_ankle)
 
     def x_at_distance(self, s):
@@ -322,7 +322,7 @@ class Hill:
 
     def normal_speed(self, x, v):
         """Speed into the slope at ``x`` of a velocity ``v = (vx, vy)`` (positive = towards
-        the snow): the landing-hardness measure of SPEC 1.5. Symbolic or numeric."""
+        the snow): the landing-hardness measure of docs/MODELLING.md. Symbolic or numeric."""
         s = self.slope(x)
         lib = ca if _is_symbolic(x) or _is_symbolic(v) else np
         return (s * v[0] - v[1]) / lib.sqrt(1.0 + s ** 2)

@@ -1,4 +1,4 @@
-"""Ski-snow friction (seed 001 eq. 2.23), shared by the skier models.
+"""Ski-snow friction (docs/MODELLING.md), shared by the skier models.
 
 Coulomb friction opposes the ski's velocity with magnitude ``mu N``. The direction
 ``v/|v|`` is undefined at rest, which an integrator or an NLP cannot digest, so the speed is

@@ -1,4 +1,4 @@
-"""Four-link planar ski jumper of Hubbard, Hibbard, Yeadon & Komor (1989), SPEC section 1.
+"""Four-link planar ski jumper of Hubbard, Hibbard, Yeadon & Komor (1989) (docs/MODELLING.md).
 
 Links (seed symbols): 1 skis (with boots, bindings and feet), 2 legs, 3 torso+head, 4 arms.
 ``q = [x, y, th1, th2, th3, th4]`` with ``(x, y)`` the rear tip of the skis P0 and ``th_i`` the
@@ -30,7 +30,7 @@ from ski_ocp.mechanics.planar_chain import Link, PlanarChain, is_symbolic
 LINK_NAMES = ("skis", "legs", "torso", "arms")
 LINK_KEYS = tuple(f"{p}{i}" for p in "lbmI" for i in range(1, 5)) + ("g",)
 
-#: SPEC 1.3 table (seed Table 3 jumper: 1.77 m, 60 kg body, 12.5 kg equipment).
+#: The Table 3 jumper of Hubbard et al. 1989 (1.77 m, 60 kg body, 12.5 kg equipment).
 DEFAULT_LINKS = {
     "l1": 1.105, "l2": 0.869, "l3": 0.510, "l4": 0.588,
     "b1": 1.200, "b2": 0.543, "b3": 0.336, "b4": 0.311,
@@ -46,7 +46,7 @@ POINT_NAMES = ("ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist")
 def links_from_anthropometry(height: float = 1.77, mass: float = 60.0,
                              equipment_mass: float = 12.5, ski_length: float = 2.57,
                              ski_mass: float = 7.0, g: float = 9.81) -> dict:
-    """Link parameters from body height and mass (Winter 2009 / Dempster fractions, SPEC 1.3).
+    """Link parameters from body height and mass (Winter 2009 / Dempster fractions).
 
     Body links, fractions of body mass ``mass`` and height ``height``:
 
@@ -60,12 +60,12 @@ def links_from_anthropometry(height: float = 1.77, mass: float = 60.0,
       radius of gyration 0.368 of the length;
     - feet: mass 0.029, lumped with the skis at the ankle.
 
-    Link 1 (skis, boots, bindings, feet), a rule reverse-engineered from SPEC's table: the
+    Link 1 (skis, boots, bindings, feet), a rule reverse-engineered from the default table: the
     skis are a uniform rod of ``ski_length`` and ``ski_mass`` (a pair of 1980s jumping skis,
     about 3.5 kg each); boots and bindings (``equipment_mass - ski_mass``) and the feet are a
     point mass at the ankle, which sits 0.43 ``ski_length`` from the rear tip (binding set back
     from the ski middle). For the defaults this gives l1 = 1.105, b1 = 1.194, I1 = 3.97
-    (SPEC table: 1.105, 1.200, 3.97); every other entry reproduces the table to its rounding.
+    (table: 1.105, 1.200, 3.97); every other entry reproduces the table to its rounding.
     """
     H, mb = float(height), float(mass)
     if min(H, mb, ski_length) <= 0 or equipment_mass < ski_mass or ski_mass <= 0:
@@ -123,7 +123,7 @@ def jumper_chain(links) -> PlanarChain:
 
 
 def _rigid_torque_expr(chain: PlanarChain, q, qd, aero):
-    """Torques making th1'' = th2'' = th3'' = th4'' (SPEC 1.2), by one 6x6 linear solve.
+    """Torques making th1'' = th2'' = th3'' = th4'' (docs/MODELLING.md), by one 6x6 linear solve.
 
     With ``q'' = G z``, ``z = [x'', y'', w]`` (one angular acceleration for all links), the
     equations ``M G z - B T = Q_aero - bias`` determine ``z`` and ``T`` together.
@@ -217,7 +217,7 @@ class Jumper:
         return [u[0], u[1], speed, th0, alpha, theta, sigma, phi, L, D, PM, F[0], F[1], MB]
 
     def aero_state(self, q, qd) -> dict:
-        """Relative wind, flight-path and posture angles and aerodynamic loads (SPEC 1.1, 1.4).
+        """Relative wind, flight-path and posture angles and aerodynamic loads (docs/MODELLING.md).
 
         Keys: u (2-vector), speed, th0, alpha, theta, sigma, phi, L, D, PM, Fx, Fy, MB.
         """
@@ -321,7 +321,7 @@ def _build_functions(jumper: Jumper) -> dict:
 # -- take-off ------------------------------------------------------------------------------------
 @dataclass(frozen=True)
 class Takeoff:
-    """Take-off state (SPEC 1.6): CM velocity ``(vx, vy)`` [m/s], absolute link angles
+    """Take-off state (docs/MODELLING.md): CM velocity ``(vx, vy)`` [m/s], absolute link angles
     ``th_deg`` [deg], link angular velocity ``omega`` [rad/s] (one value for all links, or four),
     ankle position at t = 0."""
 
@@ -346,7 +346,7 @@ def _wrap_pm180(a):
 
 
 def normalised_angles_deg(th_deg) -> np.ndarray:
-    """Absolute angles made consistent with theta, sigma in (-180, 180], phi in [0, 360) (SPEC 1.1).
+    """Absolute angles made consistent with theta, sigma in (-180, 180], phi in [0, 360).
 
     th1 is kept; th2 = th1 + theta, th3 = th2 - sigma, th4 = th3 - phi with the wrapped
     relative angles (Table 3's th4 = 225 deg becomes -135 deg, phi = 165 deg).

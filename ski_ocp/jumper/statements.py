@@ -1,4 +1,4 @@
-"""The jumper's optimal-control problems (SPEC 1.5, 3), stated on the OCP engine.
+"""The jumper's optimal-control problems (docs/MODELLING.md), stated on the OCP engine.
 
 - ``optimal``: joint torques free within bounds, maximise the jump distance along the hill; the
   flight ends with the skis flat on the hill (ankle on the profile, skis parallel to the local
@@ -9,7 +9,7 @@
 - ``calibrate``: rigid flight with the lift and drag scales as decision variables, fitted so
   that the flight reaches the target distance and flight time (the seed's calibration).
 
-The rigid flights end at the first contact of any point with the hill (SPEC 1.5). That event is
+The rigid flights end at the first contact of any point with the hill. That event is
 not smooth in the decision variables where the touching point changes, so the rigid problems
 are stated for a given touching point (its clearance is zero at t_f, every point's is ≥ 0 on
 the way) found by forward simulation at the guess; if the optimum is touched first by another

@@ -18,7 +18,7 @@ from ski_ocp.ocp.accuracy import interval_defects
 from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
 from ski_ocp.results.tables import csv_text, read_csv
 
-# Seed 000 (SPEC 1.7): "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
+# Hubbard et al. 1989: "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
 # the neighborhood of 7 m". Shown beside our numbers, never used as a result.
 SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
                     "source": "seed 000 (Hubbard et al. 1989), discussion of Table 2; SPEC 1.7"}

@@ -12,7 +12,7 @@ from ski_ocp.ocp.accuracy import interval_defects, resimulate
 from ski_ocp.ocp.solution import Solution
 from ski_ocp.problems.schema import JumperProblem
 
-# Seed reference numbers (SPEC 1.7), shown beside ours — never used as results.
+# The source papers' numbers (Hubbard et al. 1989), shown beside ours — never used as results.
 SEED_REFERENCE = {
     "hubbard1989-rigid": {"distance_m": 91.86, "flight_time_s": 3.62,
                           "source": "seed 000, Fig. 6 (rigid flight, Table 3)"},

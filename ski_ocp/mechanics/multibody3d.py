@@ -7,7 +7,7 @@ of its origin, which is its centre of mass, and the ZXY Euler angles of its rota
 
 so that a point with body-frame coordinates ``u`` is at ``R + A u``. Joints and drivers are
 constraint equations ``C(q, t) = 0`` collected in the order they are added. The equations of
-motion are those of the augmented formulation (seed 001 eq. 2.1):
+motion are those of the augmented formulation (docs/MODELLING.md):
 
     [ M    Cq^T ] [ q'' ]   [ Qe + Qv ]
     [ Cq   0    ] [ lam ] = [ Qd      ],      Qd = -(Cq q')_q q' - 2 Cqt q' - Ctt,

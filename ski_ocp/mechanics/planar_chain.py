@@ -120,7 +120,7 @@ class PlanarChain:
         """Generalised forces of a force ``F`` and moment ``MB`` applied at P0 plus joint torques.
 
         ``joint_torques[k]`` is the torque that link k+1 exerts on link k+2 (counter-clockwise
-        positive), so by virtual work (SPEC 1.2, seed eq. 13)
+        positive), so by virtual work (Hubbard et al. 1989, eq. 13)
         ``Q = [Fx, Fy, MB - T1, T1 - T2, ..., T_{n-2} - T_{n-1}, T_{n-1}]``.
         ``q`` is not needed (P0 is the coordinate point itself) but kept for a uniform API.
         """

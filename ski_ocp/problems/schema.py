@@ -31,7 +31,7 @@ Interval = tuple[float, float]
 
 # --------------------------------------------------------------------------- jumper
 class LinkTable(_Strict):
-    """Explicit link parameters (SPEC 1.3 table); any omitted value keeps the default."""
+    """Explicit link parameters (defaults: docs/MODELLING.md); an omitted one keeps its default."""
     l1: float | None = Field(None, gt=0, description="ski rear tip → ankle [m]")
     l2: float | None = Field(None, gt=0, description="legs: ankle → hip [m]")
     l3: float | None = Field(None, gt=0, description="torso+head: hip → shoulder [m]")
@@ -51,7 +51,7 @@ class LinkTable(_Strict):
 
 
 class Anthropometry(_Strict):
-    """Links built from the athlete (SPEC 1.3 fractions)."""
+    """Links built from the athlete (Winter/Dempster fractions, docs/MODELLING.md)."""
     height: float = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
     mass: float = Field(60.0, gt=0, description="body mass [kg]")
     equipment_mass: float = Field(12.5, ge=0, description="skis, boots, bindings, suit [kg]")

@@ -1,4 +1,4 @@
-"""Force-binding data of the skate skier (SPEC 2.3, seed 001 figs. 2.15-2.16, eq. 2.24).
+"""Force-binding data of the skate skier (docs/MODELLING.md).
 
 CSV files with columns ``t, Fx, Fy, Fz`` (s, N; force of the leg on the binding in the ski
 frame: x along the ski, y to its left, z up). Lines starting with ``#`` are comments. The

@@ -1,4 +1,4 @@
-"""Three-body skate skier (SPEC section 2, seed 001): ski, lower leg, upper body.
+"""Three-body skate skier (docs/MODELLING.md): ski, lower leg, upper body.
 
 Coordinates ``q = [R1x, R1y, R1z, phi1, theta1, psi1, R2x, ..., psi3]`` (18): body 1 the ski
 with boot (slender rod along its local x), body 2 the lower leg (rod along its local z),
@@ -18,16 +18,16 @@ The 17 constraints (seed Table 2.1), in the order of the multipliers ``lam``:
 
 leaving one degree of freedom, the glide along the ski line, measured by
 ``s = R1x cos(psi1) + R1y sin(psi1)`` (horizontal distance along the ski heading); the
-initial glide speed ``v0`` is ``s'`` at t = 0 (the ski's speed along its line, SPEC 2.3).
+initial glide speed ``v0`` is ``s'`` at t = 0 (the ski's speed along its line).
 
-Known properties of this system (SPEC 2.2; checked in ``tests/models/test_skier.py``):
+Known properties of this system (checked in ``tests/skier/test_skier_model.py``):
 every rotation is prescribed, so a change of ``s`` at fixed t translates the whole skier
 along the ski line and the effective mass of ``s`` is the total mass (75 kg); inertias only
 affect reactions. Only force components along the ski line change the glide: a
 world-vertical push does nothing, and with the track height prescribed in time gravity does
 no work on the glide. Hence also the inclined track in position (``track="incline"``).
 
-Forces (SPEC 2.3): gravity; smoothed Coulomb friction on the ski,
+Forces (docs/MODELLING.md): gravity; smoothed Coulomb friction on the ski,
 ``f = -mu N v1 / sqrt(v1.v1 + eps^2)``, applied at the ski's centre of mass with ``v1`` the
 ski's velocity (seed eq. 2.23), N the body weight (seed default) or the snow's normal
 reaction computed from the track-height multiplier ``lam[12]``: the constraint force on the
@@ -68,7 +68,7 @@ LAW_KINDS = ("linear", "cosine", "fourier")
 
 @dataclass
 class SkaterParameters:
-    """All parameters of the skier model (SPEC 2.1-2.3 defaults; angles in degrees)."""
+    """All parameters of the skier model (defaults of docs/MODELLING.md; angles in degrees)."""
     ski_mass: float = 1.5
     ski_length: float = 1.9
     leg_mass: float = 3.5
@@ -286,7 +286,7 @@ class Skier:
 
         return num.consistent_state(self.initial_guess(), t0, (g, s0), v0)
 
-    # -- actuated prismatic leg (SPEC 2.4: drive_extension=False, 2 DoF s and d) ----------
+    # -- actuated prismatic leg (docs/MODELLING.md: drive_extension=False, 2 DoF s and d) ----------
     def slider_length(self):
         """``d = |R3 - R2|``: the slider along the lower leg's axis (the knee's prismatic
         joint keeps R3 - R2 on that axis, so this is the signed length while d > 0)."""
@@ -407,7 +407,7 @@ def _make_skier(duration, model_opts, solver_opts) -> Skier:
 
 def simulate(v0: float, duration: float = 1.0, push: Callable | None = None, friction: bool = True,
              drag: bool = True, t_eval=None, **options) -> StrokeSimulation:
-    """Forward simulation of one stroke of the skier DAE (SPEC 2 defaults).
+    """Forward simulation of one stroke of the skier DAE (the default skier).
 
     ``v0`` is the ski's initial glide speed ``s'(0)``; ``push(t) -> (Fx, Fy, Fz)`` in the ski
     frame on body 3, or None. ``options``: any :class:`SkaterParameters` field (``law``,
@@ -534,7 +534,7 @@ def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = N
 
 @dataclass
 class ReplayConfig:
-    """Settings of ``skate-stroke-replay`` (SPEC 3); everything else is SPEC 2 defaults."""
+    """Settings of ``skate-stroke-replay`` ; everything else is the default skier."""
     v0: float = 5.0
     force_file: str | None = None       # None: the shipped problems/data/synthetic_force_binding.csv
     stroke: int = 0                     # which segmented stroke to replay

@@ -1,4 +1,4 @@
-"""The skate skier's push-profile optimal-control problems (SPEC 2.4), on the OCP engine.
+"""The skate skier's push-profile optimal-control problems (docs/MODELLING.md), on the OCP engine.
 
 The seed's leg-extension driver is replaced by an actuated prismatic knee: the skier DAE of
 ``models/skier.py`` with ``drive_extension=False`` has 16 constraints on 18 coordinates, two
