@@ -13,7 +13,10 @@ def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> Flight:
     """The rigid flight (rigid-maintenance torques) from a take-off to the first contact of any
     point with the hill, ``t_max`` [s] at most: ``simulate_flight`` without torques (casadi's
     cvodes on a 0.02 s grid and the touchdown), the first guess of the optimal flight."""
-    return simulate_flight(jumper, hill, takeoff, t_max=t_max)
+    # a guess needs no 1e-12 tolerances; at 1e-10 the named optima are bit for bit those
+    # found before the rigid flight had one integrator (nykanen1988-optimal moves 1.7e-7 m
+    # at 1e-12: Ipopt's tolerance, from another start)
+    return simulate_flight(jumper, hill, takeoff, t_max=t_max, rtol=1e-10, atol=1e-10)
 
 
 def guess_from_flight(jumper, flight, names_torques=U_NAMES) -> dict:
