@@ -18,7 +18,7 @@ from ski_ocp.ocp.accuracy import interval_defects
 from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
 from ski_ocp.results.tables import csv_text, read_csv
 
-# Seed 000 (SPEC 1.7): "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
+# Hubbard et al. 1989: "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
 # the neighborhood of 7 m". Shown beside our numbers, never used as a result.
 SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
                     "source": "seed 000 (Hubbard et al. 1989), discussion of Table 2; SPEC 1.7"}
@@ -44,7 +44,7 @@ def _guess_from_csv(path: Path):
     return g
 
 
-class _JumperChain:
+class JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
     def __init__(self):
@@ -93,7 +93,7 @@ class _JumperChain:
         return out, csv_text(solution_columns(flight.jumper, sol))
 
 
-def _sweep_fd(plan, rows, path, nominal_value, other_nominal):
+def _sweep_fd(rows, path, nominal_value, other_nominal):
     """d(distance)/d(field) at the nominal value from the sweep's own points: the derivative
     at the nominal value of the quadratic through the three converged points nearest to it
     (along ``path``, the other axes at their nominal values)."""
@@ -189,7 +189,7 @@ def sweep_sensitivity(plan, rows, h: float = 0.01) -> dict:
         if any(a.path == path for a in plan.axes):
             others = {a.path: _nominal_of(problem, a.path) for a in plan.axes if a.path != path}
             if all(v is not None for v in others.values()):
-                entry["finite_difference_sweep"] = _sweep_fd(plan, rows, path,
+                entry["finite_difference_sweep"] = _sweep_fd(rows, path,
                                                              getattr(nominal, var), others)
         else:
             entry["finite_difference_sweep"] = {"value": None, "note": f"{path} is not swept"}

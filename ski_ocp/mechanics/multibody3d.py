@@ -7,7 +7,7 @@ of its origin, which is its centre of mass, and the ZXY Euler angles of its rota
 
 so that a point with body-frame coordinates ``u`` is at ``R + A u``. Joints and drivers are
 constraint equations ``C(q, t) = 0`` collected in the order they are added. The equations of
-motion are those of the augmented formulation (seed 001 eq. 2.1):
+motion are those of the augmented formulation (docs/MODELLING.md):
 
     [ M    Cq^T ] [ q'' ]   [ Qe + Qv ]
     [ Cq   0    ] [ lam ] = [ Qd      ],      Qd = -(Cq q')_q q' - 2 Cqt q' - Ctt,
@@ -240,10 +240,6 @@ class System:
     def point_position(self, body, local_point) -> ca.SX:
         s = self.body(body)
         return s.R + ca.mtimes(s.A, ca.DM(local_point))
-
-    def point_velocity(self, body, local_point) -> ca.SX:
-        r = self.point_position(body, local_point)
-        return ca.mtimes(ca.jacobian(r, self.q), self.qd)
 
     def total_mass(self) -> float:
         return float(sum(b.mass for b in self.bodies))
@@ -557,7 +553,9 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
     y = np.concatenate([q0, qd0])
     k = 0
     if np.isclose(t_eval[0], 0.0) or t_eval[0] <= 0.0:
-        out_q.append(np.array(q0)); out_qd.append(np.array(qd0)); k = 1
+        out_q.append(np.array(q0))
+        out_qd.append(np.array(qd0))
+        k = 1
     solver = DOP853(rhs, 0.0, y, float(t_eval[-1]), rtol=rtol, atol=atol, max_step=max_step)
     n_steps = 0
     while k < len(t_eval):
@@ -569,7 +567,8 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
         while k < len(t_eval) and t_eval[k] <= solver.t + 1e-14:
             yk = dense(t_eval[k]) if t_eval[k] < solver.t else solver.y
             q, qd = record(t_eval[k], yk)
-            out_q.append(q); out_qd.append(qd)
+            out_q.append(q)
+            out_qd.append(qd)
             k += 1
         if projection and solver.status == "running":
             q, qd = num.project(solver.y[:n], solver.y[n:], solver.t)

@@ -1,4 +1,4 @@
-"""Force-binding data of the skate skier (SPEC 2.3, seed 001 figs. 2.15-2.16, eq. 2.24).
+"""Force-binding data of the skate skier (docs/MODELLING.md).
 
 CSV files with columns ``t, Fx, Fy, Fz`` (s, N; force of the leg on the binding in the ski
 frame: x along the ski, y to its left, z up). Lines starting with ``#`` are comments. The
@@ -110,7 +110,8 @@ def segment_strokes(data: ForceBindingData, threshold: float | None = None, min_
         if on and start is None:
             start = k
         if not on and start is not None:
-            runs.append([start, k - 1]); start = None
+            runs.append([start, k - 1])
+            start = None
     if start is not None:
         runs.append([start, len(loaded) - 1])
     merged = []

@@ -1,4 +1,4 @@
-"""The skate skier's push-profile optimal-control problems (SPEC 2.4), on the OCP engine.
+"""The skate skier's push-profile optimal-control problems (docs/MODELLING.md), on the OCP engine.
 
 The seed's leg-extension driver is replaced by an actuated prismatic knee: the skier DAE of
 ``models/skier.py`` with ``drive_extension=False`` has 16 constraints on 18 coordinates, two
@@ -42,7 +42,7 @@ from ski_ocp.ocp.dae import (
     quadrature,
 )
 from ski_ocp.ocp.nlp import CollocationNLP
-from ski_ocp.ocp.options import transcription_of
+from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.skier.build import skier_options
@@ -93,14 +93,10 @@ def settings(problem: SkierProblem) -> PushSettings:
                          "force data, which only the replay does)", field="snow.mu")
     params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
     c, s = problem.control, problem.solver
-    ipopt = {"max_iter": s.max_iter, "tol": s.tol, "linear_solver": s.linear_solver,
-             "print_level": s.print_level}
-    if s.linear_solver == "mumps":
-        # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
-        # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
-        # inertia-corrected steps), and factorises faster on these chained dense blocks
-        ipopt["mumps_pivot_order"] = 0
-    ipopt.update(s.options)
+    # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
+    # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
+    # inertia-corrected steps), and factorises faster on these chained dense blocks
+    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0} if s.linear_solver == "mumps" else {}))
     l0 = float(problem.stroke.extension[0])
     lo, hi = (float(x) for x in c.extension)
     if not lo - 1e-12 <= l0 <= hi + 1e-12:
@@ -216,7 +212,7 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
         constants["mean_speed_min"] = target
         ocp.subject_to_final((com[0] - x0_cm) / T - speed_c, 0.0, np.inf, name="mean speed")
         ocp.minimize_lagrange((F / bw) ** 2, name="effort")
-    outputs, names = _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag)
+    outputs, names = _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag)
     return PushOCP(ocp, mv, skier, F, W, st, outputs, names, constants)
 
 
@@ -241,7 +237,7 @@ def constants_for(po: PushOCP, v0: float | None = None, **changes) -> tuple[dict
     return c, ref
 
 
-def _output_function(skier, dae_model, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
+def _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
     """Named pointwise outputs of (q, v, t, lam, F, mu, CdA): what the result tables hold."""
     s = skier.system
     v1, v3 = s.body(skier.ski).Rd, s.body(skier.upper).Rd

@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
+from ski_ocp.ocp import CollocationNLP
+from ski_ocp.skier import forcedata
 from ski_ocp.skier import push as so
 from ski_ocp.skier.model import SkaterParameters, Skier
-from ski_ocp.ocp import CollocationNLP
 
 N = 15
 
@@ -54,8 +55,8 @@ def test_actuated_initial_state_is_consistent_with_two_free_coordinates():
     s = sk.system
     f = ca.Function("f", [s.q, s.qd], [sk.extension_length(), sk.slider_rate(),
                                        ca.mtimes(ca.jacobian(sk.glide_coordinate, s.q), s.qd)])
-    l, dd, sd = (float(x) for x in f(q, qd))
-    assert l == pytest.approx(0.5, abs=1e-12) and dd == pytest.approx(0.0, abs=1e-12)
+    ext, dd, sd = (float(x) for x in f(q, qd))
+    assert ext == pytest.approx(0.5, abs=1e-12) and dd == pytest.approx(0.0, abs=1e-12)
     assert sd == pytest.approx(5.0, abs=1e-12)
 
 
@@ -96,11 +97,11 @@ def test_energy_balance_of_the_optimal_stroke_closes(max_distance):
 
 def test_bounds_on_force_extension_and_work_hold(max_distance):
     st, _, _, _, sol, ps = max_distance
-    F, l = ps.columns["F_leg"], ps.columns["l"]
+    F, ext = ps.columns["F_leg"], ps.columns["l"]
     assert np.all(F >= -1e-6) and np.all(F <= st.max_force + 1e-6)
     lo, hi = st.extension_bounds
-    assert np.all(l[1:] >= lo - 1e-7) and np.all(l[1:] <= hi + 1e-7)
-    assert l[0] == pytest.approx(st.extension0, abs=1e-12)
+    assert np.all(ext[1:] >= lo - 1e-7) and np.all(ext[1:] <= hi + 1e-7)
+    assert ext[0] == pytest.approx(st.extension0, abs=1e-12)
     assert ps.energy["push_work_J"] <= st.max_work + 1e-4
     # with this much budget the optimum uses it all (the budget is the binding resource)
     assert ps.energy["push_work_J"] == pytest.approx(st.max_work, abs=1e-3)
@@ -202,8 +203,17 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
         assert c in res.columns
     opt = res.tables["optimal_push.csv"]
     assert {"t", "F_leg", "measured_shape_scaled"} <= set(opt)
-    # the scaled measured shape has the optimum's mean force (same quadrature as F_leg)
-    assert np.mean(opt["measured_shape_scaled"]) > 0
+    # the scaled measured shape is the measured one times a constant, chosen so that its time
+    # average over the stroke (closed form, averaged here on a fine grid of its own) equals the
+    # optimum's mean leg force, impulse / T
+    fz, scaled = opt["measured_Fz_synthetic"], opt["measured_shape_scaled"]
+    k = int(np.argmax(fz))
+    np.testing.assert_allclose(scaled, scaled[k] / fz[k] * fz, rtol=1e-12, atol=1e-9)
+    tau = np.linspace(0.0, 1.0, 20001)
+    bw = so.settings(pr).params.body_weight
+    shape_mean = np.trapezoid(forcedata.synthetic_stroke_shape(tau)[1], tau) * bw
+    assert scaled[k] / fz[k] * shape_mean == pytest.approx(
+        s["push_impulse_Ns"] / s["duration_s"], rel=1e-3)
     # the reference starts from the same state as the optimum
     assert res.columns["x_cm"][0] == pytest.approx(ref["x_cm"][0], abs=1e-12)
     assert res.columns["vx_cm"][0] == pytest.approx(ref["vx_cm"][0], abs=1e-12)
