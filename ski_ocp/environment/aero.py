@@ -19,7 +19,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 
 _DEG = math.pi / 180.0
 
@@ -100,6 +100,8 @@ class Hubbard1989Aero:
         return tuple(dynamic_pressure * c for c in self.areas(alpha, theta, sigma, phi))
 
 
+# a fine 4-D grid is a few MB; far larger is not a table
+DATA_FILE_BYTES = 50_000_000
 GRID_COLUMNS = ("alpha_deg", "theta_deg", "sigma_deg", "phi_deg")
 VALUE_COLUMNS = ("lift_area_m2", "drag_area_m2", "pitch_moment_m3")
 
@@ -158,10 +160,7 @@ class TableAero:
 def _read_table(path: Path):
     """Parse and validate an aero table CSV; every defect is an InputError naming the place."""
     file = str(path)
-    try:
-        text = path.read_text()
-    except OSError as exc:
-        raise InputError(f"cannot read aerodynamic table: {exc.strerror}", file=file) from exc
+    text = read_text_file(path, "aerodynamic table", limit=DATA_FILE_BYTES)
     rows = list(csv.reader(line for line in text.splitlines()
                            if line.strip() and not line.lstrip().startswith("#")))
     if not rows:
@@ -201,6 +200,14 @@ def _read_table(path: Path):
             if not math.isfinite(value):
                 raise InputError(f"non-finite value {cell.strip()!r}", file=file,
                                  field=header[c], line=lineno)
+            # a drag area is never negative (lift and pitching moment change sign with the
+            # angle of attack); a grid angle beyond a turn or an area beyond 100 m² is a typo
+            if header[c] == "drag_area_m2" and value < 0:
+                raise InputError(f"negative drag area {value:g} m²", file=file,
+                                 field=header[c], line=lineno)
+            if abs(value) > (360.0 if header[c] in GRID_COLUMNS else 100.0):
+                raise InputError(f"implausible value {value:g}", file=file, field=header[c],
+                                 line=lineno)
             data[r, c] = value
     col = {name: data[:, header.index(name)] for name in header}
     axes = {}

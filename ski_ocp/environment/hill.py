@@ -24,7 +24,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 
 #: length of the tangent continuation behind the edge [m]
 BACK_EXTENSION = 5.0
@@ -211,10 +211,7 @@ class Hill:
         """Surveyed profile: CSV with header ``x,y`` (metres, x increasing, x = 0 at the edge)."""
         path = Path(path)
         file = str(path)
-        try:
-            text = path.read_text()
-        except OSError as exc:
-            raise InputError(f"cannot read hill profile: {exc.strerror}", file=file) from exc
+        text = read_text_file(path, "hill profile", limit=50_000_000)
         lines = [(i + 1, ln) for i, ln in enumerate(text.splitlines())
                  if ln.strip() and not ln.lstrip().startswith("#")]
         if not lines:
@@ -349,6 +346,9 @@ def _ident(name: str) -> str:
     return ident if ident and ident[0].isalpha() else "hill_" + ident
 
 
+MAX_COORDINATE = 2000.0    # m
+
+
 def _check_points(x, y, source):
     if x.ndim != 1 or y.shape != x.shape:
         raise InputError("hill x and y must be 1-D arrays of equal length", file=source)
@@ -356,6 +356,12 @@ def _check_points(x, y, source):
         raise InputError(f"a hill profile needs at least 4 points, got {len(x)}", file=source)
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
         raise InputError("hill profile contains NaN or infinite values", file=source)
+    # a hill is at most a few hundred metres long and high; beyond, a value is a typo
+    far = np.nonzero((np.abs(x) > MAX_COORDINATE) | (np.abs(y) > MAX_COORDINATE))[0]
+    if far.size:
+        k = int(far[0])
+        raise InputError(f"point {k}: ({x[k]:g}, {y[k]:g}) is more than {MAX_COORDINATE:g} m "
+                         "from the take-off edge", file=source)
     bad = np.nonzero(np.diff(x) <= 0)[0]
     if bad.size:
         k = int(bad[0]) + 1

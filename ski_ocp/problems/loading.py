@@ -14,19 +14,108 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 
 # the named problems ship inside the package (``named/``); SKI_OCP_PROBLEMS points elsewhere
 PROBLEMS_DIR = Path(os.environ.get("SKI_OCP_PROBLEMS", Path(__file__).resolve().parent / "named"))
 
 
-class _LineLoader(yaml.SafeLoader):
-    """SafeLoader that remembers the line of every mapping key and sequence item."""
+# Limits on what a problem file may be: a problem is a few hundred lines of text, so these
+# only stop hostile or broken files (an alias bomb, /dev/zero, a 5000-deep nesting) from
+# hanging or crashing the process.
+MAX_DEPTH = 50              # nesting of mappings and sequences
+MAX_NODES = 100_000         # YAML nodes after alias expansion
+MAX_EXTENDS = 20            # length of an ``extends:`` chain
+
+
+class _GuardedLoader(yaml.SafeLoader):
+    """SafeLoader that refuses alias bombs, self-referencing aliases, deep nesting and
+    duplicate keys, each with a YAML error naming the place."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._open_anchors: set = set()
+        self._sizes: dict = {}
+
+    def _count(self, n, mark):
+        self._nodes += n
+        if self._nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_NODES} values (aliases expanding too far?)", mark)
+
+    def _measure(self, node) -> tuple[int, int]:
+        """(nodes, nesting depth) of ``node`` with every alias expanded (memoised, so linear in
+        the graph; a cycle is refused before it is measured)."""
+        key = id(node)
+        if key not in self._sizes:
+            self._sizes[key] = (1, 0)
+            children = []
+            if isinstance(node, yaml.SequenceNode):
+                children = node.value
+            elif isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            measured = [self._measure(n) for n in children]
+            self._sizes[key] = (1 + sum(m[0] for m in measured),
+                                (1 + max(m[1] for m in measured)) if measured else 0)
+        return self._sizes[key]
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open_anchors:
+                raise yaml.composer.ComposerError(
+                    None, None, f"alias *{event.anchor} refers to a node that contains it",
+                    event.start_mark)
+            if event.anchor in self.anchors:
+                size, depth = self._measure(self.anchors[event.anchor])
+                self._count(size, event.start_mark)
+                if self._depth + depth > MAX_DEPTH:
+                    raise yaml.composer.ComposerError(
+                        None, None, f"nested deeper than {MAX_DEPTH} levels (through aliases)",
+                        event.start_mark)
+            return super().compose_node(parent, index)
+        self._count(1, event.start_mark)
+        anchor = getattr(event, "anchor", None)
+        nested = isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent))
+        if nested:
+            self._depth += 1
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+        if anchor is not None:
+            self._open_anchors.add(anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            if anchor is not None:
+                self._open_anchors.discard(anchor)
+            if nested:
+                self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node,
+                                                                            yaml.ScalarNode):
+                continue
+            key = key_node.value
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key '{key:.40}' (first on line {seen[key]})",
+                    key_node.start_mark)
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+class _LineLoader(_GuardedLoader):
+    """Guarded loader that remembers the line of every mapping key and sequence item."""
 
 
 def _construct_mapping(loader, node, deep=False):
-    mapping = yaml.SafeLoader.construct_mapping(loader, node, deep=True)
+    mapping = loader.construct_mapping(node, deep=True)
     lines = {}
     for key_node, value_node in node.value:
         lines[key_node.value] = key_node.start_mark.line + 1
@@ -35,6 +124,20 @@ def _construct_mapping(loader, node, deep=False):
 
 
 _LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _parse_yaml(text: str, loader):
+    """YAML text → data; a number that Python cannot convert (a 5000-digit integer) is a
+    YAML error too, not a ValueError from deep inside the constructor."""
+    try:
+        return yaml.load(text, Loader=loader)
+    except yaml.YAMLError:
+        raise
+    except (ValueError, OverflowError) as err:
+        why = str(err).split(":")[0] if "integer string" in str(err) else str(err)[:60]
+        raise yaml.YAMLError(f"a number too long to read ({why})") from None
+    except RecursionError:
+        raise yaml.YAMLError("nested too deeply") from None
 
 
 def _strip_lines(obj, path=(), table=None):
@@ -53,14 +156,9 @@ def _strip_lines(obj, path=(), table=None):
 
 
 def _read_yaml(path: Path) -> tuple[dict, dict]:
+    text = read_text_file(path, "problem file")
     try:
-        text = path.read_text()
-    except FileNotFoundError:
-        raise InputError("file not found", file=path) from None
-    except OSError as err:
-        raise InputError(f"cannot read: {err.strerror}", file=path) from None
-    try:
-        data = yaml.load(text, Loader=_LineLoader)
+        data = _parse_yaml(text, _LineLoader)
     except yaml.YAMLError as err:
         mark = getattr(err, "problem_mark", None)
         what = getattr(err, "problem", None) or str(err).splitlines()[0]
@@ -74,8 +172,18 @@ def _read_yaml(path: Path) -> tuple[dict, dict]:
 
 
 def named_problems() -> dict[str, Path]:
-    """Named problems: every ``problems/*.yaml`` by its file stem."""
-    return {p.stem: p for p in sorted(PROBLEMS_DIR.glob("*.yaml"))}
+    """Named problems: every ``problems/*.yaml`` by its file stem.
+
+    A missing, unreadable or empty folder (``SKI_OCP_PROBLEMS``) is an :class:`InputError`."""
+    try:
+        names = sorted(e.name for e in os.scandir(PROBLEMS_DIR) if e.name.endswith(".yaml"))
+    except OSError as err:
+        raise InputError(f"cannot read the named-problems folder: {err.strerror}",
+                         file=PROBLEMS_DIR) from None
+    if not names:
+        raise InputError("no named problems (*.yaml) in this folder (SKI_OCP_PROBLEMS)",
+                         file=PROBLEMS_DIR)
+    return {Path(n).stem: PROBLEMS_DIR / n for n in names}
 
 
 def locate(name_or_file: str | os.PathLike) -> Path:
@@ -124,6 +232,9 @@ def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
     if key in _seen:
         raise InputError("'extends' forms a cycle", file=path, field="extends",
                          line=lines.get(("extends",)))
+    if len(_seen) >= MAX_EXTENDS:
+        raise InputError(f"'extends' chain longer than {MAX_EXTENDS} files", file=path,
+                         field="extends", line=lines.get(("extends",)))
     _seen.add(key)
     own_name = data.get("name", path.stem)
     parent = data.pop("extends", None)
@@ -157,9 +268,10 @@ def parse_assignment(text: str) -> tuple[str, Any]:
     if not path or any(not part for part in path.split(".")):
         raise InputError(f"bad field path '{path}'", field="--set")
     try:
-        parsed = yaml.safe_load(value) if value.strip() else None
-    except yaml.YAMLError:
-        raise InputError(f"cannot read value '{value}'", field=path) from None
+        parsed = _parse_yaml(value, _GuardedLoader) if value.strip() else None
+    except yaml.YAMLError as err:
+        why = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise InputError(f"cannot read value '{value:.40}': {why}", field=path) from None
     return path, parsed
 
 

@@ -12,6 +12,8 @@ from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
+
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
@@ -26,43 +28,64 @@ def _check_interval(value, name="interval"):
     return value
 
 
-Interval = tuple[float, float]
+# Every number of a problem is finite and a number: NaN, ±inf, booleans and numeric strings are
+# refused (``strict`` still takes an int where a float goes). Upper bounds below are physical
+# plausibility limits (docs/MODELLING.md), chosen wide so that no athlete or hill is excluded
+# but 1e308 kg is.
+Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
+Int = Annotated[int, Field(strict=True)]
+Angle = Annotated[Finite, Field(ge=-360, le=360)]
+Interval = tuple[Angle, Angle]
+Fraction = Annotated[Finite, Field(ge=0, le=1)]
+
+MAX_MASS = 500.0        # kg, one link or body
+MAX_LENGTH = 10.0       # m, one segment
+MAX_INERTIA = 100.0     # kg m²
+MAX_SPEED = 60.0        # m/s, take-off, glide and wind speeds
+MAX_DURATION = 60.0     # s, any horizon
+MAX_DENSITY = 2.0       # kg/m³, air
+MAX_TORQUE = 5000.0     # N m
+MAX_RATE = 50.0         # rad/s
+Rate = Annotated[Finite, Field(ge=-MAX_RATE, le=MAX_RATE)]
+Inertia = Annotated[Finite, Field(gt=0, le=MAX_INERTIA)]
+Coordinate = Annotated[Finite, Field(ge=-1000, le=1000)]
 
 
 # --------------------------------------------------------------------------- jumper
 class LinkTable(_Strict):
     """Explicit link parameters (SPEC 1.3 table); any omitted value keeps the default."""
-    l1: float | None = Field(None, gt=0, description="ski rear tip → ankle [m]")
-    l2: float | None = Field(None, gt=0, description="legs: ankle → hip [m]")
-    l3: float | None = Field(None, gt=0, description="torso+head: hip → shoulder [m]")
-    l4: float | None = Field(None, gt=0, description="arms: shoulder → wrist [m]")
-    b1: float | None = Field(None, description="CM distance of link 1 from its proximal end [m]")
-    b2: float | None = Field(None)
-    b3: float | None = Field(None)
-    b4: float | None = Field(None)
-    m1: float | None = Field(None, gt=0, description="mass [kg]")
-    m2: float | None = Field(None, gt=0)
-    m3: float | None = Field(None, gt=0)
-    m4: float | None = Field(None, gt=0)
-    I1: float | None = Field(None, gt=0, description="centroidal inertia [kg m²]")
-    I2: float | None = Field(None, gt=0)
-    I3: float | None = Field(None, gt=0)
-    I4: float | None = Field(None, gt=0)
+    l1: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="ski rear tip → ankle [m]")
+    l2: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="legs: ankle → hip [m]")
+    l3: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="torso+head: hip → shoulder [m]")
+    l4: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="arms: shoulder → wrist [m]")
+    b1: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH, description=(
+        "CM distance of link 1 from its proximal end [m]; within [-0.5 l, 1.5 l] of its link"))
+    b2: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    b3: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    b4: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    m1: Finite | None = Field(None, gt=0, le=MAX_MASS, description="mass [kg]")
+    m2: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    m3: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    m4: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    I1: Finite | None = Field(None, gt=0, le=MAX_INERTIA, description="centroidal inertia [kg m²]")
+    I2: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    I3: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    I4: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
 
 
 class Anthropometry(_Strict):
     """Links built from the athlete (SPEC 1.3 fractions)."""
-    height: float = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
-    mass: float = Field(60.0, gt=0, description="body mass [kg]")
-    equipment_mass: float = Field(12.5, ge=0, description="skis, boots, bindings, suit [kg]")
-    ski_length: float = Field(2.57, gt=0, description="ski length [m]")
+    height: Finite = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
+    mass: Finite = Field(60.0, gt=0, le=MAX_MASS, description="body mass [kg]")
+    equipment_mass: Finite = Field(12.5, ge=0, le=100, description="skis, boots, bindings, suit [kg]")
+    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length [m]")
 
 
 class JumperBody(_Strict):
     anthropometry: Anthropometry | None = None
     links: LinkTable = Field(default_factory=LinkTable)
-    ski_length: float = Field(2.57, gt=0, description="ski length for the ski tip point [m]")
-    g: float = Field(9.81, gt=0, description="gravity [m/s²]")
+    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length for the ski tip point [m]")
+    g: Finite = Field(9.81, gt=0, le=30, description="gravity [m/s²]")
 
 
 class Hubbard1989Coefficients(_Strict):
@@ -72,10 +95,10 @@ class Hubbard1989Coefficients(_Strict):
 
 class Aerodynamics(_Strict):
     kind: Literal["hubbard1989", "table", "none"] = "hubbard1989"
-    rho: float = Field(1.1, gt=0, description="air density [kg/m³] (Calgary altitude)")
-    lift_scale: float | None = Field(None, gt=0, description="default 1.2 (hubbard1989), 1 (table)")
-    drag_scale: float | None = Field(None, gt=0, description="default 0.85 (hubbard1989), 1 (table)")
-    coefficients: dict[str, float] = Field(default_factory=dict,
+    rho: Finite = Field(1.1, gt=0, le=MAX_DENSITY, description="air density [kg/m³] (Calgary altitude)")
+    lift_scale: Finite | None = Field(None, gt=0, le=10, description="default 1.2 (hubbard1989), 1 (table)")
+    drag_scale: Finite | None = Field(None, gt=0, le=10, description="default 0.85 (hubbard1989), 1 (table)")
+    coefficients: dict[str, Annotated[Finite, Field(ge=-1e4, le=1e4)]] = Field(default_factory=dict,
                                            description="other surrogate coefficients by name")
     table: str | None = Field(None, description="CSV grid of L/q, D/q, PM/q (kind: table)")
 
@@ -87,22 +110,22 @@ class Aerodynamics(_Strict):
 
 
 class Wind(_Strict):
-    x: float = Field(0.0, description="horizontal wind, + towards the landing [m/s]")
-    y: float = Field(0.0, description="vertical wind, + up [m/s]")
+    x: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED, description="horizontal wind, + towards the landing [m/s]")
+    y: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED, description="vertical wind, + up [m/s]")
 
 
 class HillSpec(_Strict):
     kind: Literal["icr1992", "profile"] = "icr1992"
     name: str = "k89"
-    w: float = Field(89.0, gt=0, description="chord T→K [m]")
-    h_over_n: float = Field(0.54, gt=0, description="height/length ratio of T→K")
-    s: float = Field(3.2, ge=0, description="take-off edge height above the knoll base F [m]")
-    beta_p_deg: float = Field(37.0, gt=0, lt=60, description="landing-slope angle at P and K")
-    beta0_deg: float | None = Field(None, ge=0, lt=60, description="knoll angle at F (βP/6)")
-    l1: float = Field(12.0, ge=0, description="P = K − l1 along the slope [m]")
-    l2: float = Field(15.0, ge=0, description="L = K + l2 along the slope [m]")
-    r2: float = Field(95.0, gt=0, description="transition radius [m]")
-    x_end: float = Field(250.0, gt=0, description="end of the outrun [m]")
+    w: Finite = Field(89.0, gt=0, le=300, description="chord T→K [m]")
+    h_over_n: Finite = Field(0.54, gt=0, le=1, description="height/length ratio of T→K")
+    s: Finite = Field(3.2, ge=0, le=20, description="take-off edge height above the knoll base F [m]")
+    beta_p_deg: Finite = Field(37.0, gt=0, lt=60, description="landing-slope angle at P and K")
+    beta0_deg: Finite | None = Field(None, ge=0, lt=60, description="knoll angle at F (βP/6)")
+    l1: Finite = Field(12.0, ge=0, le=100, description="P = K − l1 along the slope [m]")
+    l2: Finite = Field(15.0, ge=0, le=100, description="L = K + l2 along the slope [m]")
+    r2: Finite = Field(95.0, gt=0, le=1000, description="transition radius [m]")
+    x_end: Finite = Field(250.0, gt=0, le=1000, description="end of the outrun [m]")
     profile: str | None = Field(None, description="CSV of x, y (kind: profile)")
 
     @model_validator(mode="after")
@@ -114,13 +137,13 @@ class HillSpec(_Strict):
 
 class TakeoffSpec(_Strict):
     preset: Literal["hubbard1989", "nykanen1988", "ulaga1988", "edwards1988"] | None = None
-    vx: float | None = Field(None, gt=0, description="CM horizontal velocity [m/s]")
-    vy: float | None = Field(None, description="CM vertical velocity [m/s]")
-    angles_deg: tuple[float, float, float, float] | None = Field(
+    vx: Finite | None = Field(None, gt=0, le=MAX_SPEED, description="CM horizontal velocity [m/s]")
+    vy: Finite | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED, description="CM vertical velocity [m/s]")
+    angles_deg: tuple[Angle, Angle, Angle, Angle] | None = Field(
         None, description="absolute link angles th1..th4 [deg]")
-    omega: float | tuple[float, float, float, float] | None = Field(
+    omega: Rate | tuple[Rate, Rate, Rate, Rate] | None = Field(
         None, description="link angular velocity [rad/s], one for all or one per link")
-    position: tuple[float, float] = Field((0.0, 0.0), description="ankle position at t=0 [m]")
+    position: tuple[Coordinate, Coordinate] = Field((0.0, 0.0), description="ankle position at t=0 [m]")
 
     @model_validator(mode="after")
     def _complete(self):
@@ -131,8 +154,8 @@ class TakeoffSpec(_Strict):
 
 
 class Bound(_Strict):
-    lb: float
-    ub: float
+    lb: Finite = Field(ge=-MAX_TORQUE, le=MAX_TORQUE, description="[N m]")
+    ub: Finite = Field(ge=-MAX_TORQUE, le=MAX_TORQUE, description="[N m]")
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -150,7 +173,7 @@ class JointLimits(_Strict):
     theta_deg: Interval = (5.0, 100.0)
     sigma_deg: Interval = (-15.0, 120.0)
     phi_deg: Interval = (30.0, 240.0)
-    rate_limit: float = Field(10.0, gt=0, description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
+    rate_limit: Finite = Field(10.0, gt=0, le=MAX_RATE, description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
 
     _order = field_validator("theta_deg", "sigma_deg", "phi_deg")(_check_interval)
 
@@ -160,60 +183,64 @@ class Landing(_Strict):
     theta_deg: Interval = (45.0, 100.0)
     sigma_deg: Interval = (-15.0, 60.0)
     torso_to_ski_deg: Interval = (20.0, 90.0)
-    max_link_rate: float = Field(3.0, gt=0, description="|th_i'| at touchdown [rad/s]")
-    clearance: float = Field(0.05, ge=0, description="clearance c of every point [m]")
-    clearance_time: float = Field(0.05, gt=0, description="time constant of c(t) [s]")
-    equivalent_fall_height: float | None = Field(
-        None, gt=0, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
+    max_link_rate: Finite = Field(3.0, gt=0, le=MAX_RATE, description="|th_i'| at touchdown [rad/s]")
+    clearance: Finite = Field(0.05, ge=0, le=1, description="clearance c of every point [m]")
+    clearance_time: Finite = Field(0.05, gt=0, le=MAX_DURATION, description="time constant of c(t) [s]")
+    equivalent_fall_height: Finite | None = Field(
+        None, gt=0, le=100, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
 
     _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg")(_check_interval)
 
 
 class JumperObjective(_Strict):
     kind: Literal["max-distance"] = "max-distance"
-    torque_regularisation: float = Field(1e-6, ge=0, description="m per (N m)² s")
+    torque_regularisation: Finite = Field(1e-6, ge=0, le=1, description="m per (N m)² s")
 
 
 class Calibration(_Strict):
-    target_distance: float = Field(91.86, gt=0, description="m (seed Fig. 6)")
-    target_flight_time: float = Field(3.62, gt=0, description="s (seed)")
+    target_distance: Finite = Field(91.86, gt=0, le=1000, description="m (seed Fig. 6)")
+    target_flight_time: Finite = Field(3.62, gt=0, le=MAX_DURATION, description="s (seed)")
     parameters: list[Literal["lift_scale", "drag_scale"]] = ["lift_scale", "drag_scale"]
 
 
 class Transcription(_Strict):
     method: Literal["lgr", "hermite-simpson", "trapezoidal"] = "lgr"
-    degree: int = Field(3, ge=1, le=9)
-    intervals: int = Field(60, ge=2, le=2000)
+    degree: Int = Field(3, ge=1, le=9)
+    intervals: Int = Field(60, ge=2, le=2000)
     controls: Literal["constant", "linear"] = "constant"
     dynamics: Literal["implicit", "explicit"] = "implicit"
-    refine_tol: float | None = Field(
-        None, gt=0, description="mesh refinement: largest interval defect allowed in positions "
+    refine_tol: Finite | None = Field(
+        None, gt=0, le=1, description="mesh refinement: largest interval defect allowed in positions "
         "[m] and angles [rad] (rates: ten times it); needs refine_rounds > 0")
-    refine_rounds: int = Field(0, ge=0, le=10, description="re-solves allowed for refinement")
+    refine_rounds: Int = Field(0, ge=0, le=10, description="re-solves allowed for refinement")
 
 
 class Solver(_Strict):
-    max_iter: int = Field(1000, ge=1)
-    tol: float = Field(1e-8, gt=0)
-    linear_solver: Literal["mumps", "ma27", "ma57", "ma86", "ma97"] = "mumps"
+    max_iter: Int = Field(1000, ge=1, le=100000)
+    tol: Finite = Field(1e-8, gt=0, le=1)
+    linear_solver: Literal["mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral"] = Field(
+        "mumps", description="Ipopt's linear solver; only those this Ipopt build can load pass")
     jit: Literal["auto"] | bool = Field(
         "auto", description="compile the NLP functions with the system C compiler (cached "
         "on disk): true compiles before the first solve, auto uses the cache and otherwise "
         "compiles in the background for later solves, false never")
-    print_level: int = Field(0, ge=0, le=12)
+    print_level: Int = Field(0, ge=0, le=12)
     options: dict[str, Any] = Field(default_factory=dict, description="extra Ipopt options")
+
+    _solver = field_validator("linear_solver")(check_linear_solver)
+    _options = field_validator("options")(check_ipopt_options)
 
 
 class Guess(_Strict):
     kind: Literal["rigid-flight"] = "rigid-flight"
-    multistart: int = Field(1, ge=1, le=50, description="number of initial guesses tried")
-    seed: int = 0
+    multistart: Int = Field(1, ge=1, le=50, description="number of initial guesses tried")
+    seed: Int = Field(0, ge=0, le=2**32 - 1)
 
 
 class FreeParameter(_Strict):
-    lb: float
-    ub: float
-    init: float | None = None
+    lb: Rate
+    ub: Rate
+    init: Rate | None = None
 
     @model_validator(mode="after")
     def _ordered(self):
@@ -224,7 +251,7 @@ class FreeParameter(_Strict):
 
 
 class SweepSpec(_Strict):
-    vary: dict[str, str | list[float]] = Field(
+    vary: dict[str, str | list[Finite]] = Field(
         description="field path → 'start:stop:step' (inclusive) or a list of values")
 
 
@@ -247,20 +274,20 @@ class JumperProblem(_Strict):
     transcription: Transcription = Field(default_factory=Transcription)
     solver: Solver = Field(default_factory=Solver)
     guess: Guess = Field(default_factory=Guess)
-    simulation_t_max: float = Field(10.0, gt=0, description="forward-simulation horizon [s]")
+    simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION, description="forward-simulation horizon [s]")
     sweep: SweepSpec | None = None
 
 
 # --------------------------------------------------------------------------- skier
 class SkierBody(_Strict):
-    ski_mass: float = Field(1.5, gt=0, description="ski + boot [kg]")
-    ski_length: float = Field(1.9, gt=0, description="[m]")
-    leg_mass: float = Field(3.5, gt=0, description="lower leg [kg]")
-    leg_length: float = Field(0.43, gt=0, description="[m]")
-    body_mass: float = Field(70.0, gt=0, description="upper body (rest of the skier) [kg]")
-    body_inertia: tuple[float, float, float] = Field((8.0, 8.0, 2.0),
+    ski_mass: Finite = Field(1.5, gt=0, le=MAX_MASS, description="ski + boot [kg]")
+    ski_length: Finite = Field(1.9, gt=0, le=MAX_LENGTH, description="[m]")
+    leg_mass: Finite = Field(3.5, gt=0, le=MAX_MASS, description="lower leg [kg]")
+    leg_length: Finite = Field(0.43, gt=0, le=MAX_LENGTH, description="[m]")
+    body_mass: Finite = Field(70.0, gt=0, le=MAX_MASS, description="upper body (rest of the skier) [kg]")
+    body_inertia: tuple[Inertia, Inertia, Inertia] = Field((8.0, 8.0, 2.0),
                                                      description="diag [kg m²]")
-    g: float = Field(9.81, gt=0)
+    g: Finite = Field(9.81, gt=0, le=30, description="gravity [m/s²]")
 
     @field_validator("body_inertia")
     @classmethod
@@ -271,44 +298,44 @@ class SkierBody(_Strict):
 
 
 class Stroke(_Strict):
-    duration: float = Field(1.0, gt=0, description="T [s]")
-    v0: float = Field(5.0, gt=0, description="initial glide speed along the ski [m/s]")
+    duration: Finite = Field(1.0, gt=0, le=MAX_DURATION, description="T [s]")
+    v0: Finite = Field(5.0, gt=0, le=MAX_SPEED, description="initial glide speed along the ski [m/s]")
     laws: Literal["linear", "cosine", "fourier"] = "linear"
-    ski_yaw_deg: float = Field(15.0, gt=-90, lt=90)
-    edge_deg: float = 0.0
+    ski_yaw_deg: Finite = Field(15.0, gt=-90, lt=90)
+    edge_deg: Finite = Field(0.0, gt=-90, lt=90, description="[deg]")
     track: Literal["time", "incline"] = "time"
-    track_rise: float = Field(0.14, description="time-law track height change [m]")
-    track_slope_deg: float = Field(2.0, gt=-30, lt=30)
+    track_rise: Finite = Field(0.14, ge=-MAX_LENGTH, le=MAX_LENGTH, description="time-law track height change [m]")
+    track_slope_deg: Finite = Field(2.0, gt=-30, lt=30)
     leg_roll_deg: Interval = (0.0, 45.0)
     leg_pitch_deg: Interval = (-20.0, 20.0)
-    extension: Interval = (0.5, 0.9)
+    extension: tuple[Fraction, Fraction] = (0.5, 0.9)
 
 
 class Snow(_Strict):
-    mu: float | None = Field(0.03, ge=0, lt=1, description="Coulomb coefficient; null: from data")
+    mu: Finite | None = Field(0.03, ge=0, lt=1, description="Coulomb coefficient; null: from data")
     normal_force: Literal["body-weight", "constraint"] = "body-weight"
-    epsilon: float = Field(1e-3, gt=0, description="friction smoothing speed [m/s]")
+    epsilon: Finite = Field(1e-3, gt=0, le=1, description="friction smoothing speed [m/s]")
     friction: bool = True
 
 
 class Air(_Strict):
-    rho: float = Field(1.3, gt=0)
-    cda: float = Field(0.55, ge=0, description="drag area [m²]")
+    rho: Finite = Field(1.3, gt=0, le=MAX_DENSITY, description="air density [kg/m³]")
+    cda: Finite = Field(0.55, ge=0, le=10, description="drag area [m²]")
     drag: bool = True
 
 
 class PushData(_Strict):
     data: str | None = Field(None, description="force-binding CSV (t, Fx, Fy, Fz, ski frame)")
-    harmonics: int = Field(6, ge=1, le=40)
-    stroke: int = Field(0, ge=0, description="which detected stroke to replay")
+    harmonics: Int = Field(6, ge=1, le=40)
+    stroke: Int = Field(0, ge=0, le=10000, description="which detected stroke to replay")
 
 
 class PushControl(_Strict):
-    max_force_body_weights: float = Field(1.5, gt=0)
-    extension: Interval = (0.5, 0.95)
-    max_work: float = Field(200.0, gt=0, description="net push work bound [J]")
-    glide_time: float = Field(0.5, ge=0, description="T_glide for the distance objective [s]")
-    speed_gain: float = Field(0.03, description="min-effort: mean-speed gain over no push [m/s]")
+    max_force_body_weights: Finite = Field(1.5, gt=0, le=20)
+    extension: tuple[Fraction, Fraction] = (0.5, 0.95)
+    max_work: Finite = Field(200.0, gt=0, le=1e5, description="net push work bound [J]")
+    glide_time: Finite = Field(0.5, ge=0, le=MAX_DURATION, description="T_glide for the distance objective [s]")
+    speed_gain: Finite = Field(0.03, ge=-MAX_SPEED, le=MAX_SPEED, description="min-effort: mean-speed gain over no push [m/s]")
     dae: Literal["drift-free", "baumgarte"] = "drift-free"
 
     _order = field_validator("extension")(_check_interval)

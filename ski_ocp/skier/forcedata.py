@@ -22,10 +22,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 
 COLUMNS = ("t", "Fx", "Fy", "Fz")
 MIN_ROWS = 10
+# a time beyond an hour or a force beyond 20 kN is not a skate stroke: a unit or a typo
+MAX_ABS = {"t": 3600.0, "Fx": 2e4, "Fy": 2e4, "Fz": 2e4}
 
 
 @dataclass
@@ -49,38 +51,39 @@ class ForceBindingData:
 def read_force_binding(path) -> ForceBindingData:
     """Read a force-binding CSV; bad files raise InputError naming file, column and line."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", file=str(path))
+    text = read_text_file(path, "force-binding data", limit=50_000_000)
     rows, header, header_line, synthetic = [], None, None, False
-    with path.open(newline="") as fh:
-        for lineno, raw in enumerate(csv.reader(fh), start=1):
-            if not raw or not "".join(raw).strip():
-                continue
-            if raw[0].lstrip().startswith("#"):
-                synthetic = synthetic or "synthetic" in ",".join(raw).lower()
-                continue
-            if header is None:
-                header = [c.strip() for c in raw]
-                header_line = lineno
-                missing = [c for c in COLUMNS if c not in header]
-                if missing:
-                    raise InputError(f"missing column(s) {', '.join(missing)} (header: {', '.join(header)})",
-                                     file=str(path), field=missing[0], line=lineno)
-                if "synthetic" in header:
-                    synthetic = True
-                idx = [header.index(c) for c in COLUMNS]
-                continue
-            values = []
-            for name, i in zip(COLUMNS, idx):
-                cell = raw[i].strip() if i < len(raw) else ""
-                try:
-                    value = float(cell)
-                except ValueError:
-                    raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
-                if not math.isfinite(value):
-                    raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
-                values.append(value)
-            rows.append((lineno, values))
+    for lineno, raw in enumerate(csv.reader(text.splitlines()), start=1):
+        if not raw or not "".join(raw).strip():
+            continue
+        if raw[0].lstrip().startswith("#"):
+            synthetic = synthetic or "synthetic" in ",".join(raw).lower()
+            continue
+        if header is None:
+            header = [c.strip() for c in raw]
+            header_line = lineno
+            missing = [c for c in COLUMNS if c not in header]
+            if missing:
+                raise InputError(f"missing column(s) {', '.join(missing)} (header: {', '.join(header)})",
+                                 file=str(path), field=missing[0], line=lineno)
+            if "synthetic" in header:
+                synthetic = True
+            idx = [header.index(c) for c in COLUMNS]
+            continue
+        values = []
+        for name, i in zip(COLUMNS, idx):
+            cell = raw[i].strip() if i < len(raw) else ""
+            try:
+                value = float(cell)
+            except ValueError:
+                raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
+            if not math.isfinite(value):
+                raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
+            if abs(value) > MAX_ABS[name]:
+                raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
+                                 file=str(path), field=name, line=lineno)
+            values.append(value)
+        rows.append((lineno, values))
     if header is None:
         raise InputError("no header line with columns t, Fx, Fy, Fz", file=str(path))
     if len(rows) < MIN_ROWS:

@@ -88,7 +88,7 @@ BAD = [
     ("init outside bounds", GOOD + "    free_parameters: {omega: {lb: -1, ub: 0, init: 3}}\n",
      "free_parameters.omega", 4),
     ("skier negative inertia", "    model: skier\n    skier: {body_inertia: [8, -8, 2]}\n",
-     "skier.body_inertia", 2),
+     "skier.body_inertia.1", 2),
     ("skier friction too high", "    model: skier\n    snow: {mu: 1.5}\n", "snow.mu", 2),
     ("extends unknown", "    extends: no-such-problem\n    model: jumper\n", "extends", 1),
     ("malformed YAML", "    model: jumper\n    takeoff: {preset: [\n", None, None),
