@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -20,7 +21,7 @@ from ski_ocp.app.run import run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
 from ski_ocp.errors import InputError, SolverError
-from ski_ocp.problems.schema import problem_schema
+from ski_ocp.problems.schema import problem_file_schema, problem_schema
 from ski_ocp.results.tables import jsonable
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
@@ -80,7 +81,8 @@ def cmd_validate(args):
 
 
 def cmd_schema(args):
-    print(json.dumps(problem_schema(), indent=2))
+    schema = problem_schema() if args.resolved else problem_file_schema()
+    print(json.dumps(schema, indent=2))
     return EXIT_OK
 
 
@@ -203,7 +205,12 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("files", nargs="+", metavar="FILE")
     sp.set_defaults(func=cmd_validate)
 
-    sp = sub.add_parser("schema", help="print the JSON Schema of problem files (for editors)")
+    sp = sub.add_parser("schema", help="print the JSON Schema of problem files (for editors)",
+                        description="Print the JSON Schema of what a problem file may contain "
+                        "('extends:' included, fields optional where a parent supplies them).",
+                        epilog="example: ski-ocp schema > ski_ocp_problem.schema.json")
+    sp.add_argument("--resolved", action="store_true",
+                    help="the schema of the fully resolved problem ('ski-ocp show' output)")
     sp.set_defaults(func=cmd_schema)
 
     for name, text in (("simulate", "forward-simulate a problem (e.g. hubbard1989-rigid)"),
@@ -264,6 +271,17 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         _err("interrupted")
         return 130
+    except BrokenPipeError:
+        return _pipe_closed()
+
+
+def _pipe_closed() -> int:
+    """The reader of stdout has gone (``ski-ocp list | head``): stop quietly, as shell tools
+    do, with SIGPIPE's exit status; stdout goes to /dev/null so that the interpreter's final
+    flush does not raise again."""
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    os.dup2(devnull, sys.stdout.fileno())
+    return 141
 
 
 if __name__ == "__main__":

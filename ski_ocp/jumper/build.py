@@ -24,7 +24,36 @@ def jumper_links(problem: JumperProblem) -> dict:
         links = dict(jm.DEFAULT_LINKS)
     links.update({k: v for k, v in body.links.model_dump().items() if v is not None})
     links["g"] = body.g
+    check_link_geometry(links)
     return links
+
+
+# A link's CM lies on it or near it: the ski link's CM (skis, boots and feet) sits ahead of the
+# ankle, beyond its proximal length l1 (b1 = 1.2 m > l1 = 1.105 m in the default table), so the
+# band reaches half a link beyond either end.
+CM_BAND = (-0.5, 1.5)
+
+
+def check_link_geometry(links: dict) -> None:
+    """Refuse link tables whose centres of mass lie far off their links.
+
+    Parameters
+    ----------
+    links : dict
+        ``l1..l4`` lengths [m] and ``b1..b4`` CM distances from the proximal ends [m].
+
+    Raises
+    ------
+    InputError
+        Naming ``jumper.links.b<i>`` when ``b_i`` is outside ``[-0.5 l_i, 1.5 l_i]``.
+    """
+    lo, hi = CM_BAND
+    for i in range(1, 5):
+        length, b = links[f"l{i}"], links[f"b{i}"]
+        if not lo * length <= b <= hi * length:
+            raise InputError(f"CM distance {b:g} m is far off link {i} of length {length:g} m "
+                             f"(allowed {lo * length:g} … {hi * length:g} m)",
+                             field=f"jumper.links.b{i}")
 
 
 def aerodynamics(problem: JumperProblem):

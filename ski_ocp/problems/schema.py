@@ -8,6 +8,7 @@ override fields; ``--set path=value`` overrides are applied on top, before valid
 
 from __future__ import annotations
 
+import copy
 from typing import Annotated, Any, Literal, Union
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
@@ -36,7 +37,8 @@ Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 Int = Annotated[int, Field(strict=True)]
 Angle = Annotated[Finite, Field(ge=-360, le=360)]
 Interval = tuple[Angle, Angle]
-Fraction = Annotated[Finite, Field(ge=0, le=1)]
+# leg extension as a fraction of its length: a leg folded to nothing has no initial posture
+Extension = Annotated[Finite, Field(ge=0.05, le=1)]
 
 MAX_MASS = 500.0        # kg, one link or body
 MAX_LENGTH = 10.0       # m, one segment
@@ -308,7 +310,7 @@ class Stroke(_Strict):
     track_slope_deg: Finite = Field(2.0, gt=-30, lt=30)
     leg_roll_deg: Interval = (0.0, 45.0)
     leg_pitch_deg: Interval = (-20.0, 20.0)
-    extension: tuple[Fraction, Fraction] = (0.5, 0.9)
+    extension: tuple[Extension, Extension] = (0.5, 0.9)
 
 
 class Snow(_Strict):
@@ -332,7 +334,7 @@ class PushData(_Strict):
 
 class PushControl(_Strict):
     max_force_body_weights: Finite = Field(1.5, gt=0, le=20)
-    extension: tuple[Fraction, Fraction] = (0.5, 0.95)
+    extension: tuple[Extension, Extension] = (0.5, 0.95)
     max_work: Finite = Field(200.0, gt=0, le=1e5, description="net push work bound [J]")
     glide_time: Finite = Field(0.5, ge=0, le=MAX_DURATION, description="T_glide for the distance objective [s]")
     speed_gain: Finite = Field(0.03, ge=-MAX_SPEED, le=MAX_SPEED, description="min-effort: mean-speed gain over no push [m/s]")
@@ -369,10 +371,64 @@ class _Root(BaseModel):
 
 
 def problem_schema() -> dict:
-    """A JSON Schema for editors, one document (jumper or skier by ``model``)."""
+    """A JSON Schema of the fully resolved problem (what ``ski-ocp show`` prints), one document
+    (jumper or skier by ``model``)."""
     schema = _Root.model_json_schema()
     defs = schema.pop("$defs", {})
     return {"$schema": "https://json-schema.org/draft/2020-12/schema",
             "title": "ski_ocp problem",
             "oneOf": [{"$ref": "#/$defs/JumperProblem"}, {"$ref": "#/$defs/SkierProblem"}],
             "$defs": defs}
+
+
+def _partial(node, prefix: str):
+    """A copy of a schema fragment with no required fields and references to partial defs."""
+    if isinstance(node, list):
+        return [_partial(v, prefix) for v in node]
+    if not isinstance(node, dict):
+        return node
+    out = {}
+    for key, value in node.items():
+        if key == "$ref" and isinstance(value, str) and value.startswith("#/$defs/"):
+            out[key] = "#/$defs/" + prefix + value[len("#/$defs/"):]
+        elif key == "required" and "properties" in node:
+            continue
+        elif key == "properties":
+            out[key] = {name: _partial(v, prefix) for name, v in value.items()}
+        else:
+            out[key] = _partial(value, prefix)
+    return out
+
+
+def problem_file_schema() -> dict:
+    """A JSON Schema of what a problem *file* may contain, for editors (``ski-ocp schema``).
+
+    A file either stands alone (``model`` required, every other field as in
+    :func:`problem_schema`, ``name`` defaulting to the file's stem) or ``extends:`` a named
+    problem or another file, and then every field is optional at every depth, because the
+    parent supplies it and sections merge field by field (docs/PROBLEMS.md). Derived from the
+    pydantic models, so new fields appear here without edits.
+    """
+    resolved = problem_schema()
+    defs = resolved["$defs"]
+    prefix = "Partial"
+    out = {}
+    roots = []
+    for name, definition in defs.items():
+        standalone = copy.deepcopy(definition)
+        if name in ("JumperProblem", "SkierProblem"):
+            standalone["required"] = [r for r in standalone.get("required", []) if r != "name"]
+            roots.append(name)
+        out[name] = standalone
+        out[prefix + name] = _partial(definition, prefix)
+    for name in roots:
+        partial = out[prefix + name]
+        partial["properties"] = {"extends": {
+            "type": "string", "title": "Extends",
+            "description": "named problem (see 'ski-ocp list') or YAML file, relative to this "
+                           "file, whose fields this file overrides"}, **partial["properties"]}
+        partial["required"] = ["extends"]
+    return {"$schema": resolved["$schema"], "title": "ski_ocp problem file",
+            "anyOf": [{"$ref": f"#/$defs/{n}"} for n in roots]
+            + [{"$ref": f"#/$defs/{prefix}{n}"} for n in roots],
+            "$defs": out}
