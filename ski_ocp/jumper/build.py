@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from functools import lru_cache
 
+import numpy as np
+
 from ski_ocp.environment import aero
 from ski_ocp.environment.hill import Hill
 from ski_ocp.errors import InputError
@@ -78,7 +80,27 @@ def aerodynamics(problem: JumperProblem):
     if unknown:
         raise InputError(f"unknown coefficient '{unknown[0]}'; known: {', '.join(sorted(known))}",
                          field="aerodynamics.coefficients")
-    return aero.Hubbard1989Aero(**fields)
+    surrogate = aero.Hubbard1989Aero(**fields)
+    _check_drag_positive(surrogate, problem)
+    return surrogate
+
+
+def _check_drag_positive(surrogate, problem: JumperProblem) -> None:
+    """Overridden coefficients must keep the drag area non-negative over the angles of attack
+    a flight reaches (-30° … 90°) and every posture the joint limits allow: a negative drag pushes the jumper
+    forwards and the optimiser would exploit it."""
+    lim = problem.joint_limits
+    grid = np.meshgrid(np.radians(np.arange(-30.0, 90.1, 5.0)),
+                       *(np.radians(np.linspace(*r, 7)) for r in
+                         ((-180.0, 180.0), lim.sigma_deg, lim.phi_deg)), indexing="ij")
+    alpha, theta, sigma, phi = (g.ravel() for g in grid)
+    # theta enters only through sin²(theta - ref): a full turn covers every value
+    _, drag, _ = surrogate.areas(alpha, theta, sigma, phi)
+    worst = int(np.argmin(drag))
+    if drag[worst] < 0:
+        raise InputError(f"these coefficients give a negative drag area ({drag[worst]:.3g} m² at "
+                         f"alpha {np.degrees(alpha[worst]):.0f}°)",
+                         field="aerodynamics.coefficients")
 
 
 def hill(problem: JumperProblem):

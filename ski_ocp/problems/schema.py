@@ -11,7 +11,8 @@ from __future__ import annotations
 import copy
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (BaseModel, BeforeValidator, ConfigDict, Field, field_validator,
+                      model_validator)
 
 from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
 
@@ -34,7 +35,16 @@ def _check_interval(value, name="interval"):
 # plausibility limits (docs/MODELLING.md), chosen wide so that no athlete or hill is excluded
 # but 1e308 kg is.
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
-Int = Annotated[int, Field(strict=True)]
+
+
+def _not_bool_or_text(value):
+    if isinstance(value, (bool, str)):
+        raise ValueError(f"a whole number is required (got {value!r:.40})")
+    return value
+
+
+# a whole number; 20.0 (a sweep's float range) is taken, True and "20" are not
+Int = Annotated[int, BeforeValidator(_not_bool_or_text)]
 Angle = Annotated[Finite, Field(ge=-360, le=360)]
 Interval = tuple[Angle, Angle]
 # leg extension as a fraction of its length: a leg folded to nothing has no initial posture
