@@ -87,8 +87,8 @@ def aerodynamics(problem: JumperProblem):
 
 def _check_drag_positive(surrogate, problem: JumperProblem) -> None:
     """Overridden coefficients must keep the drag area non-negative over the angles of attack
-    a flight reaches (-30° … 90°) and every posture the joint limits allow: a negative drag pushes the jumper
-    forwards and the optimiser would exploit it."""
+    a flight reaches (-30° … 90°) and every posture the joint limits allow: a negative drag
+    pushes the jumper forwards and the optimiser would exploit it."""
     lim = problem.joint_limits
     grid = np.meshgrid(np.radians(np.arange(-30.0, 90.1, 5.0)),
                        *(np.radians(np.linspace(*r, 7)) for r in

@@ -103,8 +103,8 @@ def _check_value(name: str, value, spec: dict) -> None:
                              f" (got {value!r:.40})")
         return
     if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ValueError(f"option '{name}' takes {'an integer' if kind == 'integer' else 'a number'}"
-                         f", got {value!r:.40}")
+        wanted = "an integer" if kind == "integer" else "a number"
+        raise ValueError(f"option '{name}' takes {wanted}, got {value!r:.40}")
     if kind == "integer" and not isinstance(value, int):
         raise ValueError(f"option '{name}' takes an integer, got {value!r:.40}")
     if kind == "integer" and abs(value) >= 2 ** 31:

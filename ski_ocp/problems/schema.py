@@ -68,7 +68,8 @@ class LinkTable(_Strict):
     """Explicit link parameters (SPEC 1.3 table); any omitted value keeps the default."""
     l1: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="ski rear tip → ankle [m]")
     l2: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="legs: ankle → hip [m]")
-    l3: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="torso+head: hip → shoulder [m]")
+    l3: Finite | None = Field(None, gt=0, le=MAX_LENGTH,
+        description="torso+head: hip → shoulder [m]")
     l4: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="arms: shoulder → wrist [m]")
     b1: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH, description=(
         "CM distance of link 1 from its proximal end [m]; within [-0.5 l, 1.5 l] of its link"))
@@ -89,14 +90,16 @@ class Anthropometry(_Strict):
     """Links built from the athlete (SPEC 1.3 fractions)."""
     height: Finite = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
     mass: Finite = Field(60.0, gt=0, le=MAX_MASS, description="body mass [kg]")
-    equipment_mass: Finite = Field(12.5, ge=0, le=100, description="skis, boots, bindings, suit [kg]")
+    equipment_mass: Finite = Field(12.5, ge=0, le=100,
+        description="skis, boots, bindings, suit [kg]")
     ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length [m]")
 
 
 class JumperBody(_Strict):
     anthropometry: Anthropometry | None = None
     links: LinkTable = Field(default_factory=LinkTable)
-    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length for the ski tip point [m]")
+    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH,
+        description="ski length for the ski tip point [m]")
     g: Finite = Field(9.81, gt=0, le=30, description="gravity [m/s²]")
 
 
@@ -107,11 +110,14 @@ class Hubbard1989Coefficients(_Strict):
 
 class Aerodynamics(_Strict):
     kind: Literal["hubbard1989", "table", "none"] = "hubbard1989"
-    rho: Finite = Field(1.1, gt=0, le=MAX_DENSITY, description="air density [kg/m³] (Calgary altitude)")
-    lift_scale: Finite | None = Field(None, gt=0, le=10, description="default 1.2 (hubbard1989), 1 (table)")
-    drag_scale: Finite | None = Field(None, gt=0, le=10, description="default 0.85 (hubbard1989), 1 (table)")
-    coefficients: dict[str, Annotated[Finite, Field(ge=-1e4, le=1e4)]] = Field(default_factory=dict,
-                                           description="other surrogate coefficients by name")
+    rho: Finite = Field(1.1, gt=0, le=MAX_DENSITY,
+        description="air density [kg/m³] (Calgary altitude)")
+    lift_scale: Finite | None = Field(None, gt=0, le=10,
+        description="default 1.2 (hubbard1989), 1 (table)")
+    drag_scale: Finite | None = Field(None, gt=0, le=10,
+        description="default 0.85 (hubbard1989), 1 (table)")
+    coefficients: dict[str, Annotated[Finite, Field(ge=-1e4, le=1e4)]] = Field(
+        default_factory=dict, description="other surrogate coefficients by name")
     table: str | None = Field(None, description="CSV grid of L/q, D/q, PM/q (kind: table)")
 
     @model_validator(mode="after")
@@ -122,7 +128,8 @@ class Aerodynamics(_Strict):
 
 
 class Wind(_Strict):
-    x: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED, description="horizontal wind, + towards the landing [m/s]")
+    x: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED,
+        description="horizontal wind, + towards the landing [m/s]")
     y: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED, description="vertical wind, + up [m/s]")
 
 
@@ -131,7 +138,8 @@ class HillSpec(_Strict):
     name: str = "k89"
     w: Finite = Field(89.0, gt=0, le=300, description="chord T→K [m]")
     h_over_n: Finite = Field(0.54, gt=0, le=1, description="height/length ratio of T→K")
-    s: Finite = Field(3.2, ge=0, le=20, description="take-off edge height above the knoll base F [m]")
+    s: Finite = Field(3.2, ge=0, le=20,
+        description="take-off edge height above the knoll base F [m]")
     beta_p_deg: Finite = Field(37.0, gt=0, lt=60, description="landing-slope angle at P and K")
     beta0_deg: Finite | None = Field(None, ge=0, lt=60, description="knoll angle at F (βP/6)")
     l1: Finite = Field(12.0, ge=0, le=100, description="P = K − l1 along the slope [m]")
@@ -150,12 +158,14 @@ class HillSpec(_Strict):
 class TakeoffSpec(_Strict):
     preset: Literal["hubbard1989", "nykanen1988", "ulaga1988", "edwards1988"] | None = None
     vx: Finite | None = Field(None, gt=0, le=MAX_SPEED, description="CM horizontal velocity [m/s]")
-    vy: Finite | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED, description="CM vertical velocity [m/s]")
+    vy: Finite | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED,
+        description="CM vertical velocity [m/s]")
     angles_deg: tuple[Angle, Angle, Angle, Angle] | None = Field(
         None, description="absolute link angles th1..th4 [deg]")
     omega: Rate | tuple[Rate, Rate, Rate, Rate] | None = Field(
         None, description="link angular velocity [rad/s], one for all or one per link")
-    position: tuple[Coordinate, Coordinate] = Field((0.0, 0.0), description="ankle position at t=0 [m]")
+    position: tuple[Coordinate, Coordinate] = Field((0.0, 0.0),
+        description="ankle position at t=0 [m]")
 
     @model_validator(mode="after")
     def _complete(self):
@@ -185,7 +195,8 @@ class JointLimits(_Strict):
     theta_deg: Interval = (5.0, 100.0)
     sigma_deg: Interval = (-15.0, 120.0)
     phi_deg: Interval = (30.0, 240.0)
-    rate_limit: Finite = Field(10.0, gt=0, le=MAX_RATE, description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
+    rate_limit: Finite = Field(10.0, gt=0, le=MAX_RATE,
+        description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
 
     _order = field_validator("theta_deg", "sigma_deg", "phi_deg")(_check_interval)
 
@@ -195,9 +206,11 @@ class Landing(_Strict):
     theta_deg: Interval = (45.0, 100.0)
     sigma_deg: Interval = (-15.0, 60.0)
     torso_to_ski_deg: Interval = (20.0, 90.0)
-    max_link_rate: Finite = Field(3.0, gt=0, le=MAX_RATE, description="|th_i'| at touchdown [rad/s]")
+    max_link_rate: Finite = Field(3.0, gt=0, le=MAX_RATE,
+        description="|th_i'| at touchdown [rad/s]")
     clearance: Finite = Field(0.05, ge=0, le=1, description="clearance c of every point [m]")
-    clearance_time: Finite = Field(0.05, gt=0, le=MAX_DURATION, description="time constant of c(t) [s]")
+    clearance_time: Finite = Field(0.05, gt=0, le=MAX_DURATION,
+        description="time constant of c(t) [s]")
     equivalent_fall_height: Finite | None = Field(
         None, gt=0, le=100, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
 
@@ -222,7 +235,8 @@ class Transcription(_Strict):
     controls: Literal["constant", "linear"] = "constant"
     dynamics: Literal["implicit", "explicit"] = "implicit"
     refine_tol: Finite | None = Field(
-        None, gt=0, le=1, description="mesh refinement: largest interval defect allowed in positions "
+        None, gt=0, le=1,
+        description="mesh refinement: largest interval defect allowed in positions "
         "[m] and angles [rad] (rates: ten times it); needs refine_rounds > 0")
     refine_rounds: Int = Field(0, ge=0, le=10, description="re-solves allowed for refinement")
 
@@ -286,7 +300,8 @@ class JumperProblem(_Strict):
     transcription: Transcription = Field(default_factory=Transcription)
     solver: Solver = Field(default_factory=Solver)
     guess: Guess = Field(default_factory=Guess)
-    simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION, description="forward-simulation horizon [s]")
+    simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION,
+        description="forward-simulation horizon [s]")
     sweep: SweepSpec | None = None
 
 
@@ -296,7 +311,8 @@ class SkierBody(_Strict):
     ski_length: Finite = Field(1.9, gt=0, le=MAX_LENGTH, description="[m]")
     leg_mass: Finite = Field(3.5, gt=0, le=MAX_MASS, description="lower leg [kg]")
     leg_length: Finite = Field(0.43, gt=0, le=MAX_LENGTH, description="[m]")
-    body_mass: Finite = Field(70.0, gt=0, le=MAX_MASS, description="upper body (rest of the skier) [kg]")
+    body_mass: Finite = Field(70.0, gt=0, le=MAX_MASS,
+        description="upper body (rest of the skier) [kg]")
     body_inertia: tuple[Inertia, Inertia, Inertia] = Field((8.0, 8.0, 2.0),
                                                      description="diag [kg m²]")
     g: Finite = Field(9.81, gt=0, le=30, description="gravity [m/s²]")
@@ -311,12 +327,14 @@ class SkierBody(_Strict):
 
 class Stroke(_Strict):
     duration: Finite = Field(1.0, gt=0, le=MAX_DURATION, description="T [s]")
-    v0: Finite = Field(5.0, gt=0, le=MAX_SPEED, description="initial glide speed along the ski [m/s]")
+    v0: Finite = Field(5.0, gt=0, le=MAX_SPEED,
+        description="initial glide speed along the ski [m/s]")
     laws: Literal["linear", "cosine", "fourier"] = "linear"
     ski_yaw_deg: Finite = Field(15.0, gt=-90, lt=90)
     edge_deg: Finite = Field(0.0, gt=-90, lt=90, description="[deg]")
     track: Literal["time", "incline"] = "time"
-    track_rise: Finite = Field(0.14, ge=-MAX_LENGTH, le=MAX_LENGTH, description="time-law track height change [m]")
+    track_rise: Finite = Field(0.14, ge=-MAX_LENGTH, le=MAX_LENGTH,
+        description="time-law track height change [m]")
     track_slope_deg: Finite = Field(2.0, gt=-30, lt=30)
     leg_roll_deg: Interval = (0.0, 45.0)
     leg_pitch_deg: Interval = (-20.0, 20.0)
@@ -346,8 +364,10 @@ class PushControl(_Strict):
     max_force_body_weights: Finite = Field(1.5, gt=0, le=20)
     extension: tuple[Extension, Extension] = (0.5, 0.95)
     max_work: Finite = Field(200.0, gt=0, le=1e5, description="net push work bound [J]")
-    glide_time: Finite = Field(0.5, ge=0, le=MAX_DURATION, description="T_glide for the distance objective [s]")
-    speed_gain: Finite = Field(0.03, ge=-MAX_SPEED, le=MAX_SPEED, description="min-effort: mean-speed gain over no push [m/s]")
+    glide_time: Finite = Field(0.5, ge=0, le=MAX_DURATION,
+        description="T_glide for the distance objective [s]")
+    speed_gain: Finite = Field(0.03, ge=-MAX_SPEED, le=MAX_SPEED,
+        description="min-effort: mean-speed gain over no push [m/s]")
     dae: Literal["drift-free", "baumgarte"] = "drift-free"
 
     _order = field_validator("extension")(_check_interval)

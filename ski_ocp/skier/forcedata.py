@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -53,37 +54,38 @@ def read_force_binding(path) -> ForceBindingData:
     path = Path(path)
     text = read_text_file(path, "force-binding data", limit=50_000_000)
     rows, header, header_line, synthetic = [], None, None, False
-    for lineno, raw in enumerate(csv.reader(text.splitlines()), start=1):
-        if not raw or not "".join(raw).strip():
-            continue
-        if raw[0].lstrip().startswith("#"):
-            synthetic = synthetic or "synthetic" in ",".join(raw).lower()
-            continue
-        if header is None:
-            header = [c.strip() for c in raw]
-            header_line = lineno
-            missing = [c for c in COLUMNS if c not in header]
-            if missing:
-                raise InputError(f"missing column(s) {', '.join(missing)} (header: {', '.join(header)})",
-                                 file=str(path), field=missing[0], line=lineno)
-            if "synthetic" in header:
-                synthetic = True
-            idx = [header.index(c) for c in COLUMNS]
-            continue
-        values = []
-        for name, i in zip(COLUMNS, idx):
-            cell = raw[i].strip() if i < len(raw) else ""
-            try:
-                value = float(cell)
-            except ValueError:
-                raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
-            if not math.isfinite(value):
-                raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
-            if abs(value) > MAX_ABS[name]:
-                raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
-                                 file=str(path), field=name, line=lineno)
-            values.append(value)
-        rows.append((lineno, values))
+    with io.StringIO(text, newline="") as fh:
+        for lineno, raw in enumerate(csv.reader(fh), start=1):
+            if not raw or not "".join(raw).strip():
+                continue
+            if raw[0].lstrip().startswith("#"):
+                synthetic = synthetic or "synthetic" in ",".join(raw).lower()
+                continue
+            if header is None:
+                header = [c.strip() for c in raw]
+                header_line = lineno
+                missing = [c for c in COLUMNS if c not in header]
+                if missing:
+                    raise InputError(f"missing column(s) {', '.join(missing)} (header: {', '.join(header)})",
+                                     file=str(path), field=missing[0], line=lineno)
+                if "synthetic" in header:
+                    synthetic = True
+                idx = [header.index(c) for c in COLUMNS]
+                continue
+            values = []
+            for name, i in zip(COLUMNS, idx):
+                cell = raw[i].strip() if i < len(raw) else ""
+                try:
+                    value = float(cell)
+                except ValueError:
+                    raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
+                if not math.isfinite(value):
+                    raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
+                if abs(value) > MAX_ABS[name]:
+                    raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
+                                     file=str(path), field=name, line=lineno)
+                values.append(value)
+            rows.append((lineno, values))
     if header is None:
         raise InputError("no header line with columns t, Fx, Fy, Fz", file=str(path))
     if len(rows) < MIN_ROWS:
