@@ -17,7 +17,7 @@ from ski_ocp.app.bench import run_bench_cli
 from ski_ocp.app.figures import plot_result_dir, save_result
 from ski_ocp.app.progress import IterationDisplay
 from ski_ocp.app.report import make_report
-from ski_ocp.app.run import run
+from ski_ocp.app.run import check, run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
 from ski_ocp.errors import InputError, SolverError
@@ -72,7 +72,13 @@ def cmd_validate(args):
     bad = 0
     for f in args.files:
         try:
-            problems.load(f)
+            problem, _ = problems.load(f)
+            try:
+                check(problem)
+            except InputError as err:
+                if err.file is not None:
+                    raise
+                raise InputError(err.message, file=f, field=err.field) from None
             _say(args, f"{f}: ok")
         except InputError as err:
             bad += 1

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+from ski_ocp.jumper import build as jumper_build
 from ski_ocp.jumper import tasks as jumper_tasks
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.record import RunResult
+from ski_ocp.skier import build as skier_build
 from ski_ocp.skier import tasks as skier_tasks
 
 TASKS = {
@@ -25,3 +27,12 @@ def run(problem: JumperProblem | SkierProblem, progress=None) -> RunResult:
     if task is None:
         raise TypeError(f"not a problem: {type(problem).__name__}")
     return task(problem, progress)
+
+
+def check(problem: JumperProblem | SkierProblem) -> None:
+    """Check what validation of the file alone cannot: the data files a problem names and the
+    geometry its defaults complete; raises :class:`~ski_ocp.errors.InputError`."""
+    if isinstance(problem, JumperProblem):
+        jumper_build.check_inputs(problem)
+    else:
+        skier_build.check_inputs(problem)

@@ -139,3 +139,13 @@ def takeoff(problem: JumperProblem):
     omega = spec.omega if spec.omega is not None else (base.omega if base else -0.34)
     return Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
                    ankle_position=tuple(spec.position))
+
+
+def check_inputs(problem: JumperProblem) -> None:
+    """Build the links, aerodynamics, hill and take-off of a problem, without the model's
+    equations, so that bad data (a link's CM off its link, a negative drag area, a broken hill
+    profile) is an :class:`InputError` without a solve (``ski-ocp validate``)."""
+    jumper_links(problem)
+    aerodynamics(problem)
+    hill(problem)
+    takeoff(problem)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.skier import forcedata
 
 
 def skier_options(problem: SkierProblem) -> dict:
@@ -16,3 +17,10 @@ def skier_options(problem: SkierProblem) -> dict:
                 leg_pitch_deg=tuple(st.leg_pitch_deg), leg_extension=tuple(st.extension),
                 law=st.laws, normal_force=sn.normal_force.replace("-", "_"),
                 friction_eps=sn.epsilon, rho=air.rho, CdA=air.cda)
+
+
+def check_inputs(problem: SkierProblem) -> None:
+    """Read the force-binding data a problem names, so that a broken file is an
+    :class:`InputError` without a replay or a solve (``ski-ocp validate``)."""
+    if problem.push.data:
+        forcedata.read_force_binding(problem.push.data)

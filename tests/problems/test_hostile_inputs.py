@@ -399,3 +399,16 @@ def test_a_rigid_flight_that_never_lands_ends_at_the_longest_horizon(tmp_path):
                 timeout=300)
     assert done.returncode == 1
     assert "no touchdown before t_max = 60 s" in done.stderr
+
+
+def test_validate_checks_the_data_files_and_the_completed_geometry(tmp_path, capsys):
+    table = _table_with(tmp_path, "drag_area_m2", "-0.2")
+    path = _write(tmp_path, "p.yaml", f"extends: hubbard1989-optimal\n"
+                                      f"aerodynamics: {{kind: table, table: {table}}}\n")
+    code = main(["validate", str(path)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "\n" not in err and str(table) in err and "negative drag area" in err
+    links = _write(tmp_path, "links.yaml", "extends: hubbard1989-rigid\n"
+                                           "jumper: {links: {l2: 0.2}}\n")
+    # the default b2 = 0.543 m is far off a 0.2 m leg: named with the file that shortened it
+    _validate_one_line(capsys, links, "jumper.links.b2", "far off link 2")
