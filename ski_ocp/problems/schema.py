@@ -32,7 +32,7 @@ def _check_interval(value, name="interval"):
 
 # Every number of a problem is finite and a number: NaN, ±inf, booleans and numeric strings are
 # refused (``strict`` still takes an int where a float goes). Upper bounds below are physical
-# plausibility limits (docs/MODELLING.md), chosen wide so that no athlete or hill is excluded
+# plausibility limits (docs/PROBLEMS.md), chosen wide so that no athlete or hill is excluded
 # but 1e308 kg is.
 Finite = Annotated[float, Field(strict=True, allow_inf_nan=False)]
 
