@@ -122,7 +122,10 @@ def parse_values(spec, path: str) -> tuple[float, ...]:
                 raise bad(f"range bounds must be finite, got '{text}'")
             if step == 0 or (stop - start) * step < 0:
                 raise bad(f"step {step:g} does not lead from {start:g} to {stop:g}")
-            n = int(math.floor((stop - start) / step + 1e-9))
+            span = (stop - start) / step   # inf for 0:1e308:1e-300
+            if not span <= 100000:
+                raise bad(f"range '{text}' has more than 100000 points")
+            n = int(math.floor(span + 1e-9))
             if n > 100000:
                 raise bad(f"range '{text}' has more than 100000 points")
             # k*step from start (not repeated addition): no drift; rounding to 12 digits makes

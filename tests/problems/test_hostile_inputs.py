@@ -412,3 +412,12 @@ def test_validate_checks_the_data_files_and_the_completed_geometry(tmp_path, cap
                                            "jumper: {links: {l2: 0.2}}\n")
     # the default b2 = 0.543 m is far off a 0.2 m leg: named with the file that shortened it
     _validate_one_line(capsys, links, "jumper.links.b2", "far off link 2")
+
+
+def test_a_sweep_range_too_long_to_count_is_refused(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    code = main(["sweep", "hubbard1989-optimal", "--vary", "takeoff.vx=0:1e308:1e-300",
+                 "--out", str(out), "--no-figures"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and "more than 100000 points" in err and "\n" not in err
+    assert not out.exists()
