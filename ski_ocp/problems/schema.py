@@ -90,8 +90,8 @@ class Anthropometry(_Strict):
     """Links built from the athlete (SPEC 1.3 fractions)."""
     height: Finite = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
     mass: Finite = Field(60.0, gt=0, le=MAX_MASS, description="body mass [kg]")
-    equipment_mass: Finite = Field(12.5, ge=0, le=100,
-        description="skis, boots, bindings, suit [kg]")
+    equipment_mass: Finite = Field(12.5, ge=7.0, le=100,
+        description="skis, boots, bindings, suit [kg]; at least the 7 kg pair of skis")
     ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length [m]")
 
 
