@@ -17,6 +17,7 @@ import numpy as np
 from ski_ocp import problems
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
+from ski_ocp.errors import InputError
 from ski_ocp.jumper.tables import SEED_REFERENCE
 from ski_ocp.results.tables import read_csv, write_atomic
 
@@ -389,6 +390,8 @@ def _bench(results_dir: Path) -> list[str]:
 
 def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Path:
     results_dir = Path(results_dir)
+    if results_dir.exists() and not results_dir.is_dir():
+        raise InputError("exists and is not a folder", file=results_dir, field="--results")
     results_dir.mkdir(parents=True, exist_ok=True)
     jumper = [n for n in JUMPER_PROBLEMS if names is None or n in names]
     skier = [n for n in SKIER_PROBLEMS if names is None or n in names]

@@ -421,3 +421,11 @@ def test_a_sweep_range_too_long_to_count_is_refused(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert code == 2 and "more than 100000 points" in err and "\n" not in err
     assert not out.exists()
+
+
+def test_report_into_a_file_is_one_line(tmp_path, capsys):
+    target = _write(tmp_path, "notes.txt", "mine\n")
+    assert main(["report", "--no-solve", "--results", str(target)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "--results" in err and "not a folder" in err and "\n" not in err
+    assert target.read_text() == "mine\n"
