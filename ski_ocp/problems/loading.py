@@ -9,6 +9,7 @@ from __future__ import annotations
 import copy
 import os
 import re
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -142,8 +143,10 @@ def _parse_yaml(text: str, loader):
     except yaml.YAMLError:
         raise
     except (ValueError, OverflowError) as err:
-        why = str(err).split(":")[0] if "integer string" in str(err) else str(err)[:60]
-        raise yaml.YAMLError(f"a number too long to read ({why})") from None
+        if "integer string conversion" in str(err):
+            raise yaml.YAMLError("an integer too long to read (more than "
+                                 f"{sys.get_int_max_str_digits()} digits)") from None
+        raise yaml.YAMLError(f"unreadable value ({str(err)[:60]})") from None
     except RecursionError:
         raise yaml.YAMLError("nested too deeply") from None
 
