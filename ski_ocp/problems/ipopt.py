@@ -49,13 +49,17 @@ def _probe(names) -> dict:
     except OSError:
         return {name: None for name in names}
     found = {}
-    for name, child in children.items():
-        try:
-            found[name] = child.wait(timeout=120) == 0
-        except subprocess.TimeoutExpired:
-            child.kill()
-            child.wait()
-            found[name] = None
+    try:
+        for name, child in children.items():
+            try:
+                found[name] = child.wait(timeout=120) == 0
+            except subprocess.TimeoutExpired:
+                found[name] = None
+    finally:   # on a timeout or Ctrl-C no probe outlives the caller
+        for child in children.values():
+            if child.poll() is None:
+                child.kill()
+                child.wait()
     return found
 
 
