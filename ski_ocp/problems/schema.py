@@ -47,8 +47,6 @@ def _not_bool_or_text(value):
 Int = Annotated[int, BeforeValidator(_not_bool_or_text)]
 Angle = Annotated[Finite, Field(ge=-360, le=360)]
 Interval = tuple[Angle, Angle]
-# leg extension as a fraction of its length: a leg folded to nothing has no initial posture
-Extension = Annotated[Finite, Field(ge=0.05, le=1)]
 
 MAX_MASS = 500.0        # kg, one link or body
 MAX_LENGTH = 10.0       # m, one segment
@@ -61,6 +59,8 @@ MAX_RATE = 50.0         # rad/s
 Rate = Annotated[Finite, Field(ge=-MAX_RATE, le=MAX_RATE)]
 Inertia = Annotated[Finite, Field(gt=0, le=MAX_INERTIA)]
 Coordinate = Annotated[Finite, Field(ge=-1000, le=1000)]
+# leg extension |R3 - R1| [m]: a leg folded to nothing has no initial posture
+Extension = Annotated[Finite, Field(ge=0.05, le=MAX_LENGTH)]
 
 
 # --------------------------------------------------------------------------- jumper
