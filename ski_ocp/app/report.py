@@ -18,6 +18,7 @@ from ski_ocp import problems
 from ski_ocp.app.animate import animate_result_dir, animation_name
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
+from ski_ocp.errors import InputError
 from ski_ocp.jumper.tables import SEED_REFERENCE
 from ski_ocp.results.tables import read_csv, write_atomic
 
@@ -410,6 +411,8 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
     headline problems' animations (unless ``animate`` is False) and write REPORT.md;
     ``formats`` chooses the figure formats (docs/FIGURES.md)."""
     results_dir = Path(results_dir)
+    if results_dir.exists() and not results_dir.is_dir():
+        raise InputError("exists and is not a folder", file=results_dir, field="--results")
     results_dir.mkdir(parents=True, exist_ok=True)
     jumper = [n for n in JUMPER_PROBLEMS if names is None or n in names]
     skier = [n for n in SKIER_PROBLEMS if names is None or n in names]

@@ -5,6 +5,8 @@ from __future__ import annotations
 import json
 from functools import lru_cache
 
+import numpy as np
+
 from ski_ocp.environment import aero
 from ski_ocp.environment.hill import Hill
 from ski_ocp.errors import InputError
@@ -24,7 +26,36 @@ def jumper_links(problem: JumperProblem) -> dict:
         links = dict(jm.DEFAULT_LINKS)
     links.update({k: v for k, v in body.links.model_dump().items() if v is not None})
     links["g"] = body.g
+    check_link_geometry(links)
     return links
+
+
+# A link's CM lies on it or near it: the ski link's CM (skis, boots and feet) sits ahead of the
+# ankle, beyond its proximal length l1 (b1 = 1.2 m > l1 = 1.105 m in the default table), so the
+# band reaches half a link beyond either end.
+CM_BAND = (-0.5, 1.5)
+
+
+def check_link_geometry(links: dict) -> None:
+    """Refuse link tables whose centres of mass lie far off their links.
+
+    Parameters
+    ----------
+    links : dict
+        ``l1..l4`` lengths [m] and ``b1..b4`` CM distances from the proximal ends [m].
+
+    Raises
+    ------
+    InputError
+        Naming ``jumper.links.b<i>`` when ``b_i`` is outside ``[-0.5 l_i, 1.5 l_i]``.
+    """
+    lo, hi = CM_BAND
+    for i in range(1, 5):
+        length, b = links[f"l{i}"], links[f"b{i}"]
+        if not lo * length <= b <= hi * length:
+            raise InputError(f"CM distance {b:g} m is far off link {i} of length {length:g} m "
+                             f"(allowed {lo * length:g} … {hi * length:g} m)",
+                             field=f"jumper.links.b{i}")
 
 
 def aerodynamics(problem: JumperProblem):
@@ -49,7 +80,27 @@ def aerodynamics(problem: JumperProblem):
     if unknown:
         raise InputError(f"unknown coefficient '{unknown[0]}'; known: {', '.join(sorted(known))}",
                          field="aerodynamics.coefficients")
-    return aero.Hubbard1989Aero(**fields)
+    surrogate = aero.Hubbard1989Aero(**fields)
+    _check_drag_positive(surrogate, problem)
+    return surrogate
+
+
+def _check_drag_positive(surrogate, problem: JumperProblem) -> None:
+    """Overridden coefficients must keep the drag area non-negative over the angles of attack
+    a flight reaches (-30° … 90°) and every posture the joint limits allow: a negative drag
+    pushes the jumper forwards and the optimiser would exploit it."""
+    lim = problem.joint_limits
+    grid = np.meshgrid(np.radians(np.arange(-30.0, 90.1, 5.0)),
+                       *(np.radians(np.linspace(*r, 7)) for r in
+                         ((-180.0, 180.0), lim.sigma_deg, lim.phi_deg)), indexing="ij")
+    alpha, theta, sigma, phi = (g.ravel() for g in grid)
+    # theta enters only through sin²(theta - ref): a full turn covers every value
+    _, drag, _ = surrogate.areas(alpha, theta, sigma, phi)
+    worst = int(np.argmin(drag))
+    if drag[worst] < 0:
+        raise InputError(f"these coefficients give a negative drag area ({drag[worst]:.3g} m² at "
+                         f"alpha {np.degrees(alpha[worst]):.0f}°)",
+                         field="aerodynamics.coefficients")
 
 
 def hill(problem: JumperProblem):
@@ -88,3 +139,13 @@ def takeoff(problem: JumperProblem):
     omega = spec.omega if spec.omega is not None else (base.omega if base else -0.34)
     return Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
                    ankle_position=tuple(spec.position))
+
+
+def check_inputs(problem: JumperProblem) -> None:
+    """Build the links, aerodynamics, hill and take-off of a problem, without the model's
+    equations, so that bad data (a link's CM off its link, a negative drag area, a broken hill
+    profile) is an :class:`InputError` without a solve (``ski-ocp validate``)."""
+    jumper_links(problem)
+    aerodynamics(problem)
+    hill(problem)
+    takeoff(problem)

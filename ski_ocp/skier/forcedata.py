@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,10 +23,12 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 
 COLUMNS = ("t", "Fx", "Fy", "Fz")
 MIN_ROWS = 10
+# a time beyond an hour or a force beyond 20 kN is not a skate stroke: a unit or a typo
+MAX_ABS = {"t": 3600.0, "Fx": 2e4, "Fy": 2e4, "Fz": 2e4}
 
 
 @dataclass
@@ -49,10 +52,9 @@ class ForceBindingData:
 def read_force_binding(path) -> ForceBindingData:
     """Read a force-binding CSV; bad files raise InputError naming file, column and line."""
     path = Path(path)
-    if not path.is_file():
-        raise InputError("file not found", file=str(path))
+    text = read_text_file(path, "force-binding data", limit=50_000_000)
     rows, header, header_line, synthetic = [], None, None, False
-    with path.open(newline="") as fh:
+    with io.StringIO(text, newline="") as fh:
         for lineno, raw in enumerate(csv.reader(fh), start=1):
             if not raw or not "".join(raw).strip():
                 continue
@@ -79,6 +81,9 @@ def read_force_binding(path) -> ForceBindingData:
                     raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
                 if not math.isfinite(value):
                     raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
+                if abs(value) > MAX_ABS[name]:
+                    raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
+                                     file=str(path), field=name, line=lineno)
                 values.append(value)
             rows.append((lineno, values))
     if header is None:
