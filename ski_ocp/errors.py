@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import signal
+
 
 class InputError(ValueError):
     """Bad input: a YAML/CSV file, a field or a CLI flag.
@@ -31,3 +33,45 @@ class SolverError(RuntimeError):
     def __init__(self, message: str, solution=None):
         super().__init__(message)
         self.solution = solution
+
+
+class Interrupted(KeyboardInterrupt):
+    """The command was stopped by SIGINT (Ctrl-C) or SIGTERM; its exit code is 128 + signal."""
+
+    def __init__(self, signum: int = signal.SIGINT):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+_received: list[int] = []
+
+
+def _on_signal(signum, frame):
+    _received.append(signum)
+    raise Interrupted(signum)
+
+
+def catch_interrupts() -> None:
+    """Make SIGINT and SIGTERM raise :class:`Interrupted` in the main thread and remember them,
+    so that an interrupt that a C library (Ipopt) swallowed is still seen by
+    :func:`check_interrupt`. Called by the command line; a no-op outside the main thread."""
+    _received.clear()
+    try:
+        signal.signal(signal.SIGINT, _on_signal)
+        signal.signal(signal.SIGTERM, _on_signal)
+    except ValueError:  # not the main thread: signals are not ours to take
+        pass
+
+
+def check_interrupt() -> None:
+    """Raise :class:`Interrupted` if a signal arrived since :func:`catch_interrupts`.
+
+    Ipopt stops with ``User_Requested_Stop`` (or CasADi raises a ``RuntimeError``) when Ctrl-C
+    lands in the middle of a solve; the caller asks here before taking that as a failed solve.
+    """
+    if _received:
+        raise Interrupted(_received[-1])

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from pathlib import Path
 
@@ -19,11 +20,14 @@ from ski_ocp.app.report import make_report
 from ski_ocp.app.run import run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
-from ski_ocp.errors import InputError, SolverError
+from ski_ocp.errors import InputError, SolverError, catch_interrupts, check_interrupt
+from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import problem_schema
+from ski_ocp.results.store import check_output
 from ski_ocp.results.tables import jsonable
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_INTERRUPT, EXIT_BROKEN_PIPE = 130, 141   # 128 + SIGINT, 128 + SIGPIPE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -84,8 +88,13 @@ def cmd_schema(args):
     return EXIT_OK
 
 
+# day-to-day runs go where git ignores them; the committed results/ is written on purpose only
+# (`ski-ocp report`, or an explicit --out results/NAME)
+RUNS = Path("runs")
+
+
 def _default_out(problem) -> Path:
-    return Path("results") / problem.name
+    return RUNS / problem.name
 
 
 def _report_solution(args, result):
@@ -102,10 +111,15 @@ def _report_solution(args, result):
         if s.get(key) is not None:
             extra = f"   (seed: {ref[key]} {unit})" if key in ref else ""
             lines.append(f"{label:<12} {s[key]:.3f} {unit}{extra}")
+    simulation = result.task in ("simulate", "replay")
     for key, label in (("touch_point", "touched by"), ("objective", "objective"),
                        ("iterations", "iterations"), ("max_interval_defect", "interval defect"),
                        ("max_constraint_drift", "max drift"), ("solve_time_s", "solve time")):
         v = s.get(key)
+        if simulation and key in ("objective", "iterations"):
+            continue   # a simulation has no solver iterations nor objective
+        if simulation and key == "solve_time_s":
+            label = "sim. time"
         if v is None:
             continue
         if isinstance(v, dict):
@@ -138,6 +152,7 @@ def cmd_run(args):
                          f"{args.problem}'")
     # a file with a sweep: block solved alone is its nominal point (`ski-ocp sweep` runs it all)
     out = Path(args.out) if args.out else _default_out(problem)
+    check_output(out)   # a folder we may not write is bad input, found before the solve
     progress = _progress(args)
     try:
         result = run(problem, progress=progress)
@@ -145,6 +160,7 @@ def cmd_run(args):
         if progress is not None:
             progress.close()
     result.summary["overrides"] = {p: v for p, v in applied}
+    check_interrupt()   # an interrupted run writes nothing
     where = save_result(result, out, figures=not args.no_figures)
     _report_solution(args, result)
     if not result.success:
@@ -163,6 +179,8 @@ def cmd_plot(args):
 
 
 def cmd_report(args):
+    if Path(args.results).exists() and not Path(args.results).is_dir():
+        raise InputError("is not a folder", file=args.results, field="--results")
     path = make_report(Path(args.results), names=args.problems or None,
                        resolve=not args.no_solve, quiet=args.quiet)
     _say(args, f"report written to {path}")
@@ -251,19 +269,50 @@ def parser() -> argparse.ArgumentParser:
     return p
 
 
+def _json_error(args, message, code):
+    """With --json, stdout carries a JSON object even when the command fails."""
+    if getattr(args, "json", False) is True:
+        print(json.dumps({"error": message, "exit_code": code}))
+
+
+def _finish_jit(args):
+    def note():
+        if not getattr(args, "quiet", False):
+            print("ski-ocp: JIT: finishing the compiled NLP library for later runs (first run "
+                  "only; Ctrl-C skips it)", file=sys.stderr)
+    jit.finish_background(wait=True, on_wait=note)
+
+
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    catch_interrupts()
     try:
-        return args.func(args)
+        try:
+            code = args.func(args)
+            _finish_jit(args)
+            return code
+        finally:
+            jit.finish_background(wait=False)   # after an error or Ctrl-C: nothing left running
     except InputError as err:
         _err(str(err))
+        _json_error(args, str(err), EXIT_INPUT)
         return EXIT_INPUT
     except SolverError as err:
         _err(str(err))
+        _json_error(args, str(err), EXIT_FAILED)
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        _err("interrupted")
-        return 130
+    except KeyboardInterrupt as exc:
+        code = getattr(exc, "exit_code", EXIT_INTERRUPT)
+        _err("interrupted" + (f" ({exc})" if str(exc) else ""))
+        return code
+    except BrokenPipeError:
+        # the reader went away (`ski-ocp list --json | head`): stop quietly, as `cat` does
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

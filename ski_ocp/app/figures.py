@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
 from ski_ocp.jumper.plots import jumper_figures
-from ski_ocp.results.tables import read_csv
+from ski_ocp.results.tables import dumps, read_csv, write_atomic
 from ski_ocp.skier.plots import skier_figures
 
 
@@ -23,8 +24,19 @@ def plot_result_dir(result_dir) -> list[Path]:
 
 
 def save_result(result, out, *, figures: bool = True) -> Path:
-    """Write a result folder (``RunResult.save``), then draw its figures into it."""
+    """Write a result folder (``RunResult.save``), then draw its figures into it.
+
+    The folder is complete before any figure is drawn: a figure that cannot be drawn (e.g. a
+    failed iterate full of NaN) is skipped with a note on stderr and in ``solution.json``
+    (``figures_note``); the figures drawn before it stay."""
     where = result.save(out)
     if figures:
-        plot_result_dir(where)
+        try:
+            plot_result_dir(where)
+        except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError) as exc:
+            note = f"figures not drawn: {type(exc).__name__}: {exc}".splitlines()[0]
+            print(f"ski-ocp: note: {where}: {note}", file=sys.stderr)
+            summary = json.loads((where / "solution.json").read_text())
+            summary["figures_note"] = note
+            write_atomic(where / "solution.json", dumps(summary) + "\n")
     return where

@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ski_ocp.errors import check_interrupt
 from ski_ocp.jumper.model import POINT_NAMES, Takeoff, initial_state
 from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
 
@@ -67,6 +68,7 @@ def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> RigidGuess:
         try:
             Xn = np.array(chunk(x0=X[:, -1])["xf"])
         except RuntimeError:   # the integration stopped: keep what is there for the guess
+            check_interrupt()  # Ctrl-C inside the integrator
             break
         X = np.hstack([X, Xn])
         C = np.hstack([C, np.array(f_clear.map(Xn.shape[1])(Xn[:6]).full())])

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ski_ocp.jumper.model import AERO_OUTPUTS, POINT_NAMES
+from ski_ocp.jumper.model import AERO_OUTPUTS, POINT_NAMES, TAKEOFFS
 from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
 from ski_ocp.ocp.accuracy import interval_defects, resimulate
 from ski_ocp.ocp.solution import Solution
@@ -70,9 +70,22 @@ def summary_of(problem: JumperProblem, **numbers) -> dict:
     out = {"problem": problem.name, "description": problem.description, "model": "jumper",
            "task": problem.task, "resolved_problem": problem.model_dump(mode="json")}
     out.update(numbers)
-    if ref:
+    if ref and is_seed_takeoff(problem):
         out["seed_reference"] = ref
     return out
+
+
+def is_seed_takeoff(problem: JumperProblem) -> bool:
+    """True if the problem starts from its take-off preset unchanged: only then do the seed's
+    numbers for that take-off apply (``--set takeoff.vy=-1.5`` is another jump)."""
+    spec = problem.takeoff
+    base = TAKEOFFS.get(spec.preset) if spec.preset else None
+    if base is None:
+        return False
+    same = [(spec.vx, base.vx), (spec.vy, base.vy), (spec.angles_deg, base.th_deg),
+            (spec.omega, base.omega)]
+    return (all(given is None or np.allclose(given, seed) for given, seed in same)
+            and np.allclose(spec.position, base.ankle_position))
 
 
 def landing_hardness(jumper, hill, x_ankle, v_cm) -> dict:

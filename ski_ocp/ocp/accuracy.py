@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ski_ocp.errors import check_interrupt
 from ski_ocp.ocp.solution import Solution, by_name
 
 # cvodes for the accuracy checks: Adams with functional iteration first (at rtol 1e-10 its high
@@ -121,6 +122,7 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
         try:
             X_sim = np.array(I.map(N)(**args)["xf"])
         except RuntimeError:
+            check_interrupt()  # Ctrl-C inside the integrator
             I, plugin = _interval_integrator(nlp, rtol, atol)
     if plugin == "idas":
         args["z0"] = b["Z"][:, 0, :].T
@@ -128,6 +130,7 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
         if X_sim is None:
             X_sim = np.array(I.map(N)(**args)["xf"])
     except RuntimeError:
+        check_interrupt()  # Ctrl-C inside the integrator
         # one interval's integration failed (e.g. an unconverged, wild iterate): integrate
         # interval by interval and report the failed ones as infinite defects
         X_sim = np.full((nx, N), np.inf)
@@ -136,6 +139,7 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
             try:
                 X_sim[:, k] = np.array(I(**one)["xf"]).ravel()
             except RuntimeError:
+                check_interrupt()  # Ctrl-C inside the integrator
                 pass
     names, kinds = _components(nlp.canon)
     return IntervalDefects(np.abs(X_sim - X_end).T, names, kinds, plugin)
@@ -166,6 +170,7 @@ def resimulate(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) -> Resim
             try:
                 x = np.array(I(**args)["xf"]).ravel()
             except RuntimeError:
+                check_interrupt()  # Ctrl-C inside the integrator
                 x = np.full_like(x, np.nan)
             X.append(x)
         X = np.array(X)

@@ -1,17 +1,21 @@
 """JIT compilation of the NLP's interval functions with the system C compiler.
 
 One shared library per set of functions, cached on disk by a hash of their C source; compiled
-in the foreground, or in the background for later solves (``jit='auto'``).
+in the foreground, or beside the solve for later solves (``jit='auto'``), by compiler
+processes that never outlive the command (see docs/ARCHITECTURE.md, "Processes").
 """
 
 from __future__ import annotations
 
+import atexit
+import ctypes
 import hashlib
 import os
-import shlex
 import shutil
+import signal
 import subprocess
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -136,33 +140,161 @@ def compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
 _STALE_BUILD_S = 1200.0
 
 
+def _child_setup():  # pragma: no cover - runs in the forked compiler process
+    """A compiler started for a background build dies with its parent (Linux), at low
+    priority: it must never outlive the command that started it."""
+    try:
+        os.nice(10)
+    except OSError:
+        pass
+    try:
+        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
+
+
+class BackgroundBuild:
+    """Compiling one library beside the solve, in compiler processes that are children of this
+    one (own process groups, killed with it); :func:`finish_background` waits for or cancels
+    them before the command ends. The largest unit compiles alone, the others one after
+    another beside it: two cores at most."""
+
+    def __init__(self, target: Path, lock: Path, sources: list[Path], cc: str, flags):
+        self.target, self.lock, self.sources = target, lock, sources
+        self.cc, self.flags = cc, list(flags)
+        self.cancelled = False
+        self.error: str | None = None
+        self.started = time.monotonic()
+        self._procs: list[subprocess.Popen] = []
+        self._guard = threading.Lock()
+        self.thread = threading.Thread(target=self._run, name="ski_ocp-jit", daemon=True)
+        self.thread.start()
+
+    def _spawn(self, args, log: Path):
+        with self._guard:
+            if self.cancelled:
+                return None
+            with log.open("wb") as fh:
+                p = subprocess.Popen(args, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                                     stderr=fh, cwd=str(self.lock), start_new_session=True,
+                                     preexec_fn=_child_setup)
+            self._procs.append(p)
+            return p
+
+    def _compile(self, src: Path) -> bool:
+        p = self._spawn([self.cc, "-c", "-fPIC", *self.flags, str(src), "-o",
+                         str(src.with_suffix(".o"))], src.with_suffix(".log"))
+        return p is not None and p.wait() == 0
+
+    def _run(self):
+        try:
+            first, rest = self.sources[0], self.sources[1:]
+            results = {}
+            side = threading.Thread(target=lambda: results.update(
+                rest=all(self._compile(s) for s in rest)), daemon=True)
+            side.start()
+            ok = self._compile(first)
+            side.join()
+            lib = self.lock / "lib.so"
+            if ok and results.get("rest", True) and not self.cancelled:
+                p = self._spawn([self.cc, "-shared", *[str(s.with_suffix(".o"))
+                                                       for s in self.sources],
+                                 "-o", str(lib), "-lm"], self.lock / "link.log")
+                if p is not None and p.wait() == 0 and not self.cancelled:
+                    os.replace(lib, self.target)   # atomic: solves never load half a file
+            elif not self.cancelled:
+                self.error = "compilation failed"
+        except OSError as exc:
+            self.error = str(exc)
+        finally:
+            shutil.rmtree(self.lock, ignore_errors=True)
+
+    @property
+    def running(self) -> bool:
+        return self.thread.is_alive()
+
+    def cancel(self):
+        """Kill the compilers (their whole process groups) and remove the build folder."""
+        with self._guard:
+            self.cancelled = True
+            for p in self._procs:
+                if p.poll() is None:
+                    try:
+                        os.killpg(p.pid, signal.SIGKILL)
+                    except OSError:
+                        pass
+        self.thread.join(timeout=10)
+        shutil.rmtree(self.lock, ignore_errors=True)
+
+
+_BUILDS: list[BackgroundBuild] = []
+
+
+def _stale(lock: Path) -> bool:
+    """A build folder whose process is gone (or that is older than any build takes)."""
+    try:
+        pid = int((lock / "pid").read_text())
+    except (OSError, ValueError):
+        pid = None
+    if pid is not None:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return True
+        except OSError:
+            pass
+    try:
+        return time.time() - lock.stat().st_mtime > _STALE_BUILD_S
+    except OSError:
+        return True
+
+
 def compile_in_background(funs: dict, cache: Path, cc: str, flags) -> str:
-    """Start compiling ``funs`` in a detached, low-priority process that outlives this one;
-    the library appears in the cache when done (for the next solve or the next run). A
-    ``.building`` directory (mkdir is atomic) keeps concurrent runs from compiling twice."""
+    """Start compiling ``funs`` beside the solve, for the solves that follow (the next points of
+    a sweep, the next run); the library appears in the cache when done. The compilers are this
+    process's children: :func:`finish_background` waits for them (or cancels them) before the
+    command ends. A ``.building`` directory (mkdir is atomic, with the builder's pid inside)
+    keeps concurrent runs from compiling twice."""
     target = library_path(funs, cache, flags)
     cache.mkdir(parents=True, exist_ok=True)
     lock = target.with_suffix(".building")
     try:
         lock.mkdir()
     except FileExistsError:
-        if time.time() - lock.stat().st_mtime < _STALE_BUILD_S:
+        if not _stale(lock):
             return f"JIT: {target.name} is being compiled by another run"
         shutil.rmtree(lock, ignore_errors=True)
         lock.mkdir(exist_ok=True)
+    (lock / "pid").write_text(str(os.getpid()))
     sources = _write_sources(funs, lock)
-    q = shlex.quote
-    objs = [q(str(src.with_suffix(".o"))) for src in sources]
-    compile_ = [f"{q(cc)} -c -fPIC {' '.join(map(q, flags))} {q(str(src))} -o {o}"
-                for src, o in zip(sources, objs)]
-    # the largest unit alone, the others one after another beside it: two cores at most
-    script = (f"( {compile_[0]} ) & ( {' && '.join(compile_[1:]) or 'true'} ) & wait; "
-              f"{q(cc)} -shared {' '.join(objs)} -o {q(str(lock / 'lib.so'))} -lm && "
-              f"mv -f {q(str(lock / 'lib.so'))} {q(str(target))}; rm -rf {q(str(lock))}")
-    nice = ["nice", "-n", "10"] if shutil.which("nice") else []
-    subprocess.Popen(nice + ["sh", "-c", script], stdin=subprocess.DEVNULL,
-                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                     start_new_session=True, cwd=str(lock))
-    return f"JIT: compiling {target.name} in the background for later solves"
+    _BUILDS.append(BackgroundBuild(target, lock, sources, cc, flags))
+    return f"JIT: compiling {target.name} beside the solve, for later solves"
 
 
+def background_running() -> bool:
+    """True while a background build of this process is still compiling."""
+    return any(b.running for b in _BUILDS)
+
+
+def finish_background(wait: bool = True, on_wait=None) -> None:
+    """Wait for this process's background builds (``on_wait()`` is called once first if one
+    is still running, e.g. to print a progress line) or, with ``wait=False`` or on Ctrl-C,
+    cancel them: no compiler outlives the command."""
+    try:
+        if wait and background_running():
+            if on_wait is not None:
+                on_wait()
+            for b in list(_BUILDS):
+                while b.running:
+                    b.thread.join(timeout=0.2)  # short joins: Ctrl-C is seen at once
+    except BaseException:
+        wait = False
+        raise
+    finally:
+        if not wait:
+            for b in list(_BUILDS):
+                b.cancel()
+        _BUILDS[:] = [b for b in _BUILDS if b.running]
+
+
+atexit.register(finish_background)

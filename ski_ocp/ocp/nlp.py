@@ -25,7 +25,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, Interrupted, check_interrupt
 from ski_ocp.ocp import jit as _jit
 from ski_ocp.ocp.collocation import (
     LGR,
@@ -45,6 +45,7 @@ __all__ = ["solve", "transcribe", "CollocationNLP", "DEFAULT_IPOPT"]
 # with these 20-32 iterations at ~40 ms, to the same optimum (distances equal to 3e-9).
 # mumps_mem_percent: workspace 20 % above MUMPS's estimate, not Ipopt's 1000 % (allocating and
 # clearing that every factorization was ~10 % of Ipopt's time; MUMPS asks for more if needed).
+_INTERRUPT_STATUSES = ("User_Requested_Stop", "Interrupted")
 DEFAULT_IPOPT = {"print_level": 0, "sb": "yes", "linear_solver": "mumps",
                   "mumps_permuting_scaling": 0, "mumps_pivot_order": 6, "mumps_mem_percent": 20}
 
@@ -576,6 +577,12 @@ class CollocationNLP:
             res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(self.nw), "lam_g": ca.DM.zeros(self.ng),
                    "g": ca.DM.zeros(self.ng), "f": ca.DM(np.nan)}
             stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
+        # Ctrl-C inside Ipopt comes back as a stopped or raising solve: it is an interrupt of
+        # the command, never a failed solve (our iteration callback never asks Ipopt to stop)
+        check_interrupt()
+        if (stats.get("return_status") in _INTERRUPT_STATUSES
+                or "KeyboardInterrupt" in (error or "")):
+            raise Interrupted()
         solve_s = time.perf_counter() - t1
         return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
                                   solve_s=solve_s)

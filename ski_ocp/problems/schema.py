@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
+from pydantic import AfterValidator
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 
@@ -228,8 +229,22 @@ class SweepSpec(_Strict):
         description="field path → 'start:stop:step' (inclusive) or a list of values")
 
 
+def _problem_name(name: str) -> str:
+    """A problem's name names its default result folder: a plain folder name, never a path."""
+    if not name or len(name) > 100:
+        raise ValueError("must be 1 to 100 characters long")
+    if "/" in name or "\\" in name or name.startswith("."):
+        raise ValueError(f"'{name}' is a path, not a name (no '/', '\\' or leading '.')")
+    if any(ord(c) < 32 or ord(c) == 127 for c in name):
+        raise ValueError("contains control characters")
+    return name
+
+
+ProblemName = Annotated[str, AfterValidator(_problem_name)]
+
+
 class JumperProblem(_Strict):
-    name: str
+    name: ProblemName
     description: str = ""
     model: Literal["jumper"]
     task: Literal["simulate", "rigid-omega", "optimal", "calibrate"] = "optimal"
@@ -315,7 +330,7 @@ class PushControl(_Strict):
 
 
 class SkierProblem(_Strict):
-    name: str
+    name: ProblemName
     description: str = ""
     model: Literal["skier"]
     task: Literal["replay", "max-distance", "min-effort"] = "replay"

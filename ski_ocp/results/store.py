@@ -8,24 +8,77 @@ drawn here (they are derived data, drawn afterwards from the saved folder).
 
 from __future__ import annotations
 
+import functools
+import glob
 import json
 import os
 import platform
 import shutil
+import signal
+import subprocess
 import tempfile
+import time
+from datetime import datetime, timezone
+from importlib import metadata
 from pathlib import Path
-
 
 import casadi as ca
 import numpy as np
 
+from ski_ocp.errors import InputError
 from ski_ocp.results.tables import csv_text, dumps, read_csv
 from ski_ocp.version import __version__
 
 
+# the distributions whose versions can change a result's numbers or figures
+_NUMERIC_DEPENDENCIES = ("numpy", "scipy", "pydantic", "pyyaml", "matplotlib")
+
+
 def versions() -> dict:
-    return {"ski_ocp": __version__, "casadi": ca.__version__, "ipopt": ipopt_version(),
-            "python": platform.python_version(), "numpy": np.__version__}
+    """Provenance of a result: ski_ocp's version, every dependency that affects the numbers,
+    the platform, the date (UTC, ISO 8601) and, run from a git checkout, its revision with a
+    ``dirty`` flag for uncommitted changes (left out when git or the checkout is absent)."""
+    out = {"ski_ocp": __version__, "casadi": ca.__version__, "ipopt": ipopt_version(),
+           "python": platform.python_version()}
+    for dist in _NUMERIC_DEPENDENCIES:
+        try:
+            out[dist] = metadata.version(dist)
+        except metadata.PackageNotFoundError:
+            out[dist] = None
+    out["numpy"] = out["numpy"] or np.__version__
+    out["platform"] = platform.platform()
+    out["machine"] = platform.machine()
+    out["date_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    rev = git_revision()
+    if rev is not None:
+        out["git"] = rev
+    return out
+
+
+@functools.lru_cache(maxsize=1)
+def git_revision() -> dict | None:
+    """``{"revision": sha, "dirty": bool}`` of the checkout this package runs from, or None
+    (installed from a wheel, no git, not a checkout of ski_ocp, or git too slow)."""
+    root = Path(__file__).resolve().parents[2]
+    if not (root / ".git").exists() or shutil.which("git") is None:
+        return None
+    env = dict(os.environ, GIT_OPTIONAL_LOCKS="0")   # never take the index lock of a checkout
+
+    def git(*args):
+        res = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                             timeout=10, env=env, stdin=subprocess.DEVNULL)
+        return res.stdout.strip() if res.returncode == 0 else None
+    try:
+        top = git("rev-parse", "--show-toplevel")
+        if top is None or Path(top).resolve() != root:
+            return None
+        sha = git("rev-parse", "HEAD")
+        status = git("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.SubprocessError):
+        return None
+    if not sha:
+        return None
+    return {"revision": sha, "dirty": bool(status)}
 
 
 def ipopt_version() -> str:
@@ -42,18 +95,138 @@ def failed_dir(out: Path) -> Path:
     return out.with_name(out.name + ".failed")
 
 
+# solution.json says who wrote it: only a folder whose solution.json carries this mark (or, for
+# folders written before the mark, ski_ocp's own version stamp) is ever replaced
+WRITTEN_BY = "ski_ocp"
+# room for ".NAME.tmp-<pid>-<random>" beside NAME within the usual 255-byte name limit
+_MAX_NAME_BYTES = 200
+
+
+def is_result_folder(path: Path) -> bool:
+    """True if ``path`` is a folder holding a ``solution.json`` that ski_ocp wrote."""
+    sj = Path(path) / "solution.json"
+    try:
+        if not sj.is_file() or sj.stat().st_size > 50_000_000:
+            return False
+        data = json.loads(sj.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    if not isinstance(data, dict):
+        return False
+    stamp = data.get("versions")
+    return data.get("written_by") == WRITTEN_BY or (isinstance(stamp, dict)
+                                                    and "ski_ocp" in stamp)
+
+
+def output_error(out, message: str, field: str = "--out") -> InputError:
+    return InputError(message, file=str(out), field=field)
+
+
+def check_target(target: Path, owned=is_result_folder, field: str = "--out") -> Path:
+    """Check that ski_ocp may write the folder ``target`` (the real path, symlinks followed):
+    not the root, not the current folder or one above it, a name short enough, no file or
+    foreign non-empty folder in the way (``owned`` says what counts as ours), and a parent
+    folder where we can create files. Raises InputError with one line; returns ``target``."""
+    target = Path(os.path.realpath(target))
+    if target == Path(target.anchor):
+        raise output_error(target, "is the root folder: give a folder of its own", field)
+    cwd = Path.cwd().resolve()
+    if target == cwd or target in cwd.parents:
+        raise output_error(target, "is the current folder or one above it: give a folder "
+                                   "of its own", field)
+    if len(os.fsencode(target.name)) > _MAX_NAME_BYTES:
+        raise output_error(target, f"folder name too long ({len(os.fsencode(target.name))} "
+                                   f"bytes, at most {_MAX_NAME_BYTES})", field)
+    try:
+        if target.exists():
+            if not target.is_dir():
+                raise output_error(target, "exists and is not a folder: ski_ocp will not "
+                                           "replace it", field)
+            if any(target.iterdir()) and not owned(target):
+                raise output_error(target, "is a folder that ski_ocp did not write: it is "
+                                           "never replaced; choose another folder or empty "
+                                           "it yourself", field)
+        parent = target.parent
+        while not parent.exists():
+            parent = parent.parent
+        if not parent.is_dir():
+            raise output_error(target, f"{parent} is not a folder", field)
+        # a trial folder is the only sure test of writability (ACLs, read-only mounts)
+        os.rmdir(tempfile.mkdtemp(prefix=".ski_ocp-probe-", dir=parent))
+    except OSError as exc:
+        raise output_error(target, f"cannot write here: {exc.strerror or exc}", field) from None
+    return target
+
+
+def check_output(out: Path) -> Path:
+    """Before a solve: ``out`` and ``<out>.failed`` can both be written (see
+    :func:`check_target`); returns the real path of ``out``."""
+    target = check_target(out)
+    check_target(failed_dir(target))
+    return target
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except OSError:
+        return True   # exists, owned by someone else
+    return True
+
+
+def clean_staging(target: Path) -> None:
+    """Remove the hidden staging folders (``.NAME.tmp-PID-*``, ``.NAME.old-PID-*``) that a
+    killed run left beside ``target``; a run killed between its two renames left the previous
+    result as ``.old-``: it comes back as ``target``. Folders of a run still alive stay."""
+    target = Path(target)
+    if not target.parent.is_dir():
+        return
+    pattern = "." + glob.escape(target.name) + ".%s-*"
+    for kind in ("old", "tmp"):
+        for p in sorted(target.parent.glob(pattern % kind)):
+            pid = p.name.rsplit(f".{kind}-", 1)[1].split("-", 1)[0]
+            if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+                continue
+            if not pid.isdigit() and time.time() - p.lstat().st_mtime < 3600:
+                continue   # an older run's name without a pid: only when clearly abandoned
+            try:
+                if kind == "old" and not target.exists() and p.is_dir():
+                    os.replace(p, target)
+                elif p.is_dir() and not p.is_symlink():
+                    shutil.rmtree(p, ignore_errors=True)
+            except OSError:
+                pass
+
+
 def save(result, out: Path) -> Path:
     """Write a complete result folder atomically; return where it went.
 
     Successful runs replace ``out``; failed runs go to ``out.failed`` and leave ``out`` as is.
+    A symlink ``out`` is followed (its target is replaced, the link stays); only an empty
+    folder or a previous ski_ocp result is ever replaced; the folder gets the user's umask.
+    Anything in the way, or a folder that cannot be written (a full disk too), is an
+    InputError naming the folder.
     """
-    out = Path(out)
-    target = out if result.success else failed_dir(out)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix="." + target.name + ".tmp-", dir=target.parent))
+    out = Path(os.path.realpath(out))
+    target = check_target(out if result.success else failed_dir(out))
+    staging = None
     try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        clean_staging(target)
+        staging = Path(tempfile.mkdtemp(prefix=f".{target.name}.tmp-{os.getpid()}-",
+                                        dir=target.parent))
+        os.chmod(staging, 0o777 & ~_umask())
         summary = dict(result.summary)
         summary["output"] = str(target)
+        summary["written_by"] = WRITTEN_BY
         summary.setdefault("kind", result.kind)
         summary.setdefault("task", result.task)
         summary["success"] = bool(result.success)
@@ -64,17 +237,38 @@ def save(result, out: Path) -> Path:
         (staging / "trajectory.csv").write_text(csv_text(result.columns))
         for name, table in result.tables.items():
             (staging / name).write_text(csv_text(table))
+        _swap_in(staging, target)
+    except OSError as exc:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+        raise output_error(target, f"cannot write the result: {exc.strerror or exc}") from None
+    except BaseException:
+        if staging is not None:
+            shutil.rmtree(staging, ignore_errors=True)
+        raise
+    return target
+
+
+def _swap_in(staging: Path, target: Path) -> None:
+    """Put ``staging`` in place of ``target`` with two renames; Ctrl-C waits until both are
+    done, so an interrupt never leaves the result only in a hidden folder."""
+    blocked = {signal.SIGINT, signal.SIGTERM}
+    try:
+        signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
+    except (AttributeError, ValueError):
+        blocked = None
+    try:
         old = None
         if target.exists():
-            old = target.with_name("." + target.name + ".old-" + next(tempfile._get_candidate_names()))
+            old = target.with_name(f".{target.name}.old-{os.getpid()}-"
+                                   + next(tempfile._get_candidate_names()))
             os.replace(target, old)
         os.replace(staging, target)
         if old is not None:
             shutil.rmtree(old, ignore_errors=True)
-    except BaseException:
-        shutil.rmtree(staging, ignore_errors=True)
-        raise
-    return target
+    finally:
+        if blocked is not None:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
 
 
 def load(result_dir: Path) -> tuple[dict, dict[str, np.ndarray]]:

@@ -60,6 +60,9 @@ def write_atomic(path: Path, text: str):
     try:
         with os.fdopen(fd, "w") as fh:
             fh.write(text)
+        mask = os.umask(0o022)
+        os.umask(mask)
+        os.chmod(tmp, 0o666 & ~mask)   # mkstemp makes 0600; a result is the user's usual file
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
