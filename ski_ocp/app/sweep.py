@@ -66,9 +66,11 @@ from ski_ocp.app.bench import _main
 from ski_ocp.app.run import run
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, Interrupted
+from ski_ocp.ocp import jit
 from ski_ocp.jumper.sweep import _JumperChain, sweep_sensitivity
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
+from ski_ocp.results.store import WRITTEN_BY, check_target
 from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, _SkierChain
 
@@ -273,7 +275,7 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
         point_data[pt.key] = dumped
         point_hash[pt.key] = _problem_hash(dumped)
     name = nominal.name
-    out = Path(out) if out else Path("results") / "sweeps" / name
+    out = Path(out) if out else Path("runs") / "sweeps" / name
     return SweepPlan(name, str(path), nominal, axes, points, point_data, point_hash, out,
                      list(overrides or []))
 
@@ -439,6 +441,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
             emit(p_entry, rec2, csv2)
     if pending is not None:
         emit(*pending)
+    jit.finish_background()   # a pool worker's compilers end with its chain
     return records
 
 
@@ -591,9 +594,16 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
     ``continuation=False`` solves every point cold (for benchmarks)."""
     if workers < 1:
         raise InputError("must be at least 1", field="--workers")
-    out = plan.out
+    out = plan.out = check_target(plan.out, owned=is_sweep_folder)
     pdir = points_dir(out)
-    pdir.mkdir(parents=True, exist_ok=True)
+    try:
+        pdir.mkdir(parents=True, exist_ok=True)
+        write_atomic(out / SWEEP_MARK, dumps({"written_by": WRITTEN_BY, "sweep": plan.name})
+                     + "\n")
+    except OSError as exc:
+        raise InputError(f"cannot write the sweep folder: {exc.strerror or exc}",
+                         file=out, field="--out") from None
+    _clean_point_staging(pdir)
     keys = {p.key for p in plan.points}
     if resume:
         skip = {k for k in keys if read_point(out, k, plan.point_hash[k]) is not None}
@@ -667,6 +677,29 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
         result.figures = plot_sweep(plan, rows, result.sensitivity)
     write_readme(result)
     return result
+
+
+SWEEP_MARK = "sweep.json"
+
+
+def is_sweep_folder(path: Path) -> bool:
+    """True if ``path`` holds a sweep that ski_ocp wrote: its ``sweep.json`` mark, or (sweeps
+    written before the mark) a ``points/`` folder beside a ``summary.csv``."""
+    path = Path(path)
+    try:
+        mark = json.loads((path / SWEEP_MARK).read_text(encoding="utf-8"))
+        if isinstance(mark, dict) and mark.get("written_by") == WRITTEN_BY:
+            return True
+    except (OSError, ValueError):
+        pass
+    return (path / "points").is_dir() and (path / "summary.csv").is_file()
+
+
+def _clean_point_staging(pdir: Path) -> None:
+    """Temporary point files (``.KEY.json.XXXX``) of a killed sweep are never read; drop them."""
+    for p in pdir.glob(".*"):
+        if p.is_file() and (".json." in p.name or ".csv." in p.name):
+            p.unlink(missing_ok=True)
 
 
 def collect(plan: SweepPlan) -> list[dict]:
@@ -818,7 +851,7 @@ def run_sweep_cli(args) -> int:
     previous = signal.getsignal(signal.SIGTERM)
 
     def on_term(signum, frame):  # SIGTERM like Ctrl-C: stop workers, keep finished points
-        raise KeyboardInterrupt
+        raise Interrupted(signum)
     try:
         signal.signal(signal.SIGTERM, on_term)
     except ValueError:  # not the main thread
@@ -827,6 +860,9 @@ def run_sweep_cli(args) -> int:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
                            show_progress=show)
+    except OSError as exc:   # a full disk, a folder made read-only meanwhile: finished points stay
+        raise InputError(f"cannot write the sweep: {exc.strerror or exc}", file=plan.out,
+                         field="--out") from None
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)
@@ -844,8 +880,12 @@ def run_sweep_cli(args) -> int:
         print(f"sweep {plan.name}: {len(result.rows) - len(failed)}/{len(result.rows)} points "
               f"solved in {result.wall_time_s:.1f} s ({result.executor}, {result.chains} "
               f"chain(s), {result.skipped} resumed)")
+        # columns as wide as their longest entry: keys of grids outgrow any fixed width
+        wk, ws, wst = (max((len(str(f(r))) for r in result.rows), default=0) for f in (
+            lambda r: r["key"], lambda r: r.get("status"), lambda r: r.get("start") or ""))
         for r in result.rows:
-            print(f"  {r['key']:<28} {str(r.get('status')):<22} {r.get('start') or '':<24} "
+            print(f"  {r['key']:<{wk}}  {str(r.get('status')):<{ws}}  "
+                  f"{r.get('start') or '':<{wst}}  "
                   f"distance {_fmt(r.get('distance_m'))} m  iterations {r.get('iterations')}")
         for line in sensitivity_lines(result.sensitivity):
             print(line)
