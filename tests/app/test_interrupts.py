@@ -8,11 +8,7 @@ lands inside the solver whatever the machine's speed. The time bounds are genero
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
@@ -21,57 +17,9 @@ import pytest
 from ski_ocp.app.sweep import plan_sweep, points_dir, run_sweep
 from ski_ocp.app.sweep_points import read_point
 
-ROOT = Path(__file__).resolve().parents[2]
 COARSE = "transcription.intervals=20"
 VX = "takeoff.vx=22.5,23.5,24.5,25.5"
 STOP_WITHIN_S = 20.0
-
-
-class _Cli:
-    """A ``ski-ocp`` subprocess whose stdout (Ipopt's log) and stderr are read as they come."""
-
-    def __init__(self, args, cwd, env=None):
-        env = dict(os.environ, PYTHONPATH=str(ROOT), PYTHONUNBUFFERED="1", **(env or {}))
-        self.p = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.cli", *args], cwd=cwd,
-                                  env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                                  text=True, errors="replace")
-        self.out, self.err = [], []
-        self.readers = [threading.Thread(target=self._read, args=(s, buf), daemon=True)
-                        for s, buf in ((self.p.stdout, self.out), (self.p.stderr, self.err))]
-        for r in self.readers:
-            r.start()
-
-    @staticmethod
-    def _read(stream, buf):
-        for line in stream:
-            buf.append(line)
-
-    def iterations_seen(self) -> int:
-        # Ipopt's iteration lines start with the iteration number
-        return sum(1 for ln in self.out if ln[:5].strip().rstrip("r").isdigit()
-                   and len(ln.split()) >= 9)
-
-    def wait_until(self, cond, timeout=240):
-        t0 = time.time()
-        while time.time() - t0 < timeout:
-            if cond():
-                return True
-            if self.p.poll() is not None:
-                return False
-            time.sleep(0.02)
-        return False
-
-    def stop(self, signum):
-        self.p.send_signal(signum)
-        t0 = time.time()
-        try:
-            self.p.wait(timeout=120)
-        finally:
-            if self.p.poll() is None:
-                self.p.kill()
-        for r in self.readers:
-            r.join(timeout=5)
-        return self.p.returncode, time.time() - t0
 
 
 def _exit_code(signum):
@@ -80,9 +28,9 @@ def _exit_code(signum):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_jumper_solve_interrupted_in_ipopt_stops_with_128_plus_signal_and_writes_nothing(
-        tmp_path, signum):
+        tmp_path, signum, ski_ocp_cli):
     out = tmp_path / "run"
-    cli = _Cli(["solve", "hubbard1989-optimal", "--set", COARSE, "--set",
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", COARSE, "--set",
                 "solver.print_level=5", "--out", str(out), "--no-figures"], tmp_path)
     assert cli.wait_until(lambda: cli.iterations_seen() >= 2), "".join(cli.err)
     code, took = cli.stop(signum)
@@ -93,9 +41,11 @@ def test_a_jumper_solve_interrupted_in_ipopt_stops_with_128_plus_signal_and_writ
     assert "did not converge" not in "".join(cli.err)
 
 
-def test_a_skier_solve_interrupted_in_ipopt_stops_before_the_baumgarte_comparison(tmp_path):
+def test_a_skier_solve_interrupted_in_ipopt_stops_before_the_baumgarte_comparison(
+        tmp_path, ski_ocp_cli):
     out = tmp_path / "push"
-    cli = _Cli(["solve", "skate-push-max-distance", "--set", "transcription.intervals=12",
+    cli = ski_ocp_cli(["solve", "skate-push-max-distance", "--set",
+                       "transcription.intervals=12",
                 "--set", "solver.print_level=5", "--out", str(out), "--no-figures"], tmp_path)
     assert cli.wait_until(lambda: cli.iterations_seen() >= 2), "".join(cli.err)
     n_seen = cli.iterations_seen()
@@ -108,9 +58,9 @@ def test_a_skier_solve_interrupted_in_ipopt_stops_before_the_baumgarte_compariso
     assert len(zeros) <= 2, f"{len(zeros)} Ipopt runs started, {n_seen} iterations seen"
 
 
-def _sweep_cli(out, cwd, *extra, delay=None):
+def _sweep_cli(ski_ocp_cli, out, cwd, *extra, delay=None):
     env = {"SKI_OCP_TEST_POINT_DELAY": str(delay)} if delay else {}
-    return _Cli(["sweep", "hubbard1989-optimal", "--vary", VX, "--set", COARSE, "--out",
+    return ski_ocp_cli(["sweep", "hubbard1989-optimal", "--vary", VX, "--set", COARSE, "--out",
                  str(out), "--no-figures", "-q", *extra], cwd, env)
 
 
@@ -127,9 +77,10 @@ def _resume_completes(out, kept, *overrides):
     assert sorted(_finished(out)) == sorted(r["key"] for r in res.rows)
 
 
-def test_a_serial_sweep_interrupted_in_ipopt_stops_keeps_its_points_and_resumes(tmp_path):
+def test_a_serial_sweep_interrupted_in_ipopt_stops_keeps_its_points_and_resumes(tmp_path,
+                                                                                ski_ocp_cli):
     out = tmp_path / "sweep"
-    cli = _sweep_cli(out, tmp_path, "--set", "solver.print_level=5")
+    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, "--set", "solver.print_level=5")
     # inside the second point's solve: one point finished, Ipopt iterating again
     assert cli.wait_until(lambda: len(_finished(out)) >= 1), "".join(cli.err)
     n0 = cli.iterations_seen()
@@ -148,9 +99,10 @@ def test_a_serial_sweep_interrupted_in_ipopt_stops_keeps_its_points_and_resumes(
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
-def test_a_two_worker_sweep_stops_on_a_signal_and_its_workers_with_it(tmp_path, signum):
+def test_a_two_worker_sweep_stops_on_a_signal_and_its_workers_with_it(tmp_path, signum,
+                                                                     ski_ocp_cli):
     out = tmp_path / "sweep"
-    cli = _sweep_cli(out, tmp_path, "--workers", "2", delay=1.0)
+    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, "--workers", "2", delay=1.0)
     assert cli.wait_until(lambda: len(_finished(out)) >= 1), "".join(cli.err)
     code, took = cli.stop(signum)
     assert code == _exit_code(signum), "".join(cli.err)

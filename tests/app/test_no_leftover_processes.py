@@ -1,0 +1,60 @@
+"""No process outlives a command: the JIT compilers that a first solve starts (``jit: auto``)
+are its children; the command waits for them (the library is then in the cache) or, on
+Ctrl-C, kills them and removes their build folder."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import signal
+import sys
+from pathlib import Path
+
+import pytest
+
+pytestmark = pytest.mark.skipif(shutil.which(os.environ.get("CC") or "gcc") is None
+                                and shutil.which("cc") is None, reason="no C compiler")
+
+
+def _processes_mentioning(text: str) -> list[str]:
+    found = []
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit() or int(d.name) == os.getpid():
+            continue
+        try:
+            cmd = (d / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if text in cmd:
+            found.append(cmd)
+    return found
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_first_solve_leaves_no_compiler_running_and_the_library_compiled(tmp_path, ski_ocp_cli):
+    cache = tmp_path / "cache"
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", "transcription.intervals=20",
+                "--out", str(tmp_path / "run"), "--no-figures"], tmp_path,
+               {"SKI_OCP_CACHE": str(cache)})
+    code = cli.p.wait(timeout=600)
+    for r in cli.readers:
+        r.join(timeout=5)
+    assert code == 0, "".join(cli.err)
+    assert _processes_mentioning(str(cache)) == []
+    assert list((cache / "jit").glob("intervals_*.so")), "the library was not finished"
+    assert not list((cache / "jit").glob("*.building"))
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_ctrl_c_while_the_library_compiles_kills_the_compilers(tmp_path, ski_ocp_cli):
+    cache = tmp_path / "cache"
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", "transcription.intervals=20",
+                "--out", str(tmp_path / "run"), "--no-figures"], tmp_path,
+               {"SKI_OCP_CACHE": str(cache)})
+    started = cli.wait_until(lambda: _processes_mentioning(str(cache / "jit")))
+    if not started:
+        pytest.skip("the compilation finished before it could be interrupted")
+    code, _ = cli.stop(signal.SIGINT)
+    assert code == 130, "".join(cli.err)
+    assert _processes_mentioning(str(cache)) == []
+    assert not list((cache / "jit").glob("*.building"))
