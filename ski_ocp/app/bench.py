@@ -39,7 +39,10 @@ from ski_ocp import problems
 from ski_ocp.app.run import run
 from ski_ocp.jumper.flights import OptimalFlight
 from ski_ocp.jumper.model import Takeoff
+from ski_ocp.errors import InputError
 from ski_ocp.jumper.tables import distance_of
+from ski_ocp.results.sections import update_sections
+from ski_ocp.results.tables import write_atomic
 
 WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
 SCALING_INTERVALS = (30, 60, 120, 240)
@@ -260,10 +263,26 @@ def _spread(s, f="{:.3f}"):
     return f"{f.format(s['median'])} ({f.format(s['min'])}–{f.format(s['max'])})"
 
 
+TITLE = "# ski_ocp benchmark\n"
+
+
 def markdown(report: dict) -> str:
+    """The whole report as Markdown (what ``ski-ocp bench`` prints)."""
+    return "\n".join([TITLE] + list(markdown_sections(report).values()))
+
+
+def markdown_sections(report: dict) -> dict[str, str]:
+    """The BENCH.md sections this report rewrites: ``problems`` always, ``scaling`` when the
+    report has a scaling study (see :mod:`ski_ocp.results.sections`)."""
+    out = {"problems": _problems_markdown(report)}
+    if report.get("scaling"):
+        out["scaling"] = _scaling_markdown(report)
+    return out
+
+
+def _problems_markdown(report: dict) -> str:
     m = report["machine"]
-    lines = ["# ski_ocp benchmark", "",
-             f"Written by `ski-ocp bench` on {report['date']}. Machine: {m['cpu']}, "
+    lines = [f"Written by `ski-ocp bench` on {report['date']}. Machine: {m['cpu']}, "
              f"{m['cores']} cores, Python {m['python']}, casadi {m['casadi']}; load average at "
              f"start {m['load_average_at_start']} (other processes share the cores: spreads "
              "are wide when they run).", "",
@@ -276,8 +295,9 @@ def markdown(report: dict) -> str:
              "empty cache (one run, JIT forced on) compiles the interval functions with the "
              "system C compiler: paid once per problem structure (take-off conditions are "
              "NLP constants and share the library); with `solver.jit: auto`, the default, a "
-             "first run does not wait for it but solves interpreted while it compiles in the "
-             "background (at the speed of the scaling study's rows without JIT).", "",
+             "first run solves interpreted while the library compiles beside it (at the speed "
+             "of the scaling study's rows without JIT) and waits for the compilers at the "
+             "end, so that none outlives the command.", "",
              "| problem | build [s] | solve [s] | iterations | eval share | warm point [s] | "
              "end to end [s] | peak RSS [MB] | first run, empty JIT cache [s] | distance [m] |",
              "|---|---|---|---|---|---|---|---|---|---|"]
@@ -290,6 +310,11 @@ def markdown(report: dict) -> str:
             f"{p['cold_cache_run_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
     lines += ["", "Targets (issue 7, medians): end to end ≤ 2.5 s, build ≤ 0.5 s, solve ≤ 1.5 s, "
               "≤ 40 iterations, eval share ≤ 0.25, peak memory ≤ 400 MB, warm point ≤ 0.5 s.", ""]
+    return "\n".join(lines)
+
+
+def _scaling_markdown(report: dict) -> str:
+    lines = []
     if report.get("scaling"):
         lines += ["## Scaling study", "", f"Problem {report['scaling_problem']}, one run per "
                   "row (fresh process), JIT library compiled before the timed run.", "",
@@ -313,7 +338,11 @@ def markdown(report: dict) -> str:
 
 def run_bench_cli(args) -> int:
     names = list(args.problems or ["hubbard1989-optimal"])
-    repeat = max(1, int(args.repeat))
+    if int(args.repeat) < 1:
+        raise InputError(f"must be at least 1, got {args.repeat}", field="--repeat")
+    for name in names:   # every problem checked before anything runs
+        problems.load(name)
+    repeat = int(args.repeat)
     quiet = bool(getattr(args, "quiet", False))
     report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine(),
               "problems": [bench_problem(n, repeat, quiet) for n in names]}
@@ -322,12 +351,19 @@ def run_bench_cli(args) -> int:
         report["scaling"] = scaling_study(names[0], quiet)
     out_dir = Path("results")
     out_dir.mkdir(exist_ok=True)
+    if not report.get("scaling"):   # a run without --scaling keeps the last scaling study
+        try:
+            old = json.loads((out_dir / "bench.json").read_text())
+        except (OSError, ValueError):
+            old = {}
+        if isinstance(old, dict) and old.get("scaling"):
+            report["scaling_problem"], report["scaling"] = old.get("scaling_problem"), \
+                old["scaling"]
     targets = [out_dir / "bench.json"] + ([Path(args.json_out)] if args.json_out else [])
     text = json.dumps(report, indent=1, default=str)
     for t in targets:
-        t.parent.mkdir(parents=True, exist_ok=True)
-        t.write_text(text)
-    (out_dir / "BENCH.md").write_text(markdown(report))
+        write_atomic(t, text)
+    update_sections(out_dir / "BENCH.md", markdown_sections(report), TITLE)
     if not quiet:
         print(markdown(report))
     return 0 if all(p["all_succeeded"] for p in report["problems"]) else 1

@@ -68,3 +68,48 @@ def test_bench_command_writes_json_and_a_table_with_the_machine(tmp_path, monkey
     md = (tmp_path / "results" / "BENCH.md").read_text()
     assert data["machine"]["cpu"] in md and f"{os.cpu_count()} cores" in md
     assert "| hubbard1989-optimal |" in md
+
+
+def _fake_bench_problem(one_run):
+    def fake(name, repeat, quiet=False, sets=()):
+        out = {"problem": name, "set": [], "repeat": repeat, "jit_compile_s": 0.0,
+               "cold_cache_run_s": 9.0, "jit_messages": [], "runs": [one_run],
+               "end_to_end": [], "end_to_end_s": bench._summary([2.0]),
+               "end_to_end_peak_rss_mb": bench._summary([100.0]), "all_succeeded": True}
+        for k in ("build_s", "solve_s", "iterations", "eval_share", "warm_s", "distance_m"):
+            out[k] = bench._summary([one_run.get(k)])
+        return out
+    return fake
+
+
+def test_bench_rewrites_its_own_section_and_keeps_the_others(tmp_path, monkeypatch, one_run):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results").mkdir()
+    other = "<!-- bench:sweep -->\n## Sweep benchmark\nwritten by another command\n" \
+            "<!-- /bench:sweep -->"
+    scaling = "<!-- bench:scaling -->\n## Scaling study\nan earlier study\n<!-- /bench:scaling -->"
+    stale = "<!-- bench:problems -->\nold table\n<!-- /bench:problems -->"
+    (tmp_path / "results" / "BENCH.md").write_text(
+        f"# ski_ocp benchmark\n\n{stale}\n\n{scaling}\n\n{other}\n")
+    monkeypatch.setattr(bench, "bench_problem", _fake_bench_problem(one_run))
+    assert cli.main(["bench", "--repeat", "5", "-q"]) == 0      # no --scaling
+    md = (tmp_path / "results" / "BENCH.md").read_text()
+    assert other in md and scaling in md
+    assert "old table" not in md and "| hubbard1989-optimal |" in md
+    assert md.index("bench:problems") < md.index("bench:scaling") < md.index("bench:sweep")
+
+
+@pytest.mark.parametrize("argv", [["bench", "no-such-problem"], ["bench", "--repeat", "0"],
+                                  ["bench", "--repeat", "-1"],
+                                  ["bench", "hubbard1989-optimal", "no-such-problem"]])
+def test_bad_bench_arguments_are_exit_2_before_anything_runs(tmp_path, monkeypatch, capsys,
+                                                             argv):
+    monkeypatch.chdir(tmp_path)
+
+    def must_not_run(*a, **k):
+        raise AssertionError("a benchmark ran")
+    monkeypatch.setattr(bench, "bench_problem", must_not_run)
+    assert cli.main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("ski-ocp: error:")
+    assert not (tmp_path / "results").exists()
