@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import signal
 
 
@@ -55,23 +56,33 @@ def _on_signal(signum, frame):
     raise Interrupted(signum)
 
 
-def catch_interrupts() -> None:
-    """Make SIGINT and SIGTERM raise :class:`Interrupted` in the main thread and remember them,
-    so that an interrupt that a C library (Ipopt) swallowed is still seen by
-    :func:`check_interrupt`. Called by the command line; a no-op outside the main thread."""
+@contextlib.contextmanager
+def interrupts_caught():
+    """Within this block SIGINT and SIGTERM raise :class:`Interrupted` in the main thread and
+    are remembered, so that an interrupt that a C library (Ipopt) swallowed is still seen by
+    :func:`check_interrupt`; the previous handlers come back afterwards. Used by the command
+    line; outside the main thread it changes nothing."""
     _received.clear()
+    previous = {}
     try:
-        signal.signal(signal.SIGINT, _on_signal)
-        signal.signal(signal.SIGTERM, _on_signal)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, _on_signal)
     except ValueError:  # not the main thread: signals are not ours to take
         pass
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        _received.clear()
 
 
 def check_interrupt() -> None:
-    """Raise :class:`Interrupted` if a signal arrived since :func:`catch_interrupts`.
+    """Raise :class:`Interrupted` if a signal arrived inside :func:`interrupts_caught`.
 
     Ipopt stops with ``User_Requested_Stop`` (or CasADi raises a ``RuntimeError``) when Ctrl-C
     lands in the middle of a solve; the caller asks here before taking that as a failed solve.
+    Signals are remembered only inside :func:`interrupts_caught`.
     """
     if _received:
         raise Interrupted(_received[-1])

@@ -14,13 +14,14 @@ from pathlib import Path
 
 from ski_ocp import problems
 from ski_ocp.app.bench import run_bench_cli
+from ski_ocp.app.cli_help import describe
 from ski_ocp.app.figures import plot_result_dir, save_result
 from ski_ocp.app.progress import IterationDisplay
 from ski_ocp.app.report import make_report
 from ski_ocp.app.run import run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
-from ski_ocp.errors import InputError, SolverError, catch_interrupts, check_interrupt
+from ski_ocp.errors import InputError, SolverError, check_interrupt, interrupts_caught
 from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import problem_schema
 from ski_ocp.results.store import check_output
@@ -214,11 +215,12 @@ def parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("show", help="print a problem with every default filled in (YAML)")
     sp.add_argument("problem", help="problem name or YAML file")
-    sp.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override a field, e.g. --set takeoff.vx=24 (repeatable)")
     sp.set_defaults(func=cmd_show)
 
     sp = common(sub.add_parser("validate", help="check problem files"), json_flag=False)
-    sp.add_argument("files", nargs="+", metavar="FILE")
+    sp.add_argument("files", nargs="+", metavar="FILE", help="problem files (YAML) or names")
     sp.set_defaults(func=cmd_validate)
 
     sp = sub.add_parser("schema", help="print the JSON Schema of problem files (for editors)")
@@ -230,19 +232,22 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("problem", help="problem name (see 'ski-ocp list') or YAML file")
         sp.add_argument("--set", action="append", metavar="PATH=VALUE",
                         help="override a field, e.g. --set takeoff.vx=24 (repeatable)")
-        sp.add_argument("--out", metavar="DIR", help="result folder (default results/NAME)")
-        sp.add_argument("--no-figures", action="store_true", help="skip the figures")
+        sp.add_argument("--out", metavar="DIR", help="result folder (default runs/NAME)")
+        sp.add_argument("--no-figures", action="store_true",
+                        help="write the result folder without drawing its figures")
         sp.set_defaults(func=cmd_run)
 
     sp = common(sub.add_parser("plot", help="draw the figures of a saved result folder"),
                 json_flag=False)
-    sp.add_argument("result_dir", metavar="RESULT_DIR")
+    sp.add_argument("result_dir", metavar="RESULT_DIR",
+                    help="a folder written by 'ski-ocp solve' or 'simulate'")
     sp.set_defaults(func=cmd_plot)
 
     sp = common(sub.add_parser("report", help="regenerate results/ and results/REPORT.md"),
                 json_flag=False)
     sp.add_argument("problems", nargs="*", help="only these named problems")
-    sp.add_argument("--results", default="results", metavar="DIR")
+    sp.add_argument("--results", default="results", metavar="DIR",
+                    help="the folder of result folders and REPORT.md (default results)")
     sp.add_argument("--no-solve", action="store_true",
                     help="rebuild REPORT.md from the result folders already there")
     sp.set_defaults(func=cmd_report)
@@ -251,21 +256,26 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("problem", help="problem name or YAML file (with or without a sweep: block)")
     sp.add_argument("--vary", action="append", metavar="PATH=START:STOP:STEP|V1,V2,...",
                     help="a varied field (repeatable: several give a grid)")
-    sp.add_argument("--set", action="append", metavar="PATH=VALUE")
-    sp.add_argument("--out", metavar="DIR", help="sweep folder (default results/sweeps/NAME)")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override a field at every point, e.g. --set transcription.intervals=30")
+    sp.add_argument("--out", metavar="DIR", help="sweep folder (default runs/sweeps/NAME)")
     sp.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     sp.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
-    sp.add_argument("--no-figures", action="store_true")
+    sp.add_argument("--no-figures", action="store_true", help="skip the sweep's figures")
     sp.set_defaults(func=cmd_sweep)
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),
                 json_flag=False)
-    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"])
-    sp.add_argument("--repeat", type=int, default=5)
+    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"],
+                    help="named problems or files (default hubbard1989-optimal)")
+    sp.add_argument("--repeat", type=int, default=5,
+                    help="timed repetitions per problem, each a fresh process (default 5)")
     sp.add_argument("--json", dest="json_out", metavar="OUT", help="also write JSON here")
     sp.add_argument("--scaling", action="store_true", help="also run the mesh scaling study")
     sp.set_defaults(func=cmd_bench)
+    for name, command in sub.choices.items():
+        describe(name, command)
     return p
 
 
@@ -285,14 +295,14 @@ def _finish_jit(args):
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
-    catch_interrupts()
     try:
-        try:
-            code = args.func(args)
-            _finish_jit(args)
-            return code
-        finally:
-            jit.finish_background(wait=False)   # after an error or Ctrl-C: nothing left running
+        with interrupts_caught():
+            try:
+                code = args.func(args)
+                _finish_jit(args)
+                return code
+            finally:
+                jit.finish_background(wait=False)   # after an error or Ctrl-C: none left
     except InputError as err:
         _err(str(err))
         _json_error(args, str(err), EXIT_INPUT)

@@ -1,0 +1,116 @@
+"""What the command line prints: help with a description and examples for every command,
+seed numbers only beside the seed's take-off, what a simulation has, aligned sweep tables,
+JSON on stdout even for errors, quiet broken pipes, and the provenance in solution.json."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import subprocess
+import sys
+from datetime import datetime
+from pathlib import Path
+
+import pytest
+
+from ski_ocp.app import cli
+
+ROOT = Path(__file__).resolve().parents[2]
+RIGID = ["simulate", "hubbard1989-rigid", "--no-figures"]
+
+
+def _subcommands():
+    p = cli.parser()
+    sub = next(a for a in p._actions if isinstance(a, argparse._SubParsersAction))
+    return sub.choices
+
+
+@pytest.mark.parametrize("name", sorted(_subcommands()))
+def test_every_subcommand_has_a_description_and_an_example(name, capsys):
+    with pytest.raises(SystemExit):
+        cli.main([name, "--help"])
+    text = capsys.readouterr().out
+    command = _subcommands()[name]
+    assert command.description and len(command.description) > 20
+    examples = text.split("examples:", 1)[1].splitlines()
+    assert any(line.strip().startswith(f"ski-ocp {name}") for line in examples)
+
+
+@pytest.mark.parametrize("name", sorted(_subcommands()))
+def test_every_option_and_argument_has_a_help_text(name):
+    for action in _subcommands()[name]._actions:
+        assert action.help, f"ski-ocp {name} {action.option_strings or action.dest}"
+
+
+def test_solve_help_names_the_ipopt_log_and_the_linear_solver(capsys):
+    with pytest.raises(SystemExit):
+        cli.main(["solve", "--help"])
+    text = capsys.readouterr().out
+    assert "solver.print_level=5" in text and "linear_solver" in text
+
+
+def test_seed_numbers_are_shown_only_beside_the_seeds_take_off(tmp_path, capsys):
+    assert cli.main([*RIGID, "--out", str(tmp_path / "a")]) == 0
+    assert "(seed: 91.86 m)" in capsys.readouterr().out
+    assert cli.main([*RIGID, "--set", "takeoff.vy=-1.5", "--out", str(tmp_path / "b")]) == 0
+    assert "(seed:" not in capsys.readouterr().out
+    summary = json.loads((tmp_path / "b" / "solution.json").read_text())
+    assert "seed_reference" not in summary
+
+
+def test_a_simulation_prints_no_iterations_nor_a_solve_time(tmp_path, capsys):
+    assert cli.main([*RIGID, "--out", str(tmp_path / "a")]) == 0
+    out = capsys.readouterr().out
+    assert "iterations" not in out and "solve time" not in out
+    assert re.search(r"sim\. time\s+\d", out)
+
+
+def test_sweep_tables_stay_aligned_with_long_point_keys(tmp_path, capsys):
+    code = cli.main(["sweep", "hubbard1989-rigid", "--vary", "takeoff.vx=23.5,24.25",
+                     "--vary", "takeoff.omega=-0.34,-0.3", "--out", str(tmp_path / "s"),
+                     "--no-figures"])
+    assert code == 0
+    rows = [ln for ln in capsys.readouterr().out.splitlines() if "distance" in ln]
+    assert len(rows) == 4 and max(len(r.split()[0]) for r in rows) > 28
+    assert len({r.index("distance") for r in rows}) == 1
+
+
+def test_json_errors_go_to_stdout_as_json_too(tmp_path, capsys):
+    assert cli.main(["solve", str(tmp_path / "missing.yaml"), "--json"]) == 2
+    cap = capsys.readouterr()
+    err = json.loads(cap.out)
+    assert err["exit_code"] == 2 and "missing.yaml" in err["error"]
+    assert len(cap.err.strip().splitlines()) == 1
+
+
+def test_report_results_that_is_a_file_is_one_line_exit_2(tmp_path, capsys):
+    f = tmp_path / "results.txt"
+    f.write_text("x")
+    assert cli.main(["report", "--results", str(f), "--no-solve"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a folder" in err[0]
+    assert f.read_text() == "x"
+
+
+def test_a_closed_pipe_ends_the_command_quietly():
+    p = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.cli", "list", "--json"],
+                         cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    p.stdout.close()   # the reader is gone before anything is written (`| head -0`)
+    err = p.stderr.read().decode()
+    p.wait(timeout=60)
+    assert err == ""
+    assert p.returncode == 141
+
+
+def test_solution_json_carries_the_provenance(tmp_path):
+    assert cli.main([*RIGID, "--out", str(tmp_path / "a"), "-q"]) == 0
+    v = json.loads((tmp_path / "a" / "solution.json").read_text())["versions"]
+    for dist in ("ski_ocp", "casadi", "ipopt", "numpy", "scipy", "pydantic", "pyyaml",
+                 "matplotlib", "python", "platform"):
+        assert v.get(dist), dist
+    assert datetime.fromisoformat(v["date_utc"]).utcoffset().total_seconds() == 0
+    if (ROOT / ".git").exists() and subprocess.run(["git", "-C", str(ROOT), "rev-parse",
+                                                    "HEAD"], capture_output=True).returncode == 0:
+        assert re.fullmatch(r"[0-9a-f]{40}", v["git"]["revision"])
+        assert isinstance(v["git"]["dirty"], bool)
