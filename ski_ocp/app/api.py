@@ -140,7 +140,7 @@ def sweep(problem, vary: dict, set=None, out=None, workers: int = 1, resume: boo
     set : dict, optional
         Field overrides applied to every point.
     out : path, optional
-        The sweep folder (default ``results/sweeps/NAME``).
+        The sweep folder (default ``runs/sweeps/NAME``).
     workers : int
         Processes (1: in this process).
     resume : bool

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 import json
 import re
+import shlex
 import subprocess
 import sys
 from datetime import datetime
@@ -114,3 +115,18 @@ def test_solution_json_carries_the_provenance(tmp_path):
                                                     "HEAD"], capture_output=True).returncode == 0:
         assert re.fullmatch(r"[0-9a-f]{40}", v["git"]["revision"])
         assert isinstance(v["git"]["dirty"], bool)
+
+
+def test_every_command_in_the_readme_parses():
+    text = (ROOT / "README.md").read_text()
+    lines = [ln.split("#", 1)[0].strip() for ln in text.splitlines()
+             if ln.startswith("    ski-ocp ")]
+    assert len(lines) >= 10
+    for line in lines:
+        argv = [a for a in shlex.split(line.split(">", 1)[0])[1:] if "*" not in a]
+        if argv[-1:] == ["validate"]:
+            argv.append("problems/x.yaml")
+        try:
+            cli.parser().parse_args(argv)
+        except SystemExit as stop:   # --help exits 0; anything unknown would be 2
+            assert stop.code == 0, line
