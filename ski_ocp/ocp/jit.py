@@ -140,6 +140,17 @@ def compile_functions(funs: dict, cache: Path, cc: str, flags) -> Path:
 _STALE_BUILD_S = 1200.0
 
 
+def _libc_prctl():
+    try:
+        return ctypes.CDLL("libc.so.6", use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+
+
+# looked up here, not in the forked child: a dlopen after fork in a threaded process can hang
+_PRCTL = _libc_prctl()
+
+
 def _child_setup():  # pragma: no cover - runs in the forked compiler process
     """A compiler started for a background build dies with its parent (Linux), at low
     priority: it must never outlive the command that started it."""
@@ -147,10 +158,8 @@ def _child_setup():  # pragma: no cover - runs in the forked compiler process
         os.nice(10)
     except OSError:
         pass
-    try:
-        ctypes.CDLL("libc.so.6", use_errno=True).prctl(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
-    except (OSError, AttributeError):
-        pass
+    if _PRCTL is not None:
+        _PRCTL(1, signal.SIGKILL)  # PR_SET_PDEATHSIG
 
 
 class BackgroundBuild:
@@ -268,7 +277,7 @@ def compile_in_background(funs: dict, cache: Path, cc: str, flags) -> str:
     (lock / "pid").write_text(str(os.getpid()))
     sources = _write_sources(funs, lock)
     _BUILDS.append(BackgroundBuild(target, lock, sources, cc, flags))
-    return f"JIT: compiling {target.name} beside the solve, for later solves"
+    return f"JIT: compiling {target.name} in the background (beside the solve) for later solves"
 
 
 def background_running() -> bool:
