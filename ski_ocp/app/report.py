@@ -18,6 +18,7 @@ from ski_ocp import problems
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
 from ski_ocp.jumper.tables import SEED_REFERENCE
+from ski_ocp.results.store import check_output
 from ski_ocp.results.tables import read_csv, write_atomic
 
 # Order of the report; sweeps are run by `ski-ocp sweep` and linked when present.
@@ -29,6 +30,9 @@ SKIER_PROBLEMS = ["skate-stroke-replay", "skate-push-max-distance", "skate-push-
 
 def _solve_all(results_dir: Path, names, quiet):
     named = problems.named_problems()
+    for name in names:   # a folder in the way stops the report before the first solve
+        if name in named:
+            check_output(results_dir / name)
     for name in names:
         if name not in named:
             continue

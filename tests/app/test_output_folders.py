@@ -166,3 +166,18 @@ def test_a_failed_result_is_kept_with_a_note_when_its_figures_cannot_be_drawn(tm
     summary = json.loads((where / "solution.json").read_text())
     assert summary["success"] is False and "figures not drawn" in summary["figures_note"]
     assert "figures not drawn" in capsys.readouterr().err
+
+
+def test_report_refuses_a_foreign_folder_before_solving_anything(tmp_path, capsys,
+                                                                 monkeypatch):
+    from ski_ocp.app import report
+
+    def must_not_run(*a, **k):
+        raise AssertionError("solved although a result folder was refused")
+    monkeypatch.setattr(report, "run", must_not_run)
+    (tmp_path / "hubbard1989-rigid").mkdir()
+    (tmp_path / "hubbard1989-rigid" / "mine.txt").write_text("keep")
+    assert cli.main(["report", "hubbard1989-optimal", "hubbard1989-rigid", "--results",
+                     str(tmp_path)]) == 2
+    assert "did not write" in _one_error_line(capsys)
+    assert (tmp_path / "hubbard1989-rigid" / "mine.txt").read_text() == "keep"
