@@ -181,3 +181,16 @@ def test_report_refuses_a_foreign_folder_before_solving_anything(tmp_path, capsy
                      str(tmp_path)]) == 2
     assert "did not write" in _one_error_line(capsys)
     assert (tmp_path / "hubbard1989-rigid" / "mine.txt").read_text() == "keep"
+
+
+def test_a_sweep_refuses_a_foreign_folder_and_reuses_its_own(tmp_path, capsys):
+    out = tmp_path / "data"
+    out.mkdir()
+    (out / "measurements.csv").write_text("t,x\n")
+    sweep = ["sweep", "hubbard1989-rigid", "--vary", "takeoff.vx=23.5,24", "--no-figures",
+             "-q", "--out"]
+    assert cli.main([*sweep, str(out)]) == 2
+    assert "did not write" in _one_error_line(capsys)
+    assert sorted(p.name for p in out.iterdir()) == ["measurements.csv"]
+    assert cli.main([*sweep, str(tmp_path / "s")]) == 0
+    assert cli.main([*sweep, str(tmp_path / "s"), "--resume"]) == 0
