@@ -24,7 +24,7 @@ from pathlib import Path
 import yaml
 
 from ski_ocp import problems
-from ski_ocp.app.figures import plot_result_dir
+from ski_ocp.app.figures import draw_figures
 from ski_ocp.app.run import run
 from ski_ocp.app.sweep import SweepResult, plan_sweep, run_sweep
 from ski_ocp.errors import InputError
@@ -56,7 +56,7 @@ class Result(RunResult):
         failed run goes to ``<out>.failed/``. Returns the folder written."""
         where = RunResult.save(self, out)
         if figures:
-            plot_result_dir(where)
+            draw_figures(where)
         return where
 
 

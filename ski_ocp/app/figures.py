@@ -24,19 +24,25 @@ def plot_result_dir(result_dir) -> list[Path]:
 
 
 def save_result(result, out, *, figures: bool = True) -> Path:
-    """Write a result folder (``RunResult.save``), then draw its figures into it.
-
-    The folder is complete before any figure is drawn: a figure that cannot be drawn (e.g. a
-    failed iterate full of NaN) is skipped with a note on stderr and in ``solution.json``
-    (``figures_note``); the figures drawn before it stay."""
+    """Write a result folder (``RunResult.save``), then draw its figures into it
+    (:func:`draw_figures`)."""
     where = result.save(out)
     if figures:
-        try:
-            plot_result_dir(where)
-        except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError) as exc:
-            note = f"figures not drawn: {type(exc).__name__}: {exc}".splitlines()[0]
-            print(f"ski-ocp: note: {where}: {note}", file=sys.stderr)
-            summary = json.loads((where / "solution.json").read_text())
-            summary["figures_note"] = note
-            write_atomic(where / "solution.json", dumps(summary) + "\n")
+        draw_figures(where)
     return where
+
+
+def draw_figures(where: Path) -> str | None:
+    """Draw the figures of a complete result folder. A figure that cannot be drawn (e.g. a
+    failed iterate full of NaN) is skipped with a note on stderr and in ``solution.json``
+    (``figures_note``), which is returned; the figures drawn before it stay."""
+    try:
+        plot_result_dir(where)
+    except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError) as exc:
+        note = f"figures not drawn: {type(exc).__name__}: {exc}".splitlines()[0]
+        print(f"ski-ocp: note: {where}: {note}", file=sys.stderr)
+        summary = json.loads((Path(where) / "solution.json").read_text())
+        summary["figures_note"] = note
+        write_atomic(Path(where) / "solution.json", dumps(summary) + "\n")
+        return note
+    return None
