@@ -3,7 +3,9 @@ user text files that turns every way a file can be unreadable into such a messag
 
 from __future__ import annotations
 
+import contextlib
 import os
+import signal
 import stat
 
 # Problem files and data tables are small text; larger files are refused unread
@@ -76,3 +78,55 @@ def read_text_file(path, what: str = "file", limit: int = MAX_FILE_BYTES) -> str
     except UnicodeDecodeError as err:
         raise InputError(f"{what} is not UTF-8 text (byte {err.start} is 0x{raw[err.start]:02x})",
                          file=path) from None
+
+
+class Interrupted(KeyboardInterrupt):
+    """The command was stopped by SIGINT (Ctrl-C) or SIGTERM; its exit code is 128 + signal."""
+
+    def __init__(self, signum: int = signal.SIGINT):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+    @property
+    def exit_code(self) -> int:
+        return 128 + self.signum
+
+
+_received: list[int] = []
+
+
+def _on_signal(signum, frame):
+    _received.append(signum)
+    raise Interrupted(signum)
+
+
+@contextlib.contextmanager
+def interrupts_caught():
+    """Within this block SIGINT and SIGTERM raise :class:`Interrupted` in the main thread and
+    are remembered, so that an interrupt that a C library (Ipopt) swallowed is still seen by
+    :func:`check_interrupt`; the previous handlers come back afterwards. Used by the command
+    line; outside the main thread it changes nothing."""
+    _received.clear()
+    previous = {}
+    try:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            previous[sig] = signal.signal(sig, _on_signal)
+    except ValueError:  # not the main thread: signals are not ours to take
+        pass
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        _received.clear()
+
+
+def check_interrupt() -> None:
+    """Raise :class:`Interrupted` if a signal arrived inside :func:`interrupts_caught`.
+
+    Ipopt stops with ``User_Requested_Stop`` (or CasADi raises a ``RuntimeError``) when Ctrl-C
+    lands in the middle of a solve; the caller asks here before taking that as a failed solve.
+    Signals are remembered only inside :func:`interrupts_caught`.
+    """
+    if _received:
+        raise Interrupted(_received[-1])

@@ -15,6 +15,7 @@ from pathlib import Path
 from ski_ocp import problems
 from ski_ocp.app.animate import animate_result_dir
 from ski_ocp.app.bench import run_bench_cli
+from ski_ocp.app.cli_help import describe
 from ski_ocp.app.figures import plot_result_dir, save_result
 from ski_ocp.app.progress import IterationDisplay
 from ski_ocp.app.report import make_report
@@ -22,12 +23,15 @@ from ski_ocp.app.run import check, run
 from ski_ocp.app.show import resolved_yaml
 from ski_ocp.app.sweep import run_sweep_cli
 from ski_ocp.app.sweep_replot import is_sweep_dir, replot_sweep
-from ski_ocp.errors import InputError, SolverError
+from ski_ocp.errors import InputError, SolverError, check_interrupt, interrupts_caught
+from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import problem_file_schema, problem_schema
 from ski_ocp.results.figures import FORMATS
+from ski_ocp.results.store import check_output
 from ski_ocp.results.tables import jsonable
 
 EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_INTERRUPT, EXIT_BROKEN_PIPE = 130, 141   # 128 + SIGINT, 128 + SIGPIPE
 
 
 class _Parser(argparse.ArgumentParser):
@@ -95,8 +99,13 @@ def cmd_schema(args):
     return EXIT_OK
 
 
+# day-to-day runs go where git ignores them; the committed results/ is written on purpose only
+# (`ski-ocp report`, or an explicit --out results/NAME)
+RUNS = Path("runs")
+
+
 def _default_out(problem) -> Path:
-    return Path("results") / problem.name
+    return RUNS / problem.name
 
 
 def _report_solution(args, result):
@@ -113,10 +122,15 @@ def _report_solution(args, result):
         if s.get(key) is not None:
             extra = f"   (seed: {ref[key]} {unit})" if key in ref else ""
             lines.append(f"{label:<12} {s[key]:.3f} {unit}{extra}")
+    simulation = result.task in ("simulate", "replay")
     for key, label in (("touch_point", "touched by"), ("objective", "objective"),
                        ("iterations", "iterations"), ("max_interval_defect", "interval defect"),
                        ("max_constraint_drift", "max drift"), ("solve_time_s", "solve time")):
         v = s.get(key)
+        if simulation and key in ("objective", "iterations"):
+            continue   # a simulation has no solver iterations nor objective
+        if simulation and key == "solve_time_s":
+            label = "sim. time"
         if v is None:
             continue
         if isinstance(v, dict):
@@ -149,6 +163,7 @@ def cmd_run(args):
                          f"{args.problem}'")
     # a file with a sweep: block solved alone is its nominal point (`ski-ocp sweep` runs it all)
     out = Path(args.out) if args.out else _default_out(problem)
+    check_output(out)   # a folder we may not write is bad input, found before the solve
     progress = _progress(args)
     try:
         result = run(problem, progress=progress)
@@ -156,6 +171,7 @@ def cmd_run(args):
         if progress is not None:
             progress.close()
     result.summary["overrides"] = {p: v for p, v in applied}
+    check_interrupt()   # an interrupted run writes nothing
     where = save_result(result, out, figures=not args.no_figures,
                         formats=getattr(args, "format", None))
     _report_solution(args, result)
@@ -186,6 +202,8 @@ def cmd_animate(args):
 
 
 def cmd_report(args):
+    if Path(args.results).exists() and not Path(args.results).is_dir():
+        raise InputError("is not a folder", file=args.results, field="--results")
     path = make_report(Path(args.results), names=args.problems or None,
                        resolve=not args.no_solve, quiet=args.quiet, formats=args.format,
                        animate=not args.no_animations)
@@ -234,11 +252,12 @@ def parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("show", help="print a problem with every default filled in (YAML)")
     sp.add_argument("problem", help="problem name or YAML file")
-    sp.add_argument("--set", action="append", metavar="PATH=VALUE", help="override a field")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override a field, e.g. --set takeoff.vx=24 (repeatable)")
     sp.set_defaults(func=cmd_show)
 
     sp = common(sub.add_parser("validate", help="check problem files"), json_flag=False)
-    sp.add_argument("files", nargs="+", metavar="FILE")
+    sp.add_argument("files", nargs="+", metavar="FILE", help="problem files (YAML) or names")
     sp.set_defaults(func=cmd_validate)
 
     sp = sub.add_parser("schema", help="print the JSON Schema of problem files (for editors)",
@@ -255,8 +274,9 @@ def parser() -> argparse.ArgumentParser:
         sp.add_argument("problem", help="problem name (see 'ski-ocp list') or YAML file")
         sp.add_argument("--set", action="append", metavar="PATH=VALUE",
                         help="override a field, e.g. --set takeoff.vx=24 (repeatable)")
-        sp.add_argument("--out", metavar="DIR", help="result folder (default results/NAME)")
-        sp.add_argument("--no-figures", action="store_true", help="skip the figures")
+        sp.add_argument("--out", metavar="DIR", help="result folder (default runs/NAME)")
+        sp.add_argument("--no-figures", action="store_true",
+                        help="write the result folder without drawing its figures")
         sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
         sp.set_defaults(func=cmd_run)
 
@@ -287,7 +307,8 @@ def parser() -> argparse.ArgumentParser:
     sp = common(sub.add_parser("report", help="regenerate results/ and results/REPORT.md"),
                 json_flag=False)
     sp.add_argument("problems", nargs="*", help="only these named problems")
-    sp.add_argument("--results", default="results", metavar="DIR")
+    sp.add_argument("--results", default="results", metavar="DIR",
+                    help="the folder of result folders and REPORT.md (default results)")
     sp.add_argument("--no-solve", action="store_true",
                     help="rebuild REPORT.md from the result folders already there")
     sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
@@ -299,49 +320,74 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("problem", help="problem name or YAML file (with or without a sweep: block)")
     sp.add_argument("--vary", action="append", metavar="PATH=START:STOP:STEP|V1,V2,...",
                     help="a varied field (repeatable: several give a grid)")
-    sp.add_argument("--set", action="append", metavar="PATH=VALUE")
-    sp.add_argument("--out", metavar="DIR", help="sweep folder (default results/sweeps/NAME)")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override a field at every point, e.g. --set transcription.intervals=30")
+    sp.add_argument("--out", metavar="DIR", help="sweep folder (default runs/sweeps/NAME)")
     sp.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     sp.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
-    sp.add_argument("--no-figures", action="store_true")
+    sp.add_argument("--no-figures", action="store_true", help="skip the sweep's figures")
     sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
     sp.set_defaults(func=cmd_sweep)
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),
                 json_flag=False)
-    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"])
-    sp.add_argument("--repeat", type=int, default=5)
+    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"],
+                    help="named problems or files (default hubbard1989-optimal)")
+    sp.add_argument("--repeat", type=int, default=5,
+                    help="timed repetitions per problem, each a fresh process (default 5)")
     sp.add_argument("--json", dest="json_out", metavar="OUT", help="also write JSON here")
     sp.add_argument("--scaling", action="store_true", help="also run the mesh scaling study")
     sp.set_defaults(func=cmd_bench)
+    for name, command in sub.choices.items():
+        describe(name, command)
     return p
+
+
+def _json_error(args, message, code):
+    """With --json, stdout carries a JSON object even when the command fails."""
+    if getattr(args, "json", False) is True:
+        print(json.dumps({"error": message, "exit_code": code}))
+
+
+def _finish_jit(args):
+    def note():
+        if not getattr(args, "quiet", False):
+            print("ski-ocp: JIT: finishing the compiled NLP library for later runs (first run "
+                  "only; Ctrl-C skips it)", file=sys.stderr)
+    jit.finish_background(wait=True, on_wait=note)
 
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
     try:
-        return args.func(args)
+        with interrupts_caught():
+            try:
+                code = args.func(args)
+                _finish_jit(args)
+                return code
+            finally:
+                jit.finish_background(wait=False)   # after an error or Ctrl-C: none left
     except InputError as err:
         _err(str(err))
+        _json_error(args, str(err), EXIT_INPUT)
         return EXIT_INPUT
     except SolverError as err:
         _err(str(err))
+        _json_error(args, str(err), EXIT_FAILED)
         return EXIT_FAILED
-    except KeyboardInterrupt:
-        _err("interrupted")
-        return 130
+    except KeyboardInterrupt as exc:
+        code = getattr(exc, "exit_code", EXIT_INTERRUPT)
+        _err("interrupted" + (f" ({exc})" if str(exc) else ""))
+        return code
     except BrokenPipeError:
-        return _pipe_closed()
-
-
-def _pipe_closed() -> int:
-    """The reader of stdout has gone (``ski-ocp list | head``): stop quietly, as shell tools
-    do, with SIGPIPE's exit status; stdout goes to /dev/null so that the interpreter's final
-    flush does not raise again."""
-    devnull = os.open(os.devnull, os.O_WRONLY)
-    os.dup2(devnull, sys.stdout.fileno())
-    return 141
+        # the reader went away (`ski-ocp list --json | head`): stop quietly, as `cat` does
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        except OSError:
+            pass
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":

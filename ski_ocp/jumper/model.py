@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.errors import check_interrupt
 from ski_ocp.mechanics.planar_chain import Link, PlanarChain, is_symbolic
 
 LINK_NAMES = ("skis", "legs", "torso", "arms")
@@ -460,6 +461,7 @@ def _rigid_states(jumper: Jumper, hill, takeoff: Takeoff, t_max: float, rtol: fl
         try:
             Xn = np.array(chunk(x0=X[:, -1])["xf"])
         except RuntimeError:   # the integration stopped: keep what is there
+            check_interrupt()  # unless it was Ctrl-C inside the integrator
             stopped = (X.shape[1] - 1) * dt
             break
         X = np.hstack([X, Xn])
