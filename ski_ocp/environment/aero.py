@@ -50,7 +50,8 @@ class Hubbard1989Aero:
       ``fL = 1 - lift_theta sin^2 dT - lift_sigma sin^2 dS``,
       ``fD = 1 + drag_theta sin^2 dT + drag_sigma sin^2 dS + drag_phi sin^2 dP``;
     - ``L/q = lift_scale L0 fL``, ``D/q = drag_scale D0 fD`` (the seed's 1.2 and 0.85 corrections);
-    - ``PM/q = pm_alpha sin(pm_alpha_trim - alpha) + pm_phi sin(pm_phi_trim - phi)`` [m^3].
+    - ``PM/q = pm_scale (pm_alpha sin(pm_alpha_trim - alpha) + pm_phi sin(pm_phi_trim - phi))``
+      [m^3] (``pm_scale`` 1 by default).
     """
 
     rho: float = 1.1                 # kg/m^3, Calgary altitude
@@ -75,6 +76,7 @@ class Hubbard1989Aero:
     pm_phi: float = 0.05             # m^3
     pm_alpha_trim_deg: float = 35.0
     pm_phi_trim_deg: float = 165.0
+    pm_scale: float = 1.0            # multiplies PM/q (1: the surrogate as fitted)
 
     kind = "hubbard1989"
 
@@ -93,7 +95,7 @@ class Hubbard1989Aero:
         fD = 1 + self.drag_theta * sT2 + self.drag_sigma * sS2 + self.drag_phi * sP2
         pm = (self.pm_alpha * lib.sin(self.pm_alpha_trim_deg * _DEG - alpha)
               + self.pm_phi * lib.sin(self.pm_phi_trim_deg * _DEG - phi))
-        return self.lift_scale * L0 * fL, self.drag_scale * D0 * fD, pm
+        return self.lift_scale * L0 * fL, self.drag_scale * D0 * fD, self.pm_scale * pm
 
     def loads(self, alpha, theta, sigma, phi, dynamic_pressure):
         """``(L [N], D [N], PM [N m])`` at dynamic pressure ``q = rho |u|^2 / 2`` [Pa]."""

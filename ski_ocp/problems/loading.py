@@ -103,7 +103,8 @@ def _deep_merge(base: dict, over: dict) -> dict:
 
 def _resolve_paths(data: dict, directory: Path):
     """Make data-file fields absolute, relative to the file that named them."""
-    for section, key in (("aerodynamics", "table"), ("hill", "profile"), ("push", "data")):
+    for section, key in (("aerodynamics", "table"), ("hill", "profile"), ("push", "data"),
+                         ("measurement", "file")):
         sec = data.get(section)
         if isinstance(sec, dict) and isinstance(sec.get(key), str):
             p = Path(sec[key])
@@ -244,6 +245,8 @@ def check_files(problem, path, lines):
             refs.append((("aerodynamics", "table"), problem.aerodynamics.table))
         if problem.hill.kind == "profile":
             refs.append((("hill", "profile"), problem.hill.profile))
+        if problem.measurement is not None:
+            refs.append((("measurement", "file"), problem.measurement.file))
     else:
         if problem.task == "replay" and problem.push.data:
             refs.append((("push", "data"), problem.push.data))

@@ -223,6 +223,28 @@ class FreeParameter(_Strict):
         return self
 
 
+class Measurement(_Strict):
+    """A measured flight (CSV: t, th1..th4, optionally x, y and/or x_cm, y_cm)."""
+    file: str = Field(description="measured-flight CSV, relative to the problem file")
+    sigma_angle: float = Field(0.01, gt=0, description="angle standard deviation [rad]")
+    sigma_position: float = Field(0.02, gt=0, description="position standard deviation [m]")
+    estimate: list[Literal["lift_scale", "drag_scale", "pm_scale"]] = Field(
+        default_factory=list, description="track: aerodynamic scales fitted as parameters")
+    torque_regularisation: float = Field(
+        1e-6, ge=0, description="track: weight of the torque integral [(N m)^-2 s^-1]")
+    ignore_unknown_columns: bool = Field(
+        False, description="skip columns other than t, th1..th4, x, y, x_cm, y_cm")
+    edge_time: float = Field(0.1, ge=0, description="inverse dynamics: samples this close to "
+                             "either end are left out of the scale fit [s]")
+
+    @field_validator("estimate")
+    @classmethod
+    def _once(cls, v):
+        if len(set(v)) != len(v):
+            raise ValueError("a scale is named twice")
+        return v
+
+
 class SweepSpec(_Strict):
     vary: dict[str, str | list[float]] = Field(
         description="field path → 'start:stop:step' (inclusive) or a list of values")
@@ -232,7 +254,8 @@ class JumperProblem(_Strict):
     name: str
     description: str = ""
     model: Literal["jumper"]
-    task: Literal["simulate", "rigid-omega", "optimal", "calibrate"] = "optimal"
+    task: Literal["simulate", "rigid-omega", "optimal", "calibrate", "inverse-dynamics",
+                  "track"] = "optimal"
     jumper: JumperBody = Field(default_factory=JumperBody)
     aerodynamics: Aerodynamics = Field(default_factory=Aerodynamics)
     wind: Wind = Field(default_factory=Wind)
@@ -244,11 +267,18 @@ class JumperProblem(_Strict):
     objective: JumperObjective = Field(default_factory=JumperObjective)
     free_parameters: dict[Literal["omega"], FreeParameter] = Field(default_factory=dict)
     calibration: Calibration | None = None
+    measurement: Measurement | None = None
     transcription: Transcription = Field(default_factory=Transcription)
     solver: Solver = Field(default_factory=Solver)
     guess: Guess = Field(default_factory=Guess)
     simulation_t_max: float = Field(10.0, gt=0, description="forward-simulation horizon [s]")
     sweep: SweepSpec | None = None
+
+    @model_validator(mode="after")
+    def _measured_tasks_need_data(self):
+        if self.task in ("inverse-dynamics", "track") and self.measurement is None:
+            raise ValueError(f"task '{self.task}' needs a 'measurement' section with a file")
+        return self
 
 
 # --------------------------------------------------------------------------- skier
