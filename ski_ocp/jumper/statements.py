@@ -268,3 +268,8 @@ def _rigid_rhs(jumper, q, qd, F, MB):
 # --------------------------------------------------------------------------- tasks
 
 
+
+
+# public names for the other jumper statements (tracking a measured flight)
+declare_states = _declare_states
+set_dynamics = _set_dynamics

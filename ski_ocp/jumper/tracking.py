@@ -1,0 +1,181 @@
+"""Tracking a measured flight: the jumper model fitted to film data by optimal control, with
+the aerodynamic scales as free parameters (see ``docs/MEASURED_FLIGHTS.md``).
+
+Over the measured time span (t_f fixed at the last sample, the initial state free) minimise the
+mean of the squared residuals between model and measured columns, each divided by its standard
+deviation, plus ``w ∫ (Ta² + Th² + Ts²) dt`` (``measurement.torque_regularisation``, default
+1e-6); torques free within their bounds, joint-angle and joint-rate limits as for the optimal
+flight, no landing conditions. The mesh breakpoints are the sample times, so that the model's
+state at every sample is an unknown of the NLP (``ocp.least_squares``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.errors import InputError
+from ski_ocp.jumper.inverse_dynamics import InverseDynamics
+from ski_ocp.jumper.measurement import ANGLE_COLUMNS, MeasuredFlight
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.statements import (
+    DEG,
+    Q_NAMES,
+    QD_NAMES,
+    U_NAMES,
+    declare_states,
+    set_dynamics,
+)
+from ski_ocp.ocp.least_squares import NodeLeastSquares
+from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.ocp.options import ipopt_options, transcription_of
+from ski_ocp.ocp.statement import OCP
+
+SCALE_PARAMETERS = {"lift_scale": "lift_factor", "drag_scale": "drag_factor",
+                    "pm_scale": "pm_factor"}
+STD_ERROR_METHOD = ("Gauss-Newton (J^T J of the normalised residuals plus the regulariser's "
+                    "Hessian) reduced on the null space of the equality and active "
+                    "constraints, sigmas as given")
+
+
+@dataclass
+class TrackingFit:
+    """A solved tracking problem: the Solution, the measured columns, the fitted scales."""
+    solution: object
+    columns: tuple
+    times: np.ndarray          # sample times [s] from the first sample
+    t0: float                  # time of the first sample [s]
+    residuals: np.ndarray      # (n, k) normalised residuals
+    factors: dict              # 'lift_factor' ... : fitted multipliers of the model's scales
+    factor_std_errors: dict
+    tracking_term: float
+
+
+def _tail_columns(flight: MeasuredFlight, jumper: Jumper):
+    """Measured columns in the names of the OCP states (x, y = P0)."""
+    cols = dict((a, flight.columns[a]) for a in ANGLE_COLUMNS)
+    if flight.has_tail_position:
+        cols["x"], cols["y"] = flight.columns["x"], flight.columns["y"]
+    elif flight.has_com_position:
+        # P0 = r_cm - (r_cm - P0)(measured angles): the offset's noise is that of the angles
+        n = flight.t.size
+        q = np.vstack([np.zeros((2, n))] + [flight.columns[a][None, :] for a in ANGLE_COLUMNS])
+        off = np.asarray(jumper.chain.functions["com"].map(n)(q).full())
+        cols["x"] = flight.columns["x_cm"] - off[0]
+        cols["y"] = flight.columns["y_cm"] - off[1]
+    else:
+        raise InputError("tracking needs positions (x, y or x_cm, y_cm): with angles only "
+                         "the flight's translation is not observable", file=flight.path)
+    return cols
+
+
+def build_tracking(problem, jumper: Jumper, times, estimate=()):
+    """The tracking OCP on a mesh with a breakpoint at every sample time.
+
+    Parameters
+    ----------
+    problem : JumperProblem
+        Torque bounds, joint limits, transcription (degree, controls), regulariser weight.
+    jumper : Jumper
+    times : array
+        Sample times [s] from the first sample (``times[0] == 0``).
+    estimate : sequence of str
+        Scales left free: ``lift_scale``, ``drag_scale``, ``pm_scale`` (multipliers of the
+        model's values, parameters ``lift_factor``, ``drag_factor``, ``pm_factor``).
+
+    Returns
+    -------
+    CollocationNLP
+    """
+    ocp = OCP()
+    q, qd = declare_states(ocp)
+    c = problem.controls
+    T = ca.vertcat(ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
+                   ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
+                   ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub,
+                               scale=100.0))
+    k = {}
+    for name in estimate:
+        lb = -5.0 if name == "pm_scale" else 0.05
+        k[name] = ocp.parameter(SCALE_PARAMETERS[name], lb=lb, ub=5.0, init=1.0)
+    st = jumper.aero_expressions(q, qd, lift_factor=k.get("lift_scale", 1.0),
+                                 drag_factor=k.get("drag_scale", 1.0))
+    F = ca.vertcat(st["Fx"], st["Fy"])
+    MB = st["MB"] + (k["pm_scale"] - 1.0) * st["PM"] if "pm_scale" in k else st["MB"]
+    set_dynamics(ocp, jumper, q, qd, T, F, MB)
+    ocp.fixed_time(float(times[-1]))
+    jl = problem.joint_limits
+    ocp.subject_to_path(ca.vertcat(q[3] - q[2], q[3] - q[4], q[4] - q[5]),
+                        lb=np.array([jl.theta_deg[0], jl.sigma_deg[0], jl.phi_deg[0]]) * DEG,
+                        ub=np.array([jl.theta_deg[1], jl.sigma_deg[1], jl.phi_deg[1]]) * DEG,
+                        name="joint angles")
+    ocp.subject_to_path(ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5]),
+                        lb=-jl.rate_limit, ub=jl.rate_limit, name="joint rates")
+    reg = problem.measurement.torque_regularisation
+    if reg > 0:
+        ocp.minimize_lagrange(reg * ca.sumsqr(T), name="regulariser")
+    tr = transcription_of(problem.transcription)
+    return CollocationNLP(ocp, tr, intervals=np.asarray(times) / times[-1])
+
+
+def guess_from_inverse_dynamics(ident: InverseDynamics) -> dict:
+    """A sampled guess (states, accelerations, torques) from an inverse-dynamics result."""
+    t = ident.t - ident.t[0]
+    g = {"t": t}
+    for i, n in enumerate(Q_NAMES):
+        g[n] = ident.q[i]
+    for i, n in enumerate(QD_NAMES):
+        g[n] = ident.qd[i]
+        g[f"der({n})"] = ident.qdd[i]
+    for n in U_NAMES:
+        g[n] = ident.values[n]
+    return g
+
+
+def track(problem, jumper: Jumper, flight: MeasuredFlight, guess: dict | None = None,
+          std_errors: bool = True, progress=None) -> TrackingFit:
+    """Fit the jumper model to a measured flight (see the module docstring).
+
+    Parameters
+    ----------
+    problem : JumperProblem
+        With a ``measurement`` section (sigmas, ``estimate``, regulariser).
+    jumper : Jumper
+        The model whose aerodynamic scales are the reference (factors 1).
+    flight : MeasuredFlight
+    guess : dict, optional
+        Sampled guess (``guess_from_inverse_dynamics``); times from the first sample.
+    std_errors : bool
+        Compute the parameters' standard errors.
+    """
+    meas = problem.measurement
+    cols = _tail_columns(flight, jumper)
+    times = flight.t - flight.t[0]
+    names = tuple(Q_NAMES)
+    data = np.column_stack([cols[n] for n in names])
+    sigma = np.array([meas.sigma_position] * 2 + [meas.sigma_angle] * 4)
+    nlp = build_tracking(problem, jumper, times, meas.estimate)
+    fit = NodeLeastSquares(nlp, names, times, data, sigma,
+                           weight=1.0 / np.isfinite(data).sum())
+    opts = ipopt_options(problem.solver)
+    sol = fit.solve(guess, opts)
+    r = fit.residuals(sol)
+    factors = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
+    se = {}
+    if std_errors and factors and sol.success:
+        se = fit.parameter_std_errors(sol)
+    return TrackingFit(sol, names, times, float(flight.t[0]), r, factors, se,
+                       float(np.nanmean(r ** 2)))
+
+
+def fitted_jumper(jumper: Jumper, factors: dict) -> Jumper:
+    """The jumper with its aerodynamic scales multiplied by fitted factors."""
+    out = jumper.with_aero_factors(factors.get("lift_factor", 1.0),
+                                   factors.get("drag_factor", 1.0))
+    if "pm_factor" in factors and dataclasses.is_dataclass(out.aero):
+        aero = dataclasses.replace(out.aero, pm_scale=out.aero.pm_scale * factors["pm_factor"])
+        out = Jumper(out.links, aero=aero, wind=out.wind, ski_length=out.ski_length)
+    return out
