@@ -12,6 +12,8 @@ TASKS = {
     ("jumper", "optimal"): jumper_tasks.optimise,
     ("jumper", "rigid-omega"): jumper_tasks.optimise,
     ("jumper", "calibrate"): jumper_tasks.optimise,
+    ("jumper", "inverse-dynamics"): jumper_tasks.inverse_dynamics,
+    ("jumper", "track"): jumper_tasks.track,
     ("skier", "replay"): skier_tasks.replay,
     ("skier", "max-distance"): skier_tasks.optimise,
     ("skier", "min-effort"): skier_tasks.optimise,

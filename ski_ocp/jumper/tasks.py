@@ -1,5 +1,5 @@
 """The jumper tasks: a validated problem in, a RunResult out (simulate, optimal, rigid-omega,
-calibrate)."""
+calibrate; inverse-dynamics and track of a measured flight in ``measured_tasks``)."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import refine_optimal, solve_optimal, solve_rigid
+from ski_ocp.jumper.measured_tasks import inverse_dynamics_task, track_task
 from ski_ocp.jumper.model import simulate_flight
 from ski_ocp.jumper.tables import (
     JUMPER_UNITS,
@@ -104,3 +105,8 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
         takeoff=takeoff_dict(takeoff))
     return RunResult("jumper", problem.task, landed, summary, cols, JUMPER_UNITS,
                      tables={"hill.csv": hill_table(hill)})
+
+
+# measured flights (ski_ocp.jumper.measured_tasks)
+inverse_dynamics = inverse_dynamics_task
+track = track_task
