@@ -1,0 +1,191 @@
+"""Measured flights: file validation, inverse dynamics and tracking on the synthetic film."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.errors import InputError
+from ski_ocp.jumper import measurement as me
+from ski_ocp.jumper.inverse_dynamics import inverse_dynamics, scale_factors
+from ski_ocp.jumper.model import TAKEOFFS, Jumper
+from ski_ocp.jumper.tracking import guess_from_inverse_dynamics, track
+from ski_ocp.problems.schema import JumperProblem
+
+ROOT = Path(__file__).resolve().parents[2]
+SHIPPED = ROOT / "ski_ocp" / "problems" / "named" / "data" / "synthetic_film_hubbard1989.csv"
+TRUE = {"lift_factor": me.SYNTHETIC_LIFT_FACTOR, "drag_factor": me.SYNTHETIC_DRAG_FACTOR,
+        "pm_factor": me.SYNTHETIC_PM_SCALE}
+
+
+@pytest.fixture(scope="module")
+def truth():
+    return me.synthetic_truth()
+
+
+def _flight(truth, angles_only=False, noise_seed=None):
+    q = truth["q"]
+    if noise_seed is not None:
+        rows = me.synthetic_rows(truth, seed=noise_seed)
+        q = np.vstack([rows[:, 5], rows[:, 6], rows[:, 1:5].T])
+    cols = {f"th{i}": q[1 + i] for i in range(1, 5)}
+    if not angles_only:
+        cols.update(x=q[0], y=q[1])
+    return me.MeasuredFlight("synthetic", truth["t"], cols)
+
+
+def _interior(t, edge=0.1):
+    return (t >= t[0] + edge) & (t <= t[-1] - edge)
+
+
+def _problem(**measurement):
+    meas = dict(file="synthetic", estimate=["lift_scale", "drag_scale", "pm_scale"])
+    meas.update(measurement)
+    return JumperProblem.model_validate(dict(name="t", model="jumper", task="track",
+                                             measurement=meas, solver={"tol": 1e-10}))
+
+
+# ---------------------------------------------------------------------------- files
+def test_shipped_synthetic_film_is_regenerated_byte_for_byte(tmp_path):
+    out = me.write_synthetic(tmp_path / "film.csv")
+    assert out.read_bytes() == SHIPPED.read_bytes()
+    assert "SYNTHETIC" in SHIPPED.read_text().splitlines()[0]
+
+
+GOOD = "t,th1,th2,th3,th4,x,y\n" + "".join(
+    f"{0.02 * k:.2f},0.5,0.8,0.5,-2.3,{k * 0.5},{-0.1 * k}\n" for k in range(12))
+
+
+@pytest.mark.parametrize("text, field, words", [
+    (GOOD.replace("t,th1", "time,th1"), "time", "unknown column"),
+    ("th1,th2,th3,th4\n" + "0.5,0.8,0.5,-2.3\n" * 12, "t", "missing column 't'"),
+    (GOOD.replace("0.06,", "0.02,"), "t", "not strictly increasing"),
+    ("t,th1,th2,th3\n" + "".join(f"{k},0.5,0.8,0.5\n" for k in range(12)), "th4",
+     "four angle columns"),
+    (GOOD.replace("0.08,0.5", "0.08,nan"), "th1", "finite"),
+    (GOOD.replace(",x,y", ",x,y,z").replace("\n0", ",1\n0"), "z", "unknown column"),
+    ("t,th1,th2,th3,th4\n" + "".join(f"{k},0.5,0.8,0.5,-2.3\n" for k in range(5)), "t",
+     "at least"),
+    (GOOD.replace(",x,y", ",x").replace(",-0", "#").split("#")[0] + "\n", "x", "without"),
+])
+def test_bad_measured_file_is_rejected_with_one_line_naming_file_and_field(tmp_path, text,
+                                                                           field, words):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(InputError) as err:
+        me.read_measured_flight(path)
+    msg = str(err.value)
+    assert "\n" not in msg and "bad.csv" in msg and f"{field}:" in msg and words in msg
+
+
+def test_good_measured_file_is_read_with_its_columns(tmp_path):
+    path = tmp_path / "good.csv"
+    path.write_text("# a comment\n" + GOOD)
+    flight = me.read_measured_flight(path)
+    assert flight.t.size == 12 and flight.has_tail_position
+    assert set(flight.columns) == {"th1", "th2", "th3", "th4", "x", "y"}
+
+
+# ---------------------------------------------------------------------------- inverse dynamics
+def test_noise_free_inverse_dynamics_recovers_torques_and_aero_loads(truth):
+    # bound: near-interpolating spline on 50 Hz samples, more than 0.1 s from either end
+    # (where the spline's end conditions leave errors of tens of N)
+    ident = inverse_dynamics(me.synthetic_jumper(), _flight(truth), 0.0, 0.0)
+    m = _interior(truth["t"])
+    for i, name in enumerate(("Ta", "Th", "Ts")):
+        assert np.max(np.abs(ident.values[name] - truth["torques"][i])[m]) < 0.1, name
+    for name in ("L", "D"):
+        assert np.max(np.abs(ident.force(name) - truth[name])[m]) < 0.2, name   # ~1e-3 of L
+    assert np.max(np.abs(ident.values["PM"] - truth["PM"])[m]) < 0.05
+
+
+def test_noise_free_inverse_dynamics_scale_factors_match_the_truth(truth):
+    ident = inverse_dynamics(me.synthetic_jumper(), _flight(truth), 0.0, 0.0)
+    k = scale_factors(ident, Hubbard1989Aero())
+    assert abs(k["lift"][0] / me.SYNTHETIC_LIFT_FACTOR - 1) < 1e-4
+    assert abs(k["drag"][0] / me.SYNTHETIC_DRAG_FACTOR - 1) < 1e-4
+    assert abs(k["pm"][0] / me.SYNTHETIC_PM_SCALE - 1) < 1e-3
+
+
+def test_angles_only_gives_torques_but_refuses_the_aerodynamic_force(truth):
+    ident = inverse_dynamics(me.synthetic_jumper(), _flight(truth, angles_only=True), 0.0, 0.0,
+                             TAKEOFFS["hubbard1989"])
+    m = _interior(truth["t"])
+    for i, name in enumerate(("Ta", "Th", "Ts")):
+        assert np.max(np.abs(ident.values[name] - truth["torques"][i])[m]) < 0.2, name
+    assert not ident.forces_estimated
+    for name in ("Fx", "Fy"):
+        with pytest.raises(InputError, match="angles only"):
+            ident.force(name)
+
+
+def test_noisy_inverse_dynamics_torques_are_within_the_smoothing_accuracy(truth):
+    # measured spread at sigma 0.01 rad / 0.02 m, 50 Hz: Ta ~14 N m RMS, L and D ~20 N RMS
+    ident = inverse_dynamics(me.synthetic_jumper(), _flight(truth, noise_seed=1000), 0.01, 0.02)
+    m = _interior(truth["t"])
+    rms = {n: np.sqrt(np.mean((ident.values[n] - truth[key])[m] ** 2))
+           for n, key in (("L", "L"), ("D", "D"))}
+    rms["Ta"] = np.sqrt(np.mean((ident.values["Ta"] - truth["torques"][0])[m] ** 2))
+    assert rms["Ta"] < 30 and rms["L"] < 40 and rms["D"] < 40
+
+
+# ---------------------------------------------------------------------------- tracking
+def test_noise_free_tracking_recovers_the_scales_to_1e_4(truth):
+    # with a torque regularisation of 1e-8: the default 1e-6 biases the scales by 2-4.5e-4
+    # against a mean-of-squares tracking term (see the next test and docs/MEASURED_FLIGHTS.md)
+    flight = _flight(truth)
+    guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+    fit = track(_problem(torque_regularisation=1e-8), Jumper(), flight, guess,
+                std_errors=False)
+    assert fit.solution.success
+    for name, value in TRUE.items():
+        assert abs(fit.factors[name] / value - 1) < 1e-4, name
+
+
+def test_default_regularisation_biases_noise_free_scales_below_1e_3(truth):
+    flight = _flight(truth)
+    guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+    fit = track(_problem(), Jumper(), flight, guess, std_errors=False)
+    errors = [abs(fit.factors[n] / v - 1) for n, v in TRUE.items()]
+    assert max(errors) < 1e-3 and max(errors) > 1e-5
+
+
+@pytest.mark.slow
+def test_noisy_tracking_estimates_within_three_std_errors_and_errors_match_spread(truth):
+    estimates, errors = [], []
+    for seed in range(1000, 1010):
+        flight = _flight(truth, noise_seed=seed)
+        guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+        fit = track(_problem(estimate=["lift_scale", "drag_scale"]), Jumper(), flight, guess)
+        assert fit.solution.success
+        for name in ("lift_factor", "drag_factor"):
+            assert abs(fit.factors[name] - TRUE[name]) < 3 * fit.factor_std_errors[name], name
+        estimates.append([fit.factors["lift_factor"], fit.factors["drag_factor"]])
+        errors.append([fit.factor_std_errors["lift_factor"], fit.factor_std_errors["drag_factor"]])
+    ratio = np.std(estimates, axis=0, ddof=1) / np.mean(errors, axis=0)
+    assert np.all((ratio > 0.5) & (ratio < 2.0)), ratio
+
+
+@pytest.mark.slow
+def test_tracking_the_projects_optimal_flight_returns_its_torques():
+    path = ROOT / "results" / "hubbard1989-optimal" / "trajectory.csv"
+    flight = me.read_measured_flight(path, ignore_unknown=True)
+    full = np.genfromtxt(path, delimiter=",", names=True)
+    problem = _problem(estimate=[], sigma_angle=1e-3, sigma_position=1e-3)
+    guess = {"t": flight.t}
+    for n in ("x", "y", "th1", "th2", "th3", "th4", "xd", "yd", "th1d", "th2d", "th3d",
+              "th4d", "Ta", "Th", "Ts"):
+        guess[n] = full[n]
+    fit = track(problem, Jumper(), flight, guess, std_errors=False)
+    assert fit.solution.success
+    tm = 0.5 * (flight.t[1:] + flight.t[:-1])
+    for name in ("Ta", "Th", "Ts"):
+        fitted = fit.solution.sample(name, tm)
+        given = np.interp(tm, full["t"], full[name])
+        assert np.sqrt(np.mean((fitted - given) ** 2)) < TORQUE_TOLERANCE[name], name
+
+
+# N m RMS at the interval midpoints; the optimal flight's torques are constant on its own 60
+# intervals, which the 400 sample intervals do not all align with
+TORQUE_TOLERANCE = {"Ta": 5.0, "Th": 5.0, "Ts": 2.0}
