@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ski_ocp.jumper.measured_plots import measured_figures
 from ski_ocp.jumper.plots import jumper_figures
 from ski_ocp.results.tables import read_csv
 from ski_ocp.skier.plots import skier_figures
@@ -19,6 +20,8 @@ def plot_result_dir(result_dir) -> list[Path]:
         skier_figures(result_dir, summary, tr)
     else:
         jumper_figures(result_dir, summary, tr)
+        if summary.get("task") in ("inverse-dynamics", "track"):
+            measured_figures(result_dir, summary, tr)
     return sorted(result_dir.glob("*.png"))
 
 

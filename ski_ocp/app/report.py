@@ -16,6 +16,7 @@ import numpy as np
 
 from ski_ocp import problems
 from ski_ocp.app.figures import save_result
+from ski_ocp.app.report_measured import MEASURED_PROBLEMS, measured_section
 from ski_ocp.app.run import run
 from ski_ocp.jumper.tables import SEED_REFERENCE
 from ski_ocp.results.tables import read_csv, write_atomic
@@ -392,14 +393,16 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Pat
     results_dir.mkdir(parents=True, exist_ok=True)
     jumper = [n for n in JUMPER_PROBLEMS if names is None or n in names]
     skier = [n for n in SKIER_PROBLEMS if names is None or n in names]
+    measured = [n for n in MEASURED_PROBLEMS if names is None or n in names]
     if resolve:
-        _solve_all(results_dir, jumper + skier, quiet)
+        _solve_all(results_dir, jumper + skier + measured, quiet)
     lines = ["# ski_ocp — results and reproduction report", "",
              "Regenerate everything here with `ski-ocp report` (each problem alone with "
              "`ski-ocp solve NAME --out results/NAME`). Seed numbers are quoted from the source "
              "papers for comparison; ours come from the result folders beside this file.", ""]
     lines += _jumper_section(results_dir, JUMPER_PROBLEMS)
     lines += _skier_section(results_dir, SKIER_PROBLEMS)
+    lines += measured_section(results_dir)
     sweeps = sorted(p for p in (results_dir / "sweeps").glob("*/summary.csv")) \
         if (results_dir / "sweeps").exists() else []
     if sweeps:

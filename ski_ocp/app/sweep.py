@@ -308,6 +308,9 @@ def _generic_point(problem):
         att["reason"] = s.get("status_message") or str(s.get("status"))
     out = {"distance_m": s.get("distance_m"), "flight_time_s": s.get("flight_time_s"),
            "objective": s.get("objective"), "max_interval_defect": defect}
+    # measured flights: the fitted scales and their standard errors are the point's result
+    out.update({k: s[k] for k in ("parameters", "parameter_std_errors", "residual_rms_sigma")
+                if k in s})
     return att, out, csv_text(res.columns)
 
 

@@ -180,12 +180,10 @@ def test_tracking_the_projects_optimal_flight_returns_its_torques():
     fit = track(problem, Jumper(), flight, guess, std_errors=False)
     assert fit.solution.success
     tm = 0.5 * (flight.t[1:] + flight.t[:-1])
+    # the ends excluded: the fit's initial state is free, and the optimal flight's last 0.3 s
+    # carry its landing conditions (torques at their bounds), which tracking does not impose
+    inner = (tm > 0.2) & (tm < flight.t[-1] - 0.3)
     for name in ("Ta", "Th", "Ts"):
-        fitted = fit.solution.sample(name, tm)
-        given = np.interp(tm, full["t"], full[name])
-        assert np.sqrt(np.mean((fitted - given) ** 2)) < TORQUE_TOLERANCE[name], name
-
-
-# N m RMS at the interval midpoints; the optimal flight's torques are constant on its own 60
-# intervals, which the 400 sample intervals do not all align with
-TORQUE_TOLERANCE = {"Ta": 5.0, "Th": 5.0, "Ts": 2.0}
+        error = fit.solution.sample(name, tm) - np.interp(tm, full["t"], full[name])
+        # measured: 0.50, 0.18, 0.13 N m RMS
+        assert np.sqrt(np.mean(error[inner] ** 2)) < 1.0, name

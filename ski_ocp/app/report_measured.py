@@ -1,0 +1,122 @@
+"""The report's section on measured flights: inverse dynamics and tracking of the shipped
+synthetic film, against the truth it was generated from, and the sweep over sigma."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.jumper import measurement as me
+from ski_ocp.results.tables import read_csv
+
+MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic"]
+SWEEP_NAME = "track-synthetic"
+SWEEP_COMMAND = ("ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02 "
+                 "--out results/sweeps/track-synthetic")
+
+
+def _truth_scales() -> dict:
+    base = Hubbard1989Aero()
+    return {"lift_scale": base.lift_scale * me.SYNTHETIC_LIFT_FACTOR,
+            "drag_scale": base.drag_scale * me.SYNTHETIC_DRAG_FACTOR,
+            "pm_scale": me.SYNTHETIC_PM_SCALE}
+
+
+def _load(folder: Path):
+    if not (folder / "solution.json").exists():
+        return None, None
+    return (json.loads((folder / "solution.json").read_text()),
+            read_csv(folder / "trajectory.csv"))
+
+
+def _errors(tr, truth, edge=0.1) -> dict:
+    """RMS differences to the truth at the film's samples more than ``edge`` s from the ends."""
+    t = truth["t"]
+    m = (t >= t[0] + edge) & (t <= t[-1] - edge)
+    ref = {"Ta": truth["torques"][0], "Th": truth["torques"][1], "Ts": truth["torques"][2],
+           "L": truth["L"], "D": truth["D"], "PM": truth["PM"]}
+    out = {}
+    for k, r in ref.items():
+        est = np.interp(t, tr["t"], tr[k])
+        out[k] = (float(np.sqrt(np.mean((est - r)[m] ** 2))), float(np.sqrt(np.mean(r[m] ** 2))))
+    return out
+
+
+def measured_section(results_dir: Path) -> list[str]:
+    """Markdown lines of the measured-flight section (empty when no folder is there)."""
+    results_dir = Path(results_dir)
+    ident, id_tr = _load(results_dir / "inverse-dynamics-synthetic")
+    fit, fit_tr = _load(results_dir / "track-synthetic")
+    if ident is None and fit is None:
+        return []
+    truth = me.synthetic_truth()
+    true = _truth_scales()
+    lines = ["## Measured flights: inverse dynamics and tracking of the synthetic film", "",
+             "The film is SYNTHETIC (`problems/data/synthetic_film_hubbard1989.csv`, regenerated "
+             "by `python -m ski_ocp.jumper.measurement --write-synthetic PATH`): the project's "
+             "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
+             "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
+             "columns below come from that generator.", ""]
+    rows = [("inverse dynamics", id_tr), ("tracking", fit_tr)]
+    rows = [(label, tr) for label, tr in rows if tr is not None]
+    if rows:
+        lines += ["Recovered loads and torques, RMS error against the truth more than 0.1 s "
+                  "from either end (truth RMS in brackets):", "",
+                  "| method | Ta [N m] | Th [N m] | Ts [N m] | L [N] | D [N] | PM [N m] |",
+                  "|---|---|---|---|---|---|---|"]
+        for label, tr in rows:
+            e = _errors(tr, truth)
+            lines.append(f"| {label} | " + " | ".join(f"{e[k][0]:.1f} ({e[k][1]:.0f})"
+                                                      for k in ("Ta", "Th", "Ts", "L", "D",
+                                                                "PM")) + " |")
+        lines.append("")
+    lines += ["Aerodynamic scales (absolute; the defaults are lift 1.2, drag 0.85, PM 1):", "",
+              "| scale | truth | inverse dynamics (least squares) | tracking ± std. error | "
+              "(tracking − truth) / s.e. |", "|---|---|---|---|---|"]
+    for k in ("lift_scale", "drag_scale", "pm_scale"):
+        idv = (ident or {}).get("parameters", {}).get(k)
+        fv = (fit or {}).get("parameters", {}).get(k)
+        se = (fit or {}).get("parameter_std_errors", {}).get(k)
+        z = f"{(fv - true[k]) / se:+.2f}" if fv is not None and se else "—"
+        lines.append(f"| {k} | {true[k]:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
+                     f"{'—' if fv is None else f'{fv:.4f}'}"
+                     f"{'' if not se else f' ± {se:.4f}'} | {z} |")
+    lines.append("")
+    if fit is not None:
+        rms = fit.get("residual_rms_sigma", {})
+        lines += ["Tracking residual RMS per column, in units of its sigma: "
+                  + ", ".join(f"{k} {v:.2f}" for k, v in rms.items())
+                  + f". Standard errors: {fit.get('parameter_std_error_method')}.", ""]
+    for name in MEASURED_PROBLEMS:
+        for png in ("measured_angles.png", "measured_torques.png", "aero_areas.png"):
+            if (results_dir / name / png).exists():
+                lines.append(f"![{name} {png}]({name}/{png})")
+    lines.append("")
+    lines += _sweep_lines(results_dir / "sweeps" / SWEEP_NAME)
+    return lines
+
+
+def _sweep_lines(folder: Path) -> list[str]:
+    points = sorted((folder / "points").glob("*.json")) if folder.exists() else []
+    recs = [json.loads(p.read_text()) for p in points]
+    recs = [r for r in recs if r.get("parameters") and "measurement.sigma_angle" in
+            r.get("values", {})]
+    if not recs:
+        return ["Sweep over the assumed angle sigma: not run (`" + SWEEP_COMMAND + "`).", ""]
+    recs.sort(key=lambda r: r["values"]["measurement.sigma_angle"])
+    lines = ["Sweep over the assumed angle standard deviation (same film, true noise 0.01 rad; "
+             "the sigma sets the weights of the angle residuals and the standard errors):", "",
+             "| sigma_angle [rad] | lift_scale | drag_scale | pm_scale | RMS th1..th4 / sigma |",
+             "|---|---|---|---|---|"]
+    for r in recs:
+        p, s = r["parameters"], r.get("parameter_std_errors", {})
+        cells = [f"{p[k]:.4f} ± {s.get(k, float('nan')):.4f}" if k in p else "—"
+                 for k in ("lift_scale", "drag_scale", "pm_scale")]
+        rms = r.get("residual_rms_sigma", {})
+        ang = "/".join(f"{rms[c]:.2f}" for c in ("th1", "th2", "th3", "th4") if c in rms)
+        lines.append(f"| {r['values']['measurement.sigma_angle']:g} | " + " | ".join(cells)
+                     + f" | {ang} |")
+    return lines + [""]
