@@ -13,9 +13,18 @@ from ski_ocp.jumper import measurement as me
 from ski_ocp.results.tables import read_csv
 
 MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic"]
-SWEEP_NAME = "track-synthetic"
-SWEEP_COMMAND = ("ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02 "
-                 "--out results/sweeps/track-synthetic")
+# (sweep folder, command, caption): the noise level with matched sigmas, then the assumed
+# sigma on the same (shipped, noisy) film
+SWEEPS = (
+    ("track-synthetic-noise",
+     "ski-ocp sweep track-synthetic-noise --vary measurement.sigma_angle=0.005,0.01,0.02",
+     "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (seed "
+     "2000; positions 0.02 m), fitted with that sigma"),
+    ("track-synthetic",
+     "ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02",
+     "Assumed angle sigma on the shipped film (true noise 0.01 rad): the sigma sets the "
+     "weights of the angle residuals and the standard errors"),
+)
 
 
 def _truth_scales() -> dict:
@@ -56,7 +65,7 @@ def measured_section(results_dir: Path) -> list[str]:
     true = _truth_scales()
     lines = ["## Measured flights: inverse dynamics and tracking of the synthetic film", "",
              "The film is SYNTHETIC (`problems/data/synthetic_film_hubbard1989.csv`, regenerated "
-             "by `python -m ski_ocp.jumper.measurement --write-synthetic PATH`): the project's "
+             "by `python -m ski_ocp.jumper.write_synthetic PATH`): the project's "
              "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
              "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
              "columns below come from that generator.", ""]
@@ -95,20 +104,20 @@ def measured_section(results_dir: Path) -> list[str]:
             if (results_dir / name / png).exists():
                 lines.append(f"![{name} {png}]({name}/{png})")
     lines.append("")
-    lines += _sweep_lines(results_dir / "sweeps" / SWEEP_NAME)
+    for name, command, caption in SWEEPS:
+        lines += _sweep_lines(results_dir / "sweeps" / name, command, caption)
     return lines
 
 
-def _sweep_lines(folder: Path) -> list[str]:
+def _sweep_lines(folder: Path, command: str, caption: str) -> list[str]:
     points = sorted((folder / "points").glob("*.json")) if folder.exists() else []
     recs = [json.loads(p.read_text()) for p in points]
     recs = [r for r in recs if r.get("parameters") and "measurement.sigma_angle" in
             r.get("values", {})]
     if not recs:
-        return ["Sweep over the assumed angle sigma: not run (`" + SWEEP_COMMAND + "`).", ""]
+        return [f"{caption}: not run (`{command}`).", ""]
     recs.sort(key=lambda r: r["values"]["measurement.sigma_angle"])
-    lines = ["Sweep over the assumed angle standard deviation (same film, true noise 0.01 rad; "
-             "the sigma sets the weights of the angle residuals and the standard errors):", "",
+    lines = [f"{caption} (`{command}`):", "",
              "| sigma_angle [rad] | lift_scale | drag_scale | pm_scale | RMS th1..th4 / sigma |",
              "|---|---|---|---|---|"]
     for r in recs:

@@ -9,7 +9,7 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.inverse_dynamics import inverse_dynamics, scale_factors
-from ski_ocp.jumper.measurement import read_measured_flight
+from ski_ocp.jumper.measurement import read_measured_flight, with_noise
 from ski_ocp.jumper.statements import Q_NAMES
 from ski_ocp.jumper.tables import JUMPER_UNITS, hill_table, jumper_columns, summary_of
 from ski_ocp.jumper.tracking import (
@@ -35,7 +35,10 @@ def _model_scales(aero) -> dict:
 
 def _read(problem):
     meas = problem.measurement
-    return read_measured_flight(meas.file, ignore_unknown=meas.ignore_unknown_columns)
+    flight = read_measured_flight(meas.file, ignore_unknown=meas.ignore_unknown_columns)
+    if meas.add_noise_seed is not None:
+        flight = with_noise(flight, meas.sigma_angle, meas.sigma_position, meas.add_noise_seed)
+    return flight
 
 
 def inverse_dynamics_task(problem, progress=None) -> RunResult:

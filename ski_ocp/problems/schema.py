@@ -236,6 +236,9 @@ class Measurement(_Strict):
         False, description="skip columns other than t, th1..th4, x, y, x_cm, y_cm")
     edge_time: float = Field(0.1, ge=0, description="inverse dynamics: samples this close to "
                              "either end are left out of the scale fit [s]")
+    add_noise_seed: int | None = Field(
+        None, ge=0, description="add Gaussian noise of sigma_angle and sigma_position to the "
+        "file's values, from numpy default_rng(seed): noise-level studies on a noise-free film")
 
     @field_validator("estimate")
     @classmethod

@@ -47,10 +47,21 @@ def _problem(**measurement):
 
 
 # ---------------------------------------------------------------------------- files
-def test_shipped_synthetic_film_is_regenerated_byte_for_byte(tmp_path):
+def test_shipped_synthetic_films_are_regenerated_byte_for_byte(tmp_path):
     out = me.write_synthetic(tmp_path / "film.csv")
     assert out.read_bytes() == SHIPPED.read_bytes()
     assert "SYNTHETIC" in SHIPPED.read_text().splitlines()[0]
+    clean = SHIPPED.with_name("synthetic_film_hubbard1989_noise_free.csv")
+    assert me.write_synthetic(tmp_path / "clean.csv", noise=False).read_bytes() == \
+        clean.read_bytes()
+
+
+def test_shipped_film_noise_has_the_stated_sigmas(truth):
+    flight = me.read_measured_flight(SHIPPED)
+    q = truth["q"]
+    for name, row, sigma in (("th1", 2, 0.01), ("th4", 5, 0.01), ("x", 0, 0.02), ("y", 1, 0.02)):
+        spread = np.std(flight.columns[name] - q[row])
+        assert 0.8 * sigma < spread < 1.2 * sigma, name   # 194 samples: ±10 % at 2 sigma
 
 
 GOOD = "t,th1,th2,th3,th4,x,y\n" + "".join(
@@ -106,6 +117,18 @@ def test_noise_free_inverse_dynamics_scale_factors_match_the_truth(truth):
     assert abs(k["lift"][0] / me.SYNTHETIC_LIFT_FACTOR - 1) < 1e-4
     assert abs(k["drag"][0] / me.SYNTHETIC_DRAG_FACTOR - 1) < 1e-4
     assert abs(k["pm"][0] / me.SYNTHETIC_PM_SCALE - 1) < 1e-3
+
+
+def test_centre_of_mass_positions_give_the_same_torques_as_the_ski_tail(truth):
+    jumper = me.synthetic_jumper()
+    q = truth["q"]
+    rcm = np.asarray(jumper.chain.functions["com"].map(q.shape[1])(q).full())
+    cols = {f"th{i}": q[1 + i] for i in range(1, 5)}
+    cols.update(x_cm=rcm[0], y_cm=rcm[1])
+    ident = inverse_dynamics(jumper, me.MeasuredFlight("cm", truth["t"], cols), 0.0, 0.0)
+    m = _interior(truth["t"])
+    for i, name in enumerate(("Ta", "Th", "Ts")):
+        assert np.max(np.abs(ident.values[name] - truth["torques"][i])[m]) < 0.1, name
 
 
 def test_angles_only_gives_torques_but_refuses_the_aerodynamic_force(truth):
