@@ -102,7 +102,8 @@ def track_task(problem, progress=None) -> RunResult:
     if flight.has_positions:
         guess = guess_from_inverse_dynamics(
             inverse_dynamics(jumper, flight, meas.sigma_angle, meas.sigma_position))
-    fit = track(problem, jumper, flight, guess, progress=progress)
+    # (no live progress display: the least-squares solver has no iteration callback yet)
+    fit = track(problem, jumper, flight, guess)
     sol = fit.solution
     fj = fitted_jumper(jumper, fit.factors)
     t = np.linspace(0.0, sol.final_time, max(401, 2 * flight.t.size))

@@ -136,7 +136,7 @@ def guess_from_inverse_dynamics(ident: InverseDynamics) -> dict:
 
 
 def track(problem, jumper: Jumper, flight: MeasuredFlight, guess: dict | None = None,
-          std_errors: bool = True, progress=None) -> TrackingFit:
+          std_errors: bool = True) -> TrackingFit:
     """Fit the jumper model to a measured flight (see the module docstring).
 
     Parameters
