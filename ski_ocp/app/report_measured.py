@@ -81,7 +81,11 @@ def measured_section(results_dir: Path) -> list[str]:
             lines.append(f"| {label} | " + " | ".join(f"{e[k][0]:.1f} ({e[k][1]:.0f})"
                                                       for k in ("Ta", "Th", "Ts", "L", "D",
                                                                 "PM")) + " |")
-        lines.append("")
+        lines += ["", "The tracking fit's loads follow the truth far better than the inverse "
+                  "dynamics', but its torques (constant per 0.02 s sample interval, regularised "
+                  "by `measurement.torque_regularisation` = 1e-6 only) fit the noise: read "
+                  "torques from noisy film in the inverse dynamics (docs/MEASURED_FLIGHTS.md).",
+                  ""]
     lines += ["Aerodynamic scales (absolute; the defaults are lift 1.2, drag 0.85, PM 1):", "",
               "| scale | truth | inverse dynamics (least squares) | tracking ± std. error | "
               "(tracking − truth) / s.e. |", "|---|---|---|---|---|"]
