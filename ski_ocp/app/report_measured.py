@@ -12,7 +12,7 @@ from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.jumper import measurement as me
 from ski_ocp.results.tables import read_csv
 
-MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic"]
+MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic", "track-synthetic-smooth"]
 # (sweep folder, command, caption): the noise level with matched sigmas, then the assumed
 # sigma on the same (shipped, noisy) film
 SWEEPS = (
@@ -59,6 +59,7 @@ def measured_section(results_dir: Path) -> list[str]:
     results_dir = Path(results_dir)
     ident, id_tr = _load(results_dir / "inverse-dynamics-synthetic")
     fit, fit_tr = _load(results_dir / "track-synthetic")
+    smooth, smooth_tr = _load(results_dir / "track-synthetic-smooth")
     if ident is None and fit is None:
         return []
     truth = me.synthetic_truth()
@@ -69,7 +70,8 @@ def measured_section(results_dir: Path) -> list[str]:
              "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
              "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
              "columns below come from that generator.", ""]
-    rows = [("inverse dynamics", id_tr), ("tracking", fit_tr)]
+    rows = [("inverse dynamics", id_tr), ("tracking (SPEC objective, 1e-6 ∫T²)", fit_tr),
+            ("tracking, smooth torques (1e-6 ∫T'², track-synthetic-smooth)", smooth_tr)]
     rows = [(label, tr) for label, tr in rows if tr is not None]
     if rows:
         lines += ["Recovered loads and torques, RMS error against the truth more than 0.1 s "
@@ -82,21 +84,26 @@ def measured_section(results_dir: Path) -> list[str]:
                                                       for k in ("Ta", "Th", "Ts", "L", "D",
                                                                 "PM")) + " |")
         lines += ["", "The tracking fit's loads follow the truth far better than the inverse "
-                  "dynamics', but its torques (constant per 0.02 s sample interval, regularised "
-                  "by `measurement.torque_regularisation` = 1e-6 only) fit the noise: read "
-                  "torques from noisy film in the inverse dynamics (docs/MEASURED_FLIGHTS.md).",
-                  ""]
+                  "dynamics'. With the SPEC's objective its torques (constant per 0.02 s sample "
+                  "interval, with a small penalty on their size) fit the noise; with the torques "
+                  "as states and their rates penalised instead "
+                  "(`measurement.torque_rate_regularisation`) they follow the truth "
+                  "(docs/MEASURED_FLIGHTS.md).", ""]
     lines += ["Aerodynamic scales (absolute; the defaults are lift 1.2, drag 0.85, PM 1):", "",
               "| scale | truth | inverse dynamics (least squares) | tracking ± std. error | "
-              "(tracking − truth) / s.e. |", "|---|---|---|---|---|"]
+              "(tracking − truth) / s.e. | smooth-torque tracking ± s.e. |",
+              "|---|---|---|---|---|---|"]
     for k in ("lift_scale", "drag_scale", "pm_scale"):
         idv = (ident or {}).get("parameters", {}).get(k)
         fv = (fit or {}).get("parameters", {}).get(k)
         se = (fit or {}).get("parameter_std_errors", {}).get(k)
         z = f"{(fv - true[k]) / se:+.2f}" if fv is not None and se else "—"
+        sv = (smooth or {}).get("parameters", {}).get(k)
+        ss = (smooth or {}).get("parameter_std_errors", {}).get(k)
         lines.append(f"| {k} | {true[k]:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
                      f"{'—' if fv is None else f'{fv:.4f}'}"
-                     f"{'' if not se else f' ± {se:.4f}'} | {z} |")
+                     f"{'' if not se else f' ± {se:.4f}'} | {z} | "
+                     f"{'—' if sv is None else f'{sv:.4f}'}{'' if not ss else f' ± {ss:.4f}'} |")
     lines.append("")
     if fit is not None:
         rms = fit.get("residual_rms_sigma", {})

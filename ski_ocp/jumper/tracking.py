@@ -93,10 +93,20 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
     ocp = OCP()
     q, qd = declare_states(ocp)
     c = problem.controls
-    T = ca.vertcat(ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
-                   ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
-                   ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub,
-                               scale=100.0))
+    bounds = (c.ankle_torque, c.hip_torque, c.shoulder_torque)
+    rate_reg = problem.measurement.torque_rate_regularisation
+    if rate_reg > 0:
+        # torques as states driven by their rates: a penalty on the rates smooths them
+        # without pulling their level (the maintenance torques) towards zero
+        T = ca.vertcat(*[ocp.state(n, lb=b.lb, ub=b.ub, scale=100.0)
+                         for n, b in zip(U_NAMES, bounds)])
+        rate = ca.vertcat(*[ocp.control(n + "_rate", scale=1000.0) for n in U_NAMES])
+        for i in range(3):
+            ocp.set_der(T[i], rate[i])
+        ocp.minimize_lagrange(rate_reg * ca.sumsqr(rate), name="torque rate regulariser")
+    else:
+        T = ca.vertcat(*[ocp.control(n, lb=b.lb, ub=b.ub, scale=100.0)
+                         for n, b in zip(U_NAMES, bounds)])
     k = {}
     for name in estimate:
         lb = -5.0 if name == "pm_scale" else 0.05
@@ -132,6 +142,7 @@ def guess_from_inverse_dynamics(ident: InverseDynamics) -> dict:
         g[f"der({n})"] = ident.qdd[i]
     for n in U_NAMES:
         g[n] = ident.values[n]
+        g[n + "_rate"] = np.gradient(ident.values[n], t)
     return g
 
 

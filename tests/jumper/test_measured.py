@@ -174,6 +174,32 @@ def test_default_regularisation_biases_noise_free_scales_below_1e_3(truth):
     assert max(errors) < 1e-3 and max(errors) > 1e-5
 
 
+def test_smooth_torque_tracking_recovers_torques_from_noisy_film(truth):
+    # torques as states with 1e-6 on their squared rates (no size penalty); measured: 1.9,
+    # 1.7, 1.2 N m RMS, against ~43 N m with the SPEC's size penalty
+    flight = me.read_measured_flight(SHIPPED)
+    guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+    problem = _problem(torque_regularisation=0.0, torque_rate_regularisation=1e-6)
+    fit = track(problem, Jumper(), flight, guess)
+    assert fit.solution.success
+    t = truth["t"]
+    m = _interior(t)
+    for i, name in enumerate(("Ta", "Th", "Ts")):
+        error = fit.solution.sample(name, t) - truth["torques"][i]
+        assert np.sqrt(np.mean(error[m] ** 2)) < 5.0, name
+    for name in ("lift_factor", "drag_factor"):
+        assert abs(fit.factors[name] - TRUE[name]) < 3 * fit.factor_std_errors[name], name
+
+
+def test_noise_free_smooth_torque_tracking_recovers_lift_and_drag_to_1e_4(truth):
+    flight = _flight(truth)
+    guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+    problem = _problem(torque_regularisation=0.0, torque_rate_regularisation=1e-6)
+    fit = track(problem, Jumper(), flight, guess, std_errors=False)
+    for name in ("lift_factor", "drag_factor"):
+        assert abs(fit.factors[name] / TRUE[name] - 1) < 1e-4, name
+
+
 @pytest.mark.slow
 def test_noisy_tracking_estimates_within_three_std_errors_and_errors_match_spread(truth):
     estimates, errors = [], []
