@@ -16,7 +16,7 @@ import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.measurement import ANGLE_COLUMNS, MeasuredFlight, smooth_column
-from ski_ocp.jumper.model import Jumper, Takeoff, initial_state
+from ski_ocp.jumper.model import Jumper, Takeoff
 
 LOAD_KEYS = ("Fx", "Fy", "L", "D")
 
@@ -154,9 +154,7 @@ def _angles_only(jumper, flight, q, qd, qdd, smoothing, splines, takeoff):
         a = np.asarray(jumper.functions["aero"](qa, qda).full()).ravel()
         return np.array([a[11], a[12] - m * jumper.links["g"]]) / m
 
-    _, qd_take = initial_state(jumper, takeoff)
-    v0 = np.asarray(f["com_velocity"](np.concatenate([[0, 0], q[2:, 0]]),
-                                      np.concatenate([qd_take[:2], qd[2:, 0]])).full()).ravel()
+    v0 = np.array([takeoff.vx, takeoff.vy], dtype=float)   # the take-off's CM velocity
     sol = solve_ivp(rhs, (t[0], t[-1]), v0, t_eval=t, rtol=1e-9, atol=1e-9)
     n = t.size
     for k in range(n):
