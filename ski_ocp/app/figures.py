@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from ski_ocp.jumper.measured_plots import measured_figures
 from ski_ocp.jumper.plots import jumper_figures
 from ski_ocp.results.tables import dumps, read_csv, write_atomic
 from ski_ocp.skier.plots import skier_figures
@@ -23,6 +24,8 @@ def plot_result_dir(result_dir, formats=None) -> list[Path]:
         paths = skier_figures(result_dir, summary, tr, formats=formats)
     else:
         paths = jumper_figures(result_dir, summary, tr, formats=formats)
+        if summary.get("task") in ("inverse-dynamics", "track"):
+            paths = list(paths) + measured_figures(result_dir, summary, tr, formats=formats)
     return sorted(paths)
 
 
