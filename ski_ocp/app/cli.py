@@ -113,10 +113,25 @@ def _report_solution(args, result):
         elif isinstance(v, float):
             v = f"{v:.6g}" + (" s" if key.endswith("_s") else "")
         lines.append(f"{label:<12} {v}")
+    lines += _wind_lines(s)
     if ref.get("source"):
         lines.append(f"seed source  {ref['source']}")
     lines.append(f"written to   {s.get('output')}")
     print("\n".join(lines))
+
+
+def _wind_lines(s) -> list[str]:
+    """The FIS view of a jumper result's wind: TWG, hill size, compensation."""
+    if "wind_measurements" not in s:
+        return []
+    twg, hs, dw = (s.get(k) for k in ("wind_tangential_mean_mps", "hill_size_m",
+                                      "fis_wind_compensation_m"))
+    passed = sum(1 for m in s["wind_measurements"] if m.get("passed"))
+    return [f"wind TWG     " + ("—" if twg is None else f"{twg:+.3f} m/s")
+            + f" (tangential, mean of {passed}/{len(s['wind_measurements'])} positions passed)",
+            f"hill size    " + ("— (none for this profile)" if hs is None else f"{hs:.2f} m"),
+            f"FIS wind     " + ("—" if dw is None else f"{dw:+.3f} m (compensation added "
+                                                       "to the distance)")]
 
 
 def _clean(obj):

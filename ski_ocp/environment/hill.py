@@ -328,6 +328,13 @@ class Hill:
         return (s * v[0] - v[1]) / lib.sqrt(1.0 + s ** 2)
 
     @property
+    def hill_size(self) -> float | None:
+        """Hill size HS [m]: arc length along the profile from F to the end of the landing
+        area L (k89: about 103.7 m); None for a profile without L (one read from CSV)."""
+        L = getattr(self, "L", None)
+        return None if L is None else float(self.arc_length(L[0]))
+
+    @property
     def height_function(self) -> ca.Function:
         return self._height
 

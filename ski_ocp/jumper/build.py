@@ -7,6 +7,7 @@ from functools import lru_cache
 
 from ski_ocp.environment import aero
 from ski_ocp.environment.hill import Hill
+from ski_ocp.environment.wind import DEFAULT_MEASURE_AT, WindField
 from ski_ocp.errors import InputError
 from ski_ocp.jumper import model as jm
 from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff
@@ -74,9 +75,32 @@ _K89 = dict(w=89.0, h_over_n=0.54, s=3.2, beta_p_deg=37.0, beta0_deg=None, l1=12
             r2=95.0, x_end=250.0)
 
 
+def wind(problem: JumperProblem) -> WindField:
+    """The problem's wind field: its stations, or the constant ``{x, y}`` as one station."""
+    spec = problem.wind
+    if spec.stations is None:
+        return WindField.constant(spec.x, spec.y)
+    return WindField(tuple(s.x for s in spec.stations), tuple(s.wx for s in spec.stations),
+                     tuple(s.wy for s in spec.stations))
+
+
+def measuring_positions(problem: JumperProblem) -> tuple:
+    """FIS measuring positions along x [m]: the problem's ``wind.measure_at`` or the default."""
+    at = problem.wind.measure_at
+    return DEFAULT_MEASURE_AT if at is None else tuple(at)
+
+
+def hill_size(problem: JumperProblem, hill_=None):
+    """Hill size HS [m]: the problem's ``hill.hill_size``, else the profile's (F to L), else
+    None (a profile read from CSV)."""
+    if problem.hill.hill_size is not None:
+        return problem.hill.hill_size
+    return (hill_ or hill(problem)).hill_size
+
+
 def jumper(problem: JumperProblem):
     return Jumper(links=jumper_links(problem), aero=aerodynamics(problem),
-                  wind=(problem.wind.x, problem.wind.y), ski_length=problem.jumper.ski_length)
+                  wind=wind(problem), ski_length=problem.jumper.ski_length)
 
 
 def takeoff(problem: JumperProblem):

@@ -14,6 +14,7 @@ from ski_ocp.jumper.statements import (
     ipopt_options,
     takeoff_constants,
     transcription_of,
+    wind_constants,
 )
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.nlp import CollocationNLP
@@ -51,16 +52,21 @@ class OptimalFlight:
         return rigid_guess(self.jumper, self.hill, takeoff, t_max=self.problem.simulation_t_max)
 
     def solve(self, takeoff: Takeoff | None = None, guess=None, progress=None,
-              multistart: int | None = None):
+              multistart: int | None = None, wind=None):
         """Best of the starts (the rigid flight first, then rigid flights with other take-off
-        omegas); ``guess`` (e.g. a neighbour's Solution) replaces the first start.
+        omegas); ``guess`` (e.g. a neighbour's Solution) replaces the first start. ``wind``
+        (a ``WindField`` with the built one's stations) re-solves in another wind.
         Returns (Solution, info) with the guess used and every start's outcome."""
         takeoff = takeoff or self.takeoff
-        problem, jumper, hill = self.problem, self.jumper, self.hill
+        problem, hill = self.problem, self.hill
+        jumper = self.jumper if wind is None else self.jumper.with_wind(wind)
+        if jumper.wind.x != self.jumper.wind.x:
+            raise ValueError("the built NLP has other wind stations: build another flight")
         n_starts = problem.guess.multistart if multistart is None else multistart
         info = {}
         if guess is None:
-            rigid = self._rigid_guess(takeoff)
+            rigid = (self._rigid_guess(takeoff) if jumper is self.jumper else
+                     rigid_guess(jumper, hill, takeoff, t_max=problem.simulation_t_max))
             label = ("rigid flight from the take-off (rigid-maintenance torques): touchdown "
                      f"{rigid.flight_time:.3f} s, {rigid.distance:.2f} m")
             starts = [(label, guess_from_flight(jumper, rigid))]
@@ -68,7 +74,7 @@ class OptimalFlight:
             starts = [("warm start from a neighbouring solution", guess)]
         for k in range(1, n_starts):
             starts.append(perturbed_guess(jumper, hill, takeoff, problem, k))
-        constants = takeoff_constants(jumper, takeoff)
+        constants = {**takeoff_constants(jumper, takeoff), **wind_constants(jumper)}
         best, tried = None, []
         for label, g in starts:
             sol = _solver_call(problem, self.nlp, g, progress, constants)

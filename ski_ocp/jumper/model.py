@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.environment.wind import WindField
 from ski_ocp.mechanics.planar_chain import Link, PlanarChain
 from ski_ocp.mechanics.planar_chain import _is_symbolic as _symbolic
 
@@ -176,8 +177,10 @@ _JUMPER_CACHE: dict = {}
 
 
 class Jumper:
-    """Four-link jumper = planar chain + aerodynamics + (constant) wind.
+    """Four-link jumper = planar chain + aerodynamics + wind.
 
+    ``wind`` is a constant ``(wx, wy)`` [m/s] or a :class:`WindField` (stations along x, see
+    ``docs/WIND.md``); the aerodynamics use the CM velocity relative to the wind at the CM's x.
     Expression-building methods accept SX/MX (returning expressions) or numbers (returning
     numpy); numeric work goes through the cached ``casadi.Function``s in ``functions``.
     """
@@ -186,7 +189,7 @@ class Jumper:
                  ski_length: float = 2.57):
         self.links = _check_links(links)
         self.aero = Hubbard1989Aero() if aero is None else aero
-        self.wind = tuple(float(w) for w in wind)
+        self.wind = wind if isinstance(wind, WindField) else WindField.constant(*wind)
         self.ski_length = float(ski_length)
         self.chain = jumper_chain(self.links)
         key = (_links_key(self.links), self.aero, self.wind, self.ski_length)
@@ -199,10 +202,11 @@ class Jumper:
         return self.chain.total_mass
 
     # -- expressions --------------------------------------------------------------------------
-    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0):
+    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0, wind_values=None):
         ch = self.chain
         r_cm, v_cm = ch.com(q), ch.com_velocity(q, qd)
-        u = v_cm - ca.DM(self.wind)
+        w = self.wind.at(r_cm[0], wind_values)
+        u = v_cm - (w if _symbolic(w) else ca.DM(w))
         speed = ca.sqrt(ca.dot(u, u))
         th0 = -ca.atan2(u[1], u[0])
         alpha = q[2] + th0
@@ -228,10 +232,23 @@ class Jumper:
                     else np.array([out["u_x"], out["u_y"]]))
         return out
 
-    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0) -> dict:
+    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0,
+                         wind_values=None) -> dict:
         """Symbolic aero state (keys of ``AERO_OUTPUTS``) with lift and drag multiplied by
-        factors that may be decision variables (calibration of the lift and drag scales)."""
-        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor)))
+        factors that may be decision variables (calibration of the lift and drag scales);
+        ``wind_values`` (e.g. an NLP constant) replaces the wind field's station values."""
+        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor,
+                                                      wind_values)))
+
+    def with_wind(self, wind) -> "Jumper":
+        """The same jumper in another wind (a ``WindField`` or a constant ``(wx, wy)``)."""
+        return Jumper(self.links, aero=self.aero, wind=wind, ski_length=self.ski_length)
+
+    def wind_at_com(self, q):
+        """Wind ``(wx, wy)`` [m/s] at the CM of configuration(s) ``q`` (6 x N numbers)."""
+        q = np.asarray(q, dtype=float).reshape(6, -1)
+        x_cm = np.array(self.functions["outputs"].map(q.shape[1])(q, np.zeros_like(q)).full())[0]
+        return self.wind.at(x_cm)
 
     def with_aero_factors(self, lift_factor: float, drag_factor: float) -> "Jumper":
         """The same jumper with the aerodynamic model's lift and drag scales multiplied."""

@@ -69,10 +69,20 @@ def _declare_states(ocp: OCP, q0=None):
     return q, qd
 
 
-def _aero_loads(jumper: Jumper, q, qd, lift_factor=1.0, drag_factor=1.0):
-    """Force at P0 and moment about P0 of the (optionally re-scaled) aerodynamic loads."""
-    st = jumper.aero_expressions(q, qd, lift_factor=lift_factor, drag_factor=drag_factor)
+def _aero_loads(jumper: Jumper, q, qd, lift_factor=1.0, drag_factor=1.0, ocp=None):
+    """Force at P0 and moment about P0 of the (optionally re-scaled) aerodynamic loads. With
+    ``ocp``, the wind's station values enter as the NLP constant ``wind`` (a wind sweep then
+    re-solves one NLP); the station positions are part of the NLP."""
+    values = None if ocp is None else ocp.constant("wind", 2 * jumper.wind.stations,
+                                                  jumper.wind.values)
+    st = jumper.aero_expressions(q, qd, lift_factor=lift_factor, drag_factor=drag_factor,
+                                 wind_values=values)
     return ca.vertcat(st["Fx"], st["Fy"]), st["MB"]
+
+
+def wind_constants(jumper: Jumper) -> dict:
+    """Value of the NLP constant of the jumper's wind (for re-solving one NLP in other wind)."""
+    return {"wind": jumper.wind.values}
 
 
 # Residual scales: the translational rows are forces (~ m g), the rotational rows moments.
@@ -160,7 +170,7 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
         ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
         ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
-    F, MB = _aero_loads(jumper, q, qd)
+    F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
     _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
                   explicit=problem.transcription.dynamics == "explicit")
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
@@ -223,7 +233,7 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
     lift = ocp.parameter("lift_factor", lb=0.2, ub=5.0, init=1.0) if "lift_scale" in free else 1.0
     drag = ocp.parameter("drag_factor", lb=0.2, ub=5.0, init=1.0) if "drag_scale" in free else 1.0
     torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in U_NAMES])
-    F, MB = _aero_loads(jumper, q, qd, lift, drag)
+    F, MB = _aero_loads(jumper, q, qd, lift, drag, ocp=ocp)
     qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
     # rigid-maintenance torques: the four links share one angular acceleration
     ocp.set_implicit(ca.vertcat(qdd[3] - qdd[2], qdd[4] - qdd[2], qdd[5] - qdd[2]), scale=1.0)

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from ski_ocp.environment.wind import fis_numbers
+from ski_ocp.jumper import build
 from ski_ocp.jumper.model import AERO_OUTPUTS, POINT_NAMES
 from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
 from ski_ocp.ocp.accuracy import interval_defects, resimulate
@@ -140,6 +142,14 @@ def solution_numbers(jumper, hill, sol: Solution) -> dict:
     qdf = np.array([sol.states[n][-1] for n in QD_NAMES]).ravel()
     out.update(landing_hardness(jumper, hill, xa, jumper.chain.com_velocity(qf, qdf)))
     return out
+
+
+def wind_summary(problem: JumperProblem, hill, cols) -> dict:
+    """The wind of a flight as FIS measures it: the tangential wind at each measuring
+    position the CM passes, their mean TWG [m/s], the hill size HS [m] and the FIS wind
+    compensation TWG (HS - 36)/20 [m] (``docs/WIND.md``), from the trajectory columns."""
+    return fis_numbers(build.wind(problem), build.hill_size(problem, hill), cols["x_cm"],
+                       cols["vx_cm"], cols["vy_cm"], cols["t"], build.measuring_positions(problem))
 
 
 def node_table(sol: Solution) -> dict:

@@ -21,6 +21,7 @@ from ski_ocp.jumper.tables import (
     solution_numbers,
     summary_of,
     takeoff_dict,
+    wind_summary,
 )
 from ski_ocp.problems.schema import Calibration, JumperProblem
 from ski_ocp.results.record import RunResult
@@ -71,6 +72,7 @@ def optimise(problem: JumperProblem, progress=None) -> RunResult:
         numbers["status_message"] = sol.failure_message()
     summary = summary_of(problem, **numbers)
     cols = solution_columns(jumper, sol)
+    summary.update(wind_summary(problem, hill, cols))
     return RunResult("jumper", problem.task, bool(sol.success), summary, cols, JUMPER_UNITS,
                      tables={"hill.csv": hill_table(hill), "nodes.csv": node_table(sol)},
                      solution=sol)
@@ -102,5 +104,6 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
         flight_time_s=flight.flight_time, touch_point=flight.touch_point,
         ski_angle_to_slope_deg=np.degrees(flight.ski_angle_to_slope),
         takeoff=takeoff_dict(takeoff))
+    summary.update(wind_summary(problem, hill, cols))
     return RunResult("jumper", problem.task, landed, summary, cols, JUMPER_UNITS,
                      tables={"hill.csv": hill_table(hill)})

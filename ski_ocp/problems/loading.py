@@ -169,13 +169,33 @@ def apply_overrides(data: dict, assignments: list[str] | None) -> list[tuple[str
         path, value = parse_assignment(text)
         node = data
         parts = path.split(".")
-        for part in parts[:-1]:
-            if not isinstance(node.get(part, {}), dict):
+        for i, part in enumerate(parts[:-1]):
+            if isinstance(node, list):
+                node = node[_list_index(node, part, parts[:i], path)]
+                continue
+            if not isinstance(node.get(part, {}), (dict, list)):
                 raise InputError(f"'{part}' is not a section", field=path)
             node = node.setdefault(part, {})
-        node[parts[-1]] = value
+        if isinstance(node, list):
+            node[_list_index(node, parts[-1], parts[:-1], path)] = value
+        else:
+            node[parts[-1]] = value
         done.append((path, value))
     return done
+
+
+def _list_index(items: list, part: str, parents: list, path: str) -> int:
+    """The item of a list that a path names: lists are numbered from 0, like the field paths
+    in error messages (``wind.stations.0`` is the first station)."""
+    where = ".".join(parents)
+    if not part.isdigit():
+        raise InputError(f"'{where}' is a list: name an item by its number (from 0), "
+                         f"got '{part}'", field=path)
+    k = int(part)
+    if k >= len(items):
+        raise InputError(f"'{where}' has {len(items)} item(s), numbered 0 to {len(items) - 1}: "
+                         f"no item {k}", field=path)
+    return k
 
 
 def validate(data: dict, *, file=None, lines=None):

@@ -10,7 +10,16 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    FiniteFloat,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
+from pydantic_core import InitErrorDetails, PydanticCustomError
 
 
 class _Strict(BaseModel):
@@ -86,9 +95,62 @@ class Aerodynamics(_Strict):
         return self
 
 
+class WindStation(_Strict):
+    """One station of a wind field (docs/WIND.md): its position and the wind there."""
+    x: FiniteFloat = Field(description="position along the hill: the CM's x [m]")
+    wx: FiniteFloat = Field(description="horizontal wind, + towards the landing [m/s]")
+    wy: FiniteFloat = Field(description="vertical wind, + up [m/s]")
+
+
+def _field_error(loc: tuple, message: str, value):
+    """A validation error located at ``loc`` below the field being validated."""
+    return ValidationError.from_exception_data("Wind", [InitErrorDetails(
+        type=PydanticCustomError("value_error", message), loc=loc, input=value)])
+
+
 class Wind(_Strict):
-    x: float = Field(0.0, description="horizontal wind, + towards the landing [m/s]")
-    y: float = Field(0.0, description="vertical wind, + up [m/s]")
+    """A constant wind ``{x, y}`` or a field of stations ``{stations: [{x, wx, wy}, ...]}``,
+    piecewise linear in the CM's x between stations and constant outside; stations are
+    numbered from 0 in error messages and field paths (``wind.stations.0.wx``)."""
+    x: FiniteFloat = Field(0.0, description="constant horizontal wind, + towards the landing "
+                           "(tailwind) [m/s]")
+    y: FiniteFloat = Field(0.0, description="constant vertical wind, + up [m/s]")
+    stations: list[WindStation] | None = Field(
+        None, description="wind field: stations with x strictly increasing (replaces x, y)")
+    measure_at: list[FiniteFloat] | None = Field(
+        None, description="FIS measuring positions along x [m] (default 15, 30, 45, 60, 75)")
+
+    @field_validator("stations")
+    @classmethod
+    def _stations_ordered(cls, v):
+        if v is None:
+            return v
+        if not v:
+            raise ValueError("a wind field needs at least one station")
+        for k in range(1, len(v)):
+            if not v[k].x > v[k - 1].x:
+                raise _field_error((k, "x"), f"station x must increase strictly ({v[k].x:g} "
+                                   f"after station {k - 1} at {v[k - 1].x:g})", v[k].x)
+        return v
+
+    @field_validator("measure_at")
+    @classmethod
+    def _positions_ordered(cls, v):
+        if v is None:
+            return v
+        if not v:
+            raise ValueError("give at least one measuring position or leave it out")
+        for k in range(1, len(v)):
+            if not v[k] > v[k - 1]:
+                raise _field_error((k,), f"measuring positions must increase strictly ({v[k]:g} "
+                                   f"after {v[k - 1]:g})", v[k])
+        return v
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        if self.stations is not None and {"x", "y"} & self.model_fields_set:
+            raise ValueError("give either x, y (a constant wind) or stations, not both")
+        return self
 
 
 class HillSpec(_Strict):
@@ -104,6 +166,9 @@ class HillSpec(_Strict):
     r2: float = Field(95.0, gt=0, description="transition radius [m]")
     x_end: float = Field(250.0, gt=0, description="end of the outrun [m]")
     profile: str | None = Field(None, description="CSV of x, y (kind: profile)")
+    hill_size: float | None = Field(None, gt=0, description="hill size HS [m] for the FIS wind "
+                                    "compensation (default: arc length F to L of icr1992; "
+                                    "a profile has none unless given)")
 
     @model_validator(mode="after")
     def _profile_needs_file(self):
@@ -226,6 +291,8 @@ class FreeParameter(_Strict):
 class SweepSpec(_Strict):
     vary: dict[str, str | list[float]] = Field(
         description="field path → 'start:stop:step' (inclusive) or a list of values")
+    together: bool = Field(False, description="vary the fields together (point k takes value k "
+                           "of every list, all of one length) instead of over a grid")
 
 
 class JumperProblem(_Strict):

@@ -26,7 +26,8 @@ class RunResult:
         """The one JSON object ``--json`` prints."""
         keys = ("problem", "status", "success", "objective", "iterations", "solve_time_s",
                 "distance_m", "flight_time_s", "max_constraint_drift", "final_speed_mps",
-                "max_interval_defect", "touch_point")
+                "max_interval_defect", "touch_point", "wind_tangential_mean_mps", "hill_size_m",
+                "fis_wind_compensation_m", "wind_measurements")
         out = {k: self.summary[k] for k in keys if k in self.summary}
         out["output"] = self.summary.get("output")
         return out
