@@ -24,6 +24,8 @@ def resolved(problem) -> dict:
         else:
             data["aerodynamics"]["lift_scale"] = problem.aerodynamics.lift_scale or 1.0
             data["aerodynamics"]["drag_scale"] = problem.aerodynamics.drag_scale or 1.0
+        data["wind"] = _wind_shown(problem, data["wind"])
+        data["hill"]["hill_size"] = build.hill_size(problem)
         t = build.takeoff(problem)
         data["takeoff"].update(vx=t.vx, vy=t.vy, angles_deg=list(t.th_deg),
                                omega=t.omega if np.ndim(t.omega) == 0 else list(t.omega))
@@ -33,3 +35,12 @@ def resolved(problem) -> dict:
 def resolved_yaml(problem) -> str:
     """The problem with every default filled in, as YAML."""
     return yaml.safe_dump(resolved(problem), sort_keys=False)
+
+
+def _wind_shown(problem, wind: dict) -> dict:
+    """The wind as it acts: a station field without the unused constant x, y; the FIS
+    measuring positions written out."""
+    if problem.wind.stations is not None:
+        wind = {k: v for k, v in wind.items() if k not in ("x", "y")}
+    wind["measure_at"] = list(build.measuring_positions(problem))
+    return wind

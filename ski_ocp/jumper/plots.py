@@ -59,6 +59,7 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
     for k in idx:
         _stick(ax, tr, k, magnify)
+    _wind_arrows(ax, summary, tr)
     ax.set_xlim(-5, xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
@@ -79,6 +80,28 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     az.set_title("Landing, true scale: last 0.6 s (touchdown: %s)"
                  % (summary.get("touch_point") or "—"))
     save_figure(fig, path)
+
+
+def _wind_arrows(ax, summary, tr, metres_per_mps=3.0):
+    """Arrows of the wind at its stations (a constant wind: at the FIS measuring positions),
+    drawn on the CM's path at that x; none in calm air."""
+    stations = summary.get("wind_field") or []
+    if not any(s["wx"] or s["wy"] for s in stations):
+        return
+    if len(stations) == 1:
+        where = [m["x_m"] for m in summary.get("wind_measurements") or []]
+        stations = [dict(stations[0], x=x) for x in where]
+    order = np.argsort(tr["x_cm"])
+    for k, s in enumerate(stations):
+        x = s["x"]
+        if not tr["x_cm"].min() - 5 <= x <= tr["x_cm"].max() + 5:
+            continue
+        y = float(np.interp(x, tr["x_cm"][order], tr["y_cm"][order])) + 4.0
+        ax.annotate("", xy=(x + metres_per_mps * s["wx"], y + metres_per_mps * s["wy"]),
+                    xytext=(x, y), arrowprops=dict(arrowstyle="->", color="tab:green", lw=1.6))
+        ax.plot([x], [y], "o", color="tab:green", ms=3,
+                label=f"wind ({metres_per_mps:g} m per m/s)" if k == 0 else None)
+        ax.text(x, y + 1.0, f"{s['wx']:+.1f}", color="tab:green", fontsize=7, ha="center")
 
 
 def jumper_angles(summary, tr, path):
