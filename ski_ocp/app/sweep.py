@@ -68,6 +68,8 @@ from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.sweep import _JumperChain, sweep_sensitivity
+from ski_ocp.jumper.wind_study import readme_lines as wind_readme_lines
+from ski_ocp.jumper.wind_study import varies_wind, wind_study
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, _SkierChain
@@ -97,9 +99,10 @@ def format_value(v: float) -> str:
     return format(v, ".12g")
 
 
-def parse_values(spec, path: str) -> tuple[float, ...]:
+def parse_values(spec, path: str, unique: bool = True) -> tuple[float, ...]:
     """``'start:stop:step'`` (inclusive of stop when the steps land on it within 1e-9 of a
-    step), ``'v1,v2,...'``, a single number, or a list of numbers."""
+    step), ``'v1,v2,...'``, a single number, or a list of numbers (repeats allowed only when
+    not ``unique``: fields varied together)."""
     def bad(msg):
         return InputError(msg, field=f"--vary {path}")
     if isinstance(spec, (list, tuple)):
@@ -144,7 +147,7 @@ def parse_values(spec, path: str) -> tuple[float, ...]:
         out.append(float(f"{v:.12g}"))
     if not out:
         raise bad("no values given")
-    if len(set(out)) != len(out):
+    if unique and len(set(out)) != len(out):
         raise bad("repeated values")
     return tuple(out)
 
@@ -185,6 +188,17 @@ def continuation_order(axes: list[Axis]) -> list[Point]:
             new.extend(prefix + [(axis.path, v)] for v in vals)
         lines = new
     return [Point(tuple(x)) for x in lines]
+
+
+def together_points(axes: list[Axis], file=None) -> list[Point]:
+    """Fields varied together (``sweep: together: true``): point k takes value k of every
+    axis, in the order given (list them so that neighbours are close: continuation)."""
+    n = {len(a.values) for a in axes}
+    if len(n) != 1:
+        raise InputError("fields varied together need the same number of values, got "
+                         + ", ".join(f"{a.path}: {len(a.values)}" for a in axes),
+                         file=file, field="sweep.vary")
+    return [Point(tuple((a.path, a.values[k]) for a in axes)) for k in range(n.pop())]
 
 
 def split_chains(points: list, n: int) -> list[list]:
@@ -241,7 +255,9 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
     if vary:
         axes = [parse_vary(v) for v in vary]
     elif nominal.sweep is not None:
-        axes = [Axis(p, parse_values(spec, p)) for p, spec in nominal.sweep.vary.items()]
+        together = nominal.sweep.together
+        axes = [Axis(p, parse_values(spec, p, unique=not together))
+                for p, spec in nominal.sweep.vary.items()]
     else:
         raise InputError("nothing to vary: give --vary PATH=START:STOP:STEP or a 'sweep:' block",
                          file=path, field="sweep")
@@ -252,7 +268,10 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
         if a.path in seen:
             raise InputError("varied twice", field=f"--vary {a.path}")
         seen.add(a.path)
-    points = continuation_order(axes)
+    if not vary and nominal.sweep is not None and nominal.sweep.together:
+        points = together_points(axes, path)
+    else:
+        points = continuation_order(axes)
     if len(points) > 20000:
         raise InputError(f"{len(points)} points: more than 20000", field="--vary")
     point_data, point_hash = {}, {}
@@ -565,6 +584,7 @@ class SweepResult:
     skipped: int
     sensitivity: dict | None = None
     figures: list = field(default_factory=list)
+    wind_study: dict | None = None
 
     @property
     def failed(self) -> list[dict]:
@@ -665,6 +685,12 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
         write_atomic(out / "sensitivity.json", dumps(result.sensitivity) + "\n")
     if figures:
         result.figures = plot_sweep(plan, rows, result.sensitivity)
+    if plan.kind == "jumper-optimal" and varies_wind(a.path for a in plan.axes):
+        result.wind_study = wind_study(
+            [{"key": p.key, "data": plan.point_data[p.key],
+              "record": read_point(out, p.key, plan.point_hash[p.key]),
+              "trajectory": points_dir(out) / f"{p.key}.csv"} for p in plan.points],
+            out, figures=figures)
     write_readme(result)
     return result
 
@@ -801,6 +827,7 @@ def write_readme(result: SweepResult) -> Path:
     failed = [r for r in rows if not r.get("success")]
     if failed:
         lines += ["", "Failed points:"] + [f"- {r['key']}: {r.get('reason')}" for r in failed]
+    lines += wind_readme_lines(result.wind_study)
     if result.sensitivity:
         lines += ["", "## Sensitivity", "", "```"] + sensitivity_lines(result.sensitivity) \
             + ["```", "", result.sensitivity.get("method", "")]

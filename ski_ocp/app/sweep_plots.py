@@ -20,7 +20,8 @@ LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "takeoff.omega": "take-off angular velocity omega [rad/s]",
           "stroke.v0": "initial glide speed v0 [m/s]",
           "stroke.ski_yaw_deg": "ski yaw [deg]", "snow.mu": "snow friction coefficient mu",
-          "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]"}
+          "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]",
+          "wind.x": "horizontal wind wx [m/s] (+ tailwind)", "wind.y": "vertical wind wy [m/s]"}
 QUANTITIES = (("distance_m", "distance", "jump distance [m]"),
               ("flight_time_s", "flight-time", "flight time [s]"))
 

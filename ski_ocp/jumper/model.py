@@ -140,6 +140,24 @@ def _rigid_torque_expr(chain: PlanarChain, q, qd, aero):
     return ca.solve(A, rhs)[3:]
 
 
+def _posture_expr(chain: PlanarChain, q, qd, aero, rel_acc):
+    """(q'', torques) when the relative angles' accelerations ``rel_acc = (theta'', sigma'',
+    phi'')`` are prescribed: x'', y'', th1'' and Ta, Th, Ts from one 6x6 linear solve (the
+    rigid-body maintenance torques are the case rel_acc = 0)."""
+    M = chain.mass_matrix(q)
+    b = chain.bias(q, qd)
+    G = np.zeros((6, 3))
+    G[0, 0] = G[1, 1] = 1.0
+    G[2:, 2] = 1.0
+    # th2'' = th1'' + theta'', th3'' = th2'' - sigma'', th4'' = th3'' - phi''
+    h = ca.vertcat(0, 0, 0, rel_acc[0], rel_acc[0] - rel_acc[1],
+                   rel_acc[0] - rel_acc[1] - rel_acc[2])
+    A = ca.horzcat(ca.mtimes(M, G), -chain.torque_map)
+    rhs = ca.vertcat(aero[0], aero[1], aero[2], 0, 0, 0) - b - ca.mtimes(M, h)
+    z = ca.solve(A, rhs)
+    return ca.mtimes(G, z[:3]) + h, z[3:]
+
+
 _FD_CACHE: dict = {}
 
 
@@ -315,6 +333,8 @@ def _build_functions(jumper: Jumper) -> dict:
     T_rigid = rigid_torques(jumper.links)(q, qd, F_MB)
     qdd_rigid = fd(q, qd, F_MB, T_rigid + dT)
     x = ca.vertcat(q, qd)
+    rel_acc = ca.SX.sym("rel_acc", 3)
+    qdd_posture, T_posture = _posture_expr(ch, q, qd, F_MB, rel_acc)
     fun = {
         "aero": ca.Function("aero_state", [q, qd], [ca.vertcat(*aero)], ["q", "qd"], ["aero"]),
         "points": ca.Function("points", [q], [points], ["q"], ["points"]),
@@ -327,6 +347,11 @@ def _build_functions(jumper: Jumper) -> dict:
         "rhs": ca.Function("rhs", [x, T], [ca.vertcat(qd, qdd_expr)], ["x", "torques"], ["xdot"]),
         "rhs_rigid": ca.Function("rhs_rigid", [x, dT], [ca.vertcat(qd, qdd_rigid)],
                                  ["x", "dT"], ["xdot"]),
+        # prescribed posture: the relative angles' accelerations given, the torques follow
+        "rhs_posture": ca.Function("rhs_posture", [x, rel_acc], [ca.vertcat(qd, qdd_posture)],
+                                   ["x", "rel_acc"], ["xdot"]),
+        "posture_torques": ca.Function("posture_torques", [x, rel_acc], [T_posture],
+                                       ["x", "rel_acc"], ["torques"]),
         "outputs": ca.Function("outputs", [q, qd],
                                [ca.vertcat(ch.com(q), ch.com_velocity(q, qd), *aero,
                                            ch.angular_momentum_about_com(q, qd))],
@@ -438,17 +463,20 @@ class Flight:
 def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, perturbation=None,
                     t_max: float = 10.0, rtol: float = 1e-10, atol: float = 1e-10,
                     max_step: float = 0.05, method: str = "DOP853",
-                    t_eval: Sequence[float] | None = None) -> Flight:
+                    t_eval: Sequence[float] | None = None, posture=None) -> Flight:
     """Integrate a flight from take-off to the first contact of any named point with the hill.
 
     ``torques=None``: rigid-body maintenance torques, plus ``perturbation(t) -> 3 values`` if
-    given; otherwise ``torques(t) -> (Ta, Th, Ts)`` absolute. The touchdown event is
+    given; otherwise ``torques(t) -> (Ta, Th, Ts)`` absolute [N m]. ``posture(t, x) ->
+    (theta'', sigma'', phi'')`` [rad/s²] prescribes the joints' motion instead (x the state
+    ``[q, qd]``), the torques being what realises it. The touchdown event is
     ``y - h(x)`` of each of the six points; points behind the edge (x < 0) are compared with the
     tangent continuation of the profile, far below the take-off table. The distance is the arc
     length from F to the ankle's x at that instant.
     """
-    if torques is not None and perturbation is not None:
-        raise ValueError("give either absolute torques or a perturbation of the rigid torques")
+    if sum(a is not None for a in (torques, perturbation, posture)) > 1:
+        raise ValueError("give one of absolute torques, a perturbation of the rigid torques or "
+                         "a posture")
     from scipy.integrate import (
         solve_ivp,  # here: its import costs ~0.6 s of every CLI run
     )
@@ -456,7 +484,10 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
     x0 = np.concatenate([q0, qd0])
     fun = jumper.functions
     n_calls = [0]
-    if torques is None:
+    if posture is not None:
+        f_rhs = fun["rhs_posture"]
+        control = None
+    elif torques is None:
         f_rhs = fun["rhs_rigid"]
         zero = np.zeros(3)
 
@@ -470,7 +501,8 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
 
     def rhs(t, x):
         n_calls[0] += 1
-        return f_rhs(x, control(t)).full().ravel()
+        u = control(t) if posture is None else np.asarray(posture(t, x), dtype=float)
+        return f_rhs(x, u).full().ravel()
 
     f_clear = jumper.clearance_function(hill)
     memo = {}
@@ -510,7 +542,10 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
     Q, QD = X[:6], X[6:]
     outs = np.array(fun["outputs"].map(N)(Q, QD).full())
     named = {name: outs[4 + i] for i, name in enumerate(AERO_OUTPUTS)}
-    if torques is None:
+    if posture is not None:
+        tq = np.column_stack([fun["posture_torques"](X[:, k], posture(t_arr[k], X[:, k])).full()
+                              for k in range(N)]) if N else np.zeros((3, 0))
+    elif torques is None:
         tq = np.array(fun["rigid_torques"].map(N)(Q, QD).full())
         if perturbation is not None:
             tq = tq + np.column_stack([control(t) for t in t_arr])

@@ -13,7 +13,7 @@ import numpy as np
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import OptimalFlight
 from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES, takeoff_constants
-from ski_ocp.jumper.tables import solution_columns, solution_numbers
+from ski_ocp.jumper.tables import solution_columns, solution_numbers, wind_summary
 from ski_ocp.ocp.accuracy import interval_defects
 from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
 from ski_ocp.results.tables import csv_text, read_csv
@@ -25,9 +25,12 @@ SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
 
 
 def _nlp_signature(data: dict) -> str:
-    """What the jumper NLP depends on: everything but the take-off (NLP constants)."""
+    """What the jumper NLP depends on: everything but the take-off and the wind's values (NLP
+    constants); the wind's station positions and count are part of the NLP."""
     rest = {k: v for k, v in data.items()
-            if k not in ("takeoff", "name", "description", "sweep")}
+            if k not in ("takeoff", "name", "description", "sweep", "wind")}
+    stations = (data.get("wind") or {}).get("stations")
+    rest["wind_stations_x"] = None if stations is None else [s["x"] for s in stations]
     return json.dumps(rest, sort_keys=True)
 
 
@@ -64,12 +67,14 @@ class _JumperChain:
         t0 = time.perf_counter()
         flight = self.flight_for(problem, data)
         takeoff = build.takeoff(problem)
+        wind = build.wind(problem)
+        jumper = flight.jumper.with_wind(wind)
         if guess is None:
-            sol, info = flight.solve(takeoff=takeoff)
+            sol, info = flight.solve(takeoff=takeoff, wind=wind)
             label = "cold"
         else:
-            sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1)
-        nums = solution_numbers(flight.jumper, flight.hill, sol)
+            sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1, wind=wind)
+        nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
                "guess_used": info.get("guess_used")}
@@ -90,7 +95,9 @@ class _JumperChain:
         except Exception as exc:  # informative only; a point is not lost over it
             out["max_interval_defect"] = None
             out["interval_defect_note"] = f"not available: {exc}"
-        return out, csv_text(solution_columns(flight.jumper, sol))
+        cols = solution_columns(flight.jumper.with_wind(build.wind(problem)), sol)
+        out.update(wind_summary(problem, flight.hill, cols))
+        return out, csv_text(cols)
 
 
 def _sweep_fd(plan, rows, path, nominal_value, other_nominal):

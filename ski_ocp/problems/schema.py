@@ -148,7 +148,8 @@ class Wind(_Strict):
 
     @model_validator(mode="after")
     def _one_form(self):
-        if self.stations is not None and {"x", "y"} & self.model_fields_set:
+        # x = y = 0 with stations is what a dumped problem holds: not a second wind
+        if self.stations is not None and (self.x or self.y):
             raise ValueError("give either x, y (a constant wind) or stations, not both")
         return self
 
