@@ -16,6 +16,7 @@ import numpy as np
 
 from ski_ocp import problems
 from ski_ocp.app.figures import save_result
+from ski_ocp.app.report_wind import wind_section
 from ski_ocp.app.run import run
 from ski_ocp.jumper.tables import SEED_REFERENCE
 from ski_ocp.results.tables import read_csv, write_atomic
@@ -411,6 +412,7 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False) -> Pat
                 lines.append(f"  ![{png.name}]({rel}/{png.name})")
         lines.append("")
     lines += _sensitivity(results_dir)
+    lines += wind_section(results_dir)
     lines += _bench(results_dir)
     lines += discussion(results_dir)
     path = results_dir / "REPORT.md"

@@ -101,16 +101,27 @@ def calm_posture(trajectory: dict, natural_frequency: float = 20.0):
     return posture
 
 
+def wind_region(field) -> tuple[float | None, float | None]:
+    """Where a field of stations blows: between the calm stations on either side of the
+    windy ones (None: unbounded on that side)."""
+    windy = [k for k in range(field.stations) if field.wx[k] or field.wy[k]]
+    if not windy or field.stations == 1:
+        return None, None
+    lo = field.x[windy[0] - 1] if windy[0] > 0 else None
+    hi = field.x[windy[-1] + 1] if windy[-1] + 1 < field.stations else None
+    return lo, hi
+
+
 def _label(field) -> str:
     """A short name of a wind field: calm, a constant wind, or where it blows."""
     if field.is_calm:
         return "calm"
     if field.stations == 1:
         return f"uniform {field.wx[0]:+g} m/s"
-    # the wind blows between the calm stations on either side of the windy ones
     windy = [k for k in range(field.stations) if field.wx[k] or field.wy[k]]
-    lo = field.x[windy[0] - 1] if windy[0] > 0 else -math.inf
-    hi = field.x[windy[-1] + 1] if windy[-1] + 1 < field.stations else math.inf
+    lo, hi = wind_region(field)
+    lo = -math.inf if lo is None else lo
+    hi = math.inf if hi is None else hi
     w = field.wx[windy[0]]
     kind = "headwind" if w < 0 else "tailwind"
     span = (f"x < {hi:g} m" if lo == -math.inf else f"x > {lo:g} m" if hi == math.inf
@@ -198,7 +209,8 @@ def wind_study(points: list[dict], out: Path, figures: bool = True) -> dict:
         rec = p["record"] or {}
         row = {"key": p["key"], "label": _label(field),
                "wind_x_mps": field.wx[0] if field.stations == 1 else None,
-               "wind_field": field.describe(), "success": bool(rec.get("success"))}
+               "wind_field": field.describe(), "wind_region_m": list(wind_region(field)),
+               "success": bool(rec.get("success"))}
         if rec.get("success"):
             d, dw = rec.get("distance_m"), rec.get("fis_wind_compensation_m")
             row.update(distance_m=d, wind_tangential_mean_mps=rec.get("wind_tangential_mean_mps"),
