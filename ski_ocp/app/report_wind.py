@@ -67,9 +67,23 @@ def _uniform(res: dict, rel: str) -> list[str]:
         out.append(f"Rule error = (distance + FIS compensation) − calm distance: between "
                    f"{min(errs):+.2f} and {max(errs):+.2f} m over the sweep, largest at wx = "
                    f"{worst['wind_x_mps']:+.1f} m/s ({worst['fis_error_m']:+.2f} m).")
+    tails = [r for r in res["points"] if r.get("posture_touch_point") == "ski_tail"
+             and r.get("posture_ski_angle_to_slope_deg") is not None]
+    if tails:
+        angles = [r["posture_ski_angle_to_slope_deg"] for r in tails]
+        out += ["", f"The held posture touches down with the ski tail in {len(tails)} of "
+                f"{len(res['points'])} winds (skis {min(angles):+.0f}° to {max(angles):+.0f}° "
+                "to the slope): the calm optimum approaches tail-low with the tail riding the "
+                "clearance, so in a wind that brings it down earlier the tail touches before "
+                "the landing transition; part of that loss is the forward simulation's "
+                "first-contact rule, not the flight."]
+    kinds = {}
+    for r in flagged:
+        note = str(r.get("replay_note"))
+        kind = "tumbled" if "tumbled" in note else note
+        kinds[kind] = kinds.get(kind, 0) + 1
     out += ["", f"Torques replayed open loop: {len(flagged)} of {len(res['points'])} flights "
-            "not meaningful (" + "; ".join(sorted({str(r.get('replay_note')).split(':')[0]
-                                                   for r in flagged})[:3])
+            "not meaningful (" + "; ".join(f"{k}: {n}" for k, n in sorted(kinds.items()))
             + "). In calm air the replay flies "
             f"{_f(res['calm_replay'].get('replay_distance_m'), '.2f')} m against the optimum's "
             f"{res['calm_distance_m']:.2f} m: the flight is open-loop unstable under torque "
@@ -107,16 +121,21 @@ def _fairness(uni: dict | None, phase: dict | None) -> list[str]:
         tail = ((uni.get("rates") or {}).get("tail") or {}).get("optimal_m_per_mps_twg")
         factor = uni.get("fis_factor_m_per_mps")
         if None not in (head, tail, factor):
+            gain, loss = -head, -tail
+            how = {(True, True): "over-compensates both: after compensation a jumper in a "
+                                 "headwind is penalised and one in a tailwind favoured",
+                   (False, False): "under-compensates both: after compensation a jumper in a "
+                                   "headwind is favoured and one in a tailwind penalised",
+                   (True, False): "over-compensates headwind and under-compensates tailwind: "
+                                  "after compensation any wind penalises",
+                   (False, True): "under-compensates headwind and over-compensates tailwind: "
+                                  "after compensation any wind favours"}[(factor > gain,
+                                                                         factor > loss)]
             out.append(
-                f"- **Uniform wind.** Per m/s of TWG the optimal jumper gains {-head:.2f} m in a "
-                f"headwind and loses {tail:.2f} m in a tailwind; FIS corrects {factor:.2f} m per "
-                f"m/s either way. The rule "
-                + ("over" if factor > -head else "under") + "-compensates headwind and "
-                + ("over" if factor > tail else "under") + "-compensates tailwind for this "
-                "jumper: after compensation a jumper in "
-                + ("headwind" if factor > -head else "tailwind")
-                + " is " + ("penalised" if factor > -head else "favoured")
-                + " against calm, by the rule errors in the table.")
+                f"- **Uniform wind.** Per m/s of TWG the optimal jumper gains {gain:.2f} m in a "
+                f"headwind and loses {loss:.2f} m in a tailwind; FIS corrects {factor:.2f} m per "
+                f"m/s either way. For this jumper the rule {how}, against calm air (rule "
+                "errors in the table).")
     if phase:
         rows = {r["label"]: r for r in phase["points"]}
         bits = [f"{k}: optimal {_f(r.get('delta_distance_m'))} m, rule error "
