@@ -127,10 +127,10 @@ def _wind_lines(s) -> list[str]:
     twg, hs, dw = (s.get(k) for k in ("wind_tangential_mean_mps", "hill_size_m",
                                       "fis_wind_compensation_m"))
     passed = sum(1 for m in s["wind_measurements"] if m.get("passed"))
-    return [f"wind TWG     " + ("—" if twg is None else f"{twg:+.3f} m/s")
+    return ["wind TWG     " + ("—" if twg is None else f"{twg:+.3f} m/s")
             + f" (tangential, mean of {passed}/{len(s['wind_measurements'])} positions passed)",
-            f"hill size    " + ("— (none for this profile)" if hs is None else f"{hs:.2f} m"),
-            f"FIS wind     " + ("—" if dw is None else f"{dw:+.3f} m (compensation added "
+            "hill size    " + ("— (none for this profile)" if hs is None else f"{hs:.2f} m"),
+            "FIS wind     " + ("—" if dw is None else f"{dw:+.3f} m (compensation added "
                                                        "to the distance)")]
 
 

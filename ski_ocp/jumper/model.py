@@ -262,12 +262,6 @@ class Jumper:
         """The same jumper in another wind (a ``WindField`` or a constant ``(wx, wy)``)."""
         return Jumper(self.links, aero=self.aero, wind=wind, ski_length=self.ski_length)
 
-    def wind_at_com(self, q):
-        """Wind ``(wx, wy)`` [m/s] at the CM of configuration(s) ``q`` (6 x N numbers)."""
-        q = np.asarray(q, dtype=float).reshape(6, -1)
-        x_cm = np.array(self.functions["outputs"].map(q.shape[1])(q, np.zeros_like(q)).full())[0]
-        return self.wind.at(x_cm)
-
     def with_aero_factors(self, lift_factor: float, drag_factor: float) -> "Jumper":
         """The same jumper with the aerodynamic model's lift and drag scales multiplied."""
         scales = dict(lift_scale=self.aero.lift_scale * lift_factor,
