@@ -175,6 +175,10 @@ def apply_overrides(data: dict, assignments: list[str] | None) -> list[tuple[str
                 continue
             if not isinstance(node.get(part, {}), (dict, list)):
                 raise InputError(f"'{part}' is not a section", field=path)
+            if part not in node and parts[i + 1].isdigit():
+                raise InputError(f"'{'.'.join(parts[:i + 1])}' is not given in this problem: "
+                                 f"no item {parts[i + 1]} to set (lists are numbered from 0)",
+                                 field=path)
             node = node.setdefault(part, {})
         if isinstance(node, list):
             node[_list_index(node, parts[-1], parts[:-1], path)] = value

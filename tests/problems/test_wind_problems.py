@@ -54,6 +54,8 @@ def test_set_addresses_a_station_by_its_number_from_zero(tmp_path):
     assert build.wind(problem).wx == (0.0, -1.5)
     with pytest.raises(InputError, match=r"wind\.stations\.2\.wx: .*numbered 0 to 1: no item 2"):
         problems.load(path, ["wind.stations.2.wx=1"])
+    with pytest.raises(InputError, match=r"'wind\.stations' is not given in this problem"):
+        problems.load("hubbard1989-rigid", ["wind.stations.0.wx=1"])
 
 
 def test_cli_exits_2_with_one_line_for_a_bad_station(tmp_path, capsys):
