@@ -59,7 +59,7 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
     for k in idx:
         _stick(ax, tr, k, magnify)
-    _wind_arrows(ax, summary, tr)
+    wind_arrows(ax, summary, tr)
     ax.set_xlim(-5, xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
@@ -82,7 +82,7 @@ def jumper_trajectory(summary, tr, hill, path, n_figures=11, magnify=3.0):
     save_figure(fig, path)
 
 
-def _wind_arrows(ax, summary, tr, metres_per_mps=3.0):
+def wind_arrows(ax, summary, tr, metres_per_mps=3.0):
     """Arrows of the wind at its stations (a constant wind: at the FIS measuring positions),
     drawn on the CM's path at that x; none in calm air."""
     stations = summary.get("wind_field") or []
