@@ -170,11 +170,12 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
         ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
         ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
+    # the take-off's constants first: they keep their places among the NLP's constants
+    _initial_conditions(ocp, jumper, takeoff, q, qd)
     F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
     _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
                   explicit=problem.transcription.dynamics == "explicit")
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
-    _initial_conditions(ocp, jumper, takeoff, q, qd)
 
     t, tf = ocp.time, ocp.final_time
     lim = problem.joint_limits
@@ -233,6 +234,7 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
     lift = ocp.parameter("lift_factor", lb=0.2, ub=5.0, init=1.0) if "lift_scale" in free else 1.0
     drag = ocp.parameter("drag_factor", lb=0.2, ub=5.0, init=1.0) if "drag_scale" in free else 1.0
     torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in U_NAMES])
+    _initial_conditions(ocp, jumper, takeoff, q, qd, omega=omega)
     F, MB = _aero_loads(jumper, q, qd, lift, drag, ocp=ocp)
     qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
     # rigid-maintenance torques: the four links share one angular acceleration
@@ -240,7 +242,6 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
     # the simulation rhs above assumed given torques; for re-integration use the rigid ones
     ocp.set_simulation_rhs(_rigid_rhs(jumper, q, qd, F, MB))
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
-    _initial_conditions(ocp, jumper, takeoff, q, qd, omega=omega)
     clear = ca.vertcat(*_clearances(jumper, hill, q))
     ocp.subject_to_path(clear, lb=0.0, name="clearance", scale=0.1)
     k = POINT_NAMES.index(touch_point)
