@@ -18,6 +18,7 @@ from ski_ocp import problems
 from ski_ocp.app.animate import animate_result_dir
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.report_measured import MEASURED_PROBLEMS, measured_section
+from ski_ocp.app.report_wind import wind_section
 from ski_ocp.app.run import run
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.tables import SEED_REFERENCE
@@ -444,6 +445,7 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
                 lines.append(f"  ![{png.name}]({rel}/{png.name})")
         lines.append("")
     lines += _sensitivity(results_dir)
+    lines += wind_section(results_dir)
     lines += _bench(results_dir)
     lines += discussion(results_dir)
     path = results_dir / "REPORT.md"

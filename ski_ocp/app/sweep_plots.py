@@ -20,7 +20,8 @@ LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "takeoff.omega": "take-off angular velocity omega [rad/s]",
           "stroke.v0": "initial glide speed v0 [m/s]",
           "stroke.ski_yaw_deg": "ski yaw [deg]", "snow.mu": "snow friction coefficient mu",
-          "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]"}
+          "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]",
+          "wind.x": "horizontal wind wx [m/s] (+ tailwind)", "wind.y": "vertical wind wy [m/s]"}
 # a series whose range is below this fraction of its mean is drawn flat, labelled
 # "constant (±x)" (docs/FIGURES.md): a sweep's point is the trend, not the last digits
 CONSTANT_REL_TOL = 1e-3

@@ -324,6 +324,13 @@ class Hill:
         lib = ca if _is_symbolic(x) or _is_symbolic(v) else np
         return (s * v[0] - v[1]) / lib.sqrt(1.0 + s ** 2)
 
+    @property
+    def hill_size(self) -> float | None:
+        """Hill size HS [m]: arc length along the profile from F to the end of the landing
+        area L (k89: about 103.7 m); None for a profile without L (one read from CSV)."""
+        L = getattr(self, "L", None)
+        return None if L is None else float(self.arc_length(L[0]))
+
     def __repr__(self) -> str:
         return f"Hill({self.name!r}, {len(self.x_points)} points, x in [{self.x_min:g}, {self.x_max:g}])"
 

@@ -76,7 +76,7 @@ def _aero_split(jumper, q, qd, Fx, Fy, MB):
     n = q.shape[1]
     rcm = np.asarray(f["com"].map(n)(q).full())
     vcm = np.asarray(f["com_velocity"].map(n)(q, qd).full())
-    u = vcm - np.asarray(jumper.wind)[:, None]
+    u = vcm - jumper.wind.at(rcm[0])   # the air moves with the wind at the CM
     speed = np.hypot(u[0], u[1])
     e = u / speed
     d = rcm - q[:2]

@@ -25,6 +25,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
+from ski_ocp.environment.wind import WindField
 from ski_ocp.errors import check_interrupt
 from ski_ocp.mechanics.planar_chain import Link, PlanarChain, is_symbolic
 
@@ -139,6 +140,24 @@ def _rigid_torque_expr(chain: PlanarChain, q, qd, aero):
     return ca.solve(A, rhs)[3:]
 
 
+def _posture_expr(chain: PlanarChain, q, qd, aero, rel_acc):
+    """(q'', torques) when the relative angles' accelerations ``rel_acc = (theta'', sigma'',
+    phi'')`` are prescribed: x'', y'', th1'' and Ta, Th, Ts from one 6x6 linear solve (the
+    rigid-body maintenance torques are the case rel_acc = 0)."""
+    M = chain.mass_matrix(q)
+    b = chain.bias(q, qd)
+    G = np.zeros((6, 3))
+    G[0, 0] = G[1, 1] = 1.0
+    G[2:, 2] = 1.0
+    # th2'' = th1'' + theta'', th3'' = th2'' - sigma'', th4'' = th3'' - phi''
+    h = ca.vertcat(0, 0, 0, rel_acc[0], rel_acc[0] - rel_acc[1],
+                   rel_acc[0] - rel_acc[1] - rel_acc[2])
+    A = ca.horzcat(ca.mtimes(M, G), -chain.torque_map)
+    rhs = ca.vertcat(aero[0], aero[1], aero[2], 0, 0, 0) - b - ca.mtimes(M, h)
+    z = ca.solve(A, rhs)
+    return ca.mtimes(G, z[:3]) + h, z[3:]
+
+
 _FD_CACHE: dict = {}
 
 
@@ -176,8 +195,10 @@ _JUMPER_CACHE: dict = {}
 
 
 class Jumper:
-    """Four-link jumper = planar chain + aerodynamics + (constant) wind.
+    """Four-link jumper = planar chain + aerodynamics + wind.
 
+    ``wind`` is a constant ``(wx, wy)`` [m/s] or a :class:`WindField` (stations along x, see
+    ``docs/WIND.md``); the aerodynamics use the CM velocity relative to the wind at the CM's x.
     Expression-building methods accept SX/MX (returning expressions) or numbers (returning
     numpy); numeric work goes through the cached ``casadi.Function``s in ``functions``.
     """
@@ -186,7 +207,7 @@ class Jumper:
                  ski_length: float = 2.57):
         self.links = _check_links(links)
         self.aero = Hubbard1989Aero() if aero is None else aero
-        self.wind = tuple(float(w) for w in wind)
+        self.wind = wind if isinstance(wind, WindField) else WindField.constant(*wind)
         self.ski_length = float(ski_length)
         self.chain = jumper_chain(self.links)
         key = (_links_key(self.links), self.aero, self.wind, self.ski_length)
@@ -199,10 +220,11 @@ class Jumper:
         return self.chain.total_mass
 
     # -- expressions --------------------------------------------------------------------------
-    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0):
+    def _aero_expr(self, q, qd, lift_factor=1.0, drag_factor=1.0, wind_values=None):
         ch = self.chain
         r_cm, v_cm = ch.com(q), ch.com_velocity(q, qd)
-        u = v_cm - ca.DM(self.wind)
+        w = self.wind.at(r_cm[0], wind_values)
+        u = v_cm - (w if is_symbolic(w) else ca.DM(w))
         speed = ca.sqrt(ca.dot(u, u))
         th0 = -ca.atan2(u[1], u[0])
         alpha = q[2] + th0
@@ -228,10 +250,17 @@ class Jumper:
                     else np.array([out["u_x"], out["u_y"]]))
         return out
 
-    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0) -> dict:
+    def aero_expressions(self, q, qd, lift_factor=1.0, drag_factor=1.0,
+                         wind_values=None) -> dict:
         """Symbolic aero state (keys of ``AERO_OUTPUTS``) with lift and drag multiplied by
-        factors that may be decision variables (calibration of the lift and drag scales)."""
-        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor)))
+        factors that may be decision variables (calibration of the lift and drag scales);
+        ``wind_values`` (e.g. an NLP constant) replaces the wind field's station values."""
+        return dict(zip(AERO_OUTPUTS, self._aero_expr(q, qd, lift_factor, drag_factor,
+                                                      wind_values)))
+
+    def with_wind(self, wind) -> "Jumper":
+        """The same jumper in another wind (a ``WindField`` or a constant ``(wx, wy)``)."""
+        return Jumper(self.links, aero=self.aero, wind=wind, ski_length=self.ski_length)
 
     def with_aero_factors(self, lift_factor: float, drag_factor: float) -> "Jumper":
         """The same jumper with the aerodynamic model's lift and drag scales multiplied."""
@@ -298,6 +327,8 @@ def _build_functions(jumper: Jumper) -> dict:
     T_rigid = rigid_torques(jumper.links)(q, qd, F_MB)
     qdd_rigid = fd(q, qd, F_MB, T_rigid + dT)
     x = ca.vertcat(q, qd)
+    rel_acc = ca.SX.sym("rel_acc", 3)
+    qdd_posture, T_posture = _posture_expr(ch, q, qd, F_MB, rel_acc)
     fun = {
         "aero": ca.Function("aero_state", [q, qd], [ca.vertcat(*aero)], ["q", "qd"], ["aero"]),
         "points": ca.Function("points", [q], [points], ["q"], ["points"]),
@@ -310,6 +341,11 @@ def _build_functions(jumper: Jumper) -> dict:
         "rhs": ca.Function("rhs", [x, T], [ca.vertcat(qd, qdd_expr)], ["x", "torques"], ["xdot"]),
         "rhs_rigid": ca.Function("rhs_rigid", [x, dT], [ca.vertcat(qd, qdd_rigid)],
                                  ["x", "dT"], ["xdot"]),
+        # prescribed posture: the relative angles' accelerations given, the torques follow
+        "rhs_posture": ca.Function("rhs_posture", [x, rel_acc], [ca.vertcat(qd, qdd_posture)],
+                                   ["x", "rel_acc"], ["xdot"]),
+        "posture_torques": ca.Function("posture_torques", [x, rel_acc], [T_posture],
+                                       ["x", "rel_acc"], ["torques"]),
         "outputs": ca.Function("outputs", [q, qd],
                                [ca.vertcat(ch.com(q), ch.com_velocity(q, qd), *aero,
                                            ch.angular_momentum_about_com(q, qd))],
@@ -560,7 +596,7 @@ def _flight(jumper: Jumper, hill, t_arr, X, torques, touch, t_td, status, messag
 def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, perturbation=None,
                     t_max: float = 10.0, rtol: float = 1e-12, atol: float = 1e-12,
                     max_step: float = 0.05, method: str = "DOP853",
-                    t_eval: Sequence[float] | None = None) -> Flight:
+                    t_eval: Sequence[float] | None = None, posture=None) -> Flight:
     """Integrate a flight from take-off to the first contact of any named point with the hill.
 
     Parameters
@@ -571,6 +607,9 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
         ``torques(t) -> (Ta, Th, Ts)`` [N m], absolute joint torques.
     perturbation : callable, optional
         ``perturbation(t) -> 3 values`` [N m] added to the rigid-body maintenance torques.
+    posture : callable, optional
+        ``posture(t, x) -> (theta'', sigma'', phi'')`` [rad/s²] prescribes the joints' motion
+        instead (x the state ``[q, qd]``), the torques being what realises it.
     t_max : float
         Longest flight [s].
     rtol, atol : float
@@ -589,17 +628,18 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
 
     Notes
     -----
-    With neither ``torques`` nor ``perturbation`` this is the rigid flight (rigid-maintenance
+    With none of ``torques``, ``perturbation`` and ``posture`` this is the rigid flight (rigid-maintenance
     torques): integrated by casadi's cvodes, the same integrator and touchdown search that
     give the optimal flight its initial guess (``jumper.guess.rigid_guess``). Otherwise
     scipy's ``solve_ivp`` integrates the Python callables, with a touchdown event ``y - h(x)``
     for each of the six points; points behind the edge (x < 0) are compared with the tangent
     continuation of the profile, far below the take-off table.
     """
-    if torques is not None and perturbation is not None:
-        raise ValueError("give either absolute torques or a perturbation of the rigid torques")
+    if sum(a is not None for a in (torques, perturbation, posture)) > 1:
+        raise ValueError("give one of absolute torques, a perturbation of the rigid torques or "
+                         "a posture")
     fun = jumper.functions
-    if torques is None and perturbation is None:
+    if torques is None and perturbation is None and posture is None:
         t_arr, X, touch, status, message, dense = _rigid_states(jumper, hill, takeoff, t_max,
                                                                  rtol, atol)
         t_td = t_arr[-1] if touch is not None else float("nan")
@@ -620,7 +660,10 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
     q0, qd0 = initial_state(jumper, takeoff)
     x0 = np.concatenate([q0, qd0])
     n_calls = [0]
-    if torques is None:
+    if posture is not None:
+        f_rhs = fun["rhs_posture"]
+        control = None
+    elif torques is None:
         f_rhs = fun["rhs_rigid"]
 
         def control(t):
@@ -633,7 +676,8 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
 
     def rhs(t, x):
         n_calls[0] += 1
-        return f_rhs(x, control(t)).full().ravel()
+        u = control(t) if posture is None else np.asarray(posture(t, x), dtype=float)
+        return f_rhs(x, u).full().ravel()
 
     f_clear = jumper.clearance_function(hill)
     memo = {}
@@ -670,9 +714,14 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
         t_td, k_td = float("nan"), None
         message = sol.message if sol.status < 0 else f"no touchdown before t_max = {t_max:g} s"
     N = t_arr.size
-    if torques is None:
-        tq = np.array(fun["rigid_torques"].map(N)(X[:6], X[6:]).full())
-        tq = tq + np.column_stack([control(t) for t in t_arr])
+    Q, QD = X[:6], X[6:]
+    if posture is not None:
+        tq = np.column_stack([fun["posture_torques"](X[:, k], posture(t_arr[k], X[:, k])).full()
+                              for k in range(N)]) if N else np.zeros((3, 0))
+    elif torques is None:
+        tq = np.array(fun["rigid_torques"].map(N)(Q, QD).full())
+        if perturbation is not None:
+            tq = tq + np.column_stack([control(t) for t in t_arr])
     else:
         tq = np.column_stack([control(t) for t in t_arr]) if N else np.zeros((3, 0))
     return _flight(jumper, hill, t_arr, X, tq, k_td, t_td, sol.status, message, sol.sol,
