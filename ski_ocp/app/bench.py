@@ -38,13 +38,13 @@ import casadi
 from ski_ocp import problems
 from ski_ocp.app.run import run
 from ski_ocp.environment.hill import Hill
+from ski_ocp.errors import InputError
 from ski_ocp.jumper.flights import OptimalFlight
 from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff, simulate_flight
 from ski_ocp.jumper.tables import distance_of
-from ski_ocp.skier import model as skier_model
-from ski_ocp.errors import InputError
 from ski_ocp.results.sections import update_sections
 from ski_ocp.results.tables import write_atomic
+from ski_ocp.skier import model as skier_model
 
 WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
 SCALING_INTERVALS = (30, 60, 120, 240)
@@ -298,7 +298,8 @@ def markdown(report: dict) -> str:
 
 def markdown_sections(report: dict) -> dict[str, str]:
     """The BENCH.md sections this report rewrites: ``problems`` always, ``simulations`` (the
-    forward simulations) when measured, ``scaling`` when the report has a scaling study (see :mod:`ski_ocp.results.sections`)."""
+    forward simulations) when measured, ``scaling`` when the report has a scaling study (see
+    :mod:`ski_ocp.results.sections`)."""
     out = {"problems": _problems_markdown(report)}
     if report.get("simulations"):
         out["simulations"] = _simulations_markdown(report)

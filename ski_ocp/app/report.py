@@ -194,7 +194,8 @@ def _skier_section(results_dir: Path, names) -> list[str]:
         if s is None:
             out.append(f"| {name} | not run | | | | | |")
             continue
-        out.append(f"| [{name}]({name}/) | {s.get('status')} | {_fmt(s.get('distance_m'), 'm', 3)} | "
+        out.append(f"| [{name}]({name}/) | {s.get('status')} | "
+                   f"{_fmt(s.get('distance_m'), 'm', 3)} | "
                    f"{_fmt(s.get('final_speed_mps'), 'm/s', 3)} | "
                    f"{_fmt(s.get('max_constraint_drift'), '', 1) if s.get('max_constraint_drift') is None else format(s['max_constraint_drift'], '.1e')} | "
                    f"{_fmt(s.get('objective'), '', 4)} | {s.get('iterations', '—')} |")
@@ -234,9 +235,9 @@ def _push_table(results_dir: Path, names) -> list[str]:
             "with the no-push reference (leg held at l = 0.5 m) in brackets; energy budget in J "
             "(push + drivers − friction − drag − potential change = kinetic change); position "
             "drift at the nodes, drift-free method / Baumgarte variant.", "",
-            "| problem | distance + glide | gain | mean CoM X speed | peak F_leg | push | drivers | "
-            "friction loss | drag loss | potential change | kinetic change | balance residual | "
-            "node drift: drift-free / Baumgarte |",
+            "| problem | distance + glide | gain | mean CoM X speed | peak F_leg | push | "
+            "drivers | friction loss | drag loss | potential change | kinetic change | "
+            "balance residual | node drift: drift-free / Baumgarte |",
             "|---|---|---|---|---|---|---|---|---|---|---|---|---|", *rows, ""]
 
 
@@ -262,7 +263,8 @@ def _alpha_sentence(result_dir: Path) -> str:
     t, a = tr["t"], np.degrees(tr["alpha"])
     at = [float(np.interp(f * t[-1], t, a)) for f in (0.1, 0.5, 0.8)]
     theta = np.degrees(tr["theta"])
-    opened = t[np.argmax(theta > theta[len(t) // 2] + 10)] if np.any(theta > theta[len(t) // 2] + 10) else t[-1]
+    opened = (t[np.argmax(theta > theta[len(t) // 2] + 10)]
+              if np.any(theta > theta[len(t) // 2] + 10) else t[-1])
     return (f"Our angle of attack is {at[0]:.0f}° at 10 % of the flight, {at[1]:.0f}° at half "
             f"and {at[2]:.0f}° at 80 % (the seed's best jumper: ≈30° through mid-flight rising "
             f"to ≈40° near landing; Remizov: the optimum rises through the flight). The jumper "
@@ -316,14 +318,16 @@ def discussion(results_dir: Path) -> list[str]:
         if d is not None:
             rows.append(f"{who} {d:.1f} m (measured {measured} m)")
             ours.append(d)
-    order = ("the order of the three jumpers is the measured one" if ours == sorted(ours, reverse=True)
+    order = ("the order of the three jumpers is the measured one"
+             if ours == sorted(ours, reverse=True)
              else "the order of the three jumpers differs from the measured one")
     if rows:
         out.append(
             "- **The 1988 take-offs.** Optimal flights from the measured take-offs: "
             + "; ".join(rows) + ". These take-offs leave the table crouched (theta ≈ 85–99°) "
             "with the skis nose-down and 1.8–2.9 m/s downward, far from Table 3's flight "
-            "position at vy = 0, so they fly much shorter under this model; " + order + ". The measured jumps were flown on the real hill "
+            "position at vy = 0, so they fly much shorter under this model; " + order
+            + ". The measured jumps were flown on the real hill "
             "in real air with the jumpers' own technique, which the stand-in hill and the "
             "aerodynamic surrogate do not reproduce, so the absolute gap is not a verdict on "
             "the jumpers.")
@@ -393,7 +397,8 @@ def _bench(results_dir: Path) -> list[str]:
                 return v.get("median") if isinstance(v, dict) else v
             out.append(f"- `{row.get('problem')}`: build {_fmt(med('build_s'), 's', 3)}, solve "
                        f"{_fmt(med('solve_s'), 's', 3)}, {med('iterations'):.0f} Ipopt iterations, "
-                       f"warm-started sweep point {_fmt(med('warm_s'), 's', 3)}, end to end {_fmt(med('end_to_end_s'), 's')}, peak memory "
+                       f"warm-started sweep point {_fmt(med('warm_s'), 's', 3)}, "
+                       f"end to end {_fmt(med('end_to_end_s'), 's')}, peak memory "
                        f"{_fmt(med('end_to_end_peak_rss_mb'), 'MB', 0)}.")
     except (ValueError, AttributeError):
         pass

@@ -332,7 +332,8 @@ class Hill:
         return None if L is None else float(self.arc_length(L[0]))
 
     def __repr__(self) -> str:
-        return f"Hill({self.name!r}, {len(self.x_points)} points, x in [{self.x_min:g}, {self.x_max:g}])"
+        return (f"Hill({self.name!r}, {len(self.x_points)} points, "
+                f"x in [{self.x_min:g}, {self.x_max:g}])")
 
 
 @lru_cache(maxsize=None)

@@ -162,7 +162,8 @@ _FD_CACHE: dict = {}
 
 
 def forward_dynamics(links) -> ca.Function:
-    """``forward_dynamics(q[6], qd[6], aero[3] = (Fx, Fy, MB), torques[3] = (Ta, Th, Ts)) -> qdd``."""
+    """``forward_dynamics(q[6], qd[6], aero[3] = (Fx, Fy, MB), torques[3] = (Ta, Th, Ts))
+    -> qdd``."""
     key = ("fd", _links_key(links))
     if key not in _FD_CACHE:
         chain = jumper_chain(links)
@@ -300,7 +301,8 @@ class Jumper:
         return out[:, 0] if out.shape[1] == 1 else out
 
     def clearance_function(self, hill) -> ca.Function:
-        """``q -> [y - h(x)]`` for the six named points (cached per hill, shared by equal jumpers)."""
+        """``q -> [y - h(x)]`` for the six named points (cached per hill, shared by equal
+        jumpers)."""
         cache = self.functions["clearance"]
         if hill not in cache:
             q = ca.SX.sym("q", 6)
@@ -628,9 +630,10 @@ def simulate_flight(jumper: Jumper, hill, takeoff: Takeoff, torques=None, pertur
 
     Notes
     -----
-    With none of ``torques``, ``perturbation`` and ``posture`` this is the rigid flight (rigid-maintenance
-    torques): integrated by casadi's cvodes, the same integrator and touchdown search that
-    give the optimal flight its initial guess (``jumper.guess.rigid_guess``). Otherwise
+    With none of ``torques``, ``perturbation`` and ``posture`` this is the rigid flight
+    (rigid-maintenance torques): integrated by casadi's cvodes, the same integrator and
+    touchdown search that give the optimal flight its initial guess
+    (``jumper.guess.rigid_guess``). Otherwise
     scipy's ``solve_ivp`` integrates the Python callables, with a touchdown event ``y - h(x)``
     for each of the six points; points behind the edge (x < 0) are compared with the tangent
     continuation of the profile, far below the take-off table.

@@ -396,12 +396,15 @@ class System:
         """Equal and opposite forces pushing the two points apart by ``magnitude`` (> 0)."""
         d = self.point_position(b2, point2) - self.point_position(b1, point1)
         e = d / ca.sqrt(ca.dot(d, d))
-        return self.point_force(b2, magnitude * e, point2) + self.point_force(b1, -magnitude * e, point1)
+        return (self.point_force(b2, magnitude * e, point2)
+                + self.point_force(b1, -magnitude * e, point1))
 
     def augmented_residual(self, qdd, lam, Qe) -> ca.SX:
-        """Residual of seed eq. 2.1, for collocation: ``[M q'' + Cq^T lam - Qe - Qv; Cq q'' - Qd]``."""
+        """Residual of seed eq. 2.1, for collocation:
+        ``[M q'' + Cq^T lam - Qe - Qv; Cq q'' - Qd]``."""
         M, Cq = self.mass_matrix(), self.Cq()
-        return ca.vertcat(ca.mtimes(M, qdd) + ca.mtimes(Cq.T, lam) - Qe - self.quadratic_velocity_vector(),
+        return ca.vertcat(ca.mtimes(M, qdd) + ca.mtimes(Cq.T, lam) - Qe
+                          - self.quadratic_velocity_vector(),
                           ca.mtimes(Cq, qdd) - self.Qd())
 
     def function(self, name: str, outputs: dict, extra_inputs: dict | None = None) -> ca.Function:
@@ -430,7 +433,8 @@ class NumericSystem:
         s = system
         Qe_per_lam = Qe_per_lam if Qe_per_lam is not None else ca.SX.zeros(s.n, s.m)
         ins = [s.q, s.qd, s.t, self.params]
-        self.f_terms = ca.Function("terms", ins, [s.mass_matrix(), s.Cq(), Qe + s.quadratic_velocity_vector(),
+        self.f_terms = ca.Function("terms", ins, [s.mass_matrix(), s.Cq(),
+                                                  Qe + s.quadratic_velocity_vector(),
                                                   s.Qd(), Qe_per_lam])
         self.f_C = ca.Function("C", [s.q, s.t], [s.C(), s.Cq()])
         self.f_Cd = ca.Function("Cd", [s.q, s.qd, s.t], [s.velocity_constraint(), s.Ct()])
@@ -442,7 +446,8 @@ class NumericSystem:
     def accelerations(self, q, qd, t, p=(), baumgarte: tuple[float, float] | None = None,
                       lam_coupling=True):
         """Solve seed eq. 2.1 for ``(q'', lam)``; Baumgarte adds ``-2 a C' - b^2 C`` to Qd."""
-        M, Cq, F, Qd, B = (np.asarray(x) for x in self.f_terms(q, qd, t, np.asarray(p, dtype=float)))
+        M, Cq, F, Qd, B = (np.asarray(x)
+                           for x in self.f_terms(q, qd, t, np.asarray(p, dtype=float)))
         if baumgarte is not None:
             alpha, beta = baumgarte
             C = np.asarray(self.f_C(q, t)[0]).ravel()
@@ -494,7 +499,8 @@ class NumericSystem:
             J = np.vstack([Cq, np.atleast_2d(gq)])
             q = q - np.linalg.solve(J, r)
         else:
-            raise RuntimeError(f"consistent initial positions: Newton did not converge (|r| = {np.max(np.abs(r)):.2e})")
+            raise RuntimeError("consistent initial positions: Newton did not converge "
+                               f"(|r| = {np.max(np.abs(r)):.2e})")
         C, Cq = (np.asarray(x) for x in self.f_C(q, t))
         _, gq = g_fun(q)
         Ct = np.asarray(self.f_Cd(q, np.zeros(self.n), t)[1]).ravel()
@@ -584,7 +590,8 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
     dpos = np.zeros((num.m, Q.shape[1]))
     dvel = np.zeros((num.m, Q.shape[1]))
     for j, tj in enumerate(t_eval):
-        qdd[:, j], lam[:, j] = num.accelerations(Q[:, j], QD[:, j], tj, p_of_t(tj), None, lam_coupling)
+        qdd[:, j], lam[:, j] = num.accelerations(Q[:, j], QD[:, j], tj, p_of_t(tj), None,
+                                                 lam_coupling)
         dpos[:, j], dvel[:, j] = num.drift(Q[:, j], QD[:, j], tj)
     return Trajectory(t_eval, Q, QD, qdd, lam, dpos, dvel, max_corr, n_steps)
 
@@ -642,6 +649,7 @@ class MinimalCoordinates:
 
     def acceleration(self, s_val, sd, t, q_guess, p=()):
         q, qd, J, gamma = self.state(s_val, sd, t, q_guess)
-        M, _, F, _, _ = (np.asarray(x) for x in self.num.f_terms(q, qd, t, np.asarray(p, dtype=float)))
+        M, _, F, _, _ = (np.asarray(x)
+                         for x in self.num.f_terms(q, qd, t, np.asarray(p, dtype=float)))
         sdd = np.linalg.solve(J.T @ M @ J, J.T @ (F.ravel() - M @ gamma))
         return sdd, q, qd

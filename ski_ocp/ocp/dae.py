@@ -74,7 +74,8 @@ class MultibodyDAE:
     def __post_init__(self):
         self.n, self.m = self.q.numel(), self.C.numel()
         if self.lam.numel() != self.m:
-            raise InputError(f"{self.lam.numel()} multipliers for {self.m} constraints", field="lam")
+            raise InputError(f"{self.lam.numel()} multipliers for {self.m} constraints",
+                             field="lam")
         if self.M.shape != (self.n, self.n) or self.Q.numel() != self.n:
             raise InputError("M must be n x n and Q an n-vector", field="dynamics")
         self.Cq, self.Ct, self.Cdot, self.Qd = acceleration_terms(self.C, self.q, self.qd, self.t)
@@ -196,7 +197,8 @@ class ConstraintDrift:
 
     def worst(self) -> dict:
         """Largest position- and velocity-level drift per constraint name."""
-        return {n: (float(np.max(np.abs(self.position[:, k]))), float(np.max(np.abs(self.velocity[:, k]))))
+        return {n: (float(np.max(np.abs(self.position[:, k]))),
+                    float(np.max(np.abs(self.velocity[:, k]))))
                 for k, n in enumerate(self.names)}
 
     def to_dict(self) -> dict:

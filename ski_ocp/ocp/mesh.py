@@ -17,7 +17,8 @@ __all__ = ["Mesh"]
 class Mesh:
     def __init__(self, breakpoints):
         xi = np.asarray(breakpoints, dtype=float).ravel()
-        if xi.size < 2 or abs(xi[0]) > 1e-14 or abs(xi[-1] - 1.0) > 1e-14 or np.any(np.diff(xi) <= 0):
+        if (xi.size < 2 or abs(xi[0]) > 1e-14 or abs(xi[-1] - 1.0) > 1e-14
+                or np.any(np.diff(xi) <= 0)):
             raise InputError("a mesh is an increasing sequence of fractions from 0 to 1",
                              field="mesh")
         xi[0], xi[-1] = 0.0, 1.0

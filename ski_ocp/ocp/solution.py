@@ -74,8 +74,9 @@ class Solution:
                 Uat = np.vstack([b["U"][:1], np.repeat(b["U"], sz["s"], axis=0)])
             else:
                 sp = tr.state_points
-                Uat = np.vstack([b["U"][:1]] + [b["U"][k] + sp[:, None] * (b["U"][k + 1] - b["U"][k])
-                                                for k in range(N)])
+                Uat = np.vstack([b["U"][:1]]
+                                + [b["U"][k] + sp[:, None] * (b["U"][k + 1] - b["U"][k])
+                                   for k in range(N)])
         else:
             Uat = np.zeros((t.size, 0))
         # algebraics at each state point from each interval's polynomial

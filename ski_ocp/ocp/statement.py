@@ -187,12 +187,14 @@ class OCP:
         self._tf_free = False
         self._tf_lb = self._tf_ub = self._tf_init = float(T)
 
-    def free_time(self, lb: float, ub: float, init: float | None = None, scale: float | None = None):
+    def free_time(self, lb: float, ub: float, init: float | None = None,
+                  scale: float | None = None):
         if not (0 < lb <= ub):
             raise InputError("free final time needs 0 < lb <= ub", field="final_time")
         self._tf_free = True
         self._tf_lb, self._tf_ub = float(lb), float(ub)
-        self._tf_init = float(init if init is not None else 0.5 * (lb + ub) if np.isfinite(ub) else lb)
+        self._tf_init = float(init if init is not None
+                              else 0.5 * (lb + ub) if np.isfinite(ub) else lb)
         self._tf_scale = float(scale) if scale else max(abs(self._tf_init), 1e-3)
 
     @property

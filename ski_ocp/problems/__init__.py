@@ -19,6 +19,6 @@ from ski_ocp.problems.schema import (
                                       problem_schema,
 )
 
-__all__ = ["PROBLEMS_DIR", "apply_overrides", "check_files", "load", "load_raw", "locate", "named_problems",
-           "parse_assignment", "validate", "Calibration", "JumperProblem", "SkierProblem",
-           "problem_schema"]
+__all__ = ["PROBLEMS_DIR", "apply_overrides", "check_files", "load", "load_raw", "locate",
+           "named_problems", "parse_assignment", "validate", "Calibration", "JumperProblem",
+           "SkierProblem", "problem_schema"]

@@ -29,7 +29,6 @@ from ski_ocp.errors import InputError
 from ski_ocp.results.tables import csv_text, dumps, read_csv
 from ski_ocp.version import __version__
 
-
 # the distributions whose versions can change a result's numbers or figures
 _NUMERIC_DEPENDENCIES = ("numpy", "scipy", "pydantic", "pyyaml", "matplotlib")
 

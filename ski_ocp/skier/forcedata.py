@@ -45,8 +45,9 @@ class ForceBindingData:
 
     def select(self, mask_or_slice, shift_time=False) -> "ForceBindingData":
         t = self.t[mask_or_slice]
-        return ForceBindingData(t - t[0] if shift_time else t, self.Fx[mask_or_slice], self.Fy[mask_or_slice],
-                                self.Fz[mask_or_slice], self.source, self.synthetic)
+        return ForceBindingData(t - t[0] if shift_time else t, self.Fx[mask_or_slice],
+                                self.Fy[mask_or_slice], self.Fz[mask_or_slice], self.source,
+                                self.synthetic)
 
 
 def read_force_binding(path) -> ForceBindingData:
@@ -66,7 +67,8 @@ def read_force_binding(path) -> ForceBindingData:
                 header_line = lineno
                 missing = [c for c in COLUMNS if c not in header]
                 if missing:
-                    raise InputError(f"missing column(s) {', '.join(missing)} (header: {', '.join(header)})",
+                    raise InputError(f"missing column(s) {', '.join(missing)} "
+                                     f"(header: {', '.join(header)})",
                                      file=str(path), field=missing[0], line=lineno)
                 if "synthetic" in header:
                     synthetic = True
@@ -78,9 +80,11 @@ def read_force_binding(path) -> ForceBindingData:
                 try:
                     value = float(cell)
                 except ValueError:
-                    raise InputError(f"not a number: {cell!r}", file=str(path), field=name, line=lineno) from None
+                    raise InputError(f"not a number: {cell!r}", file=str(path), field=name,
+                                     line=lineno) from None
                 if not math.isfinite(value):
-                    raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name, line=lineno)
+                    raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name,
+                                     line=lineno)
                 if abs(value) > MAX_ABS[name]:
                     raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
                                      file=str(path), field=name, line=lineno)
@@ -89,19 +93,19 @@ def read_force_binding(path) -> ForceBindingData:
     if header is None:
         raise InputError("no header line with columns t, Fx, Fy, Fz", file=str(path))
     if len(rows) < MIN_ROWS:
-        raise InputError(f"{len(rows)} data rows, at least {MIN_ROWS} needed", file=str(path), field="t",
-                         line=header_line)
+        raise InputError(f"{len(rows)} data rows, at least {MIN_ROWS} needed", file=str(path),
+                         field="t", line=header_line)
     arr = np.array([v for _, v in rows])
     dt = np.diff(arr[:, 0])
     if np.any(dt <= 0):
         k = int(np.argmax(dt <= 0)) + 1
-        raise InputError(f"time must increase strictly ({arr[k, 0]} after {arr[k - 1, 0]})", file=str(path),
-                         field="t", line=rows[k][0])
+        raise InputError(f"time must increase strictly ({arr[k, 0]} after {arr[k - 1, 0]})",
+                         file=str(path), field="t", line=rows[k][0])
     return ForceBindingData(arr[:, 0], arr[:, 1], arr[:, 2], arr[:, 3], str(path), synthetic)
 
 
-def segment_strokes(data: ForceBindingData, threshold: float | None = None, min_duration: float = 0.2,
-                    merge_gap: float = 0.05) -> list[ForceBindingData]:
+def segment_strokes(data: ForceBindingData, threshold: float | None = None,
+                    min_duration: float = 0.2, merge_gap: float = 0.05) -> list[ForceBindingData]:
     """Strokes: runs where ``Fz > threshold`` (default 10 % of the peak Fz).
 
     Runs separated by less than ``merge_gap`` (noise dipping under the threshold) are joined;
@@ -125,12 +129,14 @@ def segment_strokes(data: ForceBindingData, threshold: float | None = None, min_
             merged[-1][1] = run[1]
         else:
             merged.append(run)
-    return [data.select(slice(a, b + 1)) for a, b in merged if data.t[b] - data.t[a] >= min_duration]
+    return [data.select(slice(a, b + 1)) for a, b in merged
+            if data.t[b] - data.t[a] >= min_duration]
 
 
 @dataclass
 class FourierSeries:
-    """``a0 + sum_k a_k cos(k w t) + b_k sin(k w t)``, ``w = 2 pi / period``; t from the stroke start."""
+    """``a0 + sum_k a_k cos(k w t) + b_k sin(k w t)``, ``w = 2 pi / period``; t from the stroke
+    start."""
     a0: float
     a: np.ndarray
     b: np.ndarray
@@ -155,15 +161,17 @@ def fourier_fit(t, y, period: float, n_harmonics: int) -> FourierSeries:
     """Least-squares Fourier series of ``y(t)`` with the given period; residual RMS included."""
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     if n_harmonics < 0 or 2 * n_harmonics + 1 > len(t):
-        raise InputError(f"{n_harmonics} harmonics need at least {2 * n_harmonics + 1} samples, got {len(t)}",
+        raise InputError(f"{n_harmonics} harmonics need at least {2 * n_harmonics + 1} samples, "
+                         f"got {len(t)}",
                          field="n_harmonics")
     w = 2 * np.pi / period
     k = np.arange(1, n_harmonics + 1)
-    basis = np.hstack([np.ones((len(t), 1)), np.cos(np.outer(t, k) * w), np.sin(np.outer(t, k) * w)])
+    basis = np.hstack([np.ones((len(t), 1)), np.cos(np.outer(t, k) * w),
+                       np.sin(np.outer(t, k) * w)])
     coef, *_ = np.linalg.lstsq(basis, y, rcond=None)
     residual = y - basis @ coef
-    return FourierSeries(float(coef[0]), coef[1:n_harmonics + 1], coef[n_harmonics + 1:], float(period),
-                         float(np.sqrt(np.mean(residual ** 2))))
+    return FourierSeries(float(coef[0]), coef[1:n_harmonics + 1], coef[n_harmonics + 1:],
+                         float(period), float(np.sqrt(np.mean(residual ** 2))))
 
 
 def friction_coefficient(data: ForceBindingData, threshold: float | None = None) -> float:
@@ -197,15 +205,17 @@ def synthetic_stroke_shape(tau):
     grid = np.linspace(0, 1, 2001)
 
     def EB(x):
-        return (1 - np.exp(-x / 0.03)) * (1 - np.exp(-(1 - x) / 0.03)) * (0.8 + 0.2 * np.cos(4 * np.pi * (x - 0.2)))
+        return ((1 - np.exp(-x / 0.03)) * (1 - np.exp(-(1 - x) / 0.03))
+                * (0.8 + 0.2 * np.cos(4 * np.pi * (x - 0.2))))
 
     fz = 1.2 * EB(tau) / np.max(EB(grid))
     fx = 0.05 * np.sin(np.pi * tau) ** 2
     return fx, fz
 
 
-def synthetic_force_binding(n_strokes: int = 4, body_weight: float = 75 * 9.81, load_duration: float = 1.0,
-                            cycle: float = 1.6, lead: float = 0.3, rate_hz: float = 100.0, mu_syn: float = 0.03,
+def synthetic_force_binding(n_strokes: int = 4, body_weight: float = 75 * 9.81,
+                            load_duration: float = 1.0, cycle: float = 1.6, lead: float = 0.3,
+                            rate_hz: float = 100.0, mu_syn: float = 0.03,
                             noise_z: float = 0.02, noise_xy: float = 0.005,
                             seed: int = SYNTHETIC_SEED) -> ForceBindingData:
     """SYNTHETIC force-binding record of one ski: ``n_strokes`` loaded phases, unloaded between.
@@ -244,20 +254,26 @@ def write_force_binding(data: ForceBindingData, path, comment: str | None = None
     tmp.replace(path)
 
 
-SYNTHETIC_HEADER = """SYNTHETIC force-binding data - NOT MEASURED. No measured skate-skiing binding data are public.
-Generated by `python -m ski_ocp.skier.forcedata --write-synthetic PATH` (ski_ocp.skier.forcedata.synthetic_force_binding,
-defaults, seed {seed}): 4 strokes of 1.0 s loaded / 0.6 s unloaded, 100 Hz, body weight W = 75*9.81 N.
+SYNTHETIC_HEADER = """SYNTHETIC force-binding data - NOT MEASURED. \
+No measured skate-skiing binding data are public.
+Generated by `python -m ski_ocp.skier.forcedata --write-synthetic PATH` \
+(ski_ocp.skier.forcedata.synthetic_force_binding,
+defaults, seed {seed}): 4 strokes of 1.0 s loaded / 0.6 s unloaded, 100 Hz, \
+body weight W = 75*9.81 N.
 Loaded phase, tau in [0,1]: Fz = 1.2 W E B / max(E B), E = (1-exp(-tau/0.03))(1-exp(-(1-tau)/0.03)),
-B = 0.8 + 0.2 cos(4 pi (tau-0.2)); Fy = 0.03 Fz; Fx = 0.05 W sin^2(pi tau); Gaussian noise 0.02 W (Fz), 0.005 W (Fx, Fy).
+B = 0.8 + 0.2 cos(4 pi (tau-0.2)); Fy = 0.03 Fz; Fx = 0.05 W sin^2(pi tau); \
+Gaussian noise 0.02 W (Fz), 0.005 W (Fx, Fy).
 Columns: t [s], Fx, Fy, Fz [N] in the ski frame (x along the ski, y left, z up)."""
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m ski_ocp.skier.forcedata", description=__doc__.splitlines()[0])
+    parser = argparse.ArgumentParser(prog="python -m ski_ocp.skier.forcedata",
+                                     description=__doc__.splitlines()[0])
     parser.add_argument("--write-synthetic", metavar="PATH", required=True,
                         help="write the synthetic force-binding CSV (fixed seed) to PATH")
     args = parser.parse_args(argv)
-    write_force_binding(synthetic_force_binding(), args.write_synthetic, SYNTHETIC_HEADER.format(seed=SYNTHETIC_SEED))
+    write_force_binding(synthetic_force_binding(), args.write_synthetic,
+                        SYNTHETIC_HEADER.format(seed=SYNTHETIC_SEED))
     print(f"wrote {args.write_synthetic}")
     return 0
 

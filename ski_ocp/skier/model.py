@@ -131,8 +131,10 @@ class Skier:
 
     def __init__(self, params: SkaterParameters | None = None):
         self.params = p = params or SkaterParameters()
-        self.ski = RigidBody("ski", p.ski_mass, RigidBody.slender_rod_inertia(p.ski_mass, p.ski_length, "x"))
-        self.leg = RigidBody("leg", p.leg_mass, RigidBody.slender_rod_inertia(p.leg_mass, p.leg_length, "z"))
+        self.ski = RigidBody("ski", p.ski_mass,
+                             RigidBody.slender_rod_inertia(p.ski_mass, p.ski_length, "x"))
+        self.leg = RigidBody("leg", p.leg_mass,
+                             RigidBody.slender_rod_inertia(p.leg_mass, p.leg_length, "z"))
         self.upper = RigidBody("upper_body", p.body_mass, p.body_inertia)
         self.system = s = System([self.ski, self.leg, self.upper])
         self.push = ca.SX.sym("F_push", 3)
@@ -232,7 +234,8 @@ class Skier:
         Qe = Q["gravity"] + Q["friction"] + Q["drag"] + Q["push"]
         return {"q": s.q, "qd": s.qd, "qdd": qdd, "t": s.t, "lam": lam, "push": self.push,
                 "M": s.mass_matrix(), "Qv": s.quadratic_velocity_vector(), "Qe": Qe, "forces": Q,
-                "C": s.C(), "Cq": s.Cq(), "Ct": s.Ct(), "Qd": s.Qd(), "Cdot": s.velocity_constraint(),
+                "C": s.C(), "Cq": s.Cq(), "Ct": s.Ct(), "Qd": s.Qd(),
+                "Cdot": s.velocity_constraint(),
                 "residual": s.augmented_residual(qdd, lam, Qe), "glide": self.glide_coordinate,
                 "com": s.centre_of_mass(), "com_velocity": s.centre_of_mass_velocity()}
 
@@ -264,21 +267,26 @@ class Skier:
         law_pitch = self.law("leg_pitch", *np.radians(p.leg_pitch_deg))
         phi2, theta2 = float(law_roll(0.0)), float(law_pitch(0.0))
         psi2 = self.ski_yaw if p.leg_yaw_deg is None else np.radians(p.leg_yaw_deg)
-        A1 = np.array(ca.DM(rotation_zxy(np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg), self.ski_yaw)))
+        A1 = np.array(ca.DM(rotation_zxy(np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg),
+                                         self.ski_yaw)))
         A2 = np.array(ca.DM(rotation_zxy(phi2, theta2, psi2)))
         R1 = np.array([0.0, 0.0, p.track_height[0] if p.track == "time" else 0.0])
         ankle = R1 + A1 @ np.array(p.ankle_on_ski)
         R2 = ankle - A2 @ np.array(p.ankle_on_leg)
         R3 = R2 + A2 @ np.array([0, 0, 0.25])
-        return np.concatenate([R1, [np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg), self.ski_yaw],
+        return np.concatenate([R1, [np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg),
+                                    self.ski_yaw],
                                R2, [phi2, theta2, psi2], R3, [phi2, theta2, psi2]])
 
     def consistent_initial_state(self, v0: float, s0: float = 0.0, t0: float = 0.0):
         """``q, q'`` with all 17 constraints at position and velocity level, ``s = s0, s' = v0``."""
         num = self.numeric(False, False)
         if num.m != num.n - 1:
-            raise ValueError(f"{num.n - num.m} degrees of freedom: the glide alone does not fix the state")
-        f_s = ca.Function("s", [self.system.q], [self.glide_coordinate, ca.jacobian(self.glide_coordinate, self.system.q)])
+            raise ValueError(f"{num.n - num.m} degrees of freedom: the glide alone does not fix "
+                             "the state")
+        f_s = ca.Function("s", [self.system.q],
+                          [self.glide_coordinate,
+                           ca.jacobian(self.glide_coordinate, self.system.q)])
 
         def g(q):
             val, jac = f_s(q)
@@ -382,9 +390,11 @@ class StrokeSimulation:
         return {k: float(np.trapezoid(v, self.t)) for k, v in self.power.items()}
 
     def summary(self) -> dict:
-        return {"max_constraint_drift": self.max_drift, "max_velocity_drift": self.max_velocity_drift,
+        return {"max_constraint_drift": self.max_drift,
+                "max_velocity_drift": self.max_velocity_drift,
                 "final_speed_mps": self.final_speed, "distance_m": self.distance,
-                "final_glide_speed_mps": float(self.glide_speed[-1]), "duration_s": float(self.t[-1] - self.t[0])}
+                "final_glide_speed_mps": float(self.glide_speed[-1]),
+                "duration_s": float(self.t[-1] - self.t[0])}
 
 
 def _split_options(options: dict):
@@ -425,10 +435,13 @@ def simulate(v0: float, duration: float = 1.0, push: Callable | None = None, fri
         raise InputError("must increase from 0 to at most the duration", field="t_eval")
     num = skier.numeric(friction, drag)
     q0, qd0 = skier.consistent_initial_state(v0)
-    push_fun = (lambda t: np.zeros(3)) if push is None else (lambda t: np.asarray(push(t), dtype=float))
+    push_fun = ((lambda t: np.zeros(3)) if push is None
+                else (lambda t: np.asarray(push(t), dtype=float)))
     traj = simulate_dae(num, q0, qd0, t_eval, push_fun, rtol=solver_opts.get("rtol", 1e-10),
-                        atol=solver_opts.get("atol", 1e-11), projection=solver_opts.get("projection", True),
-                        baumgarte=solver_opts.get("baumgarte"), max_step=solver_opts.get("max_step", np.inf))
+                        atol=solver_opts.get("atol", 1e-11),
+                        projection=solver_opts.get("projection", True),
+                        baumgarte=solver_opts.get("baumgarte"),
+                        max_step=solver_opts.get("max_step", np.inf))
     return _postprocess(skier, traj, push_fun, friction, drag, time.perf_counter() - t_start)
 
 
@@ -453,14 +466,16 @@ def _postprocess(skier: Skier, traj, push_fun, friction, drag, wall) -> StrokeSi
     f_push = skier.push_force_world()
     v1, v3 = s.body(skier.ski).Rd, s.body(skier.upper).Rd
     outs = [s.centre_of_mass(), s.centre_of_mass_velocity(), skier.glide_coordinate,
-            ca.mtimes(ca.jacobian(skier.glide_coordinate, s.q), s.qd), N_expr, f_fric, f_drag, f_push,
+            ca.mtimes(ca.jacobian(skier.glide_coordinate, s.q), s.qd), N_expr, f_fric, f_drag,
+            f_push,
             ca.dot(f_fric, v1), ca.dot(f_drag, v3), ca.dot(f_push, v3),
             ca.vertcat(*driver_power) if driver_power else ca.SX.zeros(0),
             0.5 * ca.mtimes([s.qd.T, s.mass_matrix(), s.qd]), s.potential_energy(p.g),
             ca.vertcat(*react_exprs), Qc]
     f = ca.Function("post", [s.q, s.qd, s.t, lam_sym, skier.push], outs)
     nt = len(traj.t)
-    cols = [f(traj.q[:, j], traj.qd[:, j], traj.t[j], traj.lam[:, j], push_fun(traj.t[j])) for j in range(nt)]
+    cols = [f(traj.q[:, j], traj.qd[:, j], traj.t[j], traj.lam[:, j], push_fun(traj.t[j]))
+            for j in range(nt)]
 
     def stack(i):
         return np.hstack([np.asarray(c[i]) for c in cols])
@@ -471,8 +486,9 @@ def _postprocess(skier: Skier, traj, push_fun, friction, drag, wall) -> StrokeSi
     power = {s.constraints[k].name: stack(11)[i] for i, k in enumerate(drivers)}
     power.update(friction=stack(8).ravel(), drag=stack(9).ravel(), push=stack(10).ravel())
     return StrokeSimulation(
-        t=traj.t, q=traj.q, qd=traj.qd, qdd=traj.qdd, lam=traj.lam, com=stack(0), com_velocity=stack(1),
-        glide=stack(2).ravel(), glide_speed=stack(3).ravel(), reactions=reactions, normal_force=stack(4).ravel(),
+        t=traj.t, q=traj.q, qd=traj.qd, qdd=traj.qdd, lam=traj.lam, com=stack(0),
+        com_velocity=stack(1), glide=stack(2).ravel(), glide_speed=stack(3).ravel(),
+        reactions=reactions, normal_force=stack(4).ravel(),
         forces={"friction": stack(5), "drag": stack(6), "push": stack(7)}, power=power,
         energy={"kinetic": stack(12).ravel(), "potential": stack(13).ravel()},
         drift_position=traj.drift_position, drift_velocity=traj.drift_velocity,
@@ -492,8 +508,9 @@ class MinimalSimulation:
     qd: np.ndarray
 
 
-def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = None, friction: bool = True,
-                     drag: bool = True, t_eval=None, rtol=1e-11, atol=1e-12, **options) -> MinimalSimulation:
+def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = None,
+                     friction: bool = True, drag: bool = True, t_eval=None, rtol=1e-11,
+                     atol=1e-12, **options) -> MinimalSimulation:
     """The same stroke with the glide ``s`` as the only coordinate (validation of the DAE).
 
     ``(J^T M J) s'' = J^T (Qe + Qv - M gamma)`` (see ``MinimalCoordinates``); the other 17
@@ -511,14 +528,16 @@ def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = N
     minimal = MinimalCoordinates(skier.numeric(friction, drag), skier.glide_coordinate)
     q0, _ = skier.consistent_initial_state(v0)
     guess = {"q": q0}
-    push_fun = (lambda t: np.zeros(3)) if push is None else (lambda t: np.asarray(push(t), dtype=float))
+    push_fun = ((lambda t: np.zeros(3)) if push is None
+                else (lambda t: np.asarray(push(t), dtype=float)))
 
     def rhs(t, y):
         sdd, q, _ = minimal.acceleration(y[0], y[1], t, guess["q"], push_fun(t))
         guess["q"] = q
         return [y[1], float(sdd[0])]
 
-    sol = solve_ivp(rhs, (0.0, duration), [0.0, v0], method="DOP853", t_eval=t_eval, rtol=rtol, atol=atol)
+    sol = solve_ivp(rhs, (0.0, duration), [0.0, v0], method="DOP853", t_eval=t_eval, rtol=rtol,
+                    atol=atol)
     qs, qds = [], []
     g = q0
     for sv, sdv, tv in zip(sol.y[0], sol.y[1], sol.t):
@@ -536,7 +555,8 @@ def simulate_minimal(v0: float, duration: float = 1.0, push: Callable | None = N
 class ReplayConfig:
     """Settings of ``skate-stroke-replay`` ; everything else is the default skier."""
     v0: float = 5.0
-    force_file: str | None = None       # None: the shipped problems/data/synthetic_force_binding.csv
+    # None: the shipped problems/data/synthetic_force_binding.csv
+    force_file: str | None = None
     stroke: int = 0                     # which segmented stroke to replay
     n_harmonics: int = 6
     threshold: float | None = None      # N; None: 10 % of the peak Fz
@@ -594,10 +614,12 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
     else:
         path = default_force_file()
         # installed without the problems/ folder: the same synthetic record, regenerated
-        data = forcedata.read_force_binding(path) if path.exists() else forcedata.synthetic_force_binding()
+        data = (forcedata.read_force_binding(path) if path.exists()
+                else forcedata.synthetic_force_binding())
     strokes = forcedata.segment_strokes(data, threshold=config.threshold)
     if not 0 <= config.stroke < len(strokes):
-        raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found", file=str(path), field="stroke")
+        raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found", file=str(path),
+                         field="stroke")
     segment = strokes[config.stroke]
     period = float(segment.t[-1] - segment.t[0])
     tau = segment.t - segment.t[0]
@@ -616,7 +638,8 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
         return np.array([float(fits[k](t)) for k in ("Fx", "Fy", "Fz")])
 
     t_eval = np.linspace(0.0, duration, config.n_samples)
-    common = dict(duration=duration, friction=config.friction, drag=config.drag, t_eval=t_eval, skier=skier)
+    common = dict(duration=duration, friction=config.friction, drag=config.drag, t_eval=t_eval,
+                  skier=skier)
     sim = simulate(config.v0, push=push if config.apply_push else None, **common)
     ref = simulate(config.v0, push=None, **common) if config.apply_push else sim
     return StrokeReplay(config, sim, ref, data, segment, fits, params.mu)

@@ -138,7 +138,8 @@ class PushOCP:
     outputs: ca.Function       # point outputs (see _output_function)
     output_names: list
     constants: dict            # name -> value used at build
-    stages: list = field(default_factory=list)   # (intervals, status, iterations, solve_s) per solve
+    # (intervals, status, iterations, solve_s) per solve
+    stages: list = field(default_factory=list)
 
 
 def _model_symbols(skier: Skier):
@@ -186,7 +187,8 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
     v_init = ocp.constant("v_init", s.n, qd0)
     bw = st.params.body_weight
     F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
-    mv = add_multibody_dynamics(ocp, dae_model, method, extra={F_sym: F, mu_sym: mu_c, cda_sym: cda_c},
+    mv = add_multibody_dynamics(ocp, dae_model, method,
+                                extra={F_sym: F, mu_sym: mu_c, cda_sym: cda_c},
                                 q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
                                 q_init=q0, v_init=qd0)
     W = ocp.state("W_push", scale=100.0, kind="energy")
@@ -227,7 +229,8 @@ def constants_for(po: PushOCP, v0: float | None = None, **changes) -> tuple[dict
         if k not in ("mu", "CdA", "max_work", "glide_time"):
             raise InputError("not a push-OCP constant", field=k)
         c[k] = float(v)
-    params = replace(st.params, mu=c["mu"] if st.friction else 0.0, CdA=c["CdA"] if st.drag else 0.0)
+    params = replace(st.params, mu=c["mu"] if st.friction else 0.0,
+                     CdA=c["CdA"] if st.drag else 0.0)
     st = replace(st, params=params)
     q0, qd0 = Skier(st.params).consistent_actuated_state(st.v0, st.extension0, 0.0)
     c["q_init"], c["v_init"] = q0, qd0
@@ -244,7 +247,8 @@ def _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
     e_leg = (s.body(skier.upper).R - s.body(skier.leg).R) / skier.slider_length()
     Cq_v = ca.mtimes(s.Cq(), s.qd)
     outs = {"com": s.centre_of_mass(), "com_velocity": s.centre_of_mass_velocity(),
-            "s": skier.glide_coordinate, "sd": ca.mtimes(ca.jacobian(skier.glide_coordinate, s.q), s.qd),
+            "s": skier.glide_coordinate,
+            "sd": ca.mtimes(ca.jacobian(skier.glide_coordinate, s.q), s.qd),
             "N": N if isinstance(N, ca.SX) else ca.SX(N), "friction": f_fric, "drag": f_drag,
             "push": F_sym * e_leg, "l": skier.extension_length(), "d": skier.slider_length(),
             "d_d": skier.slider_rate(),
@@ -261,7 +265,8 @@ def _output_function(skier, F_sym, mu_sym, cda_sym, lam, N, f_fric, f_drag):
         sel[idx] = 1
         Qg = -ca.mtimes(s.Cq().T, lam * sel)
         outs[f"reaction_{group}"] = Qg[12:15]          # net force of the group on body 3
-    f = ca.Function("push_outputs", [s.q, s.qd, s.t, lam, F_sym, mu_sym, cda_sym], list(outs.values()),
+    f = ca.Function("push_outputs", [s.q, s.qd, s.t, lam, F_sym, mu_sym, cda_sym],
+                    list(outs.values()),
                     ["q", "qd", "t", "lam", "F", "mu", "CdA"], list(outs))
     return f, list(outs)
 
@@ -321,7 +326,8 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     for i, a in enumerate("xyz"):
         cols[f"v{a}_cm"] = out["com_velocity"][i]
     cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
-    cols["s"], cols["sd"], cols["N"] = out["s"].ravel(), out["sd"].ravel(), np.broadcast_to(out["N"].ravel(), (nt,)).copy()
+    cols["s"], cols["sd"], cols["N"] = (out["s"].ravel(), out["sd"].ravel(),
+                                        np.broadcast_to(out["N"].ravel(), (nt,)).copy())
     for kind in ("friction", "drag", "push"):
         for i, a in enumerate("xyz"):
             cols[f"{kind}_{a}"] = out[kind][i]
@@ -337,7 +343,8 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     power_names = [n for n in po.output_names if n.startswith("power_")]
     for n in power_names:
         cols[n] = out[n].ravel()
-    cols["F_leg"], cols["l"], cols["d"], cols["d_d"] = F, out["l"].ravel(), out["d"].ravel(), out["d_d"].ravel()
+    cols["F_leg"], cols["l"], cols["d"], cols["d_d"] = (F, out["l"].ravel(), out["d"].ravel(),
+                                                        out["d_d"].ravel())
     cols["W_push"] = np.asarray(sol.states["W_push"])
     # energy budget: works by the collocation quadrature, energies from the end states
     work = {n[len("power_"):]: quadrature(sol, cols[n]) for n in power_names}
@@ -346,7 +353,8 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
     balance = work["push"] + drivers + work["friction"] + work["drag"] - dPE - dKE
     energy = {"push_work_J": work["push"], "driver_work_J": drivers,
-              "driver_work_by_driver_J": {k: v for k, v in work.items() if k not in ("push", "friction", "drag")},
+              "driver_work_by_driver_J": {k: v for k, v in work.items()
+                                          if k not in ("push", "friction", "drag")},
               "friction_loss_J": -work["friction"], "drag_loss_J": -work["drag"],
               "potential_change_J": dPE, "kinetic_change_J": dKE, "balance_residual_J": balance,
               "push_work_state_J": float(cols["W_push"][-1]),
@@ -396,7 +404,8 @@ def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, at
     qT_sol = np.atleast_2d(sol.states["q"])[-1]
     return {"max_position_drift": float(np.max(np.abs(traj.drift_position))),
             "max_velocity_drift": float(np.max(np.abs(traj.drift_velocity))),
-            "distance_m": float(com[0, -1] - com[0, 0]), "final_speed_mps": float(np.linalg.norm(vcom[:, -1])),
+            "distance_m": float(com[0, -1] - com[0, 0]),
+            "final_speed_mps": float(np.linalg.norm(vcom[:, -1])),
             "max_final_coordinate_deviation": float(np.max(np.abs(traj.q[:, -1] - qT_sol))),
             "wall_time_s": time.perf_counter() - t0, "t": t_eval, "com": com}
 
@@ -424,7 +433,8 @@ def solve_push(st: PushSettings, reference=None, dae: str | None = None, progres
         g = guess_from_reference(po, reference)
         if coarse_intervals and n_target > coarse_intervals:
             coarse = CollocationNLP(po.ocp, st.transcription, coarse_intervals)
-            sc = coarse.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants)
+            sc = coarse.solve(guess=g, solver_options=st.ipopt, callback=progress,
+                              constants=constants)
             po.stages.append({"intervals": coarse_intervals, "status": sc.status,
                               "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
             if sc.success:

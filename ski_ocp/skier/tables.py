@@ -33,7 +33,8 @@ def simulation_columns(sim) -> dict[str, np.ndarray]:
             cols[f"reaction_{group}_{a}"] = R[-1, i] if R.shape[0] == 3 else R[0, i]
     cols["drift_position"] = np.max(np.abs(sim.drift_position), axis=0)
     cols["drift_velocity"] = np.max(np.abs(sim.drift_velocity), axis=0)
-    cols["kinetic_energy"], cols["potential_energy"] = sim.energy["kinetic"], sim.energy["potential"]
+    cols["kinetic_energy"], cols["potential_energy"] = (sim.energy["kinetic"],
+                                                        sim.energy["potential"])
     for name, p in sim.power.items():
         cols[f"power_{name}".replace(" ", "_")] = p
     return cols

@@ -75,7 +75,8 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
             progress.status("Baumgarte variant for comparison")
         pb, _, solb, _ = solve_push(st, ref, dae="baumgarte", guess=sol)
         pbs = evaluate(pb, solb)
-        comparison = {"dae": "baumgarte", "alpha_beta": list(pb.mv.baumgarte), "status": solb.status,
+        comparison = {"dae": "baumgarte", "alpha_beta": list(pb.mv.baumgarte),
+                      "status": solb.status,
                       "success": bool(solb.success), "iterations": solb.iterations,
                       "solve_time_s": solb.timings["solve_s"], "distance_m": pbs.distance,
                       "distance_with_glide_m": pbs.objective_distance, "drift": pbs.drift.to_dict()}
@@ -88,7 +89,8 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
         "problem": problem.name, "description": problem.description, "model": "skier",
         "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
         "objective_terms": sol.objective_terms,
-        "solve_time_s": sum(x["solve_s"] for x in po.stages), "build_time_s": sol.timings["build_s"],
+        "solve_time_s": sum(x["solve_s"] for x in po.stages),
+        "build_time_s": sol.timings["build_s"],
         "solve_stages": po.stages, "transcription": st.transcription.describe(),
     }
     summary.update(numbers)
@@ -102,10 +104,12 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
         "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
         "dae_comparison": comparison,
         "energy_budget_J": ps.energy,
-        "no_push_energy_budget_J": {"driver_work_J": ref_drivers, "extension_driver_work_J": ref_work.get("leg_extension", 0.0),
-                                    "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
-                                    "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
-                                    "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
+        "no_push_energy_budget_J": {
+            "driver_work_J": ref_drivers,
+            "extension_driver_work_J": ref_work.get("leg_extension", 0.0),
+            "friction_loss_J": -ref_work["friction"], "drag_loss_J": -ref_work["drag"],
+            "potential_change_J": float(ref.energy["potential"][-1] - ref.energy["potential"][0]),
+            "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
         "timings": sol.timings,
     })
     # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the seed,
@@ -114,7 +118,8 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
     shape = fz_bw * st.params.body_weight
     grid = np.linspace(0.0, 1.0, 2001)
     mean_opt = quadrature(sol, ps.columns["F_leg"]) / T
-    shape_scaled = shape * mean_opt / (np.mean(forcedata.synthetic_stroke_shape(grid)[1]) * st.params.body_weight)
+    shape_scaled = shape * mean_opt / (np.mean(forcedata.synthetic_stroke_shape(grid)[1])
+                                       * st.params.body_weight)
     opt_table = {"t": sol.t, "F_leg": ps.columns["F_leg"], "measured_Fz_synthetic": shape,
                  "measured_shape_scaled": shape_scaled,
                  "l": ps.columns["l"], "d": ps.columns["d"], "d_d": ps.columns["d_d"]}
@@ -127,5 +132,6 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
                   "d": "m (slider |R3 - R2|)", "d_d": "m/s", "W_push": "J"})
     success = bool(sol.success)
     return RunResult("skier", problem.task, success, summary, ps.columns, units,
-                     tables={"reference_no_push.csv": _reference_columns(ref), "optimal_push.csv": opt_table,
-                             "work_budget.csv": budget}, solution=sol)
+                     tables={"reference_no_push.csv": _reference_columns(ref),
+                             "optimal_push.csv": opt_table, "work_budget.csv": budget},
+                     solution=sol)

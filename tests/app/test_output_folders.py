@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ski_ocp import problems
 from ski_ocp.app import cli
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
-from ski_ocp import problems
 from ski_ocp.results import store
 
 RIGID = ["simulate", "hubbard1989-rigid", "--no-figures", "-q"]

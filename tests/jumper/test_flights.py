@@ -67,7 +67,8 @@ def test_optimal_flight_respects_every_bound(optimal):
         assert val.min() >= lo * DEG - 1e-4 and val.max() <= hi * DEG + 1e-4
     # joint rates: at the nodes (where imposed) and, loosely, in between
     nodes_qd = np.vstack([sol.states[k] for k in statements.QD_NAMES])
-    rates = np.vstack([nodes_qd[3] - nodes_qd[2], nodes_qd[3] - nodes_qd[4], nodes_qd[4] - nodes_qd[5]])
+    rates = np.vstack([nodes_qd[3] - nodes_qd[2], nodes_qd[3] - nodes_qd[4],
+                       nodes_qd[4] - nodes_qd[5]])
     assert np.abs(rates).max() <= lim.rate_limit + tol
     c = problem.controls
     for row, b in zip(u, (c.ankle_torque, c.hip_torque, c.shoulder_torque)):

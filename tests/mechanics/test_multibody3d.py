@@ -52,8 +52,10 @@ def test_rotation_is_yaw_roll_pitch_sequence():
 
 
 def test_body_angular_velocity_matches_finite_difference_of_rotation():
-    phi, theta, phid, thetad, psid = (ca.SX.sym(n) for n in ("phi", "theta", "phid", "thetad", "psid"))
-    f = ca.Function("w", [phi, theta, phid, thetad, psid], [body_angular_velocity(phi, theta, phid, thetad, psid)])
+    phi, theta, phid, thetad, psid = (ca.SX.sym(n)
+                                      for n in ("phi", "theta", "phid", "thetad", "psid"))
+    f = ca.Function("w", [phi, theta, phid, thetad, psid],
+                    [body_angular_velocity(phi, theta, phid, thetad, psid)])
     for t in (0.0, 0.7, 1.9):
         ang, rate = _angles_path(t)
         h = 1e-6
@@ -140,7 +142,8 @@ def test_compound_pendulum_small_oscillation_period():
     t_eval = np.linspace(0, period, 101)
     traj = simulate(num, q0, qd0, t_eval)
     phi = traj.q[9]
-    np.testing.assert_allclose(phi, amp * np.cos(omega * t_eval), atol=2e-3 * amp)  # small-angle error only
+    # small-angle error only
+    np.testing.assert_allclose(phi, amp * np.cos(omega * t_eval), atol=2e-3 * amp)
     assert np.max(np.abs(traj.drift_position)) < 1e-10
     # the pivot carries the weight of the rod (the multipliers' reaction on the rod)
     Cq = np.array(ca.Function("Cq", [s.q, s.t], [s.Cq()])(traj.q[:, 0], 0.0))
@@ -156,7 +159,8 @@ def test_pendulum_conserves_energy_and_projection_keeps_drift_small():
     qd0 = np.zeros(12)
     qd0[11] = 2.0  # spin about the vertical: a spherical (conical) pendulum
     q0, qd0 = num.project(q0, qd0, 0.0)
-    E = ca.Function("E", [s.q, s.qd], [0.5 * ca.mtimes([s.qd.T, s.mass_matrix(), s.qd]) + s.potential_energy(G)])
+    E = ca.Function("E", [s.q, s.qd],
+                    [0.5 * ca.mtimes([s.qd.T, s.mass_matrix(), s.qd]) + s.potential_energy(G)])
     t_eval = np.linspace(0, 2.0, 81)
     traj = simulate(num, q0, qd0, t_eval)
     energies = np.array([float(E(traj.q[:, j], traj.qd[:, j])) for j in range(len(t_eval))])
@@ -172,7 +176,8 @@ def test_baumgarte_alone_keeps_drift_bounded():
     q0[6:9] = -np.array(ca.DM(ca.mtimes(rotation_zxy(0.8, 0, 0), ca.DM([0, 0, 0.5])))).ravel()
     q0, qd0 = num.project(q0, np.zeros(12), 0.0)
     t_eval = np.linspace(0, 3.0, 61)
-    traj = simulate(num, q0, qd0, t_eval, projection=False, baumgarte=(10.0, 10.0), rtol=1e-8, atol=1e-9)
+    traj = simulate(num, q0, qd0, t_eval, projection=False, baumgarte=(10.0, 10.0), rtol=1e-8,
+                    atol=1e-9)
     assert np.max(np.abs(traj.drift_position)) < 1e-7
 
 
@@ -234,7 +239,8 @@ def test_Qd_equals_second_time_derivative_of_C_along_any_path():
                   + np.array(fC(path(t - h)[0], t - h))).ravel() / h ** 2
         q, qd, qdd = path(t)
         Cq, Qd = (np.array(x) for x in fJ(q, qd, t))
-        np.testing.assert_allclose(Cq @ qdd - Qd.ravel(), Cdd_fd, atol=2e-5 * (1 + np.abs(Cdd_fd).max()))
+        np.testing.assert_allclose(Cq @ qdd - Qd.ravel(), Cdd_fd,
+                                   atol=2e-5 * (1 + np.abs(Cdd_fd).max()))
 
 
 def test_drivers_are_rheonomic_and_joints_are_not():

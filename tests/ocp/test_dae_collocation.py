@@ -126,7 +126,8 @@ def test_bead_on_rotating_wire_reproduces_cosh_motion_and_coriolis_reaction(meth
     x, y, lam = wire_exact(sol.t, r0, rd0, m, w)
     q = sol.states["q"]
     nodes = nodes_of(sol)
-    assert np.max(np.abs(q[nodes, 0] - x[nodes])) < 3e-7 and np.max(np.abs(q[nodes, 1] - y[nodes])) < 3e-7
+    assert (np.max(np.abs(q[nodes, 0] - x[nodes])) < 3e-7
+            and np.max(np.abs(q[nodes, 1] - y[nodes])) < 3e-7)
     assert np.max(np.abs(q[:, 0] - x)) < 5e-6 and np.max(np.abs(q[:, 1] - y)) < 5e-6
     assert np.max(np.abs(sol.algebraics["lam"][1:] - lam[1:])) < 1e-4 * np.max(np.abs(lam))
 
@@ -150,7 +151,8 @@ def test_acceleration_terms_match_the_second_time_derivative_of_the_constraint()
     qdd = ca.SX.sym("qdd", 2)
     # C'' along a path, by the chain rule on the stacked state (q, qd, t)
     Cdot = dae.Cdot
-    Cddot = ca.mtimes(ca.jacobian(Cdot, q), qd) + ca.mtimes(ca.jacobian(Cdot, qd), qdd) + ca.jacobian(Cdot, t)
+    Cddot = (ca.mtimes(ca.jacobian(Cdot, q), qd) + ca.mtimes(ca.jacobian(Cdot, qd), qdd)
+             + ca.jacobian(Cdot, t))
     f = ca.Function("f", [q, qd, qdd, t], [Cddot, ca.mtimes(dae.Cq, qdd) - dae.Qd])
     rng = np.random.default_rng(3)
     for _ in range(3):

@@ -34,7 +34,8 @@ def brachistochrone(x_end, y_end):
 
 def cycloid_time(x_end, y_end):
     """Minimum time along the cycloid x = R(phi - sin phi), y = R(1 - cos phi)."""
-    phi = brentq(lambda p: (p - np.sin(p)) / (1 - np.cos(p)) - x_end / y_end, 1e-6, 2 * np.pi - 1e-6)
+    phi = brentq(lambda p: (p - np.sin(p)) / (1 - np.cos(p)) - x_end / y_end, 1e-6,
+                 2 * np.pi - 1e-6)
     R = y_end / (1 - np.cos(phi))
     return phi * np.sqrt(R / G)
 

@@ -16,6 +16,7 @@ from ski_ocp.app.cli import main
 from ski_ocp.problems import loading
 from ski_ocp.problems.ipopt import option_table
 
+
 def _nested(path: str, value) -> dict:
     data: dict = {}
     node = data

@@ -1,7 +1,6 @@
 """Markdown files of named sections: a section is replaced in place, others stay byte for byte."""
 
-from ski_ocp.results.sections import read_section, replace_sections, section_names, \
-    update_sections
+from ski_ocp.results.sections import read_section, replace_sections, section_names, update_sections
 
 
 def test_replacing_a_section_keeps_every_byte_outside_it():

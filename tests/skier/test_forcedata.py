@@ -1,4 +1,5 @@
-"""Force-binding data: reader errors, segmentation, Fourier fit, mu (seed eq. 2.24), synthetic file."""
+"""Force-binding data: reader errors, segmentation, Fourier fit, mu (seed eq. 2.24), synthetic
+file."""
 
 from pathlib import Path
 

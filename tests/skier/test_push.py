@@ -74,7 +74,8 @@ def test_baumgarte_variant_reported_beside_the_drift_free_one(max_distance):
     assert solb.success, solb.status
     pbs = so.evaluate(pb, solb)
     print(f"\nnode drift (position / velocity): drift-free {ps.drift.max_position_at_nodes:.1e} / "
-          f"{ps.drift.max_velocity_at_nodes:.1e}; Baumgarte {pbs.drift.max_position_at_nodes:.1e} / "
+          f"{ps.drift.max_velocity_at_nodes:.1e}; "
+          f"Baumgarte {pbs.drift.max_position_at_nodes:.1e} / "
           f"{pbs.drift.max_velocity_at_nodes:.1e}; objectives {ps.objective_distance:.6f} / "
           f"{pbs.objective_distance:.6f} m; iterations {sol.iterations} / {solb.iterations}")
     assert pbs.drift.max_position_at_nodes > 100 * max(ps.drift.max_position_at_nodes, 1e-15)
@@ -86,7 +87,8 @@ def test_baumgarte_variant_reported_beside_the_drift_free_one(max_distance):
 def test_energy_balance_of_the_optimal_stroke_closes(max_distance):
     *_, ps = max_distance
     e = ps.energy
-    lhs = e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"] - e["potential_change_J"]
+    lhs = (e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"]
+           - e["potential_change_J"])
     assert lhs == pytest.approx(e["kinetic_change_J"], abs=1e-3)
     # the prescribed roll/pitch drivers exchange tens of joules with the body (SPEC 2.4)
     assert abs(e["driver_work_J"]) > 20.0
@@ -160,7 +162,8 @@ def test_min_effort_meets_the_speed_target_with_the_least_squared_force(min_effo
     mean_F = np.mean(ps.columns["F_leg"][1:])
     assert 0.4 * bw < mean_F < 1.5 * bw
     e = ps.energy
-    lhs = e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"] - e["potential_change_J"]
+    lhs = (e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"]
+           - e["potential_change_J"])
     assert lhs == pytest.approx(e["kinetic_change_J"], abs=1e-3)
 
 
@@ -190,9 +193,10 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
     res = run(pr)
     assert res.success and res.kind == "skier" and res.task == "min-effort"
     s = res.summary
-    for key in ("problem", "status", "success", "objective", "iterations", "solve_time_s", "distance_m",
-                "final_speed_mps", "max_constraint_drift", "max_velocity_drift", "drift_at_nodes",
-                "resimulation", "energy_budget_J", "no_push_distance_m", "dae_comparison", "v0_mps"):
+    for key in ("problem", "status", "success", "objective", "iterations", "solve_time_s",
+                "distance_m", "final_speed_mps", "max_constraint_drift", "max_velocity_drift",
+                "drift_at_nodes", "resimulation", "energy_budget_J", "no_push_distance_m",
+                "dae_comparison", "v0_mps"):
         assert key in s, key
     assert s["v0_mps"] == 4.8
     assert s["dae_comparison"]["drift"]["max_position_at_nodes"] > s["drift_at_nodes"]["position"]

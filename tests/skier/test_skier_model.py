@@ -29,8 +29,8 @@ def _push(t):
 def test_eighteen_coordinates_and_seventeen_constraints_in_seed_order(model):
     s = model.system
     assert s.n == 18 and s.m == 17
-    assert list(s.groups()) == ["ski_snow", "ankle", "knee", "track_height", "leg_roll", "leg_pitch",
-                                "leg_yaw", "leg_extension"]
+    assert list(s.groups()) == ["ski_snow", "ankle", "knee", "track_height", "leg_roll",
+                                "leg_pitch", "leg_yaw", "leg_extension"]
     assert [len(v) for v in s.groups().values()] == [4, 3, 5, 1, 1, 1, 1, 1]
     assert s.coordinate_labels()[:6] == ["Rx1", "Ry1", "Rz1", "phi1", "theta1", "psi1"]
     assert model.params.total_mass == pytest.approx(75.0)
@@ -66,7 +66,8 @@ def test_drift_of_all_17_constraints_stays_below_1e_8(seed_stroke):
 
 
 def test_baumgarte_without_projection_also_keeps_drift_bounded(model):
-    sim = sk.simulate(V0, skier=model, projection=False, baumgarte=(20.0, 20.0), rtol=1e-9, atol=1e-10)
+    sim = sk.simulate(V0, skier=model, projection=False, baumgarte=(20.0, 20.0), rtol=1e-9,
+                      atol=1e-10)
     assert sim.max_drift < 1e-8
 
 
@@ -93,7 +94,8 @@ def test_Cq_qdd_equals_Qd_for_computed_accelerations(model, seed_stroke):
     s = model.system
     f = ca.Function("f", [s.q, s.qd, s.t], [s.Cq(), s.Qd()])
     for j in range(0, len(seed_stroke.t), 25):
-        Cq, Qd = (np.array(x) for x in f(seed_stroke.q[:, j], seed_stroke.qd[:, j], seed_stroke.t[j]))
+        Cq, Qd = (np.array(x)
+                  for x in f(seed_stroke.q[:, j], seed_stroke.qd[:, j], seed_stroke.t[j]))
         np.testing.assert_allclose(Cq @ seed_stroke.qdd[:, j], Qd.ravel(), atol=1e-9)
 
 
@@ -165,14 +167,15 @@ def test_com_momentum_along_the_ski_changes_only_by_applied_forces(model):
     F_along = u @ (sim.forces["friction"] + sim.forces["drag"] + sim.forces["push"])
     impulse = np.trapezoid(F_along, sim.t)
     m = model.params.total_mass
-    assert m * (u @ (sim.com_velocity[:, -1] - sim.com_velocity[:, 0])) == pytest.approx(impulse, rel=1e-6)
+    assert (m * (u @ (sim.com_velocity[:, -1] - sim.com_velocity[:, 0]))
+            == pytest.approx(impulse, rel=1e-6))
 
 
 def test_effective_mass_of_the_glide_is_the_total_mass(model, seed_stroke):
     minimal = sk.MinimalCoordinates(model.numeric(True, True), model.glide_coordinate)
     for j in (0, 100, 200):
-        Meff = minimal.effective_mass(seed_stroke.glide[j], seed_stroke.glide_speed[j], seed_stroke.t[j],
-                                      seed_stroke.q[:, j])
+        Meff = minimal.effective_mass(seed_stroke.glide[j], seed_stroke.glide_speed[j],
+                                      seed_stroke.t[j], seed_stroke.q[:, j])
         assert float(Meff[0, 0]) == pytest.approx(model.params.total_mass, rel=1e-12)
 
 
@@ -187,7 +190,8 @@ def test_vertical_push_and_gravity_do_nothing_to_the_glide_on_the_time_track(mod
     assert np.min(base.normal_force - pushed.normal_force) > 800.0
     # along the ski line the push matters: s'' = F/m (drag off, so nothing else depends on speed)
     coast = sk.simulate(V0, friction=False, drag=False, skier=model)
-    forward = sk.simulate(V0, friction=False, drag=False, push=lambda t: (75.0, 0.0, 0.0), skier=model)
+    forward = sk.simulate(V0, friction=False, drag=False, push=lambda t: (75.0, 0.0, 0.0),
+                          skier=model)
     assert forward.glide_speed[-1] - coast.glide_speed[-1] == pytest.approx(1.0, rel=1e-9)
 
 
@@ -238,7 +242,8 @@ def test_reaction_of_the_snow_on_the_ski_is_the_normal_force(seed_stroke):
 def test_smooth_laws_start_at_rest_relative_to_the_drivers(law):
     sim = sk.simulate(V0, law=law, t_eval=np.linspace(0, 1, 51))
     # zero driver rates at t = 0: the leg's roll and pitch rates vanish
-    assert sim.qd[9, 0] == pytest.approx(0.0, abs=1e-12) and sim.qd[10, -1] == pytest.approx(0.0, abs=1e-9)
+    assert (sim.qd[9, 0] == pytest.approx(0.0, abs=1e-12)
+            and sim.qd[10, -1] == pytest.approx(0.0, abs=1e-9))
     assert sim.max_drift < 1e-8
 
 
@@ -278,7 +283,8 @@ def test_replay_of_the_synthetic_stroke(tmp_path):
 def test_symbolic_residual_vanishes_on_the_simulated_motion(model, seed_stroke):
     """The SX equations for a transcription (issue 8) agree with the forward solution."""
     eq = model.equations(friction=True, drag=True)
-    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]], [eq["residual"]])
+    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]],
+                    [eq["residual"]])
     for j in (0, 77, 200):
         r = f(seed_stroke.q[:, j], seed_stroke.qd[:, j], seed_stroke.qdd[:, j], seed_stroke.t[j],
               seed_stroke.lam[:, j], np.zeros(3))
@@ -290,7 +296,8 @@ def test_symbolic_residual_with_normal_force_from_lam_matches_the_coupled_solve(
     sim = sk.simulate(V0, push=_push, skier=m, t_eval=np.linspace(0, 1, 11))
     eq = m.equations()
     assert ca.depends_on(eq["Qe"], eq["lam"])
-    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]], [eq["residual"]])
+    f = ca.Function("r", [eq["q"], eq["qd"], eq["qdd"], eq["t"], eq["lam"], eq["push"]],
+                    [eq["residual"]])
     for j in (0, 5, 10):
         r = f(sim.q[:, j], sim.qd[:, j], sim.qdd[:, j], sim.t[j], sim.lam[:, j], _push(sim.t[j]))
         assert np.max(np.abs(np.array(r))) < 1e-8
