@@ -194,10 +194,11 @@ def _skier_section(results_dir: Path, names) -> list[str]:
         if s is None:
             out.append(f"| {name} | not run | | | | | |")
             continue
+        drift = s.get("max_constraint_drift")
+        drift = _fmt(drift, "", 1) if drift is None else format(drift, ".1e")
         out.append(f"| [{name}]({name}/) | {s.get('status')} | "
                    f"{_fmt(s.get('distance_m'), 'm', 3)} | "
-                   f"{_fmt(s.get('final_speed_mps'), 'm/s', 3)} | "
-                   f"{_fmt(s.get('max_constraint_drift'), '', 1) if s.get('max_constraint_drift') is None else format(s['max_constraint_drift'], '.1e')} | "
+                   f"{_fmt(s.get('final_speed_mps'), 'm/s', 3)} | {drift} | "
                    f"{_fmt(s.get('objective'), '', 4)} | {s.get('iterations', '—')} |")
     out.append("")
     out += _push_table(results_dir, [n for n in names if n != "skate-stroke-replay"])
@@ -218,6 +219,9 @@ def _push_table(results_dir: Path, names) -> list[str]:
         def j(k):
             v = e.get(k)
             return "—" if v is None else f"{v:.1f}"
+        nodes = s.get("drift_at_nodes")
+        node_drift = (nodes or {}).get("position") if isinstance(nodes, dict) \
+            else s.get("max_constraint_drift")
         rows.append(
             f"| {name} | {_fmt(s.get('distance_with_glide_m'), 'm', 3)} "
             f"({_fmt(s.get('no_push_distance_with_glide_m'), 'm', 3)}) | "
@@ -227,7 +231,7 @@ def _push_table(results_dir: Path, names) -> list[str]:
             f"{_fmt(s.get('peak_F_leg_N'), 'N', 0)} | {j('push_work_J')} | {j('driver_work_J')} | "
             f"{j('friction_loss_J')} | {j('drag_loss_J')} | {j('potential_change_J')} | "
             f"{j('kinetic_change_J')} | {_sci(e.get('balance_residual_J'))} | "
-            f"{_sci((s.get('drift_at_nodes') or {}).get('position') if isinstance(s.get('drift_at_nodes'), dict) else s.get('max_constraint_drift'))}"
+            f"{_sci(node_drift)}"
             f" / {_sci(drift_b)} |")
     if not rows:
         return []
