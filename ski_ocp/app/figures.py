@@ -44,7 +44,8 @@ def draw_figures(where: Path, formats=None) -> str | None:
     (``figures_note``), which is returned; the figures drawn before it stay."""
     try:
         plot_result_dir(where, formats=formats)
-    except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError) as exc:
+    except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError, TypeError,
+            IndexError) as exc:
         note = f"figures not drawn: {type(exc).__name__}: {exc}".splitlines()[0]
         print(f"ski-ocp: note: {where}: {note}", file=sys.stderr)
         summary = json.loads((Path(where) / "solution.json").read_text())

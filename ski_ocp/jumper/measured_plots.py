@@ -46,7 +46,7 @@ def measured_angles(summary, tr, meas, path, formats=None):
 def measured_positions(summary, tr, meas, path, formats=None):
     """Measured ski-tail path against the smoothed or fitted one."""
     if "x" not in meas:
-        return
+        return []
     fig, ax = subplots(1, 1, figsize=(11, 4.5))
     ax.plot(meas["x"], meas["y"], ".", ms=3, alpha=0.6, label="measured ski tail P0")
     ax.plot(tr["x"], tr["y"], lw=1.2, label="smoothed" if "x_fit" not in meas else "fitted")
@@ -69,7 +69,7 @@ def measured_areas(summary, tr, path, formats=None):
     """Lift and drag areas L/q, D/q estimated by inverse dynamics against alpha, beside the
     model's areas at the same angles and the model scaled by the fitted factors."""
     if "Lq" not in tr or not np.any(np.isfinite(tr["Lq"])):
-        return
+        return []
     edge = summary.get("edge_time_s", 0.1)
     t = tr["t"]
     m = (t >= t[0] + edge) & (t <= t[-1] - edge)
