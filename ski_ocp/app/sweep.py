@@ -73,7 +73,12 @@ from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, _SkierChain
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
-                "solve_time_s", "start", "attempts", "max_interval_defect", "reason")
+                "solve_time_s", "start", "attempts", "max_interval_defect", "reason",
+                "method", "took_intermediate_steps", "prediction_distance")
+# how a continued point was found (jumper/sweep.py and ocp/continuation.py): copied from the
+# successful attempt into the point's record
+STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps",
+               "took_intermediate_steps", "halvings", "active_set_changed", "predictor_time_s")
 
 
 def point_fields(kind: str) -> tuple[str, ...]:
@@ -320,7 +325,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     Each finished point is written at once; returns the records (with the trajectory text,
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chains = {"jumper-optimal": _JumperChain(), "skier-push": _SkierChain()}
+    chains = {"jumper-optimal": _JumperChain(task.get("predictor", "none")),
+              "skier-push": _SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -380,6 +386,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         rec.update(success=True, status=att["status"], start=att["start"],
                    iterations=att["iterations"], solve_time_s=att["solve_time_s"],
                    guess_used=att.get("guess_used"), **numbers)
+        rec.update({k: att[k] for k in STEP_FIELDS if k in att})
         return rec, csv, sol
 
     def guess_of(src, kind):
@@ -585,10 +592,13 @@ def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
 def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
-              connect_timeout: float = 20.0) -> SweepResult:
+              connect_timeout: float = 20.0, predictor: str = "none") -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
-    ``continuation=False`` solves every point cold (for benchmarks)."""
+    ``continuation=False`` solves every point cold (for benchmarks); ``predictor``: how a
+    jumper point is predicted from its neighbour ('tangent', 'secant', 'zeroth-order', or
+    'none', the default: Ipopt from the neighbour's primal point, measured faster on the
+    jumper), see ``ocp/continuation.py``."""
     if workers < 1:
         raise InputError("must be at least 1", field="--workers")
     out = plan.out
@@ -641,6 +651,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
             tasks = _tasks(plan, chains, skip)
             for t in tasks:
                 t["continuation"] = continuation
+                t["predictor"] = predictor
             results = executor.run(tasks, poll)
         killed = False
     finally:
@@ -826,7 +837,8 @@ def run_sweep_cli(args) -> int:
     try:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
-                           show_progress=show)
+                           show_progress=show,
+                           predictor=getattr(args, "predictor", None) or "none")
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

@@ -12,9 +12,17 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import OptimalFlight
-from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES, takeoff_constants
+from ski_ocp.jumper.statements import (
+    Q_NAMES,
+    QD_NAMES,
+    U_NAMES,
+    ipopt_options,
+    takeoff_constants,
+)
 from ski_ocp.jumper.tables import solution_columns, solution_numbers
 from ski_ocp.ocp.accuracy import interval_defects
+from ski_ocp.ocp.continuation import Continuation
+from ski_ocp.ocp.solution import Solution
 from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
 from ski_ocp.results.tables import csv_text, read_csv
 
@@ -24,10 +32,22 @@ SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
                     "source": "seed 000 (Hubbard et al. 1989), discussion of Table 2; SPEC 1.7"}
 
 
+# Problem sections whose values enter the optimal-flight NLP only as constants (see
+# ``point_constants``): points differing only there share one built NLP and are continued
+# along the path of its constants. A section made of NLP constants (wind) is added here and
+# in ``point_constants``.
+NLP_CONSTANT_SECTIONS = ("takeoff",)
+
+
+def point_constants(flight: OptimalFlight, problem) -> dict:
+    """The NLP constants of a point ({name: value}): the take-off's initial state q0, qd0."""
+    return takeoff_constants(flight.jumper, build.takeoff(problem))
+
+
 def _nlp_signature(data: dict) -> str:
-    """What the jumper NLP depends on: everything but the take-off (NLP constants)."""
+    """What the jumper NLP depends on: everything but its constants' sections."""
     rest = {k: v for k, v in data.items()
-            if k not in ("takeoff", "name", "description", "sweep")}
+            if k not in NLP_CONSTANT_SECTIONS + ("name", "description", "sweep")}
     return json.dumps(rest, sort_keys=True)
 
 
@@ -47,8 +67,10 @@ def _guess_from_csv(path: Path):
 class _JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
-    def __init__(self):
+    def __init__(self, predictor: str = "none"):
         self.flight, self.signature = None, None
+        self.predictor = predictor      # 'none': Ipopt from the neighbour (no path-following)
+        self.continuation = None
 
     def guess_from_csv(self, path: Path):
         return _guess_from_csv(path)
@@ -57,6 +79,9 @@ class _JumperChain:
         sig = _nlp_signature(data)
         if sig != self.signature:
             self.flight, self.signature = OptimalFlight(problem), sig
+            self.continuation = None if self.predictor == "none" else Continuation(
+                self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
+                predictor=self.predictor)
         return self.flight
 
     def attempt(self, problem, data, guess, label):
@@ -64,15 +89,37 @@ class _JumperChain:
         t0 = time.perf_counter()
         flight = self.flight_for(problem, data)
         takeoff = build.takeoff(problem)
+        step = None
         if guess is None:
             sol, info = flight.solve(takeoff=takeoff)
             label = "cold"
+        elif (self.continuation is not None and isinstance(guess, Solution)
+              and guess.nlp is flight.nlp and guess.success):
+            cont = self.continuation
+            sol, step = cont.step(guess, cont.constants_vector(point_constants(flight, problem)))
+            info = {"guess_used": f"{step.predictor} prediction from the neighbouring solution"}
+            if sol is None:   # the chain's cold attempt follows
+                sol = guess
         else:
             sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1)
         nums = solution_numbers(flight.jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
                "guess_used": info.get("guess_used")}
+        if step is not None:
+            rec.update({"iterations": step.iterations,
+                        "method": step.method, "predictor": step.predictor,
+                        "prediction_distance": step.prediction_distance,
+                        "intermediate_steps": step.intermediate_steps,
+                        "took_intermediate_steps": bool(step.intermediate_steps),
+                        "halvings": step.halvings, "active_set_changed": step.active_set_changed,
+                        "predictor_time_s": step.predictor_time_s})
+            if step.method == "failed":
+                rec.update(success=False, status="continuation failed",
+                           reason="; ".join(step.notes))
+                return None, rec, None
+        else:
+            rec["method"] = "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"
         if not sol.success:
             rec["reason"] = sol.failure_message()
         return sol, rec, nums

@@ -450,6 +450,17 @@ class CollocationNLP:
         self.messages.append(f"JIT: interval functions compiled in {so}")
         return self._compiled
 
+    def evaluation_functions(self, jit: bool | str = False, jit_cache=None,
+                             jit_flags=("-O1",)) -> dict:
+        """``grad_f``, ``jac_g``, ``hess_lag`` (upper triangle) of the NLP as the solver calls
+        them: the compiled ones when ``jit`` allows and the library exists, else interpreted.
+        Used by correctors that evaluate the KKT system themselves (see ``continuation``)."""
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, list(jit_flags))
+            if compiled is not None:
+                return compiled[1]
+        return self._derivative_options
+
     def _compiler(self, jit) -> str | None:
         """The C compiler for ``jit=True``, or None after noting (and warning) why not."""
         ok, info = _jit.jit_available()
@@ -532,14 +543,18 @@ class CollocationNLP:
 
     def solve(self, guess=None, solver_options: dict | None = None, jit: bool | str = False,
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
-              callback=None, warm_start: bool = True) -> "Solution":
+              callback=None, warm_start: bool = True,
+              initial_point: tuple | None = None, bounds: tuple | None = None) -> "Solution":
         """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
         dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
         the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
         ``jit``: True compiles the interval and boundary functions and their derivatives with
         the system C compiler (cached on disk, see ``_jit.compile_functions``) and warns if that
         is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``;
-        False evaluates them in casadi's SX virtual machine.
+        False evaluates them in casadi's SX virtual machine. ``initial_point``: a primal-dual
+        point (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's);
+        ``bounds``: (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own (a corrector that
+        holds an active set); the Solution's violation is still measured against its own.
         """
         t0 = time.perf_counter()
         ipopt = dict(DEFAULT_IPOPT)
@@ -553,9 +568,14 @@ class CollocationNLP:
                 if cname == name:
                     cval[off:off + sym.numel()] = np.ravel(value)
                 off += sym.numel()
-        w0, lam = self.initial_guess(guess)
-        args = {"x0": w0, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg,
-                "p": cval}
+        if initial_point is not None:
+            w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw)
+            lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
+        else:
+            w0, lam = self.initial_guess(guess)
+        lbw, ubw, lbg, ubg = bounds if bounds is not None else (self.lbw, self.ubw, self.lbg,
+                                                                self.ubg)
+        args = {"x0": w0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg, "p": cval}
         if lam is not None and warm_start:
             args["lam_x0"], args["lam_g0"] = lam
             ipopt.setdefault("warm_start_init_point", "yes")

@@ -1,0 +1,363 @@
+"""Path-following along NLP constants: a predictor from the KKT sensitivities, a corrector
+from the prediction, step control (see docs/CONTINUATION.md).
+
+A sweep point differs from its neighbour only in constants c of one built NLP (take-off
+velocity, wind, ...). The converged neighbour (w, lam) is a KKT point; differentiating the KKT
+equations of its active set gives the tangent d(w, lam)/dc (:func:`kkt_tangent`), so the
+*predictor* is  (w, lam) + tangent · Δc  (first order; the secant through the last two points
+where the tangent cannot be computed). The *corrector* is Ipopt started from the predicted
+primal-dual point with the barrier parameter and the bound pushes at the optimum's order
+(``WARM_IPOPT``). *Step control*: a corrector that fails or needs many iterations means the
+step crossed too much (typically a change of active set); the step is halved and the path
+followed through intermediate points, which the record lists. A cold solve is left to the
+caller (it knows the sport's cold guess).
+"""
+
+from __future__ import annotations
+
+import time
+import weakref
+from dataclasses import dataclass, field
+
+import casadi as ca
+import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+
+from ski_ocp.ocp.solution import Solution
+
+__all__ = ["PrimalDual", "ActiveSet", "Continuation", "StepRecord", "kkt_tangent",
+           "active_set_of", "WARM_IPOPT"]
+
+# Ipopt from a predicted primal-dual point: start the barrier where the prediction is (mu_init
+# 1e-9, the optimum's own order) and push nothing off its bounds, so the predicted active
+# constraints stay active. Measured on hubbard1989-optimal at vx + 0.5 m/s: 17 iterations from
+# the prediction, 18 from the neighbour's primal point with mu_init 1e-6.
+WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-9,
+              "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
+              "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
+              "warm_start_slack_bound_frac": 1e-9}
+
+
+@dataclass
+class PrimalDual:
+    """A primal-dual point of a CollocationNLP: scaled unknowns ``w``, bound multipliers
+    ``lam_x``, constraint multipliers ``lam_g`` (casadi's sign convention: positive at an upper
+    bound, negative at a lower one) at the constants ``c``."""
+    w: np.ndarray
+    lam_x: np.ndarray
+    lam_g: np.ndarray
+    c: np.ndarray
+
+    @classmethod
+    def of(cls, sol: Solution) -> "PrimalDual":
+        nlp, b = sol.nlp, sol.blocks
+        w = np.asarray(nlp.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"], b["U"])).ravel()
+        m = sol.multipliers
+        return cls(w, np.array(m["lam_x"], dtype=float), np.array(m["lam_g"], dtype=float),
+                   np.array(sol.constant_values, dtype=float))
+
+    def distance(self, other: "PrimalDual") -> float:
+        """Largest difference of the scaled unknowns (the unknowns are scaled to order one)."""
+        return float(np.max(np.abs(self.w - other.w), initial=0.0))
+
+
+@dataclass(frozen=True)
+class ActiveSet:
+    """Which rows and bounds hold with equality: ``rows_side``/``vars_side`` are -1 (lower
+    bound), +1 (upper bound), 0 (inactive), 2 (an equality row or a fixed variable)."""
+    rows_side: np.ndarray
+    vars_side: np.ndarray
+
+    def same_as(self, other: "ActiveSet") -> bool:
+        return bool(np.array_equal(self.rows_side, other.rows_side)
+                    and np.array_equal(self.vars_side, other.vars_side))
+
+    def changes(self, other: "ActiveSet") -> int:
+        return int(np.sum(self.rows_side != other.rows_side)
+                   + np.sum(self.vars_side != other.vars_side))
+
+
+def active_set_of(nlp, lam_x, lam_g, tol: float = 1e-6) -> ActiveSet:
+    """The active set read from multipliers: |multiplier| > ``tol`` (casadi's signs say which
+    bound); equality rows and fixed variables always."""
+    rows = np.where(lam_g > tol, 1, np.where(lam_g < -tol, -1, 0))
+    rows[nlp.lbg == nlp.ubg] = 2
+    var = np.where(lam_x > tol, 1, np.where(lam_x < -tol, -1, 0))
+    var[nlp.lbw == nlp.ubw] = 2
+    # a side whose bound is infinite cannot be active (a multiplier of noise)
+    rows[(rows == 1) & ~np.isfinite(nlp.ubg)] = 0
+    rows[(rows == -1) & ~np.isfinite(nlp.lbg)] = 0
+    var[(var == 1) & ~np.isfinite(nlp.ubw)] = 0
+    var[(var == -1) & ~np.isfinite(nlp.lbw)] = 0
+    return ActiveSet(rows, var)
+
+
+def _to_scipy(M) -> sp.csc_matrix:
+    M = ca.DM(M)
+    r, c = M.sparsity().get_triplet()
+    return sp.csc_matrix((np.array(M.nonzeros()), (r, c)), shape=M.shape)
+
+
+class _KKT:
+    """The NLP's KKT functions evaluated numerically (one instance per CollocationNLP)."""
+
+    def __init__(self, nlp, funs):
+        self.nlp = nlp
+        self.funs = funs
+        W, C, g = nlp.symbolic["x"], nlp.symbolic["p"], nlp.symbolic["g"]
+        f = nlp.symbolic["f"]
+        lam = type(W).sym("lam", nlp.ng)
+        dc = type(W).sym("dc", C.numel())
+        symbolic = nlp.derivative_functions   # compiled functions have no derivatives
+        if symbolic:
+            grad = symbolic["grad_f"](W, C)[1]
+            jac = symbolic["jac_g"](W, C)[1]
+            grad_l = grad + ca.mtimes(jac.T, lam)
+        else:
+            grad_l = ca.gradient(f + ca.dot(lam, g), W)
+        # forward derivative along the constants: the right-hand side of the tangent system
+        self.dir_c = ca.Function("kkt_dir_c", [W, C, lam, dc],
+                                 [ca.jtimes(grad_l, C, dc), ca.jtimes(g, C, dc)])
+        if not funs:
+            self._plain = ca.Function("kkt_plain", [W, C, lam],
+                                      [ca.gradient(f, W), g, ca.jacobian(g, W),
+                                       ca.triu(ca.hessian(f + ca.dot(lam, g), W)[0])])
+
+    def evaluate(self, w, c, lam_g):
+        """(grad f, g, J, H full symmetric) at (w, c, lam_g)."""
+        if self.funs:
+            grad = np.array(self.funs["grad_f"](w, c)[1]).ravel()
+            g, J = self.funs["jac_g"](w, c)
+            H = _to_scipy(self.funs["hess_lag"](w, c, 1.0, lam_g))
+        else:
+            grad, g, J, H = self._plain(w, c, lam_g)
+            grad = np.array(grad).ravel()
+            H = _to_scipy(H)
+        H = H + sp.triu(H, 1).T
+        return grad, np.array(g).ravel(), _to_scipy(J).tocsr(), H.tocsr()
+
+
+_KKT_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _kkt_of(nlp, funs) -> _KKT:
+    k = _KKT_CACHE.get(nlp)
+    if k is None or k.funs is not funs:
+        k = _KKT(nlp, funs)
+        _KKT_CACHE[nlp] = k
+    return k
+
+
+class _ReducedSystem:
+    """The KKT matrix of an active set,
+        [ H_FF + δ_H I   J_AFᵀ   ]
+        [ J_AF           −δ_λ I  ]
+    over the free variables F and the active rows A, factorised once. The small
+    regularisations return least-norm multipliers where collocation repeats a path-constraint
+    row at a shared point (a rank-deficient J_AF), without changing the primal step."""
+
+    def __init__(self, H, J, active: ActiveSet):
+        self.F = np.where(active.vars_side == 0)[0]
+        self.A = np.where(active.rows_side != 0)[0]
+        JAF = J[self.A][:, self.F]
+        K = sp.bmat([[H[self.F][:, self.F] + 1e-10 * sp.eye(self.F.size), JAF.T],
+                     [JAF, -1e-9 * sp.eye(self.A.size)]]).tocsc()
+        self.lu = spla.splu(K)
+
+    def solve(self, rhs_F, rhs_A):
+        x = self.lu.solve(np.concatenate([rhs_F, rhs_A]))
+        return x[:self.F.size], x[self.F.size:]
+
+
+def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6):
+    """d(w, lam_x, lam_g)/ds along the constants' direction ``dc`` (c(s) = c + s dc) at a KKT
+    point, by the implicit-function theorem on the KKT equations of its active set
+    (:func:`active_set_of`). Same system as ``sensitivity.parametric_sensitivity``, along one
+    direction and with the multipliers' derivatives too. Returns (dw, dlam_x, dlam_g)."""
+    funs = nlp.derivative_functions if funs is None else funs
+    kkt = _kkt_of(nlp, funs)
+    act = active_set_of(nlp, point.lam_x, point.lam_g, active_tol)
+    grad, g, J, H = kkt.evaluate(point.w, point.c, point.lam_g)
+    B, Gc = (np.array(x).ravel() for x in kkt.dir_c(point.w, point.c, point.lam_g, dc))
+    red = _ReducedSystem(H, J, act)
+    dwF, dlA = red.solve(-B[red.F], -Gc[red.A])
+    dw = np.zeros(nlp.nw)
+    dw[red.F] = dwF
+    dlg = np.zeros(nlp.ng)
+    dlg[red.A] = dlA
+    # bound multipliers from stationarity: d(grad f + Jᵀ lam_g + lam_x) = 0 on fixed variables
+    dlx = np.zeros(nlp.nw)
+    X = np.where(act.vars_side != 0)[0]
+    dlx[X] = -(H[X] @ dw + J[:, X].T @ dlg + B[X])
+    return dw, dlx, dlg
+
+
+@dataclass
+class StepRecord:
+    """One continuation step from a converged point to a target: how it was done."""
+    method: str = ""                 # 'ipopt-warm' (from the prediction) or 'failed'
+    predictor: str = ""              # 'tangent', 'secant', 'zeroth-order'
+    iterations: int = 0
+    intermediate_steps: list = field(default_factory=list)   # fractions of Δc solved on the way
+    halvings: int = 0
+    active_set_changed: bool | None = None
+    prediction_distance: float | None = None   # max |w - w_predicted| (scaled unknowns)
+    notes: list = field(default_factory=list)
+    time_s: float = 0.0
+    predictor_time_s: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {"method": self.method, "predictor": self.predictor,
+                "iterations": self.iterations,
+                "intermediate_steps": list(self.intermediate_steps),
+                "took_intermediate_steps": bool(self.intermediate_steps),
+                "halvings": self.halvings, "active_set_changed": self.active_set_changed,
+                "prediction_distance": self.prediction_distance, "notes": list(self.notes),
+                "time_s": self.time_s, "predictor_time_s": self.predictor_time_s}
+
+
+class Continuation:
+    """Predictor-corrector path-following on one built CollocationNLP.
+
+    Parameters
+    ----------
+    nlp : CollocationNLP
+        The NLP; the points differ only in its constants.
+    solver_options : dict, optional
+        The problem's Ipopt options; ``WARM_IPOPT`` goes on top for the corrector.
+    jit, jit_cache, jit_flags
+        As ``CollocationNLP.solve``.
+    predictor : {'tangent', 'secant', 'zeroth-order'}
+        'tangent' falls back to the secant (last two points) where the KKT matrix is singular.
+    max_corrector_iterations : int
+        A corrector needing more Ipopt iterations than this is taken as a sign that the step
+        was too long (an active-set change, a far prediction): the step is halved and the
+        corrector's point discarded, unless ``max_halvings`` is reached (then it is kept).
+    max_halvings : int
+        How often the step may be halved before giving up (the caller then solves cold).
+    active_tol : float
+        |multiplier| above which a row or bound counts as active (tangent, active sets).
+    """
+
+    def __init__(self, nlp, solver_options: dict | None = None, jit=False, jit_cache=None,
+                 jit_flags=("-O1",), predictor: str = "tangent",
+                 max_corrector_iterations: int = 25, max_halvings: int = 3,
+                 active_tol: float = 1e-6):
+        if predictor not in ("tangent", "secant", "zeroth-order"):
+            raise ValueError(f"unknown predictor {predictor!r}")
+        self.nlp = nlp
+        self.solver_options = dict(solver_options or {})
+        self.jit, self.jit_cache, self.jit_flags = jit, jit_cache, tuple(jit_flags)
+        self.predictor = predictor
+        self.max_corrector_iterations = max_corrector_iterations
+        self.max_halvings, self.active_tol = max_halvings, active_tol
+        self.previous: PrimalDual | None = None   # the point before the last one (secant)
+        self._note = ""
+
+    def _funs(self):
+        return self.nlp.evaluation_functions(self.jit, self.jit_cache, self.jit_flags)
+
+    def predict(self, start: PrimalDual, c_new, how: str | None = None):
+        """(predicted PrimalDual, predictor used): first order along Δc = c_new − c."""
+        how = how or self.predictor
+        c_new = np.asarray(c_new, dtype=float)
+        dc = c_new - start.c
+        nlp = self.nlp
+        if how == "tangent":
+            try:
+                dw, dlx, dlg = kkt_tangent(nlp, start, dc, self._funs(), self.active_tol)
+                return PrimalDual(np.clip(start.w + dw, nlp.lbw, nlp.ubw), start.lam_x + dlx,
+                                  start.lam_g + dlg, c_new), "tangent"
+            except (RuntimeError, ValueError) as exc:   # singular KKT matrix: no tangent
+                how = "secant"
+                self._note = f"no tangent ({exc}); secant"
+        prev = self.previous
+        if how == "secant" and prev is not None:
+            d_old = start.c - prev.c
+            denom = float(d_old @ d_old)
+            if denom > 0:
+                s = float(dc @ d_old) / denom
+                return PrimalDual(np.clip(start.w + s * (start.w - prev.w), nlp.lbw, nlp.ubw),
+                                  start.lam_x + s * (start.lam_x - prev.lam_x),
+                                  start.lam_g + s * (start.lam_g - prev.lam_g), c_new), "secant"
+        return PrimalDual(start.w.copy(), start.lam_x.copy(), start.lam_g.copy(),
+                          c_new), "zeroth-order"
+
+    def correct(self, pred: PrimalDual) -> Solution:
+        """Ipopt from the predicted primal-dual point (``WARM_IPOPT``)."""
+        opts = dict(self.solver_options)
+        opts.update(WARM_IPOPT)
+        return self.nlp.solve(initial_point=(pred.w, pred.lam_x, pred.lam_g),
+                              constants=self.constants_dict(pred.c), solver_options=opts,
+                              jit=self.jit, jit_cache=self.jit_cache, jit_flags=self.jit_flags)
+
+    def step(self, start: Solution, c_target) -> tuple[Solution | None, StepRecord]:
+        """From the converged ``start`` to the constants ``c_target``: predict, correct, halve
+        the step where the corrector fails or needs more than ``max_corrector_iterations``.
+        Returns (Solution or None, StepRecord); None means the caller should solve cold."""
+        t0 = time.perf_counter()
+        rec = StepRecord()
+        nlp = self.nlp
+        c_target = np.asarray(c_target, dtype=float)
+        base = PrimalDual.of(start)
+        c0 = base.c.copy()
+        point, sol_here, s, h = base, start, 0.0, 1.0
+        while s < 1.0 - 1e-12:
+            h = min(h, 1.0 - s)
+            c_next = c0 + (s + h) * (c_target - c0)
+            self._note = ""
+            tp = time.perf_counter()
+            pred, how = self.predict(point, c_next)
+            rec.predictor_time_s += time.perf_counter() - tp
+            if self._note:
+                rec.notes.append(self._note)
+            rec.predictor = rec.predictor or how
+            sol = self.correct(pred)
+            rec.iterations += sol.iterations
+            last_try = rec.halvings >= self.max_halvings
+            good = sol.success and (sol.iterations <= self.max_corrector_iterations or last_try)
+            if not good:
+                rec.notes.append(f"step to s={s + h:.4g}: {sol.status}, {sol.iterations} "
+                                 "iterations")
+                if last_try:
+                    break
+                h *= 0.5
+                rec.halvings += 1
+                continue
+            new_point = PrimalDual.of(sol)
+            if s + h >= 1.0 - 1e-12:
+                rec.prediction_distance = new_point.distance(pred)
+            self.previous = point
+            point, sol_here, s = new_point, sol, s + h
+            if s < 1.0 - 1e-12:
+                rec.intermediate_steps.append(round(s, 12))
+        rec.time_s = time.perf_counter() - t0
+        if s < 1.0 - 1e-12:
+            rec.method = "failed"
+            return None, rec
+        rec.method = "ipopt-warm"
+        a0 = active_set_of(nlp, base.lam_x, base.lam_g, self.active_tol)
+        a1 = active_set_of(nlp, point.lam_x, point.lam_g, self.active_tol)
+        rec.active_set_changed = not a0.same_as(a1)
+        return sol_here, rec
+
+    def constants_dict(self, c) -> dict:
+        """The flat constant vector as ``{name: value}`` (what ``CollocationNLP.solve`` takes)."""
+        out, off = {}, 0
+        for name, (sym, _) in self.nlp.ocp.constants.items():
+            n = sym.numel()
+            out[name] = np.asarray(c[off:off + n], dtype=float)
+            off += n
+        return out
+
+    def constants_vector(self, values: dict) -> np.ndarray:
+        """The flat constant vector of the NLP with ``values`` ({name: value}) set."""
+        c = np.array(self.nlp.canon.c_value, dtype=float)
+        off = 0
+        for name, (sym, _) in self.nlp.ocp.constants.items():
+            n = sym.numel()
+            if name in values:
+                c[off:off + n] = np.ravel(values[name])
+            off += n
+        return c
