@@ -171,15 +171,17 @@ def _wait_for(proc, out, n, timeout=90):
     return False
 
 
-def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(reference, tmp_path):
+@pytest.mark.parametrize("predictor", ["none", "tangent"])
+def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(reference, tmp_path,
+                                                                         predictor):
     out = tmp_path / "sweep"
-    p = _sweep_process(out)
+    p = _sweep_process(out, "--predictor", predictor)
     assert _wait_for(p, out, 1), "no point finished"
     p.send_signal(signal.SIGTERM)
     p.wait(timeout=30)
     after_term = _finished(out)
     assert 1 <= len(after_term) < 4
-    p = _sweep_process(out, "--resume")
+    p = _sweep_process(out, "--resume", "--predictor", predictor)
     assert _wait_for(p, out, len(after_term) + 1), "the resumed sweep finished no point"
     p.kill()                                         # SIGKILL: no clean-up at all
     p.wait(timeout=30)
@@ -189,7 +191,7 @@ def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(referenc
     damaged = after_kill[0]
     (points_dir(out) / f"{damaged}.json").write_text('{"key": "' + damaged + '", "succ')
     plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=COARSE, out=out)
-    res = run_sweep(plan, resume=True, figures=False, sensitivity=False)
+    res = run_sweep(plan, resume=True, figures=False, sensitivity=False, predictor=predictor)
     assert res.skipped == len(after_kill) - 1
     keys = [r["key"] for r in res.rows]
     assert len(keys) == len(set(keys)) == 4

@@ -1,0 +1,102 @@
+"""Path-following along the take-off constants (ocp/continuation.py on the jumper NLP).
+
+Coarse mesh (20 intervals). The properties: a first-order (tangent) prediction beats the
+neighbour itself on a small step; every continued point is the optimum a cold solve finds
+(distance, flight time, which constraints are active and on which side); a step too long for
+the corrector is shortened and still lands on the cold optimum.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from ski_ocp import problems
+from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.statements import ipopt_options, takeoff_constants
+from ski_ocp.jumper.tables import distance_of
+from ski_ocp.ocp.continuation import Continuation, PrimalDual
+
+COARSE = ["transcription.intervals=20"]
+
+
+@pytest.fixture(scope="module")
+def flight():
+    fl = OptimalFlight(problems.load("hubbard1989-optimal", COARSE)[0])
+    sol, _ = fl.solve()
+    assert sol.success
+    return fl, sol
+
+
+def _continuation(fl, **kw):
+    return Continuation(fl.nlp, ipopt_options(fl.problem), jit=fl.problem.solver.jit, **kw)
+
+
+def _constants(fl, cont, vx):
+    return cont.constants_vector(takeoff_constants(fl.jumper, replace(fl.takeoff, vx=vx)))
+
+
+def _sign_pattern(sol, tol):
+    """Signs of the inequality multipliers (casadi: + upper bound active, - lower) where they
+    exceed ``tol``; equality rows and fixed variables are active by definition."""
+    m, nlp = sol.multipliers, sol.nlp
+    lam_g = m["lam_g"][nlp.lbg != nlp.ubg]
+    lam_x = m["lam_x"][nlp.lbw != nlp.ubw]
+    return np.sign(np.where(np.abs(lam_g) > tol, lam_g, 0.0)), \
+        np.sign(np.where(np.abs(lam_x) > tol, lam_x, 0.0))
+
+
+def test_tangent_prediction_is_five_times_closer_than_the_neighbour_on_a_small_step(flight):
+    fl, sol0 = flight
+    cont = _continuation(fl)
+    vx = fl.takeoff.vx + 0.01
+    c1 = _constants(fl, cont, vx)
+    cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=vx))
+    assert cold.success
+    start, target = PrimalDual.of(sol0), PrimalDual.of(cold)
+    pred, how = cont.predict(start, c1)
+    assert how == "tangent"
+    assert target.distance(pred) * 5 <= target.distance(start)
+
+
+def test_every_continued_point_of_a_sweep_is_the_cold_optimum(flight):
+    fl, sol0 = flight
+    cont = _continuation(fl)
+    prev = sol0
+    vxs = [round(fl.takeoff.vx + 0.1 * k, 10) for k in range(1, 9)]      # 8 points
+    for vx in vxs:
+        sol, rec = cont.step(prev, _constants(fl, cont, vx))
+        assert sol is not None and sol.success, rec.notes
+        assert rec.method == "ipopt-warm" and rec.prediction_distance is not None
+        cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=vx))
+        assert cold.success
+        assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
+            distance_of(fl.jumper, fl.hill, cold), abs=1e-6)
+        assert sol.final_time == pytest.approx(cold.final_time, abs=1e-6)
+        # the same constraints active, at the same side (multipliers clearly away from zero)
+        for a, b in zip(_sign_pattern(sol, 1e-3), _sign_pattern(cold, 1e-3)):
+            strong = (a != 0) | (b != 0)
+            assert np.array_equal(a[strong], b[strong]), (vx, np.flatnonzero(a != b),
+                                                           a[a != b], b[a != b])
+        prev = sol
+
+
+def test_a_step_too_long_for_the_corrector_is_halved_and_ends_at_the_cold_optimum(flight):
+    fl, sol0 = flight
+    # 2 m/s at once crosses changes of the active set (the landing posture, the clearance);
+    # a corrector allowed 8 iterations cannot make it in one step
+    cont = _continuation(fl, max_corrector_iterations=8, max_halvings=4)
+    vx = fl.takeoff.vx + 2.0
+    sol, rec = cont.step(sol0, _constants(fl, cont, vx))
+    cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=vx))
+    assert cold.success
+    assert rec.halvings >= 1 and rec.intermediate_steps
+    if sol is None:        # what the sweep chain does next: the cold solve
+        assert rec.method == "failed"
+        sol = cold
+    assert sol.success
+    assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
+        distance_of(fl.jumper, fl.hill, cold), abs=1e-6)
+    assert sol.final_time == pytest.approx(cold.final_time, abs=1e-6)
