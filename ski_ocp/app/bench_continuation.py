@@ -1,0 +1,146 @@
+"""Sweep throughput with and without path-following (the ``continuation`` section of
+results/BENCH.md; see docs/CONTINUATION.md).
+
+    python -m ski_ocp.app.bench_continuation            # sweep-takeoff-vx and vx 22-26 by 0.1
+    python -m ski_ocp.app.bench_continuation --quick    # coarse mesh, two small sweeps
+
+For each sweep and each way of starting a point (``none``: Ipopt from the neighbour's primal
+point, the default; ``tangent``: the KKT-tangent prediction corrected by Ipopt; ``cold``: every
+point from the rigid flight) it runs the sweep serially and, for the chained ways, with 2
+workers, and reports points per second, the iterations of the warm points (median, max), the
+share of points solved without a cold fallback and the mean solve time of cold and warm points.
+The section is written between ``<!-- bench:continuation -->`` and
+``<!-- /bench:continuation -->`` in the report (replaced if there, appended if not).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import statistics
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from ski_ocp.app.sweep import plan_sweep, run_sweep, split_chains
+from ski_ocp.results.tables import dumps, write_atomic
+
+START, END = "<!-- bench:continuation -->", "<!-- /bench:continuation -->"
+SWEEPS = (("sweep-takeoff-vx", None), ("hubbard1989-optimal", "takeoff.vx=22:26:0.1"))
+QUICK_SWEEPS = (("hubbard1989-optimal", "takeoff.vx=23:24:0.25"),
+                ("hubbard1989-optimal", "takeoff.vx=23:23.5:0.1"))
+
+
+def _stats(rows, wall, first_keys) -> dict:
+    ok = [r for r in rows if r.get("success")]
+    warm = [r for r in ok if r["key"] not in first_keys and r.get("start") != "cold"]
+    chained = [r for r in rows if r["key"] not in first_keys]
+    its = [int(r["iterations"]) for r in warm if r.get("iterations") is not None]
+    cold = [r for r in ok if r.get("start") == "cold"]
+    return {"points": len(rows), "solved": len(ok), "wall_s": wall,
+            "points_per_s": len(rows) / wall if wall > 0 else None,
+            "warm_points": len(warm),
+            "median_iterations_warm": statistics.median(its) if its else None,
+            "max_iterations_warm": max(its) if its else None,
+            "share_without_cold_fallback": (len(warm) / len(chained)) if chained else None,
+            "intermediate_steps_points": sum(1 for r in warm if r.get("took_intermediate_steps")),
+            "mean_solve_s_warm": statistics.mean([r["solve_time_s"] for r in warm])
+            if warm else None,
+            "median_solve_s_warm": statistics.median([r["solve_time_s"] for r in warm])
+            if warm else None,
+            "mean_solve_s_cold": statistics.mean([r["solve_time_s"] for r in cold])
+            if cold else None}
+
+
+def bench_sweep_methods(problem, vary, overrides=(), workers=(1, 2),
+                        methods=("none", "tangent", "cold"), out=None) -> list[dict]:
+    """One sweep run per (method, workers); returns a row of numbers per run."""
+    rows = []
+    base = Path(out or tempfile.mkdtemp(prefix="bench-continuation-"))
+    for method in methods:
+        for n in (workers if method != "cold" else (1,)):
+            plan = plan_sweep(problem, vary=[vary] if vary else None,
+                              overrides=list(overrides), out=base / f"{method}-{n}")
+            t0 = time.perf_counter()
+            res = run_sweep(plan, workers=n, figures=False, sensitivity=False,
+                            continuation=method != "cold",
+                            predictor=method if method != "cold" else "none")
+            wall = time.perf_counter() - t0
+            firsts = set() if method == "cold" else {
+                ch[0].key for ch in split_chains(plan.points, n)}
+            st = _stats(res.rows, wall, firsts)
+            st.update(method=method, workers=n, problem=problem,
+                      vary=vary or "(the problem's sweep block)", overrides=list(overrides))
+            rows.append(st)
+    return rows
+
+
+def _f(v, spec):
+    return "—" if v is None else format(v, spec)
+
+
+def markdown(rows: list[dict], note: str) -> str:
+    lines = [START, "## Sweeps as path-following (continuation)", "",
+             f"`python -m ski_ocp.app.bench_continuation` — {os.cpu_count()} CPU(s), Python "
+             f"{platform.python_version()}. {note} Methods: `none` Ipopt from the neighbour's "
+             "primal point (the default), `tangent` the KKT-tangent prediction corrected by "
+             "Ipopt from the predicted primal-dual point (`--predictor tangent`), `cold` every "
+             "point from the rigid flight. Warm points: every point but each chain's first.",
+             "",
+             "| sweep | method | workers | points | wall [s] | points/s | warm it. median | "
+             "warm it. max | without cold fallback | with intermediate steps | warm solve "
+             "median [s] | cold solve mean [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        sweep = r["problem"] + ("" if r["vary"].startswith("(") else f" {r['vary']}") \
+            + (f" {' '.join(r['overrides'])}" if r["overrides"] else "")
+        share = r["share_without_cold_fallback"]
+        lines.append(
+            f"| {sweep} | {r['method']} | {r['workers']} | {r['points']} | "
+            f"{r['wall_s']:.1f} | {_f(r['points_per_s'], '.2f')} | "
+            f"{_f(r['median_iterations_warm'], '.0f')} | {_f(r['max_iterations_warm'], 'd')} | "
+            f"{'—' if share is None else f'{100 * share:.0f} %'} | "
+            f"{r['intermediate_steps_points']} | {_f(r['median_solve_s_warm'], '.3f')} | "
+            f"{_f(r['mean_solve_s_cold'], '.3f')} |")
+    lines += ["", END]
+    return "\n".join(lines)
+
+
+def write_section(report: Path, section: str) -> None:
+    """Replace the delimited section in ``report`` (or append it), atomically."""
+    text = report.read_text() if report.exists() else ""
+    if START in text and END in text:
+        a, b = text.index(START), text.index(END) + len(END)
+        text = text[:a] + section + text[b:]
+    else:
+        text = text.rstrip("\n") + ("\n\n" if text else "") + section + "\n"
+    write_atomic(report, text)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m ski_ocp.app.bench_continuation",
+                                 description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="coarse mesh (20 intervals), small "
+                    "sweeps: a check that the benchmark runs, not its numbers")
+    ap.add_argument("--report", default="results/BENCH.md")
+    ap.add_argument("--out", default=None, help="folder for the sweeps (default a temp dir)")
+    a = ap.parse_args(argv)
+    sweeps = QUICK_SWEEPS if a.quick else SWEEPS
+    overrides = ["transcription.intervals=20"] if a.quick else []
+    rows = []
+    for problem, vary in sweeps:
+        rows += bench_sweep_methods(problem, vary, overrides, out=a.out)
+    note = ("Quick run (coarse mesh): not the benchmark's numbers." if a.quick else
+            "Default mesh (LGR 3, 60 intervals); one run per configuration.")
+    section = markdown(rows, note)
+    report = Path(a.report)
+    write_section(report, section)
+    write_atomic(report.with_name("BENCH_CONTINUATION.json"), dumps(rows) + "\n")
+    print(section)
+    return 0 if all(r["solved"] == r["points"] for r in rows) else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
