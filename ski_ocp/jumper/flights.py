@@ -23,7 +23,7 @@ from ski_ocp.problems.schema import JumperProblem
 
 def _solver_call(problem, nlp: CollocationNLP, guess, progress, constants=None):
     return nlp.solve(guess=guess, solver_options=ipopt_options(problem), jit=problem.solver.jit,
-                     callback=progress, constants=constants)
+                     callback=progress, constants=constants, solver=problem.solver.name)
 
 
 class OptimalFlight:

@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
+from ski_ocp.ocp import fatrop as _fatrop
 from ski_ocp.ocp import jit as _jit
 from ski_ocp.ocp.collocation import (
     LGR,
@@ -211,6 +212,7 @@ class CollocationNLP:
         self._compiled = None       # (nlp, derivative options) with compiled interval functions
         self._background_started = False
         self._solvers: dict = {}
+        self._fatrop = None          # the stage-wise Fatrop solver, built on first use
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
 
@@ -218,6 +220,12 @@ class CollocationNLP:
     def symbolic(self) -> dict:
         """The NLP as casadi expressions: ``x`` (scaled unknowns), ``p`` (constants), ``f``, ``g``."""
         return self._nlp
+
+    @property
+    def symbolic_interval_functions(self) -> dict:
+        """The SX functions of one interval and of the boundary with their exact derivatives
+        (mapped assembly only): what other layouts of this NLP are assembled from."""
+        return self._sx_funs
 
     @property
     def derivative_functions(self) -> dict:
@@ -544,7 +552,8 @@ class CollocationNLP:
     def solve(self, guess=None, solver_options: dict | None = None, jit: bool | str = False,
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
               callback=None, warm_start: bool = True,
-              initial_point: tuple | None = None, bounds: tuple | None = None) -> "Solution":
+              initial_point: tuple | None = None, bounds: tuple | None = None,
+              solver: str = "ipopt") -> "Solution":
         """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
         dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
         the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
@@ -555,7 +564,14 @@ class CollocationNLP:
         point (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's);
         ``bounds``: (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own (a corrector that
         holds an active set); the Solution's violation is still measured against its own.
+        ``solver='fatrop'``: Fatrop on the stage-wise layout (``ocp/fatrop.py``; primal start
+        only, ``tol``/``max_iter`` of ``solver_options``; needs a C compiler).
         """
+        if solver == "fatrop":
+            return self._solve_fatrop(guess, solver_options or {}, jit_cache, jit_flags,
+                                      constants, initial_point)
+        if solver != "ipopt":
+            raise InputError("must be 'ipopt' or 'fatrop'", field="solver.name")
         t0 = time.perf_counter()
         ipopt = dict(DEFAULT_IPOPT)
         ipopt.update(solver_options or {})
@@ -599,6 +615,37 @@ class CollocationNLP:
         solve_s = time.perf_counter() - t1
         return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
                                   solve_s=solve_s)
+
+    def _constant_vector(self, constants) -> np.ndarray:
+        cval = self.canon.c_value.copy()
+        for name, value in (constants or {}).items():
+            if name not in self.ocp.constants:
+                raise InputError("not a declared constant", field=name)
+            off = 0
+            for cname, (sym, _) in self.ocp.constants.items():
+                if cname == name:
+                    cval[off:off + sym.numel()] = np.ravel(value)
+                off += sym.numel()
+        return cval
+
+    def _solve_fatrop(self, guess, options, jit_cache, jit_flags, constants, initial_point):
+        t0 = time.perf_counter()
+        if self._fatrop is None:
+            self._fatrop = _fatrop.FatropSolver(self, jit_cache, jit_flags)
+        cval = self._constant_vector(constants)
+        w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw) \
+            if initial_point is not None else self.initial_guess(guess)[0]
+        fopts = {"tol": float(options.get("tol", 1e-8)),
+                 "max_iter": int(options.get("max_iter", 1000)), "print_level": 0}
+        build_extra = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        res, stats = self._fatrop(w0, cval, fopts)
+        solve_s = time.perf_counter() - t1
+        # Fatrop's return_status is a number; say it as Ipopt would where it succeeded
+        stats["return_status"] = "Solve_Succeeded" if stats.get("success") else \
+            f"fatrop: {stats.get('unified_return_status', stats.get('return_status'))}"
+        return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
+                                 solve_s=solve_s)
 
     # ---- initial guess -------------------------------------------------------------------
     def initial_guess(self, guess):

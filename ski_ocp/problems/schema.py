@@ -193,6 +193,9 @@ class Transcription(_Strict):
 
 
 class Solver(_Strict):
+    name: Literal["ipopt", "fatrop"] = Field(
+        "ipopt", description="NLP solver: ipopt, or fatrop (structure-exploiting interior "
+        "point, jumper optimal flights; needs a C compiler; docs/CONTINUATION.md)")
     max_iter: int = Field(1000, ge=1)
     tol: float = Field(1e-8, gt=0)
     linear_solver: Literal["mumps", "ma27", "ma57", "ma86", "ma97"] = "mumps"
