@@ -5,8 +5,8 @@ results/BENCH.md; see docs/CONTINUATION.md).
     python -m ski_ocp.app.bench_continuation --quick    # coarse mesh, two small sweeps
 
 For each sweep and each way of starting a point (``none``: Ipopt from the neighbour's primal
-point, the default; ``tangent``: the KKT-tangent prediction corrected by Ipopt; ``cold``: every
-point from the rigid flight) it runs the sweep serially and, for the chained ways, with 2
+point, the default; ``tangent``: the KKT-tangent prediction corrected by Ipopt; ``auto``: the
+secant on a line of points, else the tangent; ``cold``: every point from the rigid flight) it runs the sweep serially and, for the chained ways, with 2
 workers, and reports points per second, the iterations of the warm points (median, max), the
 share of points solved without a cold fallback and the mean solve time of cold and warm points.
 The section is written between ``<!-- bench:continuation -->`` and
@@ -55,14 +55,15 @@ def _stats(rows, wall, first_keys) -> dict:
 
 
 def bench_sweep_methods(problem, vary, overrides=(), workers=(1, 2),
-                        methods=("none", "tangent", "cold"), out=None) -> list[dict]:
+                        methods=("none", "auto", "tangent", "cold"), out=None,
+                        tag="") -> list[dict]:
     """One sweep run per (method, workers); returns a row of numbers per run."""
     rows = []
     base = Path(out or tempfile.mkdtemp(prefix="bench-continuation-"))
     for method in methods:
         for n in (workers if method != "cold" else (1,)):
             plan = plan_sweep(problem, vary=[vary] if vary else None,
-                              overrides=list(overrides), out=base / f"{method}-{n}")
+                              overrides=list(overrides), out=base / f"{tag}{method}-{n}")
             t0 = time.perf_counter()
             res = run_sweep(plan, workers=n, figures=False, sensitivity=False,
                             continuation=method != "cold",
@@ -86,7 +87,8 @@ def markdown(rows: list[dict], note: str) -> str:
              f"`python -m ski_ocp.app.bench_continuation` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}. {note} Methods: `none` Ipopt from the neighbour's "
              "primal point (the default), `tangent` the KKT-tangent prediction corrected by "
-             "Ipopt from the predicted primal-dual point (`--predictor tangent`), `cold` every "
+             "Ipopt from the predicted primal-dual point (`--predictor tangent`), `auto` the "
+             "secant where the last two points lie on the line, else the tangent, `cold` every "
              "point from the rigid flight. Warm points: every point but each chain's first.",
              "",
              "| sweep | method | workers | points | wall [s] | points/s | warm it. median | "
@@ -130,8 +132,8 @@ def main(argv=None) -> int:
     sweeps = QUICK_SWEEPS if a.quick else SWEEPS
     overrides = ["transcription.intervals=20"] if a.quick else []
     rows = []
-    for problem, vary in sweeps:
-        rows += bench_sweep_methods(problem, vary, overrides, out=a.out)
+    for i, (problem, vary) in enumerate(sweeps):
+        rows += bench_sweep_methods(problem, vary, overrides, out=a.out, tag=f"{i}-")
     note = ("Quick run (coarse mesh): not the benchmark's numbers." if a.quick else
             "Default mesh (LGR 3, 60 intervals); one run per configuration.")
     section = markdown(rows, note)

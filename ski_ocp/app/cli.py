@@ -239,7 +239,7 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask distributed cluster")
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
     sp.add_argument("--no-figures", action="store_true")
-    sp.add_argument("--predictor", choices=["none", "tangent", "secant", "zeroth-order"],
+    sp.add_argument("--predictor", choices=["none", "auto", "tangent", "secant", "zeroth-order"],
                     default="none", help="jumper points: predict from the neighbour along the "
                     "path of the NLP constants, then correct (default none: Ipopt from the "
                     "neighbour; docs/CONTINUATION.md)")

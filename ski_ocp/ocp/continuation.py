@@ -150,24 +150,71 @@ def _kkt_of(nlp, funs) -> _KKT:
 
 
 class _ReducedSystem:
-    """The KKT matrix of an active set,
-        [ H_FF + δ_H I   J_AFᵀ   ]
-        [ J_AF           −δ_λ I  ]
-    over the free variables F and the active rows A, factorised once. The small
+    """The KKT matrix of an active set over all unknowns and rows,
+        [ H + δ_H I   Jᵀ    ]
+        [ J           −δ_λ I ]
+    with every inactive row i replaced by λ_i = 0 and every variable j held at a bound by
+    dw_j = 0 (its row and column zeroed, 1 on the diagonal), so the sparsity is the same for
+    every active set and the symbolic factorisation is done once per NLP. The small
     regularisations return least-norm multipliers where collocation repeats a path-constraint
-    row at a shared point (a rank-deficient J_AF), without changing the primal step."""
+    row at a shared point (a rank-deficient J), without changing the primal step. Factorised by
+    MUMPS through casadi (symmetric indefinite, as in Ipopt); scipy's SuperLU took 3-4 s on
+    the 60-interval jumper (measured)."""
 
-    def __init__(self, H, J, active: ActiveSet):
+    _symbolic: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+    def __init__(self, nlp, H, J, active: ActiveSet):
+        nw, ng = nlp.nw, nlp.ng
+        self.nw = nw
         self.F = np.where(active.vars_side == 0)[0]
         self.A = np.where(active.rows_side != 0)[0]
-        JAF = J[self.A][:, self.F]
-        K = sp.bmat([[H[self.F][:, self.F] + 1e-10 * sp.eye(self.F.size), JAF.T],
-                     [JAF, -1e-9 * sp.eye(self.A.size)]]).tocsc()
-        self.lu = spla.splu(K)
+        free_v = (active.vars_side == 0).astype(float)
+        act_r = (active.rows_side != 0).astype(float)
+        Hm = sp.diags(free_v) @ H @ sp.diags(free_v) + sp.diags(1e-10 * free_v + (1 - free_v))
+        Jm = sp.diags(act_r) @ J @ sp.diags(free_v)
+        D = sp.diags(-1e-9 * act_r - (1 - act_r))
+        K = sp.bmat([[Hm, Jm.T], [Jm, D]]).tocsr()
+        self.n = nw + ng
+        cache = self._symbolic.get(nlp)
+        if cache is None:
+            # the union pattern of H, J and the diagonal, from their structural entries
+            Hc, Jc = H.tocoo(), J.tocoo()
+            d = np.arange(nw + ng)
+            r = np.concatenate([Hc.row, Jc.row + nw, Jc.col, d])
+            c = np.concatenate([Hc.col, Jc.col, Jc.row + nw, d])
+            pat = sp.csc_matrix((np.ones(r.size), (r, c)), shape=(nw + ng, nw + ng))
+            pat.sum_duplicates()
+            pat.sort_indices()
+            pr = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))   # column of each
+            spK = ca.Sparsity(pat.shape[0], pat.shape[1], pat.indptr.tolist(),
+                              pat.indices.tolist())
+            try:
+                lin = ca.Linsol("kkt", "mumps", spK)
+            except RuntimeError:      # casadi built without MUMPS
+                lin = None
+            cache = {"rows": pat.indices.copy(), "cols": pr, "sparsity": spK, "linsol": lin,
+                     "analysed": False}
+            self._symbolic[nlp] = cache
+        self.lu, self._scipy = cache["linsol"], None
+        if self.lu is None:
+            self._scipy = spla.splu(K.tocsc())
+            return
+        values = np.asarray(K[cache["rows"], cache["cols"]]).ravel()
+        self.K = ca.DM(cache["sparsity"], values.tolist())
+        if not cache["analysed"]:
+            self.lu.sfact(self.K)
+            cache["analysed"] = True
+        self.lu.nfact(self.K)
 
     def solve(self, rhs_F, rhs_A):
-        x = self.lu.solve(np.concatenate([rhs_F, rhs_A]))
-        return x[:self.F.size], x[self.F.size:]
+        rhs = np.zeros(self.n)
+        rhs[self.F] = rhs_F
+        rhs[self.nw + self.A] = rhs_A
+        if self._scipy is not None:
+            x = self._scipy.solve(rhs)
+        else:
+            x = np.array(self.lu.solve(self.K, ca.DM(rhs))).ravel()
+        return x[self.F], x[self.nw + self.A]
 
 
 def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6):
@@ -180,7 +227,7 @@ def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6)
     act = active_set_of(nlp, point.lam_x, point.lam_g, active_tol)
     grad, g, J, H = kkt.evaluate(point.w, point.c, point.lam_g)
     B, Gc = (np.array(x).ravel() for x in kkt.dir_c(point.w, point.c, point.lam_g, dc))
-    red = _ReducedSystem(H, J, act)
+    red = _ReducedSystem(nlp, H, J, act)
     dwF, dlA = red.solve(-B[red.F], -Gc[red.A])
     dw = np.zeros(nlp.nw)
     dw[red.F] = dwF
@@ -228,12 +275,14 @@ class Continuation:
         The problem's Ipopt options; ``WARM_IPOPT`` goes on top for the corrector.
     jit, jit_cache, jit_flags
         As ``CollocationNLP.solve``.
-    predictor : {'tangent', 'secant', 'zeroth-order'}
-        'tangent' falls back to the secant (last two points) where the KKT matrix is singular.
+    predictor : {'auto', 'tangent', 'secant', 'zeroth-order'}
+        'tangent' falls back to the secant (last two points) where the KKT matrix is singular;
+        'auto' takes the secant where the last two points and the new one lie on a line, else
+        the tangent.
     max_corrector_iterations : int
-        A corrector needing more Ipopt iterations than this is taken as a sign that the step
-        was too long (an active-set change, a far prediction): the step is halved and the
-        corrector's point discarded, unless ``max_halvings`` is reached (then it is kept).
+        A corrector is stopped after this many Ipopt iterations, a sign that the step was too
+        long (an active-set change, a far prediction): the step is halved, unless
+        ``max_halvings`` is reached (then the corrector runs to the problem's limit).
     max_halvings : int
         How often the step may be halved before giving up (the caller then solves cold).
     active_tol : float
@@ -244,7 +293,7 @@ class Continuation:
                  jit_flags=("-O1",), predictor: str = "tangent",
                  max_corrector_iterations: int = 25, max_halvings: int = 3,
                  active_tol: float = 1e-6):
-        if predictor not in ("tangent", "secant", "zeroth-order"):
+        if predictor not in ("auto", "tangent", "secant", "zeroth-order"):
             raise ValueError(f"unknown predictor {predictor!r}")
         self.nlp = nlp
         self.solver_options = dict(solver_options or {})
@@ -264,6 +313,16 @@ class Continuation:
         c_new = np.asarray(c_new, dtype=float)
         dc = c_new - start.c
         nlp = self.nlp
+        if how == "auto":
+            # the secant is free and, on a line of equal steps, as accurate as the tangent to
+            # second order; the tangent (a KKT factorisation) where there is no line yet
+            prev = self.previous
+            d_old = None if prev is None else start.c - prev.c
+            ratio = None if d_old is None or not d_old @ d_old else \
+                float(dc @ d_old) / float(d_old @ d_old)
+            aligned = ratio is not None and 0 < ratio <= 2 and np.allclose(
+                dc, ratio * d_old, atol=1e-12 * (1 + np.abs(dc).max()))
+            how = "secant" if aligned else "tangent"
         if how == "tangent":
             try:
                 dw, dlx, dlg = kkt_tangent(nlp, start, dc, self._funs(), self.active_tol)
@@ -284,10 +343,13 @@ class Continuation:
         return PrimalDual(start.w.copy(), start.lam_x.copy(), start.lam_g.copy(),
                           c_new), "zeroth-order"
 
-    def correct(self, pred: PrimalDual) -> Solution:
-        """Ipopt from the predicted primal-dual point (``WARM_IPOPT``)."""
+    def correct(self, pred: PrimalDual, max_iter: int | None = None) -> Solution:
+        """Ipopt from the predicted primal-dual point (``WARM_IPOPT``), at most ``max_iter``
+        iterations (the problem's own limit if None)."""
         opts = dict(self.solver_options)
         opts.update(WARM_IPOPT)
+        if max_iter is not None:
+            opts["max_iter"] = min(int(max_iter), int(opts.get("max_iter", max_iter)))
         return self.nlp.solve(initial_point=(pred.w, pred.lam_x, pred.lam_g),
                               constants=self.constants_dict(pred.c), solver_options=opts,
                               jit=self.jit, jit_cache=self.jit_cache, jit_flags=self.jit_flags)
@@ -313,11 +375,12 @@ class Continuation:
             if self._note:
                 rec.notes.append(self._note)
             rec.predictor = rec.predictor or how
-            sol = self.correct(pred)
-            rec.iterations += sol.iterations
             last_try = rec.halvings >= self.max_halvings
-            good = sol.success and (sol.iterations <= self.max_corrector_iterations or last_try)
-            if not good:
+            # a corrector that needs more iterations than the cap is stopped there: the step
+            # was too long; only the last allowed try runs to the problem's own limit
+            sol = self.correct(pred, None if last_try else self.max_corrector_iterations)
+            rec.iterations += sol.iterations
+            if not sol.success:
                 rec.notes.append(f"step to s={s + h:.4g}: {sol.status}, {sol.iterations} "
                                  "iterations")
                 if last_try:
