@@ -24,11 +24,18 @@ import tempfile
 import time
 from pathlib import Path
 
+from ski_ocp import problems
 from ski_ocp.app.sweep import plan_sweep, run_sweep, split_chains
+from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.guess import guess_from_flight, rigid_guess
+from ski_ocp.jumper.statements import ipopt_options
+from ski_ocp.jumper.tables import distance_of
 from ski_ocp.results.tables import dumps, write_atomic
 
 START, END = "<!-- bench:continuation -->", "<!-- /bench:continuation -->"
 SWEEPS = (("sweep-takeoff-vx", None), ("hubbard1989-optimal", "takeoff.vx=22:26:0.1"))
+NAMED_JUMPER = ("hubbard1989-optimal", "nykanen1988-optimal", "ulaga1988-optimal",
+                "edwards1988-optimal")
 QUICK_SWEEPS = (("hubbard1989-optimal", "takeoff.vx=23:24:0.25"),
                 ("hubbard1989-optimal", "takeoff.vx=23:23.5:0.1"))
 
@@ -78,11 +85,41 @@ def bench_sweep_methods(problem, vary, overrides=(), workers=(1, 2),
     return rows
 
 
+def bench_solvers(names=NAMED_JUMPER, overrides=(), repeat=3) -> list[dict]:
+    """Ipopt and Fatrop on the same NLP of each named jumper problem, from the rigid-flight
+    guess: iterations, median solve time over ``repeat`` solves (after one untimed solve that
+    compiles), time per iteration, and the optimum (to show both found the same)."""
+    rows = []
+    for name in names:
+        problem = problems.load(name, list(overrides) or None)[0]
+        flight = OptimalFlight(problem)
+        guess = guess_from_flight(flight.jumper, rigid_guess(
+            flight.jumper, flight.hill, flight.takeoff, t_max=problem.simulation_t_max))
+        opts = ipopt_options(problem)
+        for solver in ("ipopt", "fatrop"):
+            t0 = time.perf_counter()
+            flight.nlp.solve(guess=guess, solver_options=opts, jit=True, solver=solver)
+            first = time.perf_counter() - t0
+            times = []
+            for _ in range(repeat):
+                sol = flight.nlp.solve(guess=guess, solver_options=opts, jit=True,
+                                       solver=solver)
+                times.append(sol.timings["solve_s"])
+            med = statistics.median(times)
+            rows.append({"problem": name, "solver": solver, "status": sol.status,
+                         "iterations": sol.iterations, "solve_s_median": med,
+                         "solve_s": times, "s_per_iteration": med / max(sol.iterations, 1),
+                         "first_call_s": first, "overrides": list(overrides),
+                         "distance_m": distance_of(flight.jumper, flight.hill, sol)
+                         if sol.success else None, "final_time_s": sol.final_time})
+    return rows
+
+
 def _f(v, spec):
     return "—" if v is None else format(v, spec)
 
 
-def markdown(rows: list[dict], note: str) -> str:
+def markdown(rows: list[dict], note: str, solvers: list[dict] | None = None) -> str:
     lines = [START, "## Sweeps as path-following (continuation)", "",
              f"`python -m ski_ocp.app.bench_continuation` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}. {note} Methods: `none` Ipopt from the neighbour's "
@@ -106,6 +143,15 @@ def markdown(rows: list[dict], note: str) -> str:
             f"{'—' if share is None else f'{100 * share:.0f} %'} | "
             f"{r['intermediate_steps_points']} | {_f(r['median_solve_s_warm'], '.3f')} | "
             f"{_f(r['mean_solve_s_cold'], '.3f')} |")
+    if solvers:
+        lines += ["", "Fatrop against Ipopt on the same NLP (`solver.name: fatrop`), from the "
+                  "rigid-flight guess, median of the timed solves after one that compiles:", "",
+                  "| problem | solver | status | iterations | solve [s] | per iteration [ms] "
+                  "| distance [m] |", "|---|---|---|---|---|---|---|"]
+        for r in solvers:
+            lines.append(f"| {r['problem']} | {r['solver']} | {r['status']} | "
+                         f"{r['iterations']} | {r['solve_s_median']:.3f} | "
+                         f"{1e3 * r['s_per_iteration']:.1f} | {_f(r['distance_m'], '.6f')} |")
     lines += ["", END]
     return "\n".join(lines)
 
@@ -136,12 +182,16 @@ def main(argv=None) -> int:
         rows += bench_sweep_methods(problem, vary, overrides, out=a.out, tag=f"{i}-")
     note = ("Quick run (coarse mesh): not the benchmark's numbers." if a.quick else
             "Default mesh (LGR 3, 60 intervals); one run per configuration.")
-    section = markdown(rows, note)
+    solvers = bench_solvers(NAMED_JUMPER[:1] if a.quick else NAMED_JUMPER, overrides,
+                            repeat=1 if a.quick else 3)
+    section = markdown(rows, note, solvers)
     report = Path(a.report)
     write_section(report, section)
-    write_atomic(report.with_name("BENCH_CONTINUATION.json"), dumps(rows) + "\n")
+    write_atomic(report.with_name("BENCH_CONTINUATION.json"),
+                 dumps({"sweeps": rows, "solvers": solvers}) + "\n")
     print(section)
-    return 0 if all(r["solved"] == r["points"] for r in rows) else 1
+    return 0 if all(r["solved"] == r["points"] for r in rows) and all(
+        r["status"] == "Solve_Succeeded" for r in solvers) else 1
 
 
 if __name__ == "__main__":
