@@ -6,7 +6,8 @@ results/BENCH.md; see docs/CONTINUATION.md).
 
 For each sweep and each way of starting a point (``none``: Ipopt from the neighbour's primal
 point, the default; ``tangent``: the KKT-tangent prediction corrected by Ipopt; ``auto``: the
-secant on a line of points, else the tangent; ``cold``: every point from the rigid flight) it runs the sweep serially and, for the chained ways, with 2
+secant on a line of points, else the tangent; ``cold``: every point from the rigid flight)
+it runs the sweep serially and, for the chained ways, with 2
 workers, and reports points per second, the iterations of the warm points (median, max), the
 share of points solved without a cold fallback and the mean solve time of cold and warm points.
 The section is written between ``<!-- bench:continuation -->`` and

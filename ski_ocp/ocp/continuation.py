@@ -158,8 +158,9 @@ class _ReducedSystem:
     every active set and the symbolic factorisation is done once per NLP. The small
     regularisations return least-norm multipliers where collocation repeats a path-constraint
     row at a shared point (a rank-deficient J), without changing the primal step. Factorised by
-    MUMPS through casadi (symmetric indefinite, as in Ipopt); scipy's SuperLU took 3-4 s on
-    the 60-interval jumper (measured)."""
+    MUMPS through casadi's Linsol in its general (LU) mode: its symmetric mode returned wrong
+    solutions on this matrix, and scipy's SuperLU took 3-4 s on the 60-interval jumper against
+    0.3-1 s (measured on a loaded machine)."""
 
     _symbolic: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
