@@ -78,7 +78,8 @@ POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iter
 # how a continued point was found (jumper/sweep.py and ocp/continuation.py): copied from the
 # successful attempt into the point's record
 STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps",
-               "took_intermediate_steps", "halvings", "active_set_changed", "predictor_time_s")
+               "took_intermediate_steps", "halvings", "active_set_changed", "predictor_time_s",
+               "corrector")
 
 
 def point_fields(kind: str) -> tuple[str, ...]:

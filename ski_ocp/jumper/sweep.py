@@ -113,6 +113,7 @@ class _JumperChain:
                         "intermediate_steps": step.intermediate_steps,
                         "took_intermediate_steps": bool(step.intermediate_steps),
                         "halvings": step.halvings, "active_set_changed": step.active_set_changed,
+                        "corrector": step.corrector,
                         "predictor_time_s": step.predictor_time_s})
             if step.method == "failed":
                 rec.update(success=False, status="continuation failed",

@@ -251,6 +251,7 @@ class StepRecord:
     halvings: int = 0
     active_set_changed: bool | None = None
     prediction_distance: float | None = None   # max |w - w_predicted| (scaled unknowns)
+    corrector: str = "primal-dual"   # of the last step: 'primal-dual' or 'primal' (fallback)
     notes: list = field(default_factory=list)
     time_s: float = 0.0
     predictor_time_s: float = 0.0
@@ -261,6 +262,7 @@ class StepRecord:
                 "intermediate_steps": list(self.intermediate_steps),
                 "took_intermediate_steps": bool(self.intermediate_steps),
                 "halvings": self.halvings, "active_set_changed": self.active_set_changed,
+                "corrector": self.corrector,
                 "prediction_distance": self.prediction_distance, "notes": list(self.notes),
                 "time_s": self.time_s, "predictor_time_s": self.predictor_time_s}
 
@@ -281,9 +283,10 @@ class Continuation:
         'auto' takes the secant where the last two points and the new one lie on a line, else
         the tangent.
     max_corrector_iterations : int
-        A corrector is stopped after this many Ipopt iterations, a sign that the step was too
-        long (an active-set change, a far prediction): the step is halved, unless
-        ``max_halvings`` is reached (then the corrector runs to the problem's limit).
+        The primal-dual corrector is stopped after this many Ipopt iterations, a sign that the
+        step was too long (an active-set change, a far prediction): the step is halved, or,
+        once ``max_halvings`` is reached, the primal prediction alone is corrected by Ipopt
+        (mu_init 1e-9) to the problem's iteration limit.
     max_halvings : int
         How often the step may be halved before giving up (the caller then solves cold).
     active_tol : float
@@ -292,7 +295,7 @@ class Continuation:
 
     def __init__(self, nlp, solver_options: dict | None = None, jit=False, jit_cache=None,
                  jit_flags=("-O1",), predictor: str = "tangent",
-                 max_corrector_iterations: int = 25, max_halvings: int = 3,
+                 max_corrector_iterations: int = 10, max_halvings: int = 1,
                  active_tol: float = 1e-6):
         if predictor not in ("auto", "tangent", "secant", "zeroth-order"):
             raise ValueError(f"unknown predictor {predictor!r}")
@@ -344,16 +347,24 @@ class Continuation:
         return PrimalDual(start.w.copy(), start.lam_x.copy(), start.lam_g.copy(),
                           c_new), "zeroth-order"
 
-    def correct(self, pred: PrimalDual, max_iter: int | None = None) -> Solution:
-        """Ipopt from the predicted primal-dual point (``WARM_IPOPT``), at most ``max_iter``
-        iterations (the problem's own limit if None)."""
+    def correct(self, pred: PrimalDual, max_iter: int | None = None,
+                duals: bool = True) -> Solution:
+        """Ipopt from the predicted point, at most ``max_iter`` iterations (the problem's own
+        limit if None): primal-dual with ``WARM_IPOPT``, or (``duals=False``) the predicted
+        primal point only with mu_init 1e-9 — the robust start where the active set changes,
+        since predicted multipliers are wrong exactly where bounds switch (measured: 9 against
+        27 iterations at vx + 0.1 m/s from hubbard1989-optimal)."""
         opts = dict(self.solver_options)
-        opts.update(WARM_IPOPT)
+        if duals:
+            opts.update(WARM_IPOPT)
+        else:
+            opts.update({"warm_start_init_point": "no", "mu_init": 1e-9})
         if max_iter is not None:
             opts["max_iter"] = min(int(max_iter), int(opts.get("max_iter", max_iter)))
         return self.nlp.solve(initial_point=(pred.w, pred.lam_x, pred.lam_g),
                               constants=self.constants_dict(pred.c), solver_options=opts,
-                              jit=self.jit, jit_cache=self.jit_cache, jit_flags=self.jit_flags)
+                              jit=self.jit, jit_cache=self.jit_cache, jit_flags=self.jit_flags,
+                              warm_start=duals)
 
     def step(self, start: Solution, c_target) -> tuple[Solution | None, StepRecord]:
         """From the converged ``start`` to the constants ``c_target``: predict, correct, halve
@@ -377,10 +388,17 @@ class Continuation:
                 rec.notes.append(self._note)
             rec.predictor = rec.predictor or how
             last_try = rec.halvings >= self.max_halvings
-            # a corrector that needs more iterations than the cap is stopped there: the step
-            # was too long; only the last allowed try runs to the problem's own limit
-            sol = self.correct(pred, None if last_try else self.max_corrector_iterations)
+            # a primal-dual corrector that needs more iterations than the cap is stopped there
+            # (the step crossed a change of the active set); after the last allowed halving the
+            # primal prediction alone is corrected, to the problem's own iteration limit
+            sol = self.correct(pred, self.max_corrector_iterations)
             rec.iterations += sol.iterations
+            if not sol.success and last_try:
+                rec.notes.append(f"step to s={s + h:.4g}: primal-dual corrector {sol.status} "
+                                 f"after {sol.iterations} iterations; primal prediction only")
+                sol = self.correct(pred, None, duals=False)
+                rec.iterations += sol.iterations
+                rec.corrector = "primal"
             if not sol.success:
                 rec.notes.append(f"step to s={s + h:.4g}: {sol.status}, {sol.iterations} "
                                  "iterations")
