@@ -597,7 +597,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
     ``continuation=False`` solves every point cold (for benchmarks); ``predictor``: how a
-    jumper point is predicted from its neighbour ('tangent', 'secant', 'zeroth-order', or
+    jumper point is predicted from its neighbour ('auto', 'tangent', 'secant', 'zeroth-order', or
     'none', the default: Ipopt from the neighbour's primal point, measured faster on the
     jumper), see ``ocp/continuation.py``."""
     if workers < 1:

@@ -332,6 +332,12 @@ class SkierProblem(_Strict):
     solver: Solver = Field(default_factory=Solver)
     sweep: SweepSpec | None = None
 
+    @model_validator(mode="after")
+    def _ipopt_only(self):
+        if self.solver.name != "ipopt":   # the skier DAE's NLP has no stage-wise layout
+            raise ValueError("solver.name: the skier problems are solved by ipopt only")
+        return self
+
 
 Problem = Annotated[Union[JumperProblem, SkierProblem], Field(discriminator="model")]
 

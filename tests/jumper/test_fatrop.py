@@ -41,3 +41,9 @@ def test_fatrop_refuses_an_ocp_with_free_parameters_with_one_line():
 def test_an_unknown_solver_name_is_an_input_error():
     with pytest.raises(InputError):
         problems.load("hubbard1989-optimal", ["solver.name=snopt"])
+
+
+def test_a_skier_problem_asking_for_fatrop_is_an_input_error_naming_the_field():
+    with pytest.raises(InputError) as err:
+        problems.load("skate-push-max-distance", ["solver.name=fatrop"])
+    assert "solver.name" in str(err.value) and "\n" not in str(err.value)
