@@ -240,9 +240,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
     sp.add_argument("--no-figures", action="store_true")
     sp.add_argument("--predictor", choices=["none", "auto", "tangent", "secant", "zeroth-order"],
-                    default="none", help="jumper points: predict from the neighbour along the "
-                    "path of the NLP constants, then correct (default none: Ipopt from the "
-                    "neighbour; docs/CONTINUATION.md)")
+                    default="auto", help="jumper points: predict from the neighbour along the "
+                    "path of the NLP constants, then correct (default auto: secant on a line, "
+                    "else tangent; none: Ipopt from the neighbour; docs/CONTINUATION.md)")
     sp.set_defaults(func=cmd_sweep)
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),

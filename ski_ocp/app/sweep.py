@@ -326,7 +326,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     Each finished point is written at once; returns the records (with the trajectory text,
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chains = {"jumper-optimal": _JumperChain(task.get("predictor", "none")),
+    chains = {"jumper-optimal": _JumperChain(task.get("predictor", "auto")),
               "skier-push": _SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
@@ -593,13 +593,13 @@ def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
 def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
-              connect_timeout: float = 20.0, predictor: str = "none") -> SweepResult:
+              connect_timeout: float = 20.0, predictor: str = "auto") -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
     ``continuation=False`` solves every point cold (for benchmarks); ``predictor``: how a
-    jumper point is predicted from its neighbour ('auto', 'tangent', 'secant', 'zeroth-order', or
-    'none', the default: Ipopt from the neighbour's primal point, measured faster on the
-    jumper), see ``ocp/continuation.py``."""
+    jumper point is predicted from its neighbour: 'auto' (the default: the secant on a line of
+    points, else the KKT tangent), 'tangent', 'secant', 'zeroth-order', or 'none' (Ipopt from
+    the neighbour's primal point); see ``ocp/continuation.py``."""
     if workers < 1:
         raise InputError("must be at least 1", field="--workers")
     out = plan.out
@@ -839,7 +839,7 @@ def run_sweep_cli(args) -> int:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
                            show_progress=show,
-                           predictor=getattr(args, "predictor", None) or "none")
+                           predictor=getattr(args, "predictor", None) or "auto")
     finally:
         if previous is not None:
             signal.signal(signal.SIGTERM, previous)

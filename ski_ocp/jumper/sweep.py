@@ -67,7 +67,7 @@ def _guess_from_csv(path: Path):
 class _JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
-    def __init__(self, predictor: str = "none"):
+    def __init__(self, predictor: str = "auto"):
         self.flight, self.signature = None, None
         self.predictor = predictor      # 'none': Ipopt from the neighbour (no path-following)
         self.continuation = None

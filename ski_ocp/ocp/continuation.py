@@ -307,6 +307,7 @@ class Continuation:
         self.max_halvings, self.active_tol = max_halvings, active_tol
         self.previous: PrimalDual | None = None   # the point before the last one (secant)
         self._note = ""
+        self._primal_first = False
 
     def _funs(self):
         return self.nlp.evaluation_functions(self.jit, self.jit_cache, self.jit_flags)
@@ -390,10 +391,22 @@ class Continuation:
             last_try = rec.halvings >= self.max_halvings
             # a primal-dual corrector that needs more iterations than the cap is stopped there
             # (the step crossed a change of the active set); after the last allowed halving the
-            # primal prediction alone is corrected, to the problem's own iteration limit
-            sol = self.correct(pred, self.max_corrector_iterations)
-            rec.iterations += sol.iterations
+            # primal prediction alone is corrected, to the problem's own iteration limit. After
+            # a step that needed that, the next one goes straight to it (steps of this length
+            # keep crossing changes of the active set), until one converges within the cap.
+            if self._primal_first and rec.halvings == 0:
+                sol = self.correct(pred, None, duals=False)
+                rec.iterations += sol.iterations
+                rec.corrector = "primal"
+                self._primal_first = sol.iterations > self.max_corrector_iterations
+                if sol.success:
+                    last_try = True   # accept it below
+            else:
+                sol = self.correct(pred, self.max_corrector_iterations)
+                rec.iterations += sol.iterations
+                rec.corrector = "primal-dual"
             if not sol.success and last_try:
+                self._primal_first = True
                 rec.notes.append(f"step to s={s + h:.4g}: primal-dual corrector {sol.status} "
                                  f"after {sol.iterations} iterations; primal prediction only")
                 sol = self.correct(pred, None, duals=False)

@@ -171,7 +171,7 @@ def _wait_for(proc, out, n, timeout=90):
     return False
 
 
-@pytest.mark.parametrize("predictor", ["none", "tangent"])
+@pytest.mark.parametrize("predictor", ["none", "auto"])
 def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(reference, tmp_path,
                                                                          predictor):
     out = tmp_path / "sweep"
