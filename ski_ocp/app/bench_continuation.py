@@ -123,11 +123,11 @@ def _f(v, spec):
 def markdown(rows: list[dict], note: str, solvers: list[dict] | None = None) -> str:
     lines = [START, "## Sweeps as path-following (continuation)", "",
              f"`python -m ski_ocp.app.bench_continuation` — {os.cpu_count()} CPU(s), Python "
-             f"{platform.python_version()}. {note} Methods: `none` Ipopt from the neighbour's "
-             "primal point (the default), `tangent` the KKT-tangent prediction corrected by "
-             "Ipopt from the predicted primal-dual point (`--predictor tangent`), `auto` the "
-             "secant where the last two points lie on the line, else the tangent, `cold` every "
-             "point from the rigid flight. Warm points: every point but each chain's first.",
+             f"{platform.python_version()}. {note} Methods: `auto` (the default) the secant "
+             "where the last two points lie on the line, else the KKT tangent, corrected by "
+             "Ipopt from the predicted point, `tangent` always the tangent, `none` Ipopt from "
+             "the neighbour's primal point (`--predictor none`), `cold` every point from the "
+             "rigid flight. Warm points: every point but each chain's first.",
              "",
              "| sweep | method | workers | points | wall [s] | points/s | warm it. median | "
              "warm it. max | without cold fallback | with intermediate steps | warm solve "
@@ -181,8 +181,10 @@ def main(argv=None) -> int:
     rows = []
     for i, (problem, vary) in enumerate(sweeps):
         rows += bench_sweep_methods(problem, vary, overrides, out=a.out, tag=f"{i}-")
+    load = os.getloadavg()[0]
     note = ("Quick run (coarse mesh): not the benchmark's numbers." if a.quick else
-            "Default mesh (LGR 3, 60 intervals); one run per configuration.")
+            "Default mesh (LGR 3, 60 intervals); one run per configuration.") + \
+        f" Load average {load:.1f} when it started (other jobs share the CPUs)."
     solvers = bench_solvers(NAMED_JUMPER[:1] if a.quick else NAMED_JUMPER, overrides,
                             repeat=1 if a.quick else 3)
     section = markdown(rows, note, solvers)
