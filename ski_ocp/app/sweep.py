@@ -67,16 +67,22 @@ from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError, Interrupted
 from ski_ocp.jumper.sweep import JumperChain, sweep_sensitivity
-from ski_ocp.ocp import jit
 from ski_ocp.jumper.wind_study import readme_lines as wind_readme_lines
 from ski_ocp.jumper.wind_study import varies_wind, wind_study
+from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.store import WRITTEN_BY, check_target
 from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, SkierChain
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
-                "solve_time_s", "start", "attempts", "max_interval_defect", "reason")
+                "solve_time_s", "start", "attempts", "max_interval_defect", "reason",
+                "method", "took_intermediate_steps", "prediction_distance")
+# how a continued point was found (jumper/sweep.py and ocp/continuation.py): copied from the
+# successful attempt into the point's record
+STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps",
+               "took_intermediate_steps", "halvings", "active_set_changed", "predictor_time_s",
+               "corrector")
 
 
 def point_fields(kind: str) -> tuple[str, ...]:
@@ -343,7 +349,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     Each finished point is written at once; returns the records (with the trajectory text,
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chains = {"jumper-optimal": JumperChain(), "skier-push": SkierChain()}
+    chains = {"jumper-optimal": JumperChain(task.get("predictor", "auto")),
+              "skier-push": SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -401,6 +408,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         rec.update(success=True, status=att["status"], start=att["start"],
                    iterations=att["iterations"], solve_time_s=att["solve_time_s"],
                    guess_used=att.get("guess_used"), **numbers)
+        rec.update({k: att[k] for k in STEP_FIELDS if k in att})
         return rec, csv, sol
 
     def guess_of(src, kind):
@@ -608,10 +616,14 @@ def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
 def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
-              connect_timeout: float = 20.0, formats=None) -> SweepResult:
+              connect_timeout: float = 20.0, formats=None,
+              predictor: str = "auto") -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
-    ``continuation=False`` solves every point cold (for benchmarks)."""
+    ``continuation=False`` solves every point cold (for benchmarks); ``predictor``: how a
+    jumper point is predicted from its neighbour: 'auto' (the default: the secant on a line of
+    points, else the KKT tangent), 'tangent', 'secant', 'zeroth-order', or 'none' (Ipopt from
+    the neighbour's primal point); see ``ocp/continuation.py``."""
     if workers < 1:
         raise InputError("must be at least 1", field="--workers")
     out = plan.out = check_target(plan.out, owned=is_sweep_folder)
@@ -671,6 +683,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
             tasks = _tasks(plan, chains, skip)
             for t in tasks:
                 t["continuation"] = continuation
+                t["predictor"] = predictor
             results = executor.run(tasks, poll)
         killed = False
     finally:
@@ -841,7 +854,8 @@ def write_readme(result: SweepResult) -> Path:
              f"{len(rows) - len(ok)} failed.", "",
              f"Run: {result.executor}, {result.chains} chain(s), {result.skipped} point(s) "
              f"resumed from files, wall time of this invocation {result.wall_time_s:.1f} s; "
-             f"sum of the points' solve times {sum(r.get('solve_time_s') or 0 for r in rows):.1f} s.",
+             f"sum of the points' solve times "
+             f"{sum(r.get('solve_time_s') or 0 for r in rows):.1f} s.",
              "",
              "Files: `summary.csv` (one row per point), `points/<key>.json` and "
              "`points/<key>.csv` (each point's record and trajectory), figures `*.png`"
@@ -886,7 +900,8 @@ def run_sweep_cli(args) -> int:
     try:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
-                           show_progress=show, formats=getattr(args, "format", None))
+                           show_progress=show, formats=getattr(args, "format", None),
+                           predictor=getattr(args, "predictor", None) or "auto")
     except OSError as exc:   # a full disk, a folder made read-only meanwhile: finished points stay
         raise InputError(f"cannot write the sweep: {exc.strerror or exc}", file=plan.out,
                          field="--out") from None

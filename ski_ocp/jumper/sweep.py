@@ -12,10 +12,19 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import OptimalFlight
-from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES, takeoff_constants
+from ski_ocp.jumper.statements import (
+    Q_NAMES,
+    QD_NAMES,
+    U_NAMES,
+    ipopt_options,
+    takeoff_constants,
+    wind_constants,
+)
 from ski_ocp.jumper.tables import solution_columns, solution_numbers, wind_summary
 from ski_ocp.ocp.accuracy import interval_defects
+from ski_ocp.ocp.continuation import Continuation
 from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
+from ski_ocp.ocp.solution import Solution
 from ski_ocp.results.tables import csv_text, read_csv
 
 # Hubbard et al. 1989: "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
@@ -24,11 +33,24 @@ SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
                     "source": "seed 000 (Hubbard et al. 1989), discussion of Table 2; SPEC 1.7"}
 
 
+# Problem sections whose values enter the optimal-flight NLP only as constants (see
+# ``point_constants``): points differing only there share one built NLP and are continued
+# along the path of its constants (the wind's station positions stay part of the NLP).
+NLP_CONSTANT_SECTIONS = ("takeoff", "wind")
+
+
+def point_constants(flight: OptimalFlight, problem) -> dict:
+    """The NLP constants of a point ({name: value}): the take-off's initial state q0, qd0 and
+    the wind's station values."""
+    jumper = flight.jumper.with_wind(build.wind(problem))
+    return {**takeoff_constants(jumper, build.takeoff(problem)), **wind_constants(jumper)}
+
+
 def _nlp_signature(data: dict) -> str:
-    """What the jumper NLP depends on: everything but the take-off and the wind's values (NLP
-    constants); the wind's station positions and count are part of the NLP."""
+    """What the jumper NLP depends on: everything but its constants' sections (the take-off,
+    the wind's values); the wind's station positions and count are part of the NLP."""
     rest = {k: v for k, v in data.items()
-            if k not in ("takeoff", "name", "description", "sweep", "wind")}
+            if k not in NLP_CONSTANT_SECTIONS + ("name", "description", "sweep")}
     stations = (data.get("wind") or {}).get("stations")
     rest["wind_stations_x"] = None if stations is None else [s["x"] for s in stations]
     return json.dumps(rest, sort_keys=True)
@@ -50,8 +72,10 @@ def _guess_from_csv(path: Path):
 class JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
-    def __init__(self):
+    def __init__(self, predictor: str = "auto"):
         self.flight, self.signature = None, None
+        self.predictor = predictor      # 'none': Ipopt from the neighbour (no path-following)
+        self.continuation = None
 
     def guess_from_csv(self, path: Path):
         return _guess_from_csv(path)
@@ -60,6 +84,9 @@ class JumperChain:
         sig = _nlp_signature(data)
         if sig != self.signature:
             self.flight, self.signature = OptimalFlight(problem), sig
+            self.continuation = None if self.predictor == "none" else Continuation(
+                self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
+                predictor=self.predictor)
         return self.flight
 
     def attempt(self, problem, data, guess, label):
@@ -69,15 +96,38 @@ class JumperChain:
         takeoff = build.takeoff(problem)
         wind = build.wind(problem)
         jumper = flight.jumper.with_wind(wind)
+        step = None
         if guess is None:
             sol, info = flight.solve(takeoff=takeoff, wind=wind)
             label = "cold"
+        elif (self.continuation is not None and isinstance(guess, Solution)
+              and guess.nlp is flight.nlp and guess.success):
+            cont = self.continuation
+            sol, step = cont.step(guess, cont.constants_vector(point_constants(flight, problem)))
+            info = {"guess_used": f"{step.predictor} prediction from the neighbouring solution"}
+            if sol is None:   # the chain's cold attempt follows
+                sol = guess
         else:
             sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1, wind=wind)
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
                "guess_used": info.get("guess_used")}
+        if step is not None:
+            rec.update({"iterations": step.iterations,
+                        "method": step.method, "predictor": step.predictor,
+                        "prediction_distance": step.prediction_distance,
+                        "intermediate_steps": step.intermediate_steps,
+                        "took_intermediate_steps": bool(step.intermediate_steps),
+                        "halvings": step.halvings, "active_set_changed": step.active_set_changed,
+                        "corrector": step.corrector,
+                        "predictor_time_s": step.predictor_time_s})
+            if step.method == "failed":
+                rec.update(success=False, status="continuation failed",
+                           reason="; ".join(step.notes))
+                return None, rec, None
+        else:
+            rec["method"] = "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"
         if not sol.success:
             rec["reason"] = sol.failure_message()
         return sol, rec, nums

@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError, Interrupted, check_interrupt
+from ski_ocp.ocp import fatrop as _fatrop
 from ski_ocp.ocp import jit as _jit
 from ski_ocp.ocp.collocation import (
     LGR,
@@ -141,8 +142,9 @@ class CollocationNLP:
 
         # ---- functions of one interval and of the boundaries -----------------------------
         free = ocp.time_is_free
-        v_scale = np.concatenate([xs, np.tile(xs, s), np.tile(zs, npt), np.tile(us, tr.n_control_values),
-                                  ps, [ocp.final_time_scale] if free else []])
+        v_scale = np.concatenate([xs, np.tile(xs, s), np.tile(zs, npt),
+                                  np.tile(us, tr.n_control_values), ps,
+                                  [ocp.final_time_scale] if free else []])
         self.F, self.Fd = interval_function(cn, tr, v_scale, free)
         for where, cons in (("initial", ocp.initial_constraints), ("final", ocp.final_constraints)):
             cn.check_boundary([c.expr for c in cons], where)
@@ -169,9 +171,9 @@ class CollocationNLP:
                                    _cat(bnd, "lb")])
         self.ubg = np.concatenate([np.tile(np.concatenate([zeros_k, np.tile(path_ub, npp)]), N),
                                    _cat(bnd, "ub")])
-        self.g_scale = np.concatenate([np.tile(np.concatenate([np.tile(xs, s), np.tile(cn.g_scale, npt),
-                                                               np.tile(path_sc, npp)]), N),
-                                       _cat(bnd, "scale", False)])
+        interval_scale = np.concatenate([np.tile(xs, s), np.tile(cn.g_scale, npt),
+                                         np.tile(path_sc, npp)])
+        self.g_scale = np.concatenate([np.tile(interval_scale, N), _cat(bnd, "scale", False)])
         self.ng = self.lbg.size
         self.n_defect_rows = nx * s
         # path constraints exempt at t = tf: free the rows of the last interval's end point
@@ -210,13 +212,21 @@ class CollocationNLP:
         self._compiled = None       # (nlp, derivative options) with compiled interval functions
         self._background_started = False
         self._solvers: dict = {}
+        self._fatrop = None          # the stage-wise Fatrop solver, built on first use
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
 
     @property
     def symbolic(self) -> dict:
-        """The NLP as casadi expressions: ``x`` (scaled unknowns), ``p`` (constants), ``f``, ``g``."""
+        """The NLP as casadi expressions: ``x`` (scaled unknowns), ``p`` (constants), ``f`` and
+        ``g``."""
         return self._nlp
+
+    @property
+    def symbolic_interval_functions(self) -> dict:
+        """The SX functions of one interval and of the boundary with their exact derivatives
+        (mapped assembly only): what other layouts of this NLP are assembled from."""
+        return self._sx_funs
 
     @property
     def derivative_functions(self) -> dict:
@@ -396,7 +406,8 @@ class CollocationNLP:
         return tf * np.concatenate([[0.0], xi.ravel()])
 
     def point_times(self, tf) -> np.ndarray:
-        return tf * (self.mesh.starts[:, None] + self.tr.points[None, :] * self.mesh.lengths[:, None])
+        m = self.mesh
+        return tf * (m.starts[:, None] + self.tr.points[None, :] * m.lengths[:, None])
 
     def control_times(self, tf) -> np.ndarray:
         if self.tr.controls == "constant":
@@ -448,6 +459,17 @@ class CollocationNLP:
             return None
         self.messages.append(f"JIT: interval functions compiled in {so}")
         return self._compiled
+
+    def evaluation_functions(self, jit: bool | str = False, jit_cache=None,
+                             jit_flags=("-O1",)) -> dict:
+        """``grad_f``, ``jac_g``, ``hess_lag`` (upper triangle) of the NLP as the solver calls
+        them: the compiled ones when ``jit`` allows and the library exists, else interpreted.
+        Used by correctors that evaluate the KKT system themselves (see ``continuation``)."""
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, list(jit_flags))
+            if compiled is not None:
+                return compiled[1]
+        return self._derivative_options
 
     def _compiler(self, jit) -> str | None:
         """The C compiler for ``jit=True``, or None after noting (and warning) why not."""
@@ -531,15 +553,27 @@ class CollocationNLP:
 
     def solve(self, guess=None, solver_options: dict | None = None, jit: bool | str = False,
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
-              callback=None, warm_start: bool = True) -> "Solution":
+              callback=None, warm_start: bool = True,
+              initial_point: tuple | None = None, bounds: tuple | None = None,
+              solver: str = "ipopt") -> "Solution":
         """Solve with Ipopt. ``guess``: None, a Solution, a callable t -> {name: value} or a
         dict of time samples {'t': ..., name: ..., 'final_time': ...}; ``constants`` overrides
         the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
         ``jit``: True compiles the interval and boundary functions and their derivatives with
         the system C compiler (cached on disk, see ``_jit.compile_functions``) and warns if that
         is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``;
-        False evaluates them in casadi's SX virtual machine.
+        False evaluates them in casadi's SX virtual machine. ``initial_point``: a primal-dual
+        point (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's);
+        ``bounds``: (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own (a corrector that
+        holds an active set); the Solution's violation is still measured against its own.
+        ``solver='fatrop'``: Fatrop on the stage-wise layout (``ocp/fatrop.py``; primal start
+        only, ``tol``/``max_iter`` of ``solver_options``; needs a C compiler).
         """
+        if solver == "fatrop":
+            return self._solve_fatrop(guess, solver_options or {}, jit_cache, jit_flags,
+                                      constants, initial_point)
+        if solver != "ipopt":
+            raise InputError("must be 'ipopt' or 'fatrop'", field="solver.name")
         t0 = time.perf_counter()
         ipopt = dict(DEFAULT_IPOPT)
         ipopt.update(solver_options or {})
@@ -552,9 +586,14 @@ class CollocationNLP:
                 if cname == name:
                     cval[off:off + sym.numel()] = np.ravel(value)
                 off += sym.numel()
-        w0, lam = self.initial_guess(guess)
-        args = {"x0": w0, "lbx": self.lbw, "ubx": self.ubw, "lbg": self.lbg, "ubg": self.ubg,
-                "p": cval}
+        if initial_point is not None:
+            w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw)
+            lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
+        else:
+            w0, lam = self.initial_guess(guess)
+        lbw, ubw, lbg, ubg = bounds if bounds is not None else (self.lbw, self.ubw, self.lbg,
+                                                                self.ubg)
+        args = {"x0": w0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg, "p": cval}
         if lam is not None and warm_start:
             args["lam_x0"], args["lam_g0"] = lam
             ipopt.setdefault("warm_start_init_point", "yes")
@@ -584,6 +623,37 @@ class CollocationNLP:
         solve_s = time.perf_counter() - t1
         return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
                                   solve_s=solve_s)
+
+    def _constant_vector(self, constants) -> np.ndarray:
+        cval = self.canon.c_value.copy()
+        for name, value in (constants or {}).items():
+            if name not in self.ocp.constants:
+                raise InputError("not a declared constant", field=name)
+            off = 0
+            for cname, (sym, _) in self.ocp.constants.items():
+                if cname == name:
+                    cval[off:off + sym.numel()] = np.ravel(value)
+                off += sym.numel()
+        return cval
+
+    def _solve_fatrop(self, guess, options, jit_cache, jit_flags, constants, initial_point):
+        t0 = time.perf_counter()
+        if self._fatrop is None:
+            self._fatrop = _fatrop.FatropSolver(self, jit_cache, jit_flags)
+        cval = self._constant_vector(constants)
+        w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw) \
+            if initial_point is not None else self.initial_guess(guess)[0]
+        fopts = {"tol": float(options.get("tol", 1e-8)),
+                 "max_iter": int(options.get("max_iter", 1000)), "print_level": 0}
+        build_extra = time.perf_counter() - t0
+        t1 = time.perf_counter()
+        res, stats = self._fatrop(w0, cval, fopts)
+        solve_s = time.perf_counter() - t1
+        # Fatrop's return_status is a number; say it as Ipopt would where it succeeded
+        stats["return_status"] = "Solve_Succeeded" if stats.get("success") else \
+            f"fatrop: {stats.get('unified_return_status', stats.get('return_status'))}"
+        return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
+                                 solve_s=solve_s)
 
     # ---- initial guess -------------------------------------------------------------------
     def initial_guess(self, guess):

@@ -1,9 +1,10 @@
 """The problem-file schema (pydantic): what a validated problem holds, with defaults.
 
 A problem file names a model (``jumper`` or ``skier``), a task, and the physics and numerics
-the task needs. Defaults are the documented ones (``docs/MODELLING.md``), so that a named problem file only
-says what is particular to it. A file may ``extends:`` a named problem (or another file) and
-override fields; ``--set path=value`` overrides are applied on top, before validation.
+the task needs. Defaults are the documented ones (``docs/MODELLING.md``), so that a named
+problem file only says what is particular to it. A file may ``extends:`` a named problem (or
+another file) and override fields; ``--set path=value`` overrides are applied on top, before
+validation.
 """
 
 from __future__ import annotations
@@ -11,8 +12,16 @@ from __future__ import annotations
 import copy
 from typing import Annotated, Any, Literal, Union
 
-from pydantic import (AfterValidator, BaseModel, BeforeValidator, ConfigDict, Field,
-                      ValidationError, field_validator, model_validator)
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
 from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
@@ -133,8 +142,9 @@ class WindStation(_Strict):
 
 def _field_error(loc: tuple, message: str, value):
     """A validation error located at ``loc`` below the field being validated."""
-    return ValidationError.from_exception_data("Wind", [InitErrorDetails(
-        type=PydanticCustomError("value_error", message), loc=loc, input=value)])
+    detail = InitErrorDetails(type=PydanticCustomError("value_error", message), loc=loc,
+                              input=value)
+    return ValidationError.from_exception_data("Wind", [detail])
 
 
 class Wind(_Strict):
@@ -142,7 +152,8 @@ class Wind(_Strict):
     piecewise linear in the CM's x between stations and constant outside; stations are
     numbered from 0 in error messages and field paths (``wind.stations.0.wx``)."""
     x: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED,
-                      description="constant horizontal wind, + towards the landing (tailwind) [m/s]")
+                      description="constant horizontal wind, + towards the landing "
+                      "(tailwind) [m/s]")
     y: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED,
                       description="constant vertical wind, + up [m/s]")
     stations: list[WindStation] | None = Field(
@@ -296,6 +307,9 @@ class Transcription(_Strict):
 
 
 class Solver(_Strict):
+    name: Literal["ipopt", "fatrop"] = Field(
+        "ipopt", description="NLP solver: ipopt, or fatrop (structure-exploiting interior "
+        "point, jumper optimal flights; needs a C compiler; docs/CONTINUATION.md)")
     max_iter: Int = Field(1000, ge=1, le=100000)
     tol: Finite = Field(1e-8, gt=0, le=1)
     linear_solver: Literal["mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral"] = Field(
@@ -493,6 +507,12 @@ class SkierProblem(_Strict):
     transcription: Transcription = Field(default_factory=lambda: Transcription(intervals=40))
     solver: Solver = Field(default_factory=Solver)
     sweep: SweepSpec | None = None
+
+    @model_validator(mode="after")
+    def _ipopt_only(self):
+        if self.solver.name != "ipopt":   # the skier DAE's NLP has no stage-wise layout
+            raise ValueError("solver.name: the skier problems are solved by ipopt only")
+        return self
 
 
 Problem = Annotated[Union[JumperProblem, SkierProblem], Field(discriminator="model")]
