@@ -77,6 +77,14 @@ def test_the_wheel_carries_every_named_problem_and_data_file(installed):
     assert [p for p in shipped if p not in names] == []
 
 
+def test_the_wheel_carries_the_docs_the_docstrings_point_to(installed):
+    wheel, _, _ = installed
+    names = set(zipfile.ZipFile(wheel).namelist())
+    docs = sorted(f"ski_ocp/docs/{p.name}" for p in (ROOT / "ski_ocp" / "docs").glob("*.md"))
+    assert "ski_ocp/docs/MODELLING.md" in docs
+    assert [p for p in docs if p not in names] == []
+
+
 def test_the_installed_package_is_the_wheel_not_the_checkout(installed):
     _, bin_dir, outside = installed
     where = _run([str(bin_dir / "python"), "-c", "import ski_ocp; print(ski_ocp.__file__)"],
