@@ -17,11 +17,13 @@ MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic", "track-syn
 # sigma on the same (shipped, noisy) film
 SWEEPS = (
     ("track-synthetic-noise",
-     "ski-ocp sweep track-synthetic-noise --vary measurement.sigma_angle=0.005,0.01,0.02",
+     "ski-ocp sweep track-synthetic-noise --vary measurement.sigma_angle=0.005,0.01,0.02 "
+     "--out results/sweeps/track-synthetic-noise",
      "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (seed "
      "2000; positions 0.02 m), fitted with that sigma"),
     ("track-synthetic",
-     "ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02",
+     "ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02 "
+     "--out results/sweeps/track-synthetic",
      "Assumed angle sigma on the shipped film (true noise 0.01 rad): the sigma sets the "
      "weights of the angle residuals and the standard errors"),
 )
