@@ -199,6 +199,9 @@ def clean_staging(target: Path) -> None:
             try:
                 if kind == "old" and not target.exists() and p.is_dir():
                     os.replace(p, target)
+                elif kind == "old" and p.is_dir() and not p.is_symlink():
+                    _carry_over(p, target)   # killed before it moved the user's files over
+                    shutil.rmtree(p, ignore_errors=True)
                 elif p.is_dir() and not p.is_symlink():
                     shutil.rmtree(p, ignore_errors=True)
             except OSError:
@@ -210,7 +213,9 @@ def save(result, out: Path) -> Path:
 
     Successful runs replace ``out``; failed runs go to ``out.failed`` and leave ``out`` as is.
     A symlink ``out`` is followed (its target is replaced, the link stays); only an empty
-    folder or a previous ski_ocp result is ever replaced; the folder gets the user's umask.
+    folder or a previous ski_ocp result is ever replaced, and files in it that the new result
+    does not write are moved into the new folder, never deleted; the folder gets the user's
+    umask.
     Anything in the way, or a folder that cannot be written (a full disk too), is an
     InputError naming the folder.
     """
@@ -248,6 +253,16 @@ def save(result, out: Path) -> Path:
     return target
 
 
+def _carry_over(old: Path, new: Path) -> None:
+    """Move every entry of the previous result folder ``old`` that the new result did not write
+    into ``new``: a user's notes or data kept beside a result survive its re-run (files of the
+    previous run the new one does not write, e.g. figures in another format, stay too)."""
+    for entry in os.scandir(old):
+        dest = new / entry.name
+        if not os.path.lexists(dest):
+            os.replace(entry.path, dest)
+
+
 def _swap_in(staging: Path, target: Path) -> None:
     """Put ``staging`` in place of ``target`` with two renames; Ctrl-C waits until both are
     done, so an interrupt never leaves the result only in a hidden folder."""
@@ -263,6 +278,7 @@ def _swap_in(staging: Path, target: Path) -> None:
             os.replace(target, old)
         os.replace(staging, target)
         if old is not None:
+            _carry_over(old, target)
             shutil.rmtree(old, ignore_errors=True)
     finally:
         if blocked is not None:

@@ -95,6 +95,19 @@ def test_a_previous_result_is_replaced_and_a_symlink_followed(tmp_path, capsys):
     assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
 
 
+def test_files_a_user_added_to_a_previous_result_survive_its_rerun(tmp_path, capsys):
+    out = tmp_path / "run"
+    assert cli.main([*RIGID, "--out", str(out), "--no-figures"]) == 0
+    (out / "notes.txt").write_text("my notes\n")
+    (out / "data").mkdir()
+    (out / "data" / "video.csv").write_text("t,x\n0,1\n")
+    assert cli.main([*RIGID, "--set", "takeoff.vx=24.5", "--out", str(out), "--no-figures"]) == 0
+    assert json.loads((out / "solution.json").read_text())["takeoff"]["vx"] == 24.5
+    assert (out / "notes.txt").read_text() == "my notes\n"
+    assert (out / "data" / "video.csv").read_text() == "t,x\n0,1\n"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")]
+
+
 def test_result_folders_and_files_get_the_users_umask(tmp_path):
     old = os.umask(0o027)
     try:
