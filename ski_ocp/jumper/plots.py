@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.lines import Line2D
 
-from ski_ocp.results.figures import bound_lines, label_axes, save_figure, subplots
+from ski_ocp.results.figures import bound_lines, label_axes, save_each, subplots
 from ski_ocp.results.tables import read_csv
 
 DEG = 180.0 / np.pi
@@ -281,7 +281,4 @@ def jumper_figures(result_dir: Path, summary, tr, formats=None) -> list[Path]:
                ("angles.png", lambda: jumper_angles(summary, tr)),
                ("torques.png", lambda: jumper_torques(summary, tr)),
                ("aerodynamics.png", lambda: jumper_aero(summary, tr)))
-    paths = []
-    for name, draw in figures:
-        paths += save_figure(draw(), result_dir / name, formats=formats)
-    return paths
+    return save_each(figures, result_dir, formats)

@@ -136,3 +136,32 @@ def bound_lines(ax, values, *, color="k", label=None, axis: str = "y", lw: float
         lines.append(draw(v, color=color, ls="--", lw=lw,
                           label=label if not lines else None))
     return lines
+
+
+# what a figure of bad data (a failed iterate full of NaN, a missing column) raises
+DRAWING_ERRORS = (ValueError, ArithmeticError, RuntimeError, KeyError, TypeError, IndexError)
+
+
+class FiguresSkipped(RuntimeError):
+    """Some figures of a folder could not be drawn; the others were written (``paths``)."""
+
+    def __init__(self, skipped: list[str], paths: list[Path]):
+        super().__init__("skipped " + "; ".join(skipped))
+        self.paths = paths
+
+
+def save_each(figures, result_dir, formats=None) -> list[Path]:
+    """Draw and write ``(file name, draw)`` pairs one by one: a figure that cannot be drawn is
+    skipped and the others are still written; raises :class:`FiguresSkipped` at the end,
+    naming the skipped ones. Returns the files written."""
+    paths, skipped = [], []
+    for name, draw in figures:
+        try:
+            fig = draw()
+            if fig is not None:
+                paths += save_figure(fig, Path(result_dir) / name, formats=formats)
+        except DRAWING_ERRORS as exc:
+            skipped.append(f"{name} ({type(exc).__name__}: {exc})".splitlines()[0])
+    if skipped:
+        raise FiguresSkipped(skipped, paths)
+    return paths

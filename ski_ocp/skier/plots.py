@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ski_ocp.results.figures import bound_lines, label_axes, save_figure, subplots
+from ski_ocp.results.figures import bound_lines, label_axes, save_each, subplots
 from ski_ocp.results.tables import read_csv
 
 
@@ -94,15 +94,13 @@ def skier_figures(result_dir, summary, tr, formats=None) -> list[Path]:
     """Draw and write the skier's figures of a result folder; returns the files written."""
     result_dir = Path(result_dir)
     ref = _ref(result_dir)
-    figures = [("com.png", com_path_and_speed(summary, tr, ref)),
-               ("forces.png", forces(summary, tr)), ("push_fit.png", push_fit(result_dir))]
+    figures = [("com.png", lambda: com_path_and_speed(summary, tr, ref)),
+               ("forces.png", lambda: forces(summary, tr)),
+               ("push_fit.png", lambda: push_fit(result_dir))]
     if (result_dir / "optimal_push.csv").exists():
-        figures += optimal_figures(result_dir, summary, tr, ref)
-    paths = []
-    for name, fig in figures:
-        if fig is not None:
-            paths += save_figure(fig, result_dir / name, formats=formats)
-    return paths
+        figures += [(name, lambda fig=fig: fig)
+                    for name, fig in optimal_figures(result_dir, summary, tr, ref)]
+    return save_each(figures, result_dir, formats)
 
 
 OPT, REF = "tab:blue", "tab:gray"

@@ -104,3 +104,24 @@ def test_every_aerodynamics_axis_names_a_quantity_and_exactly_one_unit():
             assert label.count("[") == 1 and not label.startswith("[")
     units = {ax.get_ylabel().split("[")[1] for ax in fig.axes}
     assert units == {"N]", "kg m²/s]", "N m]"}
+
+
+def test_a_figure_that_cannot_be_drawn_does_not_stop_the_others(tmp_path):
+    """A trajectory full of NaN (a failed iterate) cannot be drawn over the hill; the other
+    figures of the folder are still written and the skipped one is named in the note."""
+    import shutil
+
+    from ski_ocp.app.figures import draw_figures
+    from ski_ocp.results.tables import csv_text, read_csv
+    folder = tmp_path / "r"
+    shutil.copytree(Path(__file__).resolve().parents[2] / "results" / "hubbard1989-optimal",
+                    folder)
+    for p in folder.glob("*.png"):
+        p.unlink()
+    tr = read_csv(folder / "trajectory.csv")
+    (folder / "trajectory.csv").write_text(csv_text(
+        {k: (v if k == "t" else v * np.nan) for k, v in tr.items()}))
+    note = draw_figures(folder)
+    assert note is not None and "trajectory.png" in note
+    assert sorted(p.name for p in folder.glob("*.png")) == ["aerodynamics.png", "angles.png",
+                                                             "torques.png"]
