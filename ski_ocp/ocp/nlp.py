@@ -577,15 +577,7 @@ class CollocationNLP:
         t0 = time.perf_counter()
         ipopt = dict(DEFAULT_IPOPT)
         ipopt.update(solver_options or {})
-        cval = self.canon.c_value.copy()
-        for name, value in (constants or {}).items():
-            if name not in self.ocp.constants:
-                raise InputError("not a declared constant", field=name)
-            off = 0
-            for cname, (sym, _) in self.ocp.constants.items():
-                if cname == name:
-                    cval[off:off + sym.numel()] = np.ravel(value)
-                off += sym.numel()
+        cval = self._constant_vector(constants)
         if initial_point is not None:
             w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw)
             lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
@@ -625,6 +617,8 @@ class CollocationNLP:
                                   solve_s=solve_s)
 
     def _constant_vector(self, constants) -> np.ndarray:
+        """The NLP's constant vector: the declared values, with ``constants`` ({name: value})
+        put in place."""
         cval = self.canon.c_value.copy()
         for name, value in (constants or {}).items():
             if name not in self.ocp.constants:
