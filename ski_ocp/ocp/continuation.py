@@ -155,14 +155,15 @@ class _ReducedSystem:
         [ J           −δ_λ I ]
     with every inactive row i replaced by λ_i = 0 and every variable j held at a bound by
     dw_j = 0 (its row and column zeroed, 1 on the diagonal), so the sparsity is the same for
-    every active set and the symbolic factorisation is done once per NLP. The small
+    every active set and the pattern is built once per NLP (the ordering is redone with every
+    factorisation). The small
     regularisations return least-norm multipliers where collocation repeats a path-constraint
     row at a shared point (a rank-deficient J), without changing the primal step. Factorised by
     MUMPS through casadi's Linsol in its general (LU) mode: its symmetric mode returned wrong
     solutions on this matrix, and scipy's SuperLU took 3-4 s on the 60-interval jumper against
     0.3-1 s (measured on a loaded machine)."""
 
-    _symbolic: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+    _symbolic: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # pattern per NLP
 
     def __init__(self, nlp, H, J, active: ActiveSet):
         nw, ng = nlp.nw, nlp.ng
@@ -193,8 +194,7 @@ class _ReducedSystem:
                 lin = ca.Linsol("kkt", "mumps", spK)
             except RuntimeError:      # casadi built without MUMPS
                 lin = None
-            cache = {"rows": pat.indices.copy(), "cols": pr, "sparsity": spK, "linsol": lin,
-                     "analysed": False}
+            cache = {"rows": pat.indices.copy(), "cols": pr, "sparsity": spK, "linsol": lin}
             self._symbolic[nlp] = cache
         self.lu, self._scipy = cache["linsol"], None
         if self.lu is None:
@@ -202,9 +202,10 @@ class _ReducedSystem:
             return
         values = np.asarray(K[cache["rows"], cache["cols"]]).ravel()
         self.K = ca.DM(cache["sparsity"], values.tolist())
-        if not cache["analysed"]:
-            self.lu.sfact(self.K)
-            cache["analysed"] = True
+        # the ordering is redone for every factorisation: MUMPS' analysis of one active set's
+        # values on the union pattern made the factorisation of another take minutes (measured
+        # on sweep-wind-phase at 60 intervals, where each step changes many constraints)
+        self.lu.sfact(self.K)
         self.lu.nfact(self.K)
 
     def solve(self, rhs_F, rhs_A):
