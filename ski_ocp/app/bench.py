@@ -198,7 +198,7 @@ def machine() -> dict:
     except OSError:
         pass
     try:
-        load = os.getloadavg()
+        load = [round(x, 2) for x in os.getloadavg()]   # 1, 5 and 15 minutes
     except OSError:
         load = None
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(),
@@ -308,11 +308,19 @@ def markdown_sections(report: dict) -> dict[str, str]:
     return out
 
 
+def _load_text(load) -> str:
+    """'1.23 / 0.98 / 0.75 (1, 5, 15 min)' for a load-average triple; 'unknown' otherwise."""
+    if not load:
+        return "unknown"
+    return " / ".join(f"{float(x):.2f}" for x in load) + " (1, 5, 15 min)"
+
+
 def _problems_markdown(report: dict) -> str:
     m = report["machine"]
     lines = [f"Written by `ski-ocp bench` on {report['date']}. Machine: {m['cpu']}, "
              f"{m['cores']} cores, Python {m['python']}, casadi {m['casadi']}; load average at "
-             f"start {m['load_average_at_start']} (other processes share the cores: spreads "
+             f"start {_load_text(m.get('load_average_at_start'))} (other processes share the "
+             "cores: spreads "
              "are wide when they run).", "",
              "Medians over the repetitions (min–max in brackets); every repetition is a fresh "
              "process. Solve = Ipopt from the rigid-flight guess; eval = casadi's function "
