@@ -446,7 +446,7 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
     lines += [f"ski-ocp sweep {name} --out results/sweeps/{name}" for name in NAMED_SWEEPS]
     lines += [command for _, command, _ in MEASURED_SWEEPS]
     lines += ["ski-ocp bench --repeat 5 --scaling", "python -m ski_ocp.app.bench_continuation",
-              "python -m ski_ocp.app.sweep bench", "ski-ocp report --no-solve", "```", ""]
+              "python -m ski_ocp.app.bench_sweep", "ski-ocp report --no-solve", "```", ""]
     lines += _jumper_section(results_dir, JUMPER_PROBLEMS)
     lines += _skier_section(results_dir, SKIER_PROBLEMS)
     lines += measured_section(results_dir)

@@ -41,7 +41,6 @@ of re-solves, and from the NLP's parametric sensitivity — see :func:`parametri
 
 from __future__ import annotations
 
-import argparse
 import concurrent.futures as cf
 import copy
 import csv
@@ -980,7 +979,7 @@ def bench_sweep(problem="hubbard1989-optimal", vary="takeoff.vx=22:26:0.25", ove
             "cpus": os.cpu_count(), "python": platform.python_version()}
     lines = [
         "# Sweep benchmark", "",
-        f"`python -m ski_ocp.app.sweep bench` — {problem} over {vary} ({len(ser.rows)} points"
+        f"`python -m ski_ocp.app.bench_sweep` — {problem} over {vary} ({len(ser.rows)} points"
         + (f", {' '.join(overrides)}" if overrides else ", default mesh") + f"), "
         f"{os.cpu_count()} CPU(s), Python {platform.python_version()}. Wall times include "
         "building the NLP (once per chain) and starting worker processes; no figures, no "
@@ -1001,22 +1000,3 @@ def bench_sweep(problem="hubbard1989-optimal", vary="takeoff.vx=22:26:0.25", ove
     write_atomic(Path(report), "\n".join(lines))
     write_atomic(Path(report).with_suffix(".json"), dumps(nums) + "\n")
     return nums
-
-
-def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m ski_ocp.app.sweep",
-                                 description="sweep benchmark (see bench_sweep)")
-    ap.add_argument("command", choices=["bench"])
-    ap.add_argument("--problem", default="hubbard1989-optimal")
-    ap.add_argument("--vary", default="takeoff.vx=22:26:0.25")
-    ap.add_argument("--set", action="append", default=None)
-    ap.add_argument("--out", default="results/sweeps/bench")
-    ap.add_argument("--report", default="results/sweeps/BENCH_SWEEP.md")
-    a = ap.parse_args(argv)
-    nums = bench_sweep(a.problem, a.vary, a.set, a.out, a.report)
-    print(Path(a.report).read_text())
-    return 0 if not any(nums["failed"].values()) else 1
-
-
-if __name__ == "__main__":
-    sys.exit(main())
