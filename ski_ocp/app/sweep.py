@@ -46,7 +46,6 @@ import copy
 import csv
 import ctypes
 import hashlib
-import io
 import json
 import math
 import multiprocessing as mp
@@ -71,7 +70,7 @@ from ski_ocp.jumper.wind_study import varies_wind, wind_study
 from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.store import WRITTEN_BY, check_target
-from ski_ocp.results.tables import csv_text, dumps, jsonable, write_atomic
+from ski_ocp.results.tables import csv_text, dumps, jsonable, rows_text, write_atomic
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, SkierChain
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
@@ -757,24 +756,10 @@ def collect(plan: SweepPlan) -> list[dict]:
 
 
 def write_summary(plan: SweepPlan, rows: list[dict]) -> Path:
-
     cols = ["key"] + [a.path for a in plan.axes] + [c for c in point_fields(plan.kind)
                                                       if c != "key"]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(cols)
-    for r in rows:
-        vals = []
-        for c in cols:
-            v = r.get(c)
-            if isinstance(v, float):
-                v = f"{v:.10g}" if math.isfinite(v) else ""
-            elif v is None:
-                v = ""
-            vals.append(v)
-        w.writerow(vals)
     path = plan.out / "summary.csv"
-    write_atomic(path, buf.getvalue())
+    write_atomic(path, rows_text(rows, cols))
     return path
 
 

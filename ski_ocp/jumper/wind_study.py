@@ -24,8 +24,6 @@ For every point of a sweep that varies the wind, against the calm point of the s
 
 from __future__ import annotations
 
-import csv
-import io
 import math
 from pathlib import Path
 
@@ -36,7 +34,7 @@ from ski_ocp.jumper import build
 from ski_ocp.jumper.model import simulate_flight
 from ski_ocp.problems.schema import JumperProblem
 from ski_ocp.results.figures import save_figure, subplots
-from ski_ocp.results.tables import dumps, read_csv, write_atomic
+from ski_ocp.results.tables import dumps, read_csv, rows_text, write_atomic
 
 #: a replay landing with the skis farther off the slope than this is not a landing [deg]
 MAX_REPLAY_SKI_ANGLE_DEG = 45.0
@@ -227,7 +225,7 @@ def wind_study(points: list[dict], out: Path, figures: bool = True) -> dict:
     if res["uniform"]:
         res["rates"] = _rates(res["points"])
     write_atomic(out / "wind_study.json", dumps(res) + "\n")
-    write_atomic(out / "wind_study.csv", _csv(res["points"]))
+    write_atomic(out / "wind_study.csv", rows_text(res["points"], list(COLUMNS)))
     if figures:
         res["figures"] = [str(f) for f in plot_wind_study(res, out)]
     return res
@@ -261,17 +259,6 @@ def _rates(rows) -> dict:
     return out
 
 
-def _csv(rows) -> str:
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(COLUMNS)
-    for r in rows:
-        vals = []
-        for c in COLUMNS:
-            v = r.get(c)
-            vals.append("" if v is None else f"{v:.10g}" if isinstance(v, float) else v)
-        w.writerow(vals)
-    return buf.getvalue()
 
 
 def _arr(rows, key, only_meaningful=None):

@@ -45,6 +45,25 @@ def csv_text(columns: dict[str, np.ndarray]) -> str:
     return buf.getvalue()
 
 
+def rows_text(rows: list[dict], columns: list[str]) -> str:
+    """CSV of records (one dict a row) in the given columns: floats to 10 significant digits,
+    missing values and non-finite floats empty, anything else as it is."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(columns)
+    for r in rows:
+        vals = []
+        for c in columns:
+            v = r.get(c)
+            if isinstance(v, float):
+                v = f"{v:.10g}" if np.isfinite(v) else ""
+            elif v is None:
+                v = ""
+            vals.append(v)
+        w.writerow(vals)
+    return buf.getvalue()
+
+
 def read_csv(path) -> dict[str, np.ndarray]:
     with open(path, newline="") as fh:
         rows = list(csv.reader(fh))
