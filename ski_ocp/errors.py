@@ -4,6 +4,7 @@ user text files that turns every way a file can be unreadable into such a messag
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import signal
 import stat
@@ -130,3 +131,18 @@ def check_interrupt() -> None:
     """
     if _received:
         raise Interrupted(_received[-1])
+
+
+def finite_number(cell: str, *, file=None, field: str | None = None,
+                  line: int | None = None) -> float:
+    """The number in one cell of a data file; text that is not a number, NaN or ±inf is an
+    :class:`InputError` naming the file, the column (``field``) and the line."""
+    text = str(cell).strip()
+    try:
+        value = float(text)
+    except ValueError:
+        raise InputError(f"not a number: {text!r}", file=file, field=field, line=line) from None
+    if not math.isfinite(value):
+        raise InputError(f"non-finite value {text!r}: every value must be a finite number",
+                         file=file, field=field, line=line)
+    return value

@@ -20,7 +20,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError, read_text_file
+from ski_ocp.errors import InputError, finite_number, read_text_file
 
 _DEG = math.pi / 180.0
 
@@ -195,14 +195,7 @@ def _read_table(path: Path):
             raise InputError(f"{len(row)} fields, header has {len(header)}", file=file,
                              line=lineno)
         for c, cell in enumerate(row):
-            try:
-                value = float(cell)
-            except ValueError:
-                raise InputError(f"not a number: {cell.strip()!r}", file=file, field=header[c],
-                                 line=lineno) from None
-            if not math.isfinite(value):
-                raise InputError(f"non-finite value {cell.strip()!r}", file=file,
-                                 field=header[c], line=lineno)
+            value = finite_number(cell, file=file, field=header[c], line=lineno)
             # a drag area is never negative (lift and pitching moment change sign with the
             # angle of attack); a grid angle beyond a turn or an area beyond 100 m² is a typo
             if header[c] == "drag_area_m2" and value < 0:

@@ -24,7 +24,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError, read_text_file
+from ski_ocp.errors import InputError, finite_number, read_text_file
 
 #: length of the tangent continuation behind the edge [m]
 BACK_EXTENSION = 5.0
@@ -227,15 +227,7 @@ class Hill:
                 raise InputError(f"{len(row)} fields, expected 2", file=file, line=lineno)
             vals = []
             for name_, cell in zip(("x", "y"), row):
-                try:
-                    v = float(cell)
-                except ValueError:
-                    raise InputError(f"not a number: {cell.strip()!r}", file=file, field=name_,
-                                     line=lineno) from None
-                if not math.isfinite(v):
-                    raise InputError(f"non-finite value {cell.strip()!r}", file=file,
-                                     field=name_, line=lineno)
-                vals.append(v)
+                vals.append(finite_number(cell, file=file, field=name_, line=lineno))
             xs.append(vals[0])
             ys.append(vals[1])
         for k in range(1, len(xs)):

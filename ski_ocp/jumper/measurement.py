@@ -21,7 +21,7 @@ import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.environment.hill import Hill
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, finite_number
 from ski_ocp.jumper.model import AERO_OUTPUTS, DEFAULT_LINKS, TAKEOFFS, Jumper, initial_state
 
 ANGLE_COLUMNS = ("th1", "th2", "th3", "th4")
@@ -119,15 +119,7 @@ def read_measured_flight(path, *, ignore_unknown: bool = False,
             raise InputError(f"{len(cells)} values for {len(header)} columns", file=path,
                              line=number)
         for j, (i, name) in enumerate(keep):
-            try:
-                value = float(cells[i])
-            except ValueError:
-                raise InputError(f"not a number: '{cells[i]}'", file=path, field=name,
-                                 line=number) from None
-            if not math.isfinite(value):
-                raise InputError(f"{cells[i]} (every value must be a finite number)", file=path,
-                                 field=name, line=number)
-            data[r, j] = value
+            data[r, j] = finite_number(cells[i], file=path, field=name, line=number)
     columns = {name: data[:, j] for j, (_, name) in enumerate(keep)}
     t = columns.pop("t")
     if t.size < min_samples:

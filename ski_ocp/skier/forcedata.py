@@ -16,14 +16,13 @@ from __future__ import annotations
 import argparse
 import csv
 import io
-import math
 from dataclasses import dataclass
 from pathlib import Path
 
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError, read_text_file
+from ski_ocp.errors import InputError, finite_number, read_text_file
 
 COLUMNS = ("t", "Fx", "Fy", "Fz")
 MIN_ROWS = 10
@@ -77,14 +76,7 @@ def read_force_binding(path) -> ForceBindingData:
             values = []
             for name, i in zip(COLUMNS, idx):
                 cell = raw[i].strip() if i < len(raw) else ""
-                try:
-                    value = float(cell)
-                except ValueError:
-                    raise InputError(f"not a number: {cell!r}", file=str(path), field=name,
-                                     line=lineno) from None
-                if not math.isfinite(value):
-                    raise InputError(f"not a finite number: {cell!r}", file=str(path), field=name,
-                                     line=lineno)
+                value = finite_number(cell, file=str(path), field=name, line=lineno)
                 if abs(value) > MAX_ABS[name]:
                     raise InputError(f"implausible value {value:g} (limit ±{MAX_ABS[name]:g})",
                                      file=str(path), field=name, line=lineno)
