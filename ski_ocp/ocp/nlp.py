@@ -98,6 +98,9 @@ class _IterationCallback(ca.Callback):
         return [0]
 
 
+IterationCallback = _IterationCallback   # the public name, for NLPs made of several (phases.py)
+
+
 class CollocationNLP:
     """An OCP transcribed on a mesh; build once, solve many times (sweeps, warm starts)."""
 
@@ -233,6 +236,17 @@ class CollocationNLP:
         """The exact derivative functions handed to the solver (``grad_f``, ``jac_g``,
         ``hess_lag``; empty on the plain path, where casadi differentiates the expressions)."""
         return self._derivative_options
+
+    def solver_functions(self, jit: bool | str = False, jit_cache=None,
+                         jit_flags=("-O1",)) -> tuple[dict, dict]:
+        """(NLP expressions, derivative options) as the solver is handed them: on the compiled
+        interval functions when ``jit`` allows and the library exists, else interpreted (what
+        a larger NLP made of this one calls, ``ocp/phases.py``)."""
+        if jit and self.assembly == "mapped":
+            compiled = self._compiled_functions(jit, jit_cache, list(jit_flags))
+            if compiled is not None:
+                return compiled
+        return self._nlp, self._derivative_options
 
     def _boundary_function(self, v_scale) -> ca.Function:
         """[initial; final] constraints and the Mayer terms of vb = [x0, x(tf), p, tf] (scaled)."""
