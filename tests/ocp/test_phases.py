@@ -1,0 +1,357 @@
+"""Multi-phase problems (ocp/phases.py) against analytic and independently simulated answers:
+a brachistochrone split in two, a bouncing ball, the van der Pol limit cycle."""
+
+import json
+
+import casadi as ca
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from scipy.optimize import fsolve
+
+from ski_ocp.errors import InputError
+from ski_ocp.ocp import LGR, OCP, interval_defects, solve
+from ski_ocp.ocp.continuation import Continuation
+from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.results.tables import rows_text
+
+G = 9.80665
+V0 = 10.0
+TIGHT = {"tol": 1e-12}
+
+
+# ---- the brachistochrone from (0, 10) to (10, 5) ---------------------------------------------
+def brachistochrone(start=True, end=None, x_event=None, lb=0.05):
+    """Bead sliding from rest; y up, theta the path angle from the downward vertical."""
+    ocp = OCP()
+    x = ocp.state("x", kind="position")
+    y = ocp.state("y", kind="position")
+    v = ocp.state("v", lb=0, kind="velocity")
+    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
+    ocp.set_der(x, v * ca.sin(th))
+    ocp.set_der(y, -v * ca.cos(th))
+    ocp.set_der(v, G * ca.cos(th))
+    ocp.free_time(lb, 5.0, init=max(lb, 0.8))
+    if start:
+        for s, value in ((x, 0.0), (y, 10.0), (v, 0.0)):
+            ocp.initial_state(s, value)
+    if x_event is not None:        # the phase ends where the bead passes x_event
+        ocp.subject_to_final(x, x_event, x_event)
+    if end is not None:
+        ocp.subject_to_final(x, end[0], end[0])
+        ocp.subject_to_final(y, end[1], end[1])
+    ocp.minimize_mayer(ocp.final_time, name="time")
+    return ocp
+
+
+# linear controls represent the optimal theta(t) (linear in t on the cycloid) exactly, so the
+# only discretisation error is LGR(5)'s, far below 1e-8 s here
+BRACH_TR = LGR(5, controls="linear")
+
+
+def split_brachistochrone(lb_first=0.05):
+    mp = MultiPhaseOCP()
+    mp.add_phase("upper", brachistochrone(x_event=5.0, lb=lb_first), BRACH_TR, 10)
+    mp.add_phase("lower", brachistochrone(start=False, end=(10.0, 5.0)), BRACH_TR, 10)
+    mp.link("upper", "lower")
+    return mp
+
+
+def cycloid_time():
+    """The cycloid x = r (phi - sin phi), y = 10 - r (1 - cos phi) through (10, 5), solved for
+    (r, phi_end) by scipy; the descent time is phi_end sqrt(r / g)."""
+    def ends(z):
+        r, phi = z
+        return [r * (phi - np.sin(phi)) - 10.0, r * (1 - np.cos(phi)) - 5.0]
+    r, phi = fsolve(ends, [3.0, 3.5], xtol=1e-14)
+    assert np.max(np.abs(ends([r, phi]))) < 1e-10
+    return phi * np.sqrt(r / G)
+
+
+@pytest.fixture(scope="module")
+def split_solution():
+    sol = MultiPhaseNLP(split_brachistochrone()).solve(solver_options=TIGHT)
+    assert sol.success, sol.status
+    return sol
+
+
+def test_two_phase_brachistochrone_equals_the_one_phase_solution_and_the_cycloid_time(
+        split_solution):
+    one = solve(brachistochrone(end=(10.0, 5.0)), BRACH_TR, intervals=20, solver_options=TIGHT)
+    assert one.success
+    T = split_solution.final_time
+    assert abs(T - one.final_time) < 1e-8
+    assert abs(T - cycloid_time()) < 1e-8
+    assert split_solution.objective == pytest.approx(T, abs=1e-12)   # time = sum of terms
+    upper = split_solution.phase("upper")
+    assert upper.states["x"][-1] == pytest.approx(5.0, abs=1e-10)     # the event ends it
+    # energy is conserved in each phase: v^2 / 2 = g (10 - y)
+    for name in ("upper", "lower"):
+        s = split_solution.phase(name)
+        assert np.max(np.abs(0.5 * s.states["v"] ** 2 - G * (10 - s.states["y"]))) < 1e-7
+
+
+def test_duration_at_its_bound_is_reported_active_and_costs_time(split_solution):
+    free = {p.name: p for p in split_solution.phases}
+    assert free["upper"].duration_active is None and free["lower"].duration_active is None
+    # the upper part takes 1.29 s at the optimum: held to at least 1.4 s
+    capped = MultiPhaseNLP(split_brachistochrone(lb_first=1.4)).solve(solver_options=TIGHT)
+    assert capped.success, capped.status
+    info = {p.name: p for p in capped.phases}
+    assert info["upper"].duration_active == "lower"
+    assert info["upper"].duration == pytest.approx(1.4, abs=1e-7)
+    assert info["upper"].duration_bounds == (1.4, 5.0)
+    assert info["lower"].duration_active is None
+    assert info["lower"].start == pytest.approx(info["upper"].end, abs=1e-12)
+    assert capped.final_time > split_solution.final_time + 1e-3
+
+
+def test_sampling_over_the_horizon_is_continuous_at_a_continuity_link(split_solution):
+    t_join = split_solution.phases[1].start
+    before = split_solution.sample("v", t_join, phase="upper")
+    after = split_solution.sample("v", t_join)
+    assert abs(before[0] - after[0]) < 1e-10
+    t = np.linspace(0.0, split_solution.final_time, 50)
+    x = split_solution.sample("x", t)
+    assert np.all(np.diff(x) > 0) and x[0] == pytest.approx(0.0, abs=1e-12)
+    assert x[-1] == pytest.approx(10.0, abs=1e-10)
+    with pytest.raises(InputError, match="outside the horizon"):
+        split_solution.sample("x", split_solution.final_time + 0.1)
+    with pytest.raises(InputError, match="no phase has"):
+        split_solution.sample("z", 0.1)
+    with pytest.raises(InputError, match="outside phase 'lower'"):
+        split_solution.sample("x", 0.1, phase="lower")
+
+
+def test_warm_start_from_the_previous_solution_converges_at_once(split_solution):
+    again = split_solution.nlp.solve(guess=split_solution, solver_options=TIGHT)
+    assert again.success and again.iterations <= 3
+    assert abs(again.final_time - split_solution.final_time) < 1e-10
+
+
+def test_jacobian_is_the_phases_blocks_plus_only_the_linkage_rows(split_solution):
+    nlp = split_solution.nlp
+    J = nlp.derivative_functions["jac_g"].sparsity_out(1)
+    rows, cols = (np.array(x) for x in J.get_triplet())
+    total = 0
+    for name, pn in nlp.phase_nlps.items():
+        sl = nlp.row_slices[name]
+        r, c = (np.array(x) for x in pn.derivative_functions["jac_g"].sparsity_out(1)
+                .get_triplet())
+        mine = (rows >= sl.start) & (rows < sl.stop)
+        expected = set(zip(sl.start + r, nlp.idx[name][c]))
+        assert set(zip(rows[mine], cols[mine])) == expected     # the phase's own block only
+        total += r.size
+    link = rows >= nlp.n_phase_rows
+    ends = np.concatenate([nlp.phase_state_indices("upper", "end"),
+                           nlp.phase_state_indices("lower", "start")])
+    assert set(cols[link]) <= set(ends)                         # the linked ends, nothing else
+    assert link.sum() == 6 and rows.size == total + 6           # x, y, v continuous: 2 each
+
+
+def test_one_phase_linked_to_itself_gives_the_van_der_pol_period():
+    ocp = OCP()
+    x1, x2 = ocp.state("x1", lb=-5, ub=5), ocp.state("x2", lb=-5, ub=5)
+    ocp.set_der(x1, x2)
+    ocp.set_der(x2, (1 - x1 ** 2) * x2 - x1)          # mu = 1
+    ocp.free_time(5.0, 8.0, init=6.5)
+    # phase condition: the cycle starts at its maximum of x1 (x2 = 0, x1 > 0), which fixes
+    # the time shift and excludes the equilibrium
+    ocp.subject_to_initial(x2, 0.0, 0.0)
+    ocp.subject_to_initial(x1, 1.0, 3.0)
+    mp = MultiPhaseOCP()
+    mp.add_phase("cycle", ocp, LGR(5), 40)
+    mp.cyclic()
+    w = 2 * np.pi / 6.5
+    sol = MultiPhaseNLP(mp).solve(
+        guess={"cycle": lambda t: {"x1": 2 * np.cos(w * t), "x2": -2 * w * np.sin(w * t)}},
+        solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert abs(sol.final_time - 6.6632868593) < 1e-6
+    cyc = sol.phase("cycle")
+    assert interval_defects(cyc).max < 1e-7
+    assert abs(cyc.states["x1"][-1] - cyc.states["x1"][0]) < 1e-10   # the orbit closes
+
+
+# ---- the bouncing ball ------------------------------------------------------------------------
+def flight(first: bool, drag: float):
+    """Point mass from the ground to the ground, quadratic drag k |v| v per unit mass [1/m];
+    the first flight starts at speed V0 at the angle theta (a parameter)."""
+    ocp = OCP()
+    x, y = ocp.state("x", kind="position"), ocp.state("y", kind="position")
+    vx, vy = ocp.state("vx", kind="velocity"), ocp.state("vy", kind="velocity")
+    k = ocp.constant("k", value=drag)
+    ocp.constant("e", value=0.6)
+    speed = ca.sqrt(vx ** 2 + vy ** 2)
+    ocp.set_der(x, vx)
+    ocp.set_der(y, vy)
+    ocp.set_der(vx, -k * speed * vx)
+    ocp.set_der(vy, -G - k * speed * vy)
+    ocp.free_time(0.2, 5.0, init=1.4 if first else 0.8)
+    ocp.subject_to_final(y, 0.0, 0.0)                    # the flight ends on landing
+    ocp.subject_to_path(y, 0.0, np.inf, at_final=False)
+    if first:
+        th = ocp.parameter("theta", lb=0.1, ub=1.5, init=0.7)
+        for s, value in ((x, 0.0), (y, 0.0), (vx, V0 * ca.cos(th)), (vy, V0 * ca.sin(th))):
+            ocp.initial_state(s, value)
+    else:
+        ocp.minimize_mayer(-x, name="range")
+    return ocp
+
+
+def impact(xa, p):
+    """The bounce: position and vx continuous, v_y+ = -e v_y- (e a constant of the problem)."""
+    return {"x": xa["x"], "y": xa["y"], "vx": xa["vx"], "vy": -p["e"] * xa["vy"]}
+
+
+def ball_guess(theta=0.7, e=0.6):
+    """Drag-free parabolas at the launch angle ``theta`` (local times of each flight)."""
+    vx, vy = V0 * np.cos(theta), V0 * np.sin(theta)
+    t1 = 2 * vy / G
+
+    def first(t):
+        return {"x": vx * t, "y": vy * t - 0.5 * G * t ** 2, "vx": vx, "vy": vy - G * t,
+                "final_time": t1}
+
+    def second(t):
+        return {"x": vx * (t1 + t), "y": e * vy * t - 0.5 * G * t ** 2, "vx": vx,
+                "vy": e * vy - G * t, "final_time": 2 * e * vy / G}
+    return {"flight1": first, "flight2": second}
+
+
+def bouncing_ball(drag=0.0, intervals=10):
+    mp = MultiPhaseOCP()
+    mp.add_phase("flight1", flight(True, drag), LGR(5), intervals)
+    mp.add_phase("flight2", flight(False, drag), LGR(5), intervals)
+    mp.link("flight1", "flight2", map=impact)
+    return mp
+
+
+def simulated_range(theta, drag, e=0.6):
+    """The range at the second landing by scipy (events at y = 0, the bounce in between)."""
+    def rhs(t, s):
+        sp = np.hypot(s[2], s[3])
+        return [s[2], s[3], -drag * sp * s[2], -G - drag * sp * s[3]]
+
+    def ground(t, s):
+        return s[1]
+    ground.terminal, ground.direction = True, -1
+    s = [0.0, 0.0, V0 * np.cos(theta), V0 * np.sin(theta)]
+    for _ in range(2):
+        r = solve_ivp(rhs, (0, 10), s, events=ground, rtol=1e-12, atol=1e-12)
+        s = r.y_events[0][0].copy()
+        s[1], s[3] = 0.0, -e * s[3]
+    return s[0]
+
+
+def test_bouncing_ball_without_drag_launches_at_45_deg_to_range_1_plus_e_v0sq_over_g():
+    sol = MultiPhaseNLP(bouncing_ball()).solve(guess=ball_guess(),
+                                                solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert sol.parameters["theta"] == pytest.approx(np.pi / 4, abs=1e-8)
+    assert -sol.objective == pytest.approx((1 + 0.6) * V0 ** 2 / G, abs=1e-8)
+    assert list(sol.parameters) == ["theta"]
+    # the impact map: vy jumps from -v to +e v at the bounce, x and vx continuous
+    t_b = sol.phases[1].start
+    vy_before = sol.sample("vy", t_b, phase="flight1")[0]
+    vy_after = sol.sample("vy", t_b)[0]
+    assert vy_after == pytest.approx(-0.6 * vy_before, abs=1e-10) and vy_before < 0
+    assert sol.sample("x", t_b, phase="flight1")[0] == pytest.approx(sol.sample("x", t_b)[0])
+
+
+@pytest.fixture(scope="module")
+def drag_solution():
+    sol = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(guess=ball_guess(),
+                                                          solver_options=TIGHT)
+    assert sol.success, sol.status
+    return sol
+
+
+def test_bouncing_ball_with_drag_beats_the_best_angle_of_a_simulated_grid(drag_solution):
+    grid = np.deg2rad(np.arange(20.0, 70.01, 1.0))
+    best = max(simulated_range(th, 0.02) for th in grid)
+    ocp_range = -drag_solution.objective
+    # the optimum is real: scipy flying the optimal angle lands at the same place
+    assert simulated_range(drag_solution.parameters["theta"], 0.02) == pytest.approx(
+        ocp_range, abs=1e-6)
+    assert ocp_range > best
+    assert drag_solution.parameters["theta"] < np.pi / 4          # drag lowers the best angle
+
+
+def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_solution):
+    for name in drag_solution.phase_names:
+        assert interval_defects(drag_solution.phase(name)).max < 1e-7
+
+
+def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_solution):
+    nlp = drag_solution.nlp
+    cont = Continuation(nlp, solver_options=TIGHT)
+    sol = drag_solution
+    for e in (0.65, 0.7, 0.75):
+        sol, rec = cont.step(sol, cont.constants_vector({"e": e}))
+        assert sol is not None and rec.method == "ipopt-warm", rec.notes
+        cold = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(
+            guess=ball_guess(e=e), constants={"e": e}, solver_options=TIGHT)
+        assert cold.success
+        assert abs(sol.objective - cold.objective) < 1e-6
+        assert abs(sol.parameters["theta"] - cold.parameters["theta"]) < 1e-6
+        assert abs(sol.phases[1].duration - cold.phases[1].duration) < 1e-6
+
+
+def test_solution_files_carry_a_phases_list_and_a_phase_column(drag_solution):
+    d = json.loads(json.dumps(drag_solution.to_dict()))
+    assert [p["name"] for p in d["phases"]] == ["flight1", "flight2"]
+    second = d["phases"][1]
+    assert second["t"][0] == pytest.approx(second["start"]) and second["start"] > 0
+    assert second["end"] == pytest.approx(d["final_time"])
+    rows = drag_solution.trajectory_rows()
+    assert {r["phase"] for r in rows} == {"flight1", "flight2"}
+    text = rows_text(rows, list(rows[0]))
+    assert text.splitlines()[0].startswith("phase,t,x,y,vx,vy")
+    n1 = drag_solution.phase("flight1").t.size
+    assert len(text.splitlines()) == 1 + n1 + drag_solution.phase("flight2").t.size
+
+
+def test_mapped_and_plain_assembly_give_the_same_derivatives_with_a_shared_parameter():
+    def with_shared_mass(first):
+        ocp = flight(first, 0.0)
+        m = ocp.parameter("m", lb=1.0, ub=1.0, init=1.0)   # shared by name: one unknown
+        vx = ocp.variables["vx"].symbol
+        ocp.minimize_lagrange(m * vx ** 2, name="kinetic")
+        return ocp
+    mp = MultiPhaseOCP()
+    mp.add_phase("flight1", with_shared_mass(True), LGR(3), 4)
+    mp.add_phase("flight2", with_shared_mass(False), LGR(3), 3)
+    mp.link("flight1", "flight2", map=impact)
+    mapped, plain = MultiPhaseNLP(mp), MultiPhaseNLP(mp, assembly="plain")
+    assert mapped.nw == plain.nw and mapped.parameter_names == ["theta", "m"]
+    rng = np.random.default_rng(0)
+    w, lam = rng.normal(size=mapped.nw), rng.normal(size=mapped.ng)
+    c = mapped.constant_vector()
+    d = mapped.derivative_functions
+    W, C = plain.symbolic["x"], plain.symbolic["p"]
+    L = ca.Function("L", [W, C], [ca.jacobian(plain.symbolic["g"], W),
+                                  ca.hessian(plain.symbolic["f"] + ca.dot(ca.DM(lam),
+                                                                          plain.symbolic["g"]),
+                                             W)[0]])
+    J_ref, H_ref = (np.array(ca.DM(x)) for x in L(w, c))
+    assert np.allclose(np.array(ca.DM(d["jac_g"](w, c)[1])), J_ref, atol=1e-12)
+    H = np.array(ca.DM(d["hess_lag"](w, c, 1.0, lam)))
+    assert np.allclose(H + np.triu(H, 1).T, H_ref, atol=1e-10)
+
+
+def test_bad_links_are_refused_with_the_field_named():
+    mp = bouncing_ball()
+    with pytest.raises(InputError, match="no phase named 'landing'"):
+        mp.link("flight1", "landing")
+    other = OCP()
+    other.set_der(other.state("q"), 0.0)
+    mp.add_phase("other", other, LGR(2), 2)
+    mp.link("flight2", "other")
+    with pytest.raises(InputError, match="no state name in common"):
+        MultiPhaseNLP(mp)
+    mp2 = bouncing_ball()
+    xs = ca.SX.sym("x", 4)
+    mp2.cyclic(map=ca.Function("bad", [xs], [xs[:2]]))
+    with pytest.raises(InputError, match="the map gives 2 values"):
+        MultiPhaseNLP(mp2)
