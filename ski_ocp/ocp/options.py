@@ -1,4 +1,5 @@
-"""Transcription and Ipopt options from a problem's ``transcription`` and ``solver`` sections.
+"""Transcription and Ipopt options from a problem's ``transcription`` and ``solver`` sections,
+and a phase's numerics from its entry of a ``phases`` section.
 
 The engine reads these sections by attribute (``method``, ``degree``, ``controls``;
 ``max_iter``, ``tol``, ``linear_solver``, ``print_level``, ``options``), so any object with
@@ -28,3 +29,16 @@ def ipopt_options(spec, **defaults) -> dict:
     opts.update(defaults)
     opts.update(spec.options)
     return opts
+
+
+def phase_options(ocp, spec) -> dict:
+    """A phase's numerics from its entry of a ``phases:`` section (``problems/phases.py``):
+    sets the duration of the phase's statement ``ocp`` (fixed where the bounds are equal, else
+    free within them from ``duration_guess``) and returns the ``transcription`` and
+    ``intervals`` for ``MultiPhaseOCP.add_phase(name, ocp, **phase_options(ocp, spec))``."""
+    lo, hi = spec.duration
+    if lo == hi:
+        ocp.fixed_time(lo)
+    else:
+        ocp.free_time(lo, hi, init=spec.duration_guess)
+    return {"transcription": transcription_of(spec), "intervals": spec.intervals}

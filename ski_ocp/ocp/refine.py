@@ -9,6 +9,7 @@ import numpy as np
 
 from ski_ocp.ocp.accuracy import interval_defects
 from ski_ocp.ocp.nlp import solve
+from ski_ocp.ocp.phases import MultiPhaseNLP
 
 
 @dataclass
@@ -57,4 +58,40 @@ def refine(ocp, solution, tol, max_rounds: int = 5, max_split_fraction: float = 
         mesh = current.mesh.split(bad)
         current = solve(ocp, current.transcription, intervals=mesh, guess=current,
                         **solve_options)
+    return RefinementResult(current, max_rounds, history, False)
+
+
+def refine_phases(problem, solution, tol, max_rounds: int = 5, max_split_fraction: float = 1.0,
+                  phase_tol: dict | None = None, **solve_options) -> RefinementResult:
+    """Mesh refinement of a multi-phase problem (``ocp/phases.py``), each phase on its own:
+    every phase's intervals are re-integrated with their own controls, the offending ones split
+    (as in :func:`refine`), and the whole problem re-solved from the previous solution.
+
+    ``problem``: the ``MultiPhaseOCP`` that ``solution`` solves; ``tol`` as in :func:`refine`
+    for every phase, ``phase_tol`` {phase name: tol} in place of it for some. The history rows
+    hold {phase: value} per round.
+    """
+    history = []
+    current, mp = solution, problem
+    for rounds in range(max_rounds + 1):
+        row = {"intervals": {}, "max_defect": {}, "worst_excess": {}, "success": current.success}
+        splits = {}
+        for name in current.phase_names:
+            sol = current.phase(name)
+            defects = interval_defects(sol)
+            excess = _excess(defects, (phase_tol or {}).get(name, tol))
+            row["intervals"][name] = sol.mesh.intervals
+            row["max_defect"][name] = defects.max
+            row["worst_excess"][name] = float(excess.max())
+            bad = np.flatnonzero(excess > 1.0)
+            if bad.size:
+                limit = max(1, int(max_split_fraction * sol.mesh.intervals))
+                splits[name] = sol.mesh.split(bad[np.argsort(-excess[bad])][:limit])
+        history.append(row)
+        if not splits:
+            return RefinementResult(current, rounds, history, True)
+        if rounds == max_rounds:
+            break
+        mp = mp.with_meshes(splits)
+        current = MultiPhaseNLP(mp).solve(guess=current, **solve_options)
     return RefinementResult(current, max_rounds, history, False)

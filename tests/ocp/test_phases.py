@@ -355,3 +355,52 @@ def test_bad_links_are_refused_with_the_field_named():
     mp2.cyclic(map=ca.Function("bad", [xs], [xs[:2]]))
     with pytest.raises(InputError, match="the map gives 2 values"):
         MultiPhaseNLP(mp2)
+
+
+def test_mesh_refinement_splits_each_phase_until_its_own_intervals_meet_the_tolerance():
+    from ski_ocp.ocp.refine import refine_phases
+    mp = MultiPhaseOCP()
+    mp.add_phase("flight1", flight(True, 0.05), LGR(2), 3)
+    mp.add_phase("flight2", flight(False, 0.05), LGR(2), 3)
+    mp.link("flight1", "flight2", map=impact)
+    coarse = MultiPhaseNLP(mp).solve(guess=ball_guess(), solver_options=TIGHT)
+    assert coarse.success
+    assert max(interval_defects(coarse.phase(n)).max for n in coarse.phase_names) > 1e-4
+    res = refine_phases(mp, coarse, 1e-5, max_rounds=8, solver_options=TIGHT)
+    assert res.converged and res.solution.success
+    for name in res.solution.phase_names:
+        assert interval_defects(res.solution.phase(name)).max <= 1e-5
+        assert res.solution.phase(name).mesh.intervals > 3
+    # the refined optimum is the simulated one: scipy flying its angle lands where it says
+    theta = res.solution.parameters["theta"]
+    assert simulated_range(theta, 0.05) == pytest.approx(-res.solution.objective, abs=1e-4)
+
+
+def test_sensitivity_of_the_range_to_the_restitution_is_v0_squared_over_g():
+    from ski_ocp.ocp.sensitivity import constant_offset, parametric_sensitivity
+    sol = MultiPhaseNLP(bouncing_ball()).solve(guess=ball_guess(), solver_options=TIGHT)
+    sens = parametric_sensitivity(sol)
+    k = constant_offset(sol.nlp, "e")
+    # range (1 + e) v0^2 / g: d(range)/de = v0^2 / g (the term is minus the range)
+    assert sens["dJ_dc"][k] == pytest.approx(-V0 ** 2 / G, rel=1e-7)
+    assert sens["envelope_dJ_dc"][k] == pytest.approx(-V0 ** 2 / G, rel=1e-7)
+
+
+def test_jit_solve_reuses_the_phases_compiled_functions_and_finds_the_same_optimum(tmp_path):
+    from ski_ocp.ocp import jit_available
+    if not jit_available()[0]:
+        pytest.skip("no C compiler")
+    nlp = MultiPhaseNLP(bouncing_ball(drag=0.02))
+    interpreted = nlp.solve(guess=ball_guess(), solver_options=TIGHT)
+    compiled = nlp.solve(guess=ball_guess(), solver_options=TIGHT, jit=True, jit_cache=tmp_path)
+    assert compiled.success
+    assert sum("compiled" in m for m in compiled.messages) == 2       # one library per phase
+    assert abs(compiled.objective - interpreted.objective) < 1e-10
+
+
+def test_progress_callback_sees_every_iteration_of_the_whole_problem():
+    seen = []
+    sol = MultiPhaseNLP(bouncing_ball()).solve(guess=ball_guess(), solver_options=TIGHT,
+                                              callback=lambda *a: seen.append(a))
+    assert sol.success and len(seen) == sol.iterations + 1
+    assert seen[-1][1] == pytest.approx(sol.objective) and seen[-1][2] < 1e-9
