@@ -154,7 +154,8 @@ class MultiPhaseOCP:
         stacked in each phase's declaration order, p the stacked parameters of the whole
         problem (``MultiPhaseNLP.parameter_names``), c its constants; or a python callable
         ``map(xa, p) -> {b's state name: expression}`` on dicts of symbols by name (``p`` holds
-        parameters and constants), which links the states it names.
+        the parameters, the constants and each phase's duration as ``'<phase>.duration'``),
+        which links the states it names.
         """
         kind = "continuity" if map is None else "map"
         name = name or f"{a}->{b}" + ("" if map is None else " map")
@@ -172,7 +173,8 @@ class MultiPhaseOCP:
         """General linkage rows lb <= g(x_a(T), x_b(0), p) <= ub (divided by ``scale``):
         ``g`` a casadi Function of (x_a, x_b, p) or (x_a, x_b, p, c) (stacked as in ``link``),
         or a python callable ``g(xa, xb, p)`` on dicts of symbols by name returning an
-        expression."""
+        expression (``p`` as in ``link``: with the phases' durations, so that
+        ``lambda xa, xb, p: p['a.duration'] + p['b.duration']`` bounds a total time)."""
         name = name or f"{a}->{b} linkage {len(self.linkages)}"
         return self._add_linkage(Linkage(name, a, b, "general", None, g, lb, ub, scale))
 
@@ -360,8 +362,9 @@ class MultiPhaseNLP:
             a, b = link.a or names[-1], link.b or names[0]
             ends += [self.phase_state_indices(a, "end"), self.phase_state_indices(b, "start")]
         par = np.arange(self.n_parameters)
-        self.idx_link = np.unique(np.concatenate(ends + [par])).astype(int) if ends \
-            else np.zeros(0, int)
+        durations = {name: self.idx[name][self.phase_nlps[name].slices["tf"]] for name in names}
+        self.idx_link = np.unique(np.concatenate(ends + [par] + list(durations.values()))
+                                  ).astype(int) if ends else np.zeros(0, int)
         wl = ca.SX.sym("wl", self.idx_link.size)
         pos = {int(g): i for i, g in enumerate(self.idx_link)}
         c = ca.SX.sym("c", self.canon.c.numel())
@@ -373,6 +376,10 @@ class MultiPhaseNLP:
         p = physical(par)
         p_by_name = {n: p[sl] for n, sl in self.parameter_slices.items()}
         p_by_name.update({n: c[sl] for n, sl in self.constant_slices.items()})
+        if ends:    # durations "<phase>.duration" [s]: unknowns where free, else numbers
+            for name, gidx in durations.items():
+                p_by_name[f"{name}.duration"] = physical(gidx) if gidx.size else \
+                    ca.SX(self.phase_nlps[name].ocp.final_time_bounds[0])
         rows, lbs, ubs, scales = [], [], [], []
         self.linkage_rows = {}
         off = self.n_phase_rows
@@ -540,6 +547,10 @@ class MultiPhaseNLP:
     def _functions(self, jit, jit_cache, jit_flags) -> tuple[dict, dict]:
         """(nlp, derivative options) on the phases' compiled functions where ``jit`` allows
         (a phase whose library is missing stays interpreted), else interpreted."""
+        if jit and self.assembly != "mapped":
+            msg = "JIT: the plain assembly is solved interpreted"
+            if msg not in self.messages:
+                self.messages.append(msg)
         if not jit or self.assembly != "mapped":
             return self._nlp, self._derivative_options
         parts = {name: n.solver_functions(jit, jit_cache, jit_flags)

@@ -404,3 +404,17 @@ def test_progress_callback_sees_every_iteration_of_the_whole_problem():
                                               callback=lambda *a: seen.append(a))
     assert sol.success and len(seen) == sol.iterations + 1
     assert seen[-1][1] == pytest.approx(sol.objective) and seen[-1][2] < 1e-9
+
+
+def test_a_general_linkage_on_the_durations_fixes_the_total_time_of_two_free_phases():
+    mp = split_brachistochrone()
+    # the descent made to last 2.0 s in all (the free optimum is 1.80 s): a linkage row on the
+    # two durations, which the bead meets with a slower path
+    mp.linkage("upper", "lower", lambda xa, xb, p: p["upper.duration"] + p["lower.duration"],
+               lb=2.0, ub=2.0, name="total time")
+    sol = MultiPhaseNLP(mp).solve(solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert sol.final_time == pytest.approx(2.0, abs=1e-10)
+    lower = sol.phase("lower")
+    assert lower.states["x"][-1] == pytest.approx(10.0) and lower.states["y"][-1] == \
+        pytest.approx(5.0)
