@@ -418,3 +418,71 @@ def test_a_general_linkage_on_the_durations_fixes_the_total_time_of_two_free_pha
     lower = sol.phase("lower")
     assert lower.states["x"][-1] == pytest.approx(10.0) and lower.states["y"][-1] == \
         pytest.approx(5.0)
+
+
+# ---- a DAE phase handing over to an ODE phase with other states --------------------------------
+def test_pendulum_released_into_flight_lands_at_the_analytic_farthest_point():
+    """A bob on a rod of length L (index-3 DAE, drift-free form) swings from rest at the
+    horizontal and is let go when it pays most; the flight (other states: x, y, vx, vy)
+    ends on the ground H below the pivot. The farthest landing point, from energy and the
+    projectile formula maximised over the release angle by scipy, is what the two phases give.
+    """
+    from scipy.optimize import minimize_scalar
+
+    from ski_ocp.ocp.dae import MultibodyDAE, add_multibody_dynamics, constraint_drift
+    L, H = 1.0, 2.0
+    q, qd, t, lam = (ca.SX.sym(n, k) for n, k in (("q", 2), ("qd", 2), ("t", 1), ("lam", 1)))
+    dae = MultibodyDAE(q, qd, t, lam, ca.SX.eye(2), ca.vertcat(0, -G),
+                       q[0] ** 2 + q[1] ** 2 - L ** 2, ["rod"])
+    swing = OCP()
+    mv = add_multibody_dynamics(swing, dae, lam_scale=10.0)
+    swing.free_time(0.2, 2.0, init=0.6)       # the release time is free
+    swing.initial_state(mv.q, ca.DM([-L, 0.0]))
+    swing.initial_state(mv.v, ca.DM([0.0, 0.0]))
+    fly = OCP()
+    x, y, vx, vy = (fly.state(n) for n in ("x", "y", "vx", "vy"))
+    for s, rhs in ((x, vx), (y, vy), (vx, 0.0), (vy, -G)):
+        fly.set_der(s, rhs)
+    fly.free_time(0.05, 3.0, init=0.5)
+    fly.subject_to_final(y, -H, -H)
+    fly.minimize_mayer(-x, name="distance")
+    mp = MultiPhaseOCP()
+    mp.add_phase("swing", swing, LGR(5), 20)
+    mp.add_phase("flight", fly, LGR(5), 6)
+    mp.link("swing", "flight", map=lambda xa, p: {"x": xa["q"][0], "y": xa["q"][1],
+                                                   "vx": xa["v"][0], "vy": xa["v"][1]})
+    w = (np.pi / 2 + 0.6) / 0.6
+
+    def swing_guess(tt):
+        th = -np.pi / 2 + w * tt
+        return {"q": [L * np.sin(th), -L * np.cos(th)], "v": [L * w * np.cos(th),
+                                                            L * w * np.sin(th)], "lam": [G]}
+    sol = MultiPhaseNLP(mp).solve(
+        guess={"swing": swing_guess,
+               "flight": lambda tt: {"x": 0.5 + 2 * tt, "y": -0.8 - 2 * tt, "vx": 2.0,
+                                     "vy": 1.0 - G * tt}}, solver_options={"tol": 1e-10})
+    assert sol.success, sol.status
+
+    def landing(phi):
+        speed = np.sqrt(2 * G * L * np.cos(phi))
+        a, b, c = -G / 2, speed * np.sin(phi), H - L * np.cos(phi)
+        return L * np.sin(phi) + speed * np.cos(phi) * (-b - np.sqrt(b * b - 4 * a * c)) / (2 * a)
+    best = minimize_scalar(lambda p: -landing(p), bounds=(0.01, 1.5), method="bounded",
+                           options={"xatol": 1e-12})
+    assert -sol.objective == pytest.approx(-best.fun, abs=1e-6)
+    sw = sol.phase("swing")
+    q_end = sw.states["q"][-1]
+    assert np.arctan2(q_end[0], -q_end[1]) == pytest.approx(best.x, abs=1e-4)
+    assert constraint_drift(sw, mv).max_position < 1e-10
+    # energy per unit mass is zero throughout, in the states of each phase
+    v2 = np.sum(sw.states["v"] ** 2, axis=1)
+    assert np.max(np.abs(0.5 * v2 + G * sw.states["q"][:, 1])) < 1e-6
+    fl = sol.phase("flight")
+    assert np.max(np.abs(0.5 * (fl.states["vx"] ** 2 + fl.states["vy"] ** 2)
+                         + G * fl.states["y"])) < 1e-6
+    # the rod's multiplier (tension / 2L) is 3 g cos(phi) / 2, sampled in the swing only
+    ts = np.linspace(0.05, sol.phases[0].end, 7)
+    qs = sol.sample("q", ts)
+    assert np.allclose(sol.sample("lam", ts), 1.5 * G * (-qs[:, 1]) / L, atol=1e-4)
+    with pytest.raises(InputError, match="not a variable of phase 'flight'"):
+        sol.sample("lam", sol.final_time)
