@@ -69,22 +69,16 @@ def _guess(first: bool):
                       "vx": vx, "vy": e * vy - G * t, "final_time": 2 * e * vy / G}
 
 
-def _median_call(fun, args, repeat) -> float:
-    times = []
+def _interleaved_medians(calls: dict, repeat: int) -> dict:
+    """Median time of each call [s], the calls taken in turn so that the machine's load
+    weighs on all of them alike."""
+    times = {k: [] for k in calls}
     for _ in range(repeat):
-        t0 = time.perf_counter()
-        fun(*args)
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
-
-
-def _costs(nlp, w, c, lam, repeat, solve) -> dict:
-    d = nlp.derivative_functions
-    sol = solve()
-    per_it = sol.timings["solve_s"] / max(sol.iterations, 1)
-    return {"jac_s": _median_call(d["jac_g"], (w, c), repeat),
-            "hess_s": _median_call(d["hess_lag"], (w, c, 1.0, lam), repeat),
-            "per_iteration_s": per_it, "iterations": sol.iterations, "success": sol.success}
+        for k, (fun, args) in calls.items():
+            t0 = time.perf_counter()
+            fun(*args)
+            times[k].append(time.perf_counter() - t0)
+    return {k: statistics.median(v) for k, v in times.items()}
 
 
 def measure(intervals: int, repeat: int = 50) -> dict:
@@ -96,25 +90,34 @@ def measure(intervals: int, repeat: int = 50) -> dict:
     mnlp = MultiPhaseNLP(mp)
     guess = {"flight1": _guess(True), "flight2": _guess(False)}
     sol = mnlp.solve(guess=guess, solver_options=OPTIONS)
-    w, c = sol.scaled_unknowns, sol.constant_values
-    lam = sol.multipliers["lam_g"]
-    out = {"intervals": intervals, "two_phase": _costs(
-        mnlp, w, c, lam, repeat, lambda: mnlp.solve(guess=guess, solver_options=OPTIONS))}
     x_bounce = sol.phase("flight2").states
     start = [x_bounce[n][0] for n in ("x", "y", "vx", "vy")]
-    alone = {}
+    nlps = {"two_phase": (mnlp, sol.scaled_unknowns, sol.constant_values,
+                          sol.multipliers["lam_g"], guess)}
     for name, ocp in (("flight1", flight(True)), ("flight2", flight(False, start))):
         nlp = CollocationNLP(ocp, LGR(3), intervals)
-        ps = sol.phase(name)
-        wk, _ = nlp.initial_guess(ps)
-        lam_k = np.zeros(nlp.ng)
-        g = _guess(name == "flight1")
-        alone[name] = _costs(nlp, wk, np.zeros(0), lam_k, repeat,
-                             lambda nlp=nlp, g=g: nlp.solve(guess=g, solver_options=OPTIONS))
-    out["alone"] = alone
-    out["sum_alone"] = {k: sum(a[k] for a in alone.values())
-                        for k in ("jac_s", "hess_s", "per_iteration_s")}
-    return out
+        wk, _ = nlp.initial_guess(sol.phase(name))
+        nlps[name] = (nlp, wk, np.zeros(0), np.zeros(nlp.ng), _guess(name == "flight1"))
+    calls = {}
+    for key, (nlp, w, c, lam, _) in nlps.items():
+        d = nlp.derivative_functions
+        calls[(key, "jac_s")] = (d["jac_g"], (w, c))
+        calls[(key, "hess_s")] = (d["hess_lag"], (w, c, 1.0, lam))
+    medians = _interleaved_medians(calls, repeat)
+    solves = {key: [] for key in nlps}
+    iterations = {}
+    for _ in range(max(3, repeat // 20)):
+        for key, (nlp, _, _, _, g) in nlps.items():
+            s = nlp.solve(guess=g, solver_options=OPTIONS)
+            solves[key].append(s.timings["solve_s"] / max(s.iterations, 1))
+            iterations[key] = s.iterations
+    rows = {key: {"jac_s": medians[(key, "jac_s")], "hess_s": medians[(key, "hess_s")],
+                  "per_iteration_s": statistics.median(solves[key]),
+                  "iterations": iterations[key]} for key in nlps}
+    alone = {k: rows[k] for k in ("flight1", "flight2")}
+    return {"intervals": intervals, "two_phase": rows["two_phase"], "alone": alone,
+            "sum_alone": {k: sum(a[k] for a in alone.values())
+                          for k in ("jac_s", "hess_s", "per_iteration_s")}}
 
 
 def markdown(rows) -> str:
@@ -122,7 +125,8 @@ def markdown(rows) -> str:
     lines = [f"`python -m ski_ocp.app.bench_phases` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}, load average (1, 5, 15 min) {load}; a bouncing "
              "ball with drag, two flights of LGR(3) joined by an impact map. Medians of "
-             "single evaluations [ms]; per iteration: Ipopt's solve time over its iterations.",
+             "single evaluations, taken in turn [ms]; per iteration: Ipopt's solve time over its "
+             "iterations (median of repeated solves).",
              "",
              "| intervals per phase | Jacobian: two-phase / sum of phases | Hessian: two-phase "
              "/ sum | per Ipopt iteration: two-phase / sum | iterations (two-phase; alone) |",

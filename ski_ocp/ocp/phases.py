@@ -499,7 +499,7 @@ class MultiPhaseNLP:
         X = ca.MX if mapped else ca.SX
         W, C = X.sym("w", self.nw), X.sym("c", self.canon.c.numel())
         fs, gs, terms = [], [], []
-        grads, jac_nz, hess_nz = [], [], []
+        grads, jac_nz, hess_nz, fs_d, gs_d = [], [], [], [], []
         LAM, SIG = X.sym("lam_g", self.ng), X.sym("lam_f")
         for name, (pn, derivs) in parts.items():
             nlp = self.phase_nlps[name]
@@ -508,9 +508,13 @@ class MultiPhaseNLP:
             fs.append(ca.Function(f"{name}_f", [pn["x"], pn["p"]], [pn["f"]])(Wk, Ck))
             gs.append(ca.Function(f"{name}_g", [pn["x"], pn["p"]], [pn["g"]])(Wk, Ck))
             terms.append(nlp.terms_fun(Wk, Ck))
-            if mapped:
-                grads.append(ca.densify(derivs["grad_f"](Wk, Ck)[1]))
-                jac_nz.append(derivs["jac_g"](Wk, Ck)[1].nz[:])
+            if mapped:     # f and g from the same calls as their derivatives (one pass)
+                fk, gradk = derivs["grad_f"](Wk, Ck)
+                gk, jack = derivs["jac_g"](Wk, Ck)
+                fs_d.append(fk)
+                gs_d.append(gk)
+                grads.append(ca.densify(gradk))
+                jac_nz.append(jack.nz[:])
                 hess_nz.append(derivs["hess_lag"](Wk, Ck, SIG,
                                                   LAM[self.row_slices[name]]).nz[:])
         Wl = W[self.idx_link.tolist()] if self.idx_link.size else X(0, 1)
@@ -526,9 +530,12 @@ class MultiPhaseNLP:
         jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(*jac_nz)))
         grad = ca.mtimes(self._Agrad, ca.vertcat(*grads))
         hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(*hess_nz)))
-        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"],
+        f_d = ca.densify(sum(fs_d[1:], fs_d[0]))
+        g_d = ca.vertcat(*gs_d, gl)
+        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f_d, grad], ["x", "p"],
                                         ["f", "grad"]),
-                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
+                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g_d, jac], ["x", "p"],
+                                       ["g", "jac"]),
                   "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
                                           ["x", "p", "lam_f", "lam_g"], ["hess"])}
         return nlp, derivs, terms_fun
