@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError, Interrupted, check_interrupt
+from ski_ocp.ocp.accuracy import IntervalDefects, interval_defects
 from ski_ocp.ocp.collocation import LGR, Transcription
 from ski_ocp.ocp.mesh import Mesh
 from ski_ocp.ocp.nlp import DEFAULT_IPOPT, CollocationNLP, IterationCallback
@@ -872,6 +873,15 @@ class MultiPhaseSolution:
     def final_time(self) -> float:
         """The end of the whole horizon [s] (the sum of the durations)."""
         return self.phases[-1].end
+
+    def interval_defects(self, rtol: float = 1e-10, atol: float = 1e-12) -> dict:
+        """{phase: IntervalDefects}: every interval of every phase re-integrated from the
+        solution's state at its start with its own controls (``accuracy.interval_defects``;
+        ``rtol``, ``atol``: the integrator's tolerances)."""
+        out: dict[str, IntervalDefects] = {}
+        for name in self.phase_names:
+            out[name] = interval_defects(self._solutions[name], rtol, atol)
+        return out
 
     def _has(self, phase: str, name: str) -> bool:
         nlp = self._solutions[phase].nlp

@@ -173,6 +173,59 @@ def test_one_phase_linked_to_itself_gives_the_van_der_pol_period():
     assert abs(cyc.states["x1"][-1] - cyc.states["x1"][0]) < 1e-10   # the orbit closes
 
 
+def van_der_pol(lb, ub, init):
+    ocp = OCP()
+    x1, x2 = ocp.state("x1", lb=-5, ub=5), ocp.state("x2", lb=-5, ub=5)
+    ocp.set_der(x1, x2)
+    ocp.set_der(x2, (1 - x1 ** 2) * x2 - x1)
+    ocp.free_time(lb, ub, init=init)
+    return ocp, x1, x2
+
+
+def half_cycle_guess(sign=1.0):
+    w = np.pi / 3.3
+    return lambda t: {"x1": sign * 2 * np.cos(w * t), "x2": -sign * 2 * w * np.sin(w * t)}
+
+
+def test_half_cycle_mirrored_onto_itself_gives_half_the_van_der_pol_period():
+    """The cycle is symmetric under x -> -x: half of it, mapped by the mirror onto its own
+    start, is periodic with half the period."""
+    ocp, x1, x2 = van_der_pol(2.0, 5.0, 3.3)
+    ocp.subject_to_initial(x2, 0.0, 0.0)
+    ocp.subject_to_initial(x1, 1.0, 3.0)
+    mp = MultiPhaseOCP()
+    mp.add_phase("half", ocp, LGR(5), 20)
+    xs = ca.SX.sym("x", 2)
+    mp.cyclic(map=ca.Function("mirror", [xs], [-xs]))
+    sol = MultiPhaseNLP(mp).solve(guess={"half": half_cycle_guess()}, solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert abs(2 * sol.final_time - 6.6632868593) < 1e-6
+    half = sol.phase("half")
+    assert half.states["x1"][-1] == pytest.approx(-half.states["x1"][0], abs=1e-10)
+
+
+def test_two_phases_linked_both_ways_close_the_cycle_with_equal_halves():
+    """Two phases each ending on the event x2 = 0, linked a -> b and cyclically b -> a: the
+    durations are free and come out as the two (equal, by symmetry) halves of the period."""
+    a, a1, a2 = van_der_pol(1.0, 6.0, 3.0)
+    a.subject_to_initial(a2, 0.0, 0.0)
+    a.subject_to_initial(a1, 1.0, 3.0)
+    a.subject_to_final(a2, 0.0, 0.0)
+    a.subject_to_final(a1, -3.0, -1.0)
+    b, b1, b2 = van_der_pol(1.0, 6.0, 3.6)
+    mp = MultiPhaseOCP()
+    mp.add_phase("a", a, LGR(5), 20)
+    mp.add_phase("b", b, LGR(5), 20)
+    mp.link("a", "b")
+    mp.cyclic()
+    sol = MultiPhaseNLP(mp).solve(guess={"a": half_cycle_guess(), "b": half_cycle_guess(-1)},
+                                  solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert abs(sol.final_time - 6.6632868593) < 1e-6
+    assert sol.phases[0].duration == pytest.approx(sol.phases[1].duration, abs=1e-6)
+    assert len(sol.nlp.linkage_rows) == 2
+
+
 # ---- the bouncing ball ------------------------------------------------------------------------
 def flight(first: bool, drag: float):
     """Point mass from the ground to the ground, quadratic drag k |v| v per unit mass [1/m];
@@ -278,9 +331,17 @@ def test_bouncing_ball_with_drag_beats_the_best_angle_of_a_simulated_grid(drag_s
     assert drag_solution.parameters["theta"] < np.pi / 4          # drag lowers the best angle
 
 
-def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_solution):
-    for name in drag_solution.phase_names:
-        assert interval_defects(drag_solution.phase(name)).max < 1e-7
+def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_solution,
+                                                                    split_solution):
+    # the ball's flights (no control) and the bead's two parts (its own linear control on
+    # every interval), each interval integrated by cvodes from the solution's state
+    for sol in (drag_solution, split_solution):
+        defects = sol.interval_defects()
+        assert list(defects) == sol.phase_names
+        for name, d in defects.items():
+            assert d.max < 1e-7
+            assert d.max == interval_defects(sol.phase(name)).max
+            assert d.per_interval.shape[0] == sol.phase(name).mesh.intervals
 
 
 def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_solution):
