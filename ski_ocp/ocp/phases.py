@@ -154,9 +154,10 @@ class MultiPhaseOCP:
         x_b(0) = map(x_a(T), p): a casadi Function of (x_a, p) or (x_a, p, c) with the states
         stacked in each phase's declaration order, p the stacked parameters of the whole
         problem (``MultiPhaseNLP.parameter_names``), c its constants; or a python callable
-        ``map(xa, p) -> {b's state name: expression}`` on dicts of symbols by name (``p`` holds
-        the parameters, the constants and each phase's duration as ``'<phase>.duration'``),
-        which links the states it names.
+        ``map(xa, p) -> {b's state name: expression}`` on dicts of symbols by name (``xa``: a's
+        states and the controls in effect at its end; ``p``: the parameters, the constants and
+        each phase's duration as ``'<phase>.duration'``), which links the states (or controls)
+        it names. ``states`` may list controls too (their values at the two ends).
         """
         kind = "continuity" if map is None else "map"
         name = name or f"{a}->{b}" + ("" if map is None else " map")
@@ -174,7 +175,8 @@ class MultiPhaseOCP:
         """General linkage rows lb <= g(x_a(T), x_b(0), p) <= ub (divided by ``scale``):
         ``g`` a casadi Function of (x_a, x_b, p) or (x_a, x_b, p, c) (stacked as in ``link``),
         or a python callable ``g(xa, xb, p)`` on dicts of symbols by name returning an
-        expression (``p`` as in ``link``: with the phases' durations, so that
+        expression (``xa``, ``xb``: states and the controls in effect at those ends; ``p`` as
+        in ``link``, with the phases' durations, so that
         ``lambda xa, xb, p: p['a.duration'] + p['b.duration']`` bounds a total time)."""
         name = name or f"{a}->{b} linkage {len(self.linkages)}"
         return self._add_linkage(Linkage(name, a, b, "general", None, g, lb, ub, scale))
@@ -354,6 +356,14 @@ class MultiPhaseNLP:
         local = nlp.idx_b[:nx] if where == "start" else nlp.idx_b[nx:2 * nx]
         return self.idx[name][local]
 
+    def phase_control_indices(self, name: str, where: str) -> np.ndarray:
+        """Global indices of phase ``name``'s control values in effect at its 'start' or
+        'end' (the first or last interval's value; with linear controls, the node values)."""
+        nlp = self.phase_nlps[name]
+        nu, nU, start = nlp.sizes["nu"], nlp.sizes["nU"], nlp.slices["U"].start
+        first = start if where == "start" else start + (nU - 1) * nu
+        return self.idx[name][first + np.arange(nu)]
+
     def _linkage_function(self):
         """One SX function of the linked phase ends, the parameters and the constants giving
         every linkage row (divided by its scale), with its exact Jacobian and Hessian."""
@@ -361,7 +371,8 @@ class MultiPhaseNLP:
         ends = []
         for link in self.problem.linkages:
             a, b = link.a or names[-1], link.b or names[0]
-            ends += [self.phase_state_indices(a, "end"), self.phase_state_indices(b, "start")]
+            ends += [self.phase_state_indices(a, "end"), self.phase_state_indices(b, "start"),
+                     self.phase_control_indices(a, "end"), self.phase_control_indices(b, "start")]
         par = np.arange(self.n_parameters)
         durations = {name: self.idx[name][self.phase_nlps[name].slices["tf"]] for name in names}
         self.idx_link = np.unique(np.concatenate(ends + [par] + list(durations.values()))
@@ -388,7 +399,9 @@ class MultiPhaseNLP:
             a, b = link.a or names[-1], link.b or names[0]
             xa = physical(self.phase_state_indices(a, "end"))
             xb = physical(self.phase_state_indices(b, "start"))
-            r, lo, hi, sc = self._linkage_rows(link, a, b, xa, xb, p, c, p_by_name)
+            ua = physical(self.phase_control_indices(a, "end"))
+            ub = physical(self.phase_control_indices(b, "start"))
+            r, lo, hi, sc = self._linkage_rows(link, a, b, (xa, ua), (xb, ub), p, c, p_by_name)
             rows.append(r / ca.DM(sc))
             lbs.append(lo / sc)
             ubs.append(hi / sc)
@@ -406,11 +419,16 @@ class MultiPhaseNLP:
             "hess": ca.Function("linkage_hess", [wl, c, lam, sigma],
                                 [ca.triu(ca.hessian(ca.dot(lam, g), wl)[0])])}
 
-    def _linkage_rows(self, link, a, b, xa, xb, p, c, p_by_name):
-        """(rows, lb, ub, scale) of one linkage on the physical end states."""
+    def _linkage_rows(self, link, a, b, end_a, start_b, p, c, p_by_name):
+        """(rows, lb, ub, scale) of one linkage on the physical end values: ``end_a`` and
+        ``start_b`` are (stacked states, stacked controls) at a's end and b's start."""
         ca_, cb = self.phase_nlps[a].canon, self.phase_nlps[b].canon
-        da, db = _by_name(ca_.states, xa), _by_name(cb.states, xb)
-        b_scale = {v.name: v.scale for v in cb.states}
+        (xa, ua), (xb, ub) = end_a, start_b
+        # by name: the states, and the controls in effect there (callables and listed names)
+        da = {**_by_name(ca_.states, xa), **_by_name(ca_.controls, ua)}
+        db = {**_by_name(cb.states, xb), **_by_name(cb.controls, ub)}
+        b_scale = {v.name: v.scale for v in cb.states + cb.controls}
+        b_names = [v.name for v in cb.states + cb.controls]
         where = f"linkage '{link.name}'"
         if link.kind == "continuity":
             common = [v.name for v in cb.states if v.name in da]
@@ -420,8 +438,8 @@ class MultiPhaseNLP:
                                  field=where)
             for n in names:
                 if n not in da or n not in db:
-                    raise InputError(f"'{n}' is not a state of both '{a}' and '{b}'",
-                                     field=where)
+                    raise InputError(f"'{n}' is not a state (or control) of both '{a}' and "
+                                     f"'{b}'", field=where)
                 if da[n].numel() != db[n].numel():
                     raise InputError(f"'{n}' has another size in '{a}' and '{b}'", field=where)
             rows = ca.vertcat(*[db[n] - da[n] for n in names])
@@ -442,12 +460,17 @@ class MultiPhaseNLP:
             if not isinstance(out, dict) or not out:
                 raise InputError("a callable map returns {state name: expression}", field=where)
             rows, sc = [], []
-            for n in [v.name for v in cb.states if v.name in out]:
-                rows.append(db[n] - ca.vec(ca.SX(out[n])))
-                sc.append(b_scale[n])
             unknown = set(out) - set(db)
             if unknown:
-                raise InputError(f"not states of phase '{b}': {sorted(unknown)}", field=where)
+                raise InputError(f"not states or controls of phase '{b}': {sorted(unknown)}",
+                                 field=where)
+            for n in [n for n in b_names if n in out]:
+                value = ca.vec(ca.SX(out[n]))
+                if value.numel() != db[n].numel():
+                    raise InputError(f"the map gives {value.numel()} values for '{n}', which "
+                                     f"has {db[n].numel()}", field=where)
+                rows.append(db[n] - value)
+                sc.append(b_scale[n])
             rows = ca.vertcat(*rows)
             return rows, np.zeros(rows.numel()), np.zeros(rows.numel()), np.concatenate(sc)
         if isinstance(fun, ca.Function):

@@ -149,6 +149,25 @@ def test_jacobian_is_the_phases_blocks_plus_only_the_linkage_rows(split_solution
     assert link.sum() == 6 and rows.size == total + 6           # x, y, v continuous: 2 each
 
 
+def test_a_control_listed_in_a_link_is_continuous_across_the_junction():
+    """Piecewise-constant path angles on a coarse mesh jump where the phases meet, unless the
+    link names the control too (its last value in one phase, its first in the next)."""
+    def solved(names):
+        mp = MultiPhaseOCP()
+        mp.add_phase("upper", brachistochrone(x_event=5.0), LGR(3), 3)
+        mp.add_phase("lower", brachistochrone(start=False, end=(10.0, 5.0)), LGR(3), 3)
+        mp.link("upper", "lower", states=names)
+        sol = MultiPhaseNLP(mp).solve(solver_options=TIGHT)
+        assert sol.success, sol.status
+        return sol, sol.phase("lower").controls["theta"][1] - \
+            sol.phase("upper").controls["theta"][-1]
+    free, jump_free = solved(None)
+    held, jump_held = solved(["x", "y", "v", "theta"])
+    assert abs(jump_free) > 0.05 and abs(jump_held) < 1e-10
+    assert held.final_time > free.final_time    # one more constraint costs time
+    assert held.final_time - free.final_time < 0.01
+
+
 def test_one_phase_linked_to_itself_gives_the_van_der_pol_period():
     ocp = OCP()
     x1, x2 = ocp.state("x1", lb=-5, ub=5), ocp.state("x2", lb=-5, ub=5)
