@@ -104,12 +104,16 @@ def measure(intervals: int, repeat: int = 50) -> dict:
         calls[(key, "jac_s")] = (d["jac_g"], (w, c))
         calls[(key, "hess_s")] = (d["hess_lag"], (w, c, 1.0, lam))
     medians = _interleaved_medians(calls, repeat)
+    # per iteration: a solve's time less that of the same solve stopped before its first
+    # iteration (Ipopt's set-up and first evaluations), over its iterations
     solves = {key: [] for key in nlps}
     iterations = {}
     for _ in range(max(3, repeat // 20)):
         for key, (nlp, _, _, _, g) in nlps.items():
             s = nlp.solve(guess=g, solver_options=OPTIONS)
-            solves[key].append(s.timings["solve_s"] / max(s.iterations, 1))
+            s0 = nlp.solve(guess=g, solver_options={**OPTIONS, "max_iter": 0})
+            solves[key].append((s.timings["solve_s"] - s0.timings["solve_s"])
+                               / max(s.iterations, 1))
             iterations[key] = s.iterations
     rows = {key: {"jac_s": medians[(key, "jac_s")], "hess_s": medians[(key, "hess_s")],
                   "per_iteration_s": statistics.median(solves[key]),
@@ -125,8 +129,9 @@ def markdown(rows) -> str:
     lines = [f"`python -m ski_ocp.app.bench_phases` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}, load average (1, 5, 15 min) {load}; a bouncing "
              "ball with drag, two flights of LGR(3) joined by an impact map. Medians of "
-             "single evaluations, taken in turn [ms]; per iteration: Ipopt's solve time over its "
-             "iterations (median of repeated solves).",
+             "single evaluations, taken in turn [ms]; per iteration: Ipopt's solve time less that "
+             "of the same solve stopped at iteration 0, over its iterations (median of repeated "
+             "solves).",
              "",
              "| intervals per phase | Jacobian: two-phase / sum of phases | Hessian: two-phase "
              "/ sum | per Ipopt iteration: two-phase / sum | iterations (two-phase; alone) |",
