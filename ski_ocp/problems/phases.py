@@ -95,9 +95,11 @@ def phases_section(model_name: str, defaults: dict[str, dict],
                 out[phase] = {**values, **given}
         return out
 
-    fields = {phase: (PhaseSettings, Field(
-        default_factory=lambda v=values: PhaseSettings(**v),
-        description=f"phase '{phase}'")) for phase, values in defaults.items()}
+    # a default instance (pydantic copies it for every model) so that the JSON Schema shows
+    # each phase's own defaults
+    fields = {phase: (PhaseSettings, Field(PhaseSettings(**values),
+                                           description=f"phase '{phase}'"))
+              for phase, values in defaults.items()}
     return create_model(
         model_name, __base__=_Strict, __doc__=description or f"the phases {list(defaults)}",
         __validators__={"_fill_defaults": model_validator(mode="before")(

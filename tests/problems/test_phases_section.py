@@ -72,3 +72,12 @@ def test_a_phase_entry_sets_the_duration_mesh_and_transcription_of_its_statement
 def test_a_sport_whose_own_defaults_are_invalid_is_refused_at_import():
     with pytest.raises(ValidationError):
         phases_section("Bad", {"glide": {"duration": (2.0, 1.0)}})
+
+
+def test_the_json_schema_shows_each_phases_own_defaults_and_instances_do_not_share_them():
+    schema = Task.model_json_schema()["$defs"]["JumpPhases"]["properties"]
+    assert schema["flight"]["default"]["intervals"] == 60
+    assert schema["table"]["default"]["duration"] == [0.05, 1.0]
+    a, b = Task(), Task()
+    a.phases.flight.intervals = 90
+    assert b.phases.flight.intervals == 60 and Task().phases.flight.intervals == 60
