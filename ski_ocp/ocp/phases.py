@@ -256,6 +256,7 @@ class MultiPhaseNLP:
     Parameters
     ----------
     problem : MultiPhaseOCP
+        The phases and their linkages.
     assembly : {'mapped', 'plain'}
         As ``CollocationNLP`` (plain: one SX NLP, for cross-checks).
     map_parallelization : str
@@ -698,9 +699,38 @@ class MultiPhaseNLP:
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
               callback=None, warm_start: bool = True, initial_point: tuple | None = None,
               bounds: tuple | None = None, solver: str = "ipopt") -> "MultiPhaseSolution":
-        """Solve with Ipopt; the arguments mean what they mean in ``CollocationNLP.solve``
-        (``guess`` as in ``initial_guess``; ``constants`` by name, shared by the phases;
-        ``jit`` compiles each phase's interval functions, cached per phase structure)."""
+        """Solve the whole problem with Ipopt.
+
+        Parameters
+        ----------
+        guess : None, MultiPhaseSolution or dict
+            As ``initial_guess``: {phase name: a phase guess in its local time [s]}, or a
+            previous solution (a warm start where the NLP is the same).
+        solver_options : dict, optional
+            Ipopt options on top of ``nlp.DEFAULT_IPOPT``.
+        jit : bool or 'auto'
+            Compile each phase's interval functions (one cached library per phase structure,
+            ``ocp/jit.py``): True now, 'auto' from the cache or in the background.
+        jit_cache, jit_flags
+            The library folder and the compiler flags.
+        constants : dict, optional
+            {name: value} in place of the declared values, in every phase at once.
+        callback : callable, optional
+            ``callback(iteration, objective, inf_pr, inf_du)`` at every Ipopt iteration.
+        warm_start : bool
+            Start Ipopt from the guess's multipliers where it has them.
+        initial_point : tuple, optional
+            (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's).
+        bounds : tuple, optional
+            (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own.
+        solver : str
+            'ipopt' (the stage-wise Fatrop layout is single-phase only).
+
+        Returns
+        -------
+        MultiPhaseSolution
+            Check ``success``: a failed solve is returned too, with its status.
+        """
         if solver != "ipopt":
             raise InputError("multi-phase problems are solved by ipopt", field="solver.name")
         t0 = time.perf_counter()
