@@ -619,14 +619,20 @@ class MultiPhaseNLP:
 
     # ---- guesses ---------------------------------------------------------------------------
     def initial_guess(self, guess):
-        """(scaled w, multipliers or None) from ``guess``: None, a MultiPhaseSolution (of this
-        NLP: its unknowns and multipliers as they are; of another mesh: each phase sampled),
-        or {phase name: anything ``CollocationNLP.initial_guess`` takes}."""
+        """(scaled w, multipliers or None) from ``guess``: None, a MultiPhaseSolution (of an
+        NLP of this structure: its unknowns as they are, and its multipliers where the NLPs
+        scale alike; of other meshes: each phase sampled), or {phase name: anything
+        ``CollocationNLP.initial_guess`` takes}, of which only the primal values are used (the
+        phases' multipliers of problems solved apart are no start for the linked one)."""
         if isinstance(guess, MultiPhaseSolution):
-            if guess.nlp is not None and self._same_structure(guess.nlp):
-                w = np.clip(guess.scaled_unknowns, self.lbw, self.ubw)
+            other = guess.nlp
+            if other is not None and self._same_structure(other):
+                w = np.clip(guess.scaled_unknowns * other.w_scale / self.w_scale, self.lbw,
+                            self.ubw)
+                same_scaling = other is self or (np.array_equal(other.w_scale, self.w_scale)
+                                                 and np.array_equal(other.g_scale, self.g_scale))
                 lam = (guess.multipliers["lam_x"], guess.multipliers["lam_g"]) \
-                    if guess.success else None
+                    if guess.success and same_scaling else None
                 return w, lam
             guess = {name: guess.phase(name) for name in guess.phase_names
                      if name in self.phase_nlps}
@@ -639,17 +645,9 @@ class MultiPhaseNLP:
         if unknown:
             raise InputError(f"no such phase: {sorted(unknown)}", field="guess")
         w = np.zeros(self.nw)
-        lam_x, lam_g = np.zeros(self.nw), np.zeros(self.ng)
-        all_lam = True
-        for name in reversed(list(self.phase_nlps)):
-            wk, lam = self.phase_nlps[name].initial_guess(guess.get(name))
-            w[self.idx[name]] = wk
-            if lam is None:
-                all_lam = False
-            else:
-                lam_x[self.idx[name]] = lam[0]
-                lam_g[self.row_slices[name]] = lam[1]
-        return np.clip(w, self.lbw, self.ubw), ((lam_x, lam_g) if all_lam and guess else None)
+        for name in reversed(list(self.phase_nlps)):    # a shared parameter: the first phase's
+            w[self.idx[name]] = self.phase_nlps[name].initial_guess(guess.get(name))[0]
+        return np.clip(w, self.lbw, self.ubw), None
 
     def _same_structure(self, other) -> bool:
         if other is self:

@@ -566,3 +566,25 @@ def test_pendulum_released_into_flight_lands_at_the_analytic_farthest_point():
     assert np.allclose(sol.sample("lam", ts), 1.5 * G * (-qs[:, 1]) / L, atol=1e-4)
     with pytest.raises(InputError, match="not a variable of phase 'flight'"):
         sol.sample("lam", sol.final_time)
+
+
+def test_a_guess_from_another_nlp_of_the_same_mesh_is_taken_in_physical_units(split_solution):
+    """Another NLP of the same structure whose durations are scaled otherwise (the free-time
+    scale is its initial value): its unknowns are converted, its multipliers left out."""
+    mp = MultiPhaseOCP()
+    upper = brachistochrone(x_event=5.0)
+    upper.free_time(0.05, 5.0, init=3.0)                 # another scale of the duration
+    mp.add_phase("upper", upper, BRACH_TR, 10)
+    mp.add_phase("lower", brachistochrone(start=False, end=(10.0, 5.0)), BRACH_TR, 10)
+    mp.link("upper", "lower")
+    nlp = MultiPhaseNLP(mp)
+    assert not np.array_equal(nlp.w_scale, split_solution.nlp.w_scale)
+    w, lam = nlp.initial_guess(split_solution)
+    assert lam is None
+    assert np.allclose(w * nlp.w_scale, split_solution.scaled_unknowns
+                       * split_solution.nlp.w_scale)
+    sol = nlp.solve(guess=split_solution, solver_options=TIGHT)
+    assert sol.success
+    assert abs(sol.final_time - split_solution.final_time) < 1e-10
+    # phases solved apart give a primal start only
+    assert nlp.initial_guess({"upper": split_solution.phase("upper")})[1] is None
