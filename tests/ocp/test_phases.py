@@ -588,3 +588,31 @@ def test_a_guess_from_another_nlp_of_the_same_mesh_is_taken_in_physical_units(sp
     assert abs(sol.final_time - split_solution.final_time) < 1e-10
     # phases solved apart give a primal start only
     assert nlp.initial_guess({"upper": split_solution.phase("upper")})[1] is None
+
+
+def test_inconsistent_shared_symbols_and_bad_calls_are_refused_with_one_line():
+    def phase(scale=1.0, e=0.6):
+        ocp = OCP()
+        ocp.set_der(ocp.state("x"), ocp.parameter("k", scale=scale))
+        ocp.constant("e", value=e)
+        return ocp
+    mp = MultiPhaseOCP()
+    mp.add_phase("a", phase())
+    with pytest.raises(InputError, match="exists already"):
+        mp.add_phase("a", phase())
+    mp.add_phase("b", phase(scale=2.0))
+    with pytest.raises(InputError, match="scale differs in phase 'b'"):
+        MultiPhaseNLP(mp)
+    mp2 = MultiPhaseOCP()
+    mp2.add_phase("a", phase())
+    mp2.add_phase("b", phase(e=0.7))
+    with pytest.raises(InputError, match="another size or value in phase 'b'"):
+        MultiPhaseNLP(mp2)
+    nlp = MultiPhaseNLP(bouncing_ball())
+    with pytest.raises(InputError, match="no such phase"):
+        nlp.solve(guess={"flight3": None})
+    with pytest.raises(InputError, match="not a declared constant"):
+        nlp.solve(constants={"g": 9.81})
+    with pytest.raises(InputError, match="solved by ipopt") as err:
+        nlp.solve(solver="fatrop")
+    assert "\n" not in str(err.value) and "solver.name" in str(err.value)
