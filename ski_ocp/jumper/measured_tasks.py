@@ -91,6 +91,13 @@ def _measurement_table(flight, fitted=None, residuals=None, names=()):
     return out
 
 
+def _scale_words(note: str, by_param: dict) -> str:
+    """A standard-error note in the problem's names (lift_factor -> lift_scale)."""
+    for factor, scale in by_param.items():
+        note = note.replace(factor, scale)
+    return note
+
+
 def track_task(problem, progress=None) -> RunResult:
     """``task: track``: the tracking fit, the fitted scales with standard errors, residual
     RMS per column in units of its sigma, torques and loads of the fitted model."""
@@ -114,7 +121,8 @@ def track_task(problem, progress=None) -> RunResult:
     base = _model_scales(jumper.aero)
     by_param = {v: k for k, v in SCALE_PARAMETERS.items()}
     params = {by_param[k]: base[by_param[k]] * f for k, f in fit.factors.items()}
-    ses = {by_param[k]: base[by_param[k]] * s for k, s in fit.factor_std_errors.items()}
+    ses = {by_param[k]: None if s is None else base[by_param[k]] * s
+           for k, s in fit.factor_std_errors.items()}
     fitted = np.vstack([sol.sample(n, fit.times) for n in fit.columns])
     rms = {n: float(np.sqrt(np.nanmean(fit.residuals[:, i] ** 2)))
            for i, n in enumerate(fit.columns)}
@@ -129,11 +137,16 @@ def track_task(problem, progress=None) -> RunResult:
         "parameter_std_error_method": STD_ERROR_METHOD if ses else None,
         "model_scales": base, "residual_rms_sigma": rms,
         "torque_regularisation": meas.torque_regularisation,
+        "torque_rate_regularisation": meas.torque_rate_regularisation,
+        "active_limits": fit.active_limits(),
         "flight_time_s": float(sol.final_time), "transcription": sol.transcription.describe(),
         "intervals": sol.mesh.intervals, "wall_time_s": time.perf_counter() - t_start}
     if not flight.has_tail_position:
         numbers["note"] = ("x, y (ski tail) from x_cm, y_cm and the measured angles: their "
                            "residuals carry the angles' noise too")
+    if fit.std_error_report is not None and fit.std_error_report.notes:
+        numbers["parameter_std_error_notes"] = [
+            _scale_words(n, by_param) for n in fit.std_error_report.notes]
     if not sol.success:
         numbers["status_message"] = sol.failure_message()
     summary = summary_of(problem, **numbers)

@@ -3,10 +3,14 @@ the aerodynamic scales as free parameters (see ``docs/MEASURED_FLIGHTS.md``).
 
 Over the measured time span (t_f fixed at the last sample, the initial state free) minimise the
 mean of the squared residuals between model and measured columns, each divided by its standard
-deviation, plus ``w ∫ (Ta² + Th² + Ts²) dt`` (``measurement.torque_regularisation``, default
-1e-6); torques free within their bounds, joint-angle and joint-rate limits as for the optimal
-flight, no landing conditions. The mesh breakpoints are the sample times, so that the model's
-state at every sample is an unknown of the NLP (``ocp.least_squares``).
+deviation, plus a smoothness term on the torques: by default the torques are states whose rates
+are the controls, with ``w_r ∫ (Ta'² + Th'² + Ts'²) dt`` (``measurement.
+torque_rate_regularisation``, 1e-6); the first version's size penalty ``w ∫ (Ta² + Th² + Ts²)
+dt`` (``measurement.torque_regularisation``, 0 by default; with ``w_r = 0`` the torques are
+controls) is an option, whose torques follow the noise. Torques free within their bounds,
+joint-angle and joint-rate limits as for the optimal flight, no landing conditions. The mesh
+breakpoints are the sample times, so that the model's state at every sample is an unknown of
+the NLP (``ocp.least_squares``).
 """
 
 from __future__ import annotations
@@ -38,7 +42,12 @@ SCALE_PARAMETERS = {"lift_scale": "lift_factor", "drag_scale": "drag_factor",
                     "pm_scale": "pm_factor"}
 STD_ERROR_METHOD = ("Gauss-Newton (J^T J of the normalised residuals plus the regulariser's "
                     "Hessian) reduced on the null space of the equality and active "
-                    "constraints, sigmas as given")
+                    "constraints, active bounds eliminated, dependent active rows dropped, "
+                    "rank-revealing inverse; sigmas as given")
+#: the components of the joint-limit path constraints, by relative angle
+_PATH_NAMES = {"joint angles[0]": "theta (ankle angle)", "joint angles[1]": "sigma (hip angle)",
+               "joint angles[2]": "phi (shoulder angle)", "joint rates[0]": "theta rate",
+               "joint rates[1]": "sigma rate", "joint rates[2]": "phi rate"}
 
 
 @dataclass
@@ -50,8 +59,26 @@ class TrackingFit:
     t0: float                  # time of the first sample [s]
     residuals: np.ndarray      # (n, k) normalised residuals
     factors: dict              # 'lift_factor' ... : fitted multipliers of the model's scales
-    factor_std_errors: dict
+    factor_std_errors: dict    # None for a factor that cannot be estimated (see std_error_report)
     tracking_term: float
+    std_error_report: object = None   # ocp.least_squares.StdErrorReport, or None
+
+    def active_limits(self) -> list:
+        """Torque bounds and joint limits active at the fit: one record per variable and
+        side with the number of points and the span ``t_first``, ``t_last`` [s, film time]."""
+        rep = self.std_error_report
+        if rep is None:
+            return []
+        out = []
+        for kind, records in (("bound", rep.active_bounds), ("constraint",
+                                                               rep.active_constraints)):
+            for r in records:
+                r = dict(r, kind=kind, name=_PATH_NAMES.get(r["name"], r["name"]))
+                for key in ("t_first", "t_last"):
+                    if r.get(key) is not None:
+                        r[key] = r[key] + self.t0
+                out.append(r)
+        return out
 
 
 def _tail_columns(flight: MeasuredFlight, jumper: Jumper):
@@ -175,11 +202,12 @@ def track(problem, jumper: Jumper, flight: MeasuredFlight, guess: dict | None = 
     sol = fit.solve(guess, opts)
     r = fit.residuals(sol)
     factors = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
-    se = {}
+    se, report = {}, None
     if std_errors and factors and sol.success:
-        se = fit.parameter_std_errors(sol)
+        report = fit.parameter_std_error_report(sol)
+        se = report.std_errors
     return TrackingFit(sol, names, times, float(flight.t[0]), r, factors, se,
-                       float(np.nanmean(r ** 2)))
+                       float(np.nanmean(r ** 2)), report)
 
 
 def fitted_jumper(jumper: Jumper, factors: dict) -> Jumper:

@@ -15,6 +15,7 @@ parameter), assuming the data's standard deviations are the given sigmas.
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -23,7 +24,7 @@ from ski_ocp.errors import InputError
 from ski_ocp.ocp.nlp import DEFAULT_IPOPT
 from ski_ocp.ocp.solution import Solution
 
-__all__ = ["NodeLeastSquares"]
+__all__ = ["NodeLeastSquares", "StdErrorReport"]
 
 
 class NodeLeastSquares:
@@ -169,13 +170,43 @@ class NodeLeastSquares:
 
     # ---- standard errors ------------------------------------------------------------------
     def parameter_std_errors(self, solution: Solution, active_tol: float = 1e-8) -> dict:
-        """Gauss-Newton standard errors of the OCP's parameters by name (physical units).
+        """Gauss-Newton standard errors of the OCP's parameters by name (physical units);
+        ``None`` for a parameter the data cannot determine (see
+        :meth:`parameter_std_error_report`, which also names the active bounds)."""
+        return self.parameter_std_error_report(solution, active_tol).std_errors
+
+    def parameter_std_error_report(self, solution: Solution, active_tol: float = 1e-8,
+                                   rank_tol: float = 1e-9) -> StdErrorReport:
+        """Gauss-Newton standard errors of the OCP's parameters, robust to active bounds and
+        to rank deficiency.
 
         The Hessian of ``sum r^2 + (other objective terms)/weight`` with ``J^T J`` for the
-        residuals, reduced on the null space of the equality constraints, the inequality
-        constraints whose multipliers exceed ``active_tol`` and the active bounds: the
-        parameters' block of the inverse KKT matrix, as the inverse of a Schur complement
-        (one sparse LU of the KKT matrix without the parameters, one solve per parameter).
+        residuals, reduced on the null space of the equality constraints and of the
+        inequality constraints and bounds active at the solution (multiplier above
+        ``active_tol``): unknowns at an active bound are eliminated (fixed), the active rows
+        join the equality constraints, and the parameters' block of the inverse KKT matrix is
+        the inverse of a Schur complement (one sparse LU of the KKT matrix without the
+        parameters, one solve per parameter). Where that matrix is singular (dependent active
+        rows: e.g. a torque state at its bound at every point of an interval fixes its rate
+        several times over) it is factorised with a small quasi-definite regularisation
+        (``+delta`` on the unknowns, ``-delta`` on the multipliers), the limit of which is the
+        exact reduced inverse. The Schur complement is inverted by an eigen-decomposition of
+        its diagonally scaled form with relative rank tolerance ``rank_tol``: a parameter with
+        a component in its null space cannot be estimated from the data and gets ``None``
+        (with a note), as does a parameter at one of its bounds.
+
+        Parameters
+        ----------
+        solution : Solution
+            The solved least-squares problem (``solve``).
+        active_tol : float
+            Multiplier magnitude above which a bound or inequality is active.
+        rank_tol : float
+            Relative eigenvalue below which a direction of the parameters is not estimable.
+
+        Returns
+        -------
+        StdErrorReport
         """
         import scipy.sparse as sp
         import scipy.sparse.linalg as spla
@@ -197,29 +228,222 @@ class NodeLeastSquares:
         Hf = sp.csc_matrix(hess.sparse())
         Hf = Hf + sp.triu(Hf, 1).T
         nw = nlp.nw
-        eq = np.flatnonzero(np.isclose(nlp.lbg, nlp.ubg) | (np.abs(lam_g) > active_tol))
-        act = np.flatnonzero(np.abs(lam_x) > active_tol)
-        A = sp.vstack([Jg[eq], sp.csr_matrix((np.ones(act.size), (np.arange(act.size), act)),
-                                             shape=(act.size, nw))]).tocsc()
-        JtJ = sp.csc_matrix((self.a ** 2, (self.index, self.index)), shape=(nw, nw))
-        H = JtJ + Hf / (2.0 * self.weight)
-        K = sp.bmat([[H, A.T], [A, None]]).tocsc()
+        names = _UnknownNames(nlp, solution.final_time)
+        fixed = np.isclose(nlp.lbw, nlp.ubw)
+        at_bound = (np.abs(lam_x) > active_tol) & ~fixed
+        rows_eq = np.isclose(nlp.lbg, nlp.ubg)
+        rows_active = (np.abs(lam_g) > active_tol) & ~rows_eq
+        report = StdErrorReport(
+            active_bounds=names.summarise_unknowns(np.flatnonzero(at_bound), lam_x, nlp),
+            active_constraints=names.summarise_rows(np.flatnonzero(rows_active), lam_g))
         p_idx = np.arange(nw)[nlp.slices["p"]]
+        p_names = names.parameter_names()
+        free = np.flatnonzero(~(at_bound | fixed))
+        free_p = np.isin(p_idx, free)
+        for i in np.flatnonzero(~free_p):
+            report.notes.append(f"{p_names[i]} is at a bound at the fit: no standard error")
+        # the reduced problem: active-bound unknowns eliminated, active rows as equalities
+        rows = np.flatnonzero(rows_eq | rows_active)
+        A_all = Jg[rows].tocsc()
+        A = A_all[:, free].tocsr()
+        # rows that lost unknowns to the elimination, and the active inequality rows, can be
+        # linearly dependent (a torque state at its bound at every point of an interval fixes
+        # its rate once per point): keep a maximal independent subset of them
+        eliminated = np.setdiff1d(np.arange(nw), free)
+        touched = np.diff(A_all[:, eliminated].tocsr().indptr) > 0
+        suspect = np.flatnonzero(touched | rows_active[rows])
+        keep, report.dependent_rows = _independent_rows(A, suspect)
+        A = A[keep]
+        A = A[np.flatnonzero(np.diff(A.indptr) > 0)]      # rows left without unknowns
+        JtJ = sp.csc_matrix((self.a ** 2, (self.index, self.index)), shape=(nw, nw))
+        H = (JtJ + Hf / (2.0 * self.weight)).tocsr()[free][:, free]
+        K = sp.bmat([[H, A.T], [A, None]]).tocsc()
+        pos = np.searchsorted(free, p_idx[free_p])           # parameters' rows in K
         # The parameters couple every interval (dense columns, ruinous fill for a sparse LU:
         # ~25-100 s measured on an 11k-unknown tracking problem): factorise the KKT matrix
         # without them (banded, fast) and take their block of the inverse as the inverse of
         # the Schur complement S = K_pp - K_pr K_rr^-1 K_rp.
-        rest = np.setdiff1d(np.arange(K.shape[0]), p_idx)
-        K_rr = K[rest][:, rest].tocsc()
-        K_rp = K[rest][:, p_idx].toarray()
-        K_pp = K[p_idx][:, p_idx].toarray()
-        lu = spla.splu(K_rr)
-        S = K_pp - K_rp.T @ lu.solve(K_rp)
-        X = np.linalg.inv(S)
-        var = np.abs(np.diag(X))
+        rest = np.setdiff1d(np.arange(K.shape[0]), pos)
+        Kc = K.tocsr()
+        K_rr = Kc[rest][:, rest].tocsc()
+        K_rp = Kc[rest][:, pos].toarray()
+        K_pp = Kc[pos][:, pos].toarray()
+        try:
+            Y = spla.splu(K_rr).solve(K_rp)
+            if not np.all(np.isfinite(Y)):
+                raise RuntimeError("singular")
+            S = K_pp - K_rp.T @ Y
+        except RuntimeError:
+            # still singular: a small quasi-definite regularisation (+delta on the unknowns,
+            # -delta on the multipliers), whose errors are of the order of delta
+            n_primal = free.size - pos.size
+            delta = 1e-12 * max(float(abs(K_rr).max()), 1.0)
+            reg = np.concatenate([np.full(n_primal, delta), np.full(rest.size - n_primal, -delta)])
+            Y = spla.splu((K_rr + sp.diags(reg)).tocsc()).solve(K_rp)
+            S = K_pp - K_rp.T @ Y
+            report.regularised = True
+            report.notes.append("the reduced KKT matrix is singular; the standard errors come "
+                                "from a regularised factorisation and are approximate")
+        S = 0.5 * (S + S.T)
+        var = np.full(p_idx.size, np.nan)
+        var[free_p] = _pseudo_inverse_diagonal(S, rank_tol, report, [p_names[i] for i in
+                                                                      np.flatnonzero(free_p)])
         se = np.sqrt(var) * nlp.w_scale[p_idx]
         out, off = {}, 0
         for v in nlp.canon.parameters:
-            out[v.name] = se[off:off + v.size] if v.size > 1 else float(se[off])
+            vals = [None if not np.isfinite(x) else float(x) for x in se[off:off + v.size]]
+            out[v.name] = vals if v.size > 1 else vals[0]
             off += v.size
+        report.std_errors = out
+        return report
+
+
+def _independent_rows(A, suspect, tol=1e-10):
+    """Indices of the rows of the sparse matrix A without those of the ``suspect`` rows that
+    depend linearly on other suspect rows: the suspect rows are grouped by shared columns and
+    each group is reduced by a rank-revealing (column-pivoted) QR factorisation of its block,
+    relative tolerance ``tol``."""
+    import scipy.linalg as la
+    import scipy.sparse as sp
+    from scipy.sparse.csgraph import connected_components
+
+    A = sp.csr_matrix(A)
+    suspect = np.asarray(suspect, dtype=int)
+    drop = []
+    if suspect.size > 1:
+        B = A[suspect]
+        link = (abs(B) @ abs(B).T) > 0
+        n_groups, label = connected_components(link, directed=False)
+        for g in range(n_groups):
+            members = np.flatnonzero(label == g)
+            if members.size < 2:
+                continue
+            block = B[members]
+            cols = np.unique(block.indices)
+            M = block[:, cols].toarray()
+            R, piv = la.qr(M.T, mode="r", pivoting=True)
+            diag = np.abs(np.diag(R))
+            rank = int(np.sum(diag > tol * max(float(diag[0]), 1e-300))) if diag.size else 0
+            drop.extend(suspect[members[piv[rank:]]])
+    return np.setdiff1d(np.arange(A.shape[0]), np.asarray(drop, dtype=int)), len(drop)
+
+
+def _pseudo_inverse_diagonal(S, rank_tol, report, names):
+    """Diagonal of the inverse of the (symmetric) Schur complement S, NaN for the entries
+    with a component in its numerical null space (noted in ``report``)."""
+    if S.size == 0:
+        return np.zeros(0)
+    d = np.sqrt(np.abs(np.diag(S)))
+    ok = d > 0
+    out = np.full(d.size, np.nan)
+    if np.any(ok):
+        Sn = S[np.ix_(ok, ok)] / np.outer(d[ok], d[ok])
+        lam, V = np.linalg.eigh(Sn)
+        keep = lam > rank_tol * max(float(lam.max()), 0.0)
+        null = V[:, ~keep]
+        involved = np.sqrt(np.sum(null ** 2, axis=1)) > 1e-6
+        inv = (V[:, keep] / lam[keep]) @ V[:, keep].T
+        sub = np.diag(inv) / d[ok] ** 2
+        sub[involved] = np.nan
+        out[ok] = sub
+    for k in np.flatnonzero(~np.isfinite(out)):
+        report.notes.append(f"{names[k]} cannot be estimated from the data (the reduced "
+                            "Gauss-Newton matrix is singular in its direction): no standard "
+                            "error")
+    return out
+
+
+@dataclass
+class StdErrorReport:
+    """Standard errors and what shaped them.
+
+    ``std_errors``: by parameter name, physical units, ``None`` where not estimable;
+    ``active_bounds`` / ``active_constraints``: one record per variable (or constraint
+    component) and side, with the number of points and the time span [OCP time unit];
+    ``notes``: one sentence per parameter without a standard error; ``regularised``: the
+    reduced KKT matrix was singular and was factorised with a small regularisation."""
+    std_errors: dict = field(default_factory=dict)
+    active_bounds: list = field(default_factory=list)
+    active_constraints: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+    regularised: bool = False
+    dependent_rows: int = 0
+
+
+class _UnknownNames:
+    """Names and times of the NLP's unknowns and constraint rows."""
+
+    def __init__(self, nlp, tf):
+        self.nlp, self.tf = nlp, float(tf)
+
+    def parameter_names(self):
+        return [n for v in self.nlp.canon.parameters
+                for n in ([v.name] if v.size == 1 else [f"{v.name}[{i}]" for i in range(v.size)])]
+
+    @staticmethod
+    def _scalar_names(variables):
+        return [n for v in variables
+                for n in ([v.name] if v.size == 1 else [f"{v.name}[{i}]" for i in range(v.size)])]
+
+    def unknowns(self):
+        """(name, time) of every unknown, in the order of the decision vector."""
+        nlp, cn, sz = self.nlp, self.nlp.canon, self.nlp.sizes
+        xs, zs = self._scalar_names(cn.states), self._scalar_names(cn.algebraics)
+        us = self._scalar_names(cn.controls)
+        st = nlp.state_times(self.tf)
+        pt = nlp.point_times(self.tf).ravel()
+        ct = nlp.control_times(self.tf)
+        out = [("tf", self.tf)] if nlp.ocp.time_is_free else []
+        out += [(n, np.nan) for n in self.parameter_names()]
+        out += [(n, 0.0) for n in xs]
+        out += [(n, t) for t in st[1:] for n in xs]
+        out += [(n, t) for t in pt for n in zs]
+        out += [(n, t) for t in ct[:sz["nU"]] for n in us]
         return out
+
+    def rows(self):
+        """(name, time) of every constraint row."""
+        nlp, cn, sz = self.nlp, self.nlp.canon, self.nlp.sizes
+        tr, mesh = nlp.tr, nlp.mesh
+        path = [n for c in cn.path for n in ([c.name] if c.lb.size == 1 else
+                                             [f"{c.name}[{i}]" for i in range(c.lb.size)])]
+        out = []
+        for k in range(sz["N"]):
+            out += [("collocation", np.nan)] * (sz["nx"] * sz["s"] + sz["nz"] * sz["npt"])
+            for j in tr.path_points:
+                t = self.tf * (mesh.starts[k] + tr.points[j] * mesh.lengths[k])
+                out += [(n, t) for n in path]
+        for c in nlp.ocp.initial_constraints + nlp.ocp.final_constraints:
+            out += [(c.name, np.nan)] * c.lb.size
+        return out
+
+    @staticmethod
+    def _summarise(indices, multipliers, table, values=None):
+        groups: dict = {}
+        for i in indices:
+            name, t = table[i]
+            side = "upper" if multipliers[i] > 0 else "lower"
+            g = groups.setdefault((name, side), {"name": name, "bound": side, "points": 0,
+                                                 "t_first": np.inf, "t_last": -np.inf})
+            g["points"] += 1
+            if np.isfinite(t):
+                g["t_first"], g["t_last"] = min(g["t_first"], t), max(g["t_last"], t)
+            if values is not None:
+                g["value"] = values(i, side)
+        out = []
+        for g in groups.values():
+            if not np.isfinite(g["t_first"]):
+                g["t_first"] = g["t_last"] = None
+            else:
+                g["t_first"], g["t_last"] = float(g["t_first"]), float(g["t_last"])
+            out.append(g)
+        return out
+
+    def summarise_unknowns(self, indices, lam_x, nlp):
+        def bound_value(i, side):
+            b = (nlp.ubw if side == "upper" else nlp.lbw)[i] * nlp.w_scale[i]
+            return float(b)
+        return self._summarise(indices, lam_x, self.unknowns(), bound_value)
+
+    def summarise_rows(self, indices, lam_g):
+        return self._summarise(indices, lam_g, self.rows())

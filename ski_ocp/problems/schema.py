@@ -352,10 +352,13 @@ class Measurement(_Strict):
     estimate: list[Literal["lift_scale", "drag_scale", "pm_scale"]] = Field(
         default_factory=list, description="track: aerodynamic scales fitted as parameters")
     torque_regularisation: float = Field(
-        1e-6, ge=0, description="track: weight of the torque integral [(N m)^-2 s^-1]")
+        0.0, ge=0, description="track: weight of the torque-size integral ∫(Ta²+Th²+Ts²) dt "
+        "[(N m)^-2 s^-1]; the first version's objective (1e-6 with "
+        "torque_rate_regularisation 0), an option: its torques follow the noise")
     torque_rate_regularisation: float = Field(
-        0.0, ge=0, description="track: > 0 makes the torques states and adds this weight "
-        "times the integral of their squared rates [(N m/s)^-2 s^-1]")
+        1e-6, ge=0, description="track: > 0 (the default) makes the torques states and adds "
+        "this weight times ∫(Ta'²+Th'²+Ts'²) dt [(N m/s)^-2 s^-1]; 0: the torques are "
+        "controls")
     ignore_unknown_columns: bool = Field(
         False, description="skip columns other than t, th1..th4, x, y, x_cm, y_cm")
     edge_time: float = Field(0.1, ge=0, description="inverse dynamics: samples this close to "

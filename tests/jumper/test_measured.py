@@ -159,27 +159,31 @@ def test_noise_free_tracking_recovers_the_scales_to_1e_4(truth):
     # against a mean-of-squares tracking term (see the next test and docs/MEASURED_FLIGHTS.md)
     flight = _flight(truth)
     guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
-    fit = track(_problem(torque_regularisation=1e-8), Jumper(), flight, guess,
-                std_errors=False)
+    fit = track(_problem(torque_regularisation=1e-8, torque_rate_regularisation=0.0), Jumper(),
+                flight, guess, std_errors=False)
     assert fit.solution.success
     for name, value in TRUE.items():
         assert abs(fit.factors[name] / value - 1) < 1e-4, name
 
 
-def test_default_regularisation_biases_noise_free_scales_below_1e_3(truth):
+def test_size_penalty_biases_noise_free_scales_below_1e_3(truth):
+    # the first version's objective, an option: 1e-6 on the torques' size, torques as controls
     flight = _flight(truth)
     guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
-    fit = track(_problem(), Jumper(), flight, guess, std_errors=False)
+    fit = track(_problem(torque_regularisation=1e-6, torque_rate_regularisation=0.0), Jumper(),
+                flight, guess, std_errors=False)
     errors = [abs(fit.factors[n] / v - 1) for n, v in TRUE.items()]
     assert max(errors) < 1e-3 and max(errors) > 1e-5
 
 
-def test_smooth_torque_tracking_recovers_torques_from_noisy_film(truth):
-    # torques as states with 1e-6 on their squared rates (no size penalty); measured: 1.9,
-    # 1.7, 1.2 N m RMS, against ~43 N m with the SPEC's size penalty
+def test_default_smooth_torque_tracking_recovers_torques_from_noisy_film(truth):
+    # the default objective: torques as states with 1e-6 on their squared rates (no size
+    # penalty); measured: 1.9, 1.7, 1.2 N m RMS, against ~43 N m with the size penalty
     flight = me.read_measured_flight(SHIPPED)
     guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
-    problem = _problem(torque_regularisation=0.0, torque_rate_regularisation=1e-6)
+    problem = _problem()
+    assert problem.measurement.torque_rate_regularisation == 1e-6
+    assert problem.measurement.torque_regularisation == 0.0
     fit = track(problem, Jumper(), flight, guess)
     assert fit.solution.success
     t = truth["t"]
@@ -194,10 +198,43 @@ def test_smooth_torque_tracking_recovers_torques_from_noisy_film(truth):
 def test_noise_free_smooth_torque_tracking_recovers_lift_and_drag_to_1e_4(truth):
     flight = _flight(truth)
     guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
-    problem = _problem(torque_regularisation=0.0, torque_rate_regularisation=1e-6)
-    fit = track(problem, Jumper(), flight, guess, std_errors=False)
+    fit = track(_problem(), Jumper(), flight, guess, std_errors=False)
     for name in ("lift_factor", "drag_factor"):
         assert abs(fit.factors[name] / TRUE[name] - 1) < 1e-4, name
+
+
+def _film_of(name, rate=50.0):
+    """A noise-free film (t, th1..th4, x, y) sampled at ``rate`` [Hz] from a result's
+    trajectory.csv, and the full table."""
+    full = np.genfromtxt(ROOT / "results" / name / "trajectory.csv", delimiter=",", names=True)
+    t = np.arange(0.0, full["t"][-1] - 1e-9, 1.0 / rate)
+    cols = {n: np.interp(t, full["t"], full[n]) for n in ("th1", "th2", "th3", "th4", "x", "y")}
+    return me.MeasuredFlight(name, t, cols), full
+
+
+def test_tracking_a_film_whose_torques_ride_their_bounds_names_them_and_gives_std_errors():
+    # 50 Hz film of the optimal flight from the Nykanen take-off, whose ankle torque rides its
+    # 300 N m bound for ~0.3 s: the smooth-torque fit's reduced Gauss-Newton system had
+    # dependent active rows (the KKT factorisation was exactly singular, a crash)
+    flight, full = _film_of("nykanen1988-optimal")
+    guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
+    fit = track(_problem(), Jumper(), flight, guess)
+    assert fit.solution.success
+    limits = fit.active_limits()
+    (ankle,) = [r for r in limits if r["name"] == "Ta" and r["kind"] == "bound"]
+    assert ankle["bound"] == "upper" and ankle["value"] == 300.0 and ankle["points"] > 10
+    # where the film's own torque sits at the bound
+    riding = full["t"][full["Ta"] > 300.0 - 1e-3]
+    assert riding.min() - 0.05 < ankle["t_first"] < ankle["t_last"] < riding.max() + 0.05
+    assert fit.std_error_report.dependent_rows > 0 and not fit.std_error_report.regularised
+    # the model is the film's: the factors are 1 within their errors; the errors are those
+    # of the size-penalty fit of the same film (same data, same information) within 10 %
+    size = track(_problem(torque_regularisation=1e-6, torque_rate_regularisation=0.0),
+                 Jumper(), flight, guess)
+    for name in TRUE:
+        se = fit.factor_std_errors[name]
+        assert se is not None and abs(fit.factors[name] - 1.0) < 3 * se, name
+        assert abs(se / size.factor_std_errors[name] - 1) < 0.1, name
 
 
 @pytest.mark.slow
@@ -221,7 +258,8 @@ def test_tracking_the_projects_optimal_flight_returns_its_torques():
     path = ROOT / "results" / "hubbard1989-optimal" / "trajectory.csv"
     flight = me.read_measured_flight(path, ignore_unknown=True)
     full = np.genfromtxt(path, delimiter=",", names=True)
-    problem = _problem(estimate=[], sigma_angle=1e-3, sigma_position=1e-3)
+    problem = _problem(estimate=[], sigma_angle=1e-3, sigma_position=1e-3,
+                       torque_regularisation=1e-6, torque_rate_regularisation=0.0)
     guess = {"t": flight.t}
     for n in ("x", "y", "th1", "th2", "th3", "th4", "xd", "yd", "th1d", "th2d", "th3d",
               "th4d", "Ta", "Th", "Ts"):

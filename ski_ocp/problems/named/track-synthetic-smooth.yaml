@@ -1,4 +1,4 @@
-description: Tracking fit of the SYNTHETIC film with smooth torques (torques as states, their rates penalised instead of their size), which recovers the torques from noisy film
+description: The same fit as track-synthetic (smooth torques, the default objective since the rate penalty replaced the size penalty), under the name it had when it was the option
 extends: track-synthetic
 measurement:
   torque_regularisation: 0.0
