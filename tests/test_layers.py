@@ -25,9 +25,9 @@ ALLOWED = {
     "app": {"errors", "version", "results", "mechanics", "environment", "ocp", "problems",
             "jumper", "skier"},
 }
-# third-party modules that may be imported inside a function: optional (dask) or heavy and
-# needed by few callers (matplotlib, rich, scipy)
-LAZY_OK = {"dask", "matplotlib", "rich", "scipy"}
+# third-party modules that may be imported inside a function: optional (dask, ezc3d,
+# imageio_ffmpeg) or heavy and needed by few callers (matplotlib, rich, scipy)
+LAZY_OK = {"dask", "ezc3d", "imageio_ffmpeg", "matplotlib", "rich", "scipy"}
 
 
 def _module_name(path: Path) -> str:

@@ -35,7 +35,9 @@ def _model_scales(aero) -> dict:
 
 def _read(problem):
     meas = problem.measurement
-    flight = read_measured_flight(meas.file, ignore_unknown=meas.ignore_unknown_columns)
+    flight = read_measured_flight(meas.file, ignore_unknown=meas.ignore_unknown_columns,
+                                  c3d_markers=meas.c3d.markers.model_dump(),
+                                  c3d_axes=meas.c3d.axes)
     if meas.add_noise_seed is not None:
         flight = with_noise(flight, meas.sigma_angle, meas.sigma_position, meas.add_noise_seed)
     return flight
@@ -74,6 +76,8 @@ def inverse_dynamics_task(problem, progress=None) -> RunResult:
                        for k, (f, _) in factors.items()},
         "model_scales": base, "flight_time_s": float(ident.t[-1] - ident.t[0]),
         "wall_time_s": time.perf_counter() - t_start}
+    if flight.gaps is not None:
+        numbers["measurement_gaps"] = flight.gaps
     if ident.note:
         numbers["note"] = ident.note
     return RunResult("jumper", problem.task, True, summary_of(problem, **numbers), cols,
@@ -141,6 +145,8 @@ def track_task(problem, progress=None) -> RunResult:
         "active_limits": fit.active_limits(),
         "flight_time_s": float(sol.final_time), "transcription": sol.transcription.describe(),
         "intervals": sol.mesh.intervals, "wall_time_s": time.perf_counter() - t_start}
+    if flight.gaps is not None:
+        numbers["measurement_gaps"] = flight.gaps
     if not flight.has_tail_position:
         numbers["note"] = ("x, y (ski tail) from x_cm, y_cm and the measured angles: their "
                            "residuals carry the angles' noise too")

@@ -1,21 +1,32 @@
 """``python -m ski_ocp.jumper.write_synthetic PATH [--noise-free]``: write the shipped synthetic
-film data (see ``docs/MEASURED_FLIGHTS.md``), byte for byte the same on every run."""
+film data (see ``docs/MEASURED_FLIGHTS.md``), byte for byte the same on every run: a CSV, or
+with a PATH ending in ``.c3d`` the same film as a C3D file of markers (needs ezc3d)."""
 
 from __future__ import annotations
 
 import argparse
+import sys
+from pathlib import Path
 
-from ski_ocp.jumper.measurement import write_synthetic
+from ski_ocp.errors import InputError
+from ski_ocp.jumper.measurement import write_synthetic, write_synthetic_c3d
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(prog="python -m ski_ocp.jumper.write_synthetic",
-                                     description="Write the synthetic film data.")
+                                     description="Write the synthetic film data (a CSV, or "
+                                     "a C3D file of markers for a PATH ending in .c3d).")
     parser.add_argument("path", metavar="PATH")
     parser.add_argument("--noise-free", action="store_true", help="without the noise")
     args = parser.parse_args(argv)
-    print(write_synthetic(args.path, noise=not args.noise_free))
+    write = write_synthetic_c3d if Path(args.path).suffix.lower() == ".c3d" else write_synthetic
+    try:
+        print(write(args.path, noise=not args.noise_free))
+    except InputError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -344,9 +344,39 @@ class FreeParameter(_Strict):
         return self
 
 
+_C3D_AXES = ("X", "Y", "Z", "-X", "-Y", "-Z")
+_MarkerLabel = Annotated[str, Field(min_length=1, max_length=200)]
+
+
+class C3DMarkers(_Strict):
+    """Labels of the markers in a C3D file, by role (each defaults to its role's name)."""
+    ski_tail: _MarkerLabel = Field("ski_tail", description="rear end of the skis (x, y)")
+    ski_tip: _MarkerLabel = Field("ski_tip", description="front end of the skis (th1)")
+    ankle: _MarkerLabel = Field("ankle", description="ankle joint (th2 with the hip)")
+    hip: _MarkerLabel = Field("hip", description="hip joint")
+    shoulder: _MarkerLabel = Field("shoulder", description="shoulder joint")
+    wrist: _MarkerLabel = Field("wrist", description="wrist (th4 with the shoulder)")
+
+
+class C3DOptions(_Strict):
+    """How a C3D file's markers become the film (see docs/MEASURED_FLIGHTS.md)."""
+    axes: tuple[Literal[_C3D_AXES], Literal[_C3D_AXES]] = Field(
+        ("X", "Z"), description="the lab axes pointing forward and up (X, Y, Z, or -X ...)")
+    markers: C3DMarkers = Field(default_factory=C3DMarkers)
+
+    @field_validator("axes")
+    @classmethod
+    def _two_axes(cls, v):
+        if v[0].lstrip("-") == v[1].lstrip("-"):
+            raise ValueError(f"forward and up are the same lab axis ({v[0]}, {v[1]})")
+        return v
+
+
 class Measurement(_Strict):
-    """A measured flight (CSV: t, th1..th4, optionally x, y and/or x_cm, y_cm)."""
-    file: str = Field(description="measured-flight CSV, relative to the problem file")
+    """A measured flight (CSV: t, th1..th4, optionally x, y and/or x_cm, y_cm; or a C3D file
+    of markers)."""
+    file: str = Field(description="measured-flight CSV or C3D file (.c3d), relative to the "
+                      "problem file")
     sigma_angle: float = Field(0.01, gt=0, description="angle standard deviation [rad]")
     sigma_position: float = Field(0.02, gt=0, description="position standard deviation [m]")
     estimate: list[Literal["lift_scale", "drag_scale", "pm_scale"]] = Field(
@@ -366,6 +396,8 @@ class Measurement(_Strict):
     add_noise_seed: int | None = Field(
         None, ge=0, description="add Gaussian noise of sigma_angle and sigma_position to the "
         "file's values, from numpy default_rng(seed): noise-level studies on a noise-free film")
+    c3d: C3DOptions = Field(default_factory=C3DOptions,
+                            description="C3D files: lab axes and marker labels")
 
     @field_validator("estimate")
     @classmethod

@@ -49,6 +49,18 @@ def test_bad_measurement_file_exits_2_with_one_line_and_writes_nothing(tmp_path,
     assert not out.exists()
 
 
+def test_binary_measurement_file_exits_2_with_one_line(tmp_path, capsys):
+    bad = tmp_path / "capture.csv"
+    bad.write_bytes(bytes([2, 0x50, 0, 0, 0xff, 0xfe]) * 300)
+    out = tmp_path / "out"
+    code = main(["solve", "track-synthetic", "--set", f"measurement.file={bad}", "--out",
+                 str(out)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2 and len(err.splitlines()) == 1
+    assert "capture.csv" in err and "not UTF-8 text" in err
+    assert not out.exists()
+
+
 def test_missing_measurement_file_is_rejected_at_loading(tmp_path):
     with pytest.raises(ski_ocp.InputError, match="measurement.file: file not found"):
         ski_ocp.load("track-synthetic", set={"measurement.file": str(tmp_path / "none.csv")})

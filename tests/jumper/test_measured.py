@@ -90,6 +90,29 @@ def test_bad_measured_file_is_rejected_with_one_line_naming_file_and_field(tmp_p
     assert "\n" not in msg and "bad.csv" in msg and f"{field}:" in msg and words in msg
 
 
+@pytest.mark.parametrize("name", ["film.csv", "film.dat", "film"])
+def test_binary_measured_file_is_one_line_naming_it(tmp_path, name):
+    # e.g. a motion-capture file under another name: read as text, refused by the guarded
+    # reader (it was a UnicodeDecodeError traceback)
+    path = tmp_path / name
+    path.write_bytes(bytes([2, 0x50]) + bytes(range(256)) * 8)
+    with pytest.raises(InputError) as err:
+        me.read_measured_flight(path)
+    msg = str(err.value)
+    assert "\n" not in msg and name in msg and "not UTF-8 text" in msg
+
+
+@pytest.mark.parametrize("make, words", [
+    (lambda p: p.mkdir(), "is a folder"),
+    (lambda p: None, "file not found"),
+])
+def test_a_folder_or_nothing_as_measured_file_is_one_line(tmp_path, make, words):
+    path = tmp_path / "film.csv"
+    make(path)
+    with pytest.raises(InputError, match=words):
+        me.read_measured_flight(path)
+
+
 def test_good_measured_file_is_read_with_its_columns(tmp_path):
     path = tmp_path / "good.csv"
     path.write_text("# a comment\n" + GOOD)
