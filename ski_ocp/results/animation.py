@@ -1,6 +1,8 @@
 """Writing animations of a figure without pyplot: a GIF always (Pillow, which comes with
-matplotlib), an MP4 when an ``ffmpeg`` executable is on the PATH. Each file is written under a
-temporary name and renamed into place, so an interrupted run leaves no half-written file."""
+matplotlib), an MP4 when an ``ffmpeg`` executable is available: the one that ``imageio-ffmpeg``
+ships (``pip install ski-ocp[video]``; it honours ``IMAGEIO_FFMPEG_EXE``), else one on the
+PATH. Each file is written under a temporary name and renamed into place, so an interrupted
+run leaves no half-written file."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ import os
 import shutil
 from pathlib import Path
 
+import matplotlib
 from matplotlib.animation import FFMpegWriter, PillowWriter
 
 # browsers show GIF frames shorter than 20 ms at 100 ms, so faster clips play in slow motion
@@ -22,9 +25,26 @@ def playback_fps(duration: float, frames: int) -> tuple[float, float]:
     return fps, real / fps
 
 
+def ffmpeg_executable() -> str | None:
+    """The ``ffmpeg`` executable for MP4: imageio-ffmpeg's binary if that package is
+    installed (the ``video`` extra), else ``ffmpeg`` on the PATH, else None."""
+    try:
+        import imageio_ffmpeg
+    except ImportError:
+        imageio_ffmpeg = None
+    if imageio_ffmpeg is not None:
+        try:
+            exe = imageio_ffmpeg.get_ffmpeg_exe()
+        except (RuntimeError, OSError):
+            exe = None
+        if exe and os.access(exe, os.X_OK):
+            return exe
+    return shutil.which("ffmpeg")
+
+
 def ffmpeg_available() -> bool:
-    """True if an ``ffmpeg`` executable is on the PATH (needed for MP4 only)."""
-    return shutil.which("ffmpeg") is not None
+    """True if an ``ffmpeg`` executable is available (needed for MP4 only)."""
+    return ffmpeg_executable() is not None
 
 
 def _write(writer, fig, update, frames: int, path: Path, dpi: int) -> Path:
@@ -43,7 +63,8 @@ def _write(writer, fig, update, frames: int, path: Path, dpi: int) -> Path:
 def write_animation(fig, update, frames: int, path, *, fps: float, dpi: int = 80,
                     mp4: bool = True) -> list[Path]:
     """Render ``frames`` frames (``update(i)`` redraws frame i) into ``path`` (a .gif) and,
-    if ``mp4`` and ffmpeg is present, into the same name with .mp4; returns the files.
+    if ``mp4`` and ffmpeg is available (``ffmpeg_executable``), into the same name with .mp4
+    (H.264, yuv420p); returns the files.
 
     Parameters
     ----------
@@ -58,12 +79,14 @@ def write_animation(fig, update, frames: int, path, *, fps: float, dpi: int = 80
     dpi : int
         Resolution [dots per inch]; the pixel size is the figure size times dpi.
     mp4 : bool
-        Also write an MP4 (skipped, without error, when ffmpeg is absent).
+        Also write an MP4 (skipped, without error, when no ffmpeg is available).
     """
     path = Path(path)
     written = [_write(PillowWriter(fps=fps), fig, update, frames, path, dpi)]
-    if mp4 and ffmpeg_available():
-        written.append(_write(FFMpegWriter(fps=fps, codec="libx264",
-                                           extra_args=["-pix_fmt", "yuv420p"]),
-                              fig, update, frames, path.with_suffix(".mp4"), dpi))
+    exe = ffmpeg_executable() if mp4 else None
+    if exe is not None:
+        with matplotlib.rc_context({"animation.ffmpeg_path": exe}):
+            written.append(_write(FFMpegWriter(fps=fps, codec="libx264",
+                                               extra_args=["-pix_fmt", "yuv420p"]),
+                                  fig, update, frames, path.with_suffix(".mp4"), dpi))
     return written
