@@ -12,7 +12,8 @@ from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.jumper import measurement as me
 from ski_ocp.results.tables import read_csv
 
-MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic", "track-synthetic-smooth"]
+MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic",
+                     "track-synthetic-size-penalty"]
 # (sweep folder, command, caption): the noise level with matched sigmas, then the assumed
 # sigma on the same (shipped, noisy) film
 SWEEPS = (
@@ -56,12 +57,23 @@ def _errors(tr, truth, edge=0.1) -> dict:
     return out
 
 
+def _objective(summary) -> str:
+    """The tracking objective a result was fitted with, from its summary (a record written
+    before the rate penalty existed has only the size penalty's weight)."""
+    summary = summary or {}
+    rate = summary.get("torque_rate_regularisation") or 0.0
+    size = summary.get("torque_regularisation") or 0.0
+    if rate > 0:
+        return f"smooth torques ({rate:g} ∫T'²)" + (f" + {size:g} ∫T²" if size > 0 else "")
+    return f"size penalty ({size:g} ∫T²)"
+
+
 def measured_section(results_dir: Path) -> list[str]:
     """Markdown lines of the measured-flight section (empty when no folder is there)."""
     results_dir = Path(results_dir)
     ident, id_tr = _load(results_dir / "inverse-dynamics-synthetic")
     fit, fit_tr = _load(results_dir / "track-synthetic")
-    smooth, smooth_tr = _load(results_dir / "track-synthetic-smooth")
+    size, size_tr = _load(results_dir / "track-synthetic-size-penalty")
     if ident is None and fit is None:
         return []
     truth = me.synthetic_truth()
@@ -72,8 +84,9 @@ def measured_section(results_dir: Path) -> list[str]:
              "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
              "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
              "columns below come from that generator.", ""]
-    rows = [("inverse dynamics", id_tr), ("tracking (SPEC objective, 1e-6 ∫T²)", fit_tr),
-            ("tracking, smooth torques (1e-6 ∫T'², track-synthetic-smooth)", smooth_tr)]
+    rows = [("inverse dynamics", id_tr),
+            (f"tracking, {_objective(fit)} (track-synthetic)", fit_tr),
+            (f"tracking, {_objective(size)} (track-synthetic-size-penalty)", size_tr)]
     rows = [(label, tr) for label, tr in rows if tr is not None]
     if rows:
         lines += ["Recovered loads and torques, RMS error against the truth more than 0.1 s "
@@ -86,22 +99,22 @@ def measured_section(results_dir: Path) -> list[str]:
                                                       for k in ("Ta", "Th", "Ts", "L", "D",
                                                                 "PM")) + " |")
         lines += ["", "The tracking fit's loads follow the truth far better than the inverse "
-                  "dynamics'. With the SPEC's objective its torques (constant per 0.02 s sample "
-                  "interval, with a small penalty on their size) fit the noise; with the torques "
-                  "as states and their rates penalised instead "
-                  "(`measurement.torque_rate_regularisation`) they follow the truth "
+                  "dynamics'. With the torques as states and their rates penalised (the "
+                  "default, `measurement.torque_rate_regularisation`) its torques follow the "
+                  "truth; with the first version's objective (torques constant per 0.02 s "
+                  "sample interval, with a small penalty on their size) they fit the noise "
                   "(docs/MEASURED_FLIGHTS.md).", ""]
     lines += ["Aerodynamic scales (absolute; the defaults are lift 1.2, drag 0.85, PM 1):", "",
               "| scale | truth | inverse dynamics (least squares) | tracking ± std. error | "
-              "(tracking − truth) / s.e. | smooth-torque tracking ± s.e. |",
+              "(tracking − truth) / s.e. | size-penalty tracking ± s.e. |",
               "|---|---|---|---|---|---|"]
     for k in ("lift_scale", "drag_scale", "pm_scale"):
         idv = (ident or {}).get("parameters", {}).get(k)
         fv = (fit or {}).get("parameters", {}).get(k)
         se = (fit or {}).get("parameter_std_errors", {}).get(k)
         z = f"{(fv - true[k]) / se:+.2f}" if fv is not None and se else "—"
-        sv = (smooth or {}).get("parameters", {}).get(k)
-        ss = (smooth or {}).get("parameter_std_errors", {}).get(k)
+        sv = (size or {}).get("parameters", {}).get(k)
+        ss = (size or {}).get("parameter_std_errors", {}).get(k)
         lines.append(f"| {k} | {true[k]:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
                      f"{'—' if fv is None else f'{fv:.4f}'}"
                      f"{'' if not se else f' ± {se:.4f}'} | {z} | "
@@ -135,8 +148,8 @@ def _sweep_lines(folder: Path, command: str, caption: str) -> list[str]:
              "|---|---|---|---|---|"]
     for r in recs:
         p, s = r["parameters"], r.get("parameter_std_errors", {})
-        cells = [f"{p[k]:.4f} ± {s.get(k, float('nan')):.4f}" if k in p else "—"
-                 for k in ("lift_scale", "drag_scale", "pm_scale")]
+        cells = [(f"{p[k]:.4f}" + ("" if s.get(k) is None else f" ± {s[k]:.4f}")) if k in p
+                 else "—" for k in ("lift_scale", "drag_scale", "pm_scale")]
         rms = r.get("residual_rms_sigma", {})
         ang = "/".join(f"{rms[c]:.2f}" for c in ("th1", "th2", "th3", "th4") if c in rms)
         lines.append(f"| {r['values']['measurement.sigma_angle']:g} | " + " | ".join(cells)
