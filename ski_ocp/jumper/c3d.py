@@ -169,7 +169,8 @@ def read_c3d_markers(path) -> C3DMarkers:
     with tempfile.TemporaryDirectory(prefix="ski_ocp_c3d_") as tmp:
         out = Path(tmp) / "markers.npz"
         try:
-            proc = subprocess.run([sys.executable, "-c", _CHILD, str(path), str(out),
+            # -P: the working folder is not put on the child's module path
+            proc = subprocess.run([sys.executable, "-P", "-c", _CHILD, str(path), str(out),
                                    str(READ_MEMORY_BYTES)], capture_output=True,
                                   timeout=READ_TIMEOUT_S)
         except subprocess.TimeoutExpired:
