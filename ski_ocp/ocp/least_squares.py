@@ -8,8 +8,10 @@ and its constant Hessian (see ``docs/MEASURED_FLIGHTS.md``).
 
 Standard errors are Gauss-Newton estimates: the Hessian of ``sum r^2 + (objective rest)/weight``
 with ``J^T J`` for the residual part, reduced on the null space of the equality and active
-inequality constraints through the KKT matrix (one sparse factorisation, one solve per
-parameter), assuming the data's standard deviations are the given sigmas.
+inequality constraints and bounds through the KKT matrix (one sparse factorisation, one solve
+per parameter), assuming the data's standard deviations are the given sigmas; active bounds are
+eliminated, dependent active rows dropped, and a parameter the data cannot determine gets no
+error (``parameter_std_error_report``).
 """
 
 from __future__ import annotations
@@ -183,17 +185,20 @@ class NodeLeastSquares:
         The Hessian of ``sum r^2 + (other objective terms)/weight`` with ``J^T J`` for the
         residuals, reduced on the null space of the equality constraints and of the
         inequality constraints and bounds active at the solution (multiplier above
-        ``active_tol``): unknowns at an active bound are eliminated (fixed), the active rows
-        join the equality constraints, and the parameters' block of the inverse KKT matrix is
-        the inverse of a Schur complement (one sparse LU of the KKT matrix without the
-        parameters, one solve per parameter). Where that matrix is singular (dependent active
-        rows: e.g. a torque state at its bound at every point of an interval fixes its rate
-        several times over) it is factorised with a small quasi-definite regularisation
-        (``+delta`` on the unknowns, ``-delta`` on the multipliers), the limit of which is the
-        exact reduced inverse. The Schur complement is inverted by an eigen-decomposition of
-        its diagonally scaled form with relative rank tolerance ``rank_tol``: a parameter with
-        a component in its null space cannot be estimated from the data and gets ``None``
-        (with a note), as does a parameter at one of its bounds.
+        ``active_tol``): unknowns at an active bound are eliminated (fixed) and the active rows
+        join the equality constraints. The rows that lost unknowns to the elimination and the
+        active inequality rows can be linearly dependent (a torque state at its bound at every
+        point of an interval fixes its rate once per point, which made the KKT matrix exactly
+        singular): they are grouped by shared unknowns and each group is reduced to a maximal
+        independent subset by a column-pivoted QR. The parameters' block of the inverse KKT
+        matrix is then the inverse of a Schur complement (one sparse LU of the KKT matrix
+        without the parameters, one solve per parameter); should that matrix still be
+        singular, a small quasi-definite regularisation (``+delta`` on the unknowns,
+        ``-delta`` on the multipliers) is used and a note says the errors are approximate.
+        The Schur complement is inverted by an eigen-decomposition of its diagonally scaled
+        form with relative rank tolerance ``rank_tol``: a parameter with a component in its
+        null space cannot be estimated from the data and gets ``None`` (with a note), as does
+        a parameter at one of its bounds.
 
         Parameters
         ----------
@@ -279,11 +284,14 @@ class NodeLeastSquares:
             n_primal = free.size - pos.size
             delta = 1e-12 * max(float(abs(K_rr).max()), 1.0)
             reg = np.concatenate([np.full(n_primal, delta), np.full(rest.size - n_primal, -delta)])
-            Y = spla.splu((K_rr + sp.diags(reg)).tocsc()).solve(K_rp)
-            S = K_pp - K_rp.T @ Y
             report.regularised = True
-            report.notes.append("the reduced KKT matrix is singular; the standard errors come "
-                                "from a regularised factorisation and are approximate")
+            try:
+                Y = spla.splu((K_rr + sp.diags(reg)).tocsc()).solve(K_rp)
+                S = K_pp - K_rp.T @ Y
+                report.notes.append("the reduced KKT matrix is singular; the standard errors "
+                                    "come from a regularised factorisation and are approximate")
+            except RuntimeError:
+                S = np.zeros((pos.size, pos.size))      # every parameter: not estimable
         S = 0.5 * (S + S.T)
         var = np.full(p_idx.size, np.nan)
         var[free_p] = _pseudo_inverse_diagonal(S, rank_tol, report, [p_names[i] for i in
@@ -321,6 +329,8 @@ def _independent_rows(A, suspect, tol=1e-10):
             block = B[members]
             cols = np.unique(block.indices)
             M = block[:, cols].toarray()
+            norm = np.linalg.norm(M, axis=1, keepdims=True)
+            M /= np.where(norm > 0, norm, 1.0)                   # rows of any scale
             R, piv = la.qr(M.T, mode="r", pivoting=True)
             diag = np.abs(np.diag(R))
             rank = int(np.sum(diag > tol * max(float(diag[0]), 1e-300))) if diag.size else 0
