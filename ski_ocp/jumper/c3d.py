@@ -267,6 +267,12 @@ def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
     labels.update(mapping or {})
     (ix, sx), (iy, sy) = _axis(axes[0]), _axis(axes[1])
     idx = {role: _marker_index(markers, labels[role], role) for role in MARKER_ROLES}
+    for a in MARKER_ROLES:
+        others = [r for r in MARKER_ROLES if r != a and idx[r] == idx[a]]
+        if others:
+            raise InputError(f"the {a} and the {others[0]} are the same marker "
+                             f"({markers.labels[idx[a]]!r})", file=markers.path,
+                             field=f"markers.{others[0]}")
     frames = markers.points.shape[2]
     ok = np.ones(frames, dtype=bool)
     by_marker = {}

@@ -181,6 +181,12 @@ def test_a_missing_marker_is_one_line_naming_it(tmp_path, csv_markers):
     assert "measurement.c3d.markers.hip" in msg
 
 
+def test_two_roles_on_one_marker_are_refused(tmp_path, csv_markers):
+    path = c3d.write_c3d_markers(tmp_path / "film.c3d", c3d.MARKER_ROLES, 50.0, csv_markers[1])
+    with pytest.raises(InputError, match="the ankle and the hip are the same marker"):
+        me.read_measured_flight(path, c3d_markers={"hip": "ankle"})
+
+
 def test_too_few_complete_frames_are_refused(tmp_path, csv_markers):
     pts = csv_markers[1][:, :, :12].copy()
     pts[:, 0, 3:9] = np.nan
