@@ -85,10 +85,12 @@ def test_tracking_the_c3d_film_gives_the_csv_fit(csv_flight):
 
 def test_inverse_dynamics_reads_a_c3d_from_the_command_line(tmp_path, capsys):
     out_csv, out_c3d = tmp_path / "csv", tmp_path / "c3d"
-    assert main(["solve", "inverse-dynamics-synthetic", "--out", str(out_csv), "--json"]) == 0
+    assert main(["solve", "inverse-dynamics-synthetic", "--out", str(out_csv), "--json",
+                 "--no-figures"]) == 0
     csv = json.loads(capsys.readouterr().out)
     assert main(["solve", "inverse-dynamics-synthetic", "--set",
-                 f"measurement.file={SHIPPED_C3D}", "--out", str(out_c3d), "--json"]) == 0
+                 f"measurement.file={SHIPPED_C3D}", "--out", str(out_c3d), "--json",
+                 "--no-figures"]) == 0
     brief = json.loads(capsys.readouterr().out)
     for k, v in csv["parameters"].items():
         assert abs(brief["parameters"][k] / v - 1) < 1e-3, k
