@@ -16,3 +16,22 @@ def coarse():
     def overrides(model: str) -> list[str]:
         return [f"transcription.intervals={COARSE_INTERVALS[model]}"]
     return overrides
+
+
+@pytest.fixture(scope="session")
+def result_folder(tmp_path_factory, coarse):
+    """``result_folder(name)``: a result folder written by the tests' own run of a named
+    problem (optimisations on the coarse mesh, simulations as they are; no figures drawn),
+    made once per session. Tests copy it before changing it."""
+    made = {}
+
+    def folder(name: str):
+        if name not in made:
+            import ski_ocp
+            problem = ski_ocp.load(name)
+            simulation = problem.task in ("simulate", "replay")
+            result = ski_ocp.solve(problem, [] if simulation else coarse(problem.model),
+                                   check=True)
+            made[name] = result.save(tmp_path_factory.mktemp("results") / name, figures=False)
+        return made[name]
+    return folder

@@ -19,7 +19,7 @@ def test_every_docs_file_the_package_names_exists():
 
 
 def test_public_functions_document_every_parameter():
-    for fn in (ski_ocp.load, ski_ocp.solve, ski_ocp.sweep):
+    for fn in (ski_ocp.load, ski_ocp.solve, ski_ocp.sweep, ski_ocp.open_result):
         doc = inspect.getdoc(fn)
         for name in inspect.signature(fn).parameters:
             assert re.search(rf"^{name} :", doc, re.M), (fn.__name__, name)

@@ -4,6 +4,8 @@ inside functions too, goes to a layer the importer may use, and the module graph
 from __future__ import annotations
 
 import ast
+import importlib
+import re
 from pathlib import Path
 
 import pytest
@@ -97,6 +99,25 @@ def _imports(module: str):
 
 GRAPH = {m: _imports(m) for m in MODULES}
 
+# ``"ski_ocp.pkg.module:attribute"`` strings: the lazy references of the registries (the sports
+# in app/sports.py, the commands in app/cli.py, the package faces' name tables), imported on
+# first use by importlib
+REFERENCE = re.compile(r"^(ski_ocp(?:\.\w+)+)(?::(\w+))?$")
+
+
+def _references(module: str) -> list[tuple[str, str | None, int]]:
+    """(module, attribute or None, line) of every string constant naming an internal module."""
+    out = []
+    for node in ast.walk(ast.parse(MODULES[module].read_text())):
+        if isinstance(node, ast.Constant) and isinstance(node.value, str):
+            m = REFERENCE.match(node.value)
+            if m and m.group(1) in MODULES:
+                out.append((m.group(1), m.group(2), node.lineno))
+    return out
+
+
+REFERENCES = {m: _references(m) for m in MODULES}
+
 
 def test_every_module_belongs_to_a_declared_layer():
     unknown = sorted({_component(m) for m in MODULES} - set(ALLOWED) - {"", "__main__"})
@@ -111,6 +132,29 @@ def test_imports_go_down_the_layers_only(module):
     bad = [(t, line) for t, line, _ in GRAPH[module][0]
            if _component(t) != comp and _component(t) not in ALLOWED[comp]]
     assert not bad, f"{module} imports against the layers: {bad}"
+
+
+@pytest.mark.parametrize("module", sorted(MODULES))
+def test_lazy_references_go_down_the_layers_and_name_what_exists(module):
+    """A registry's "module:attribute" strings obey the import table, and resolve."""
+    comp = _component(module)
+    refs = REFERENCES[module]
+    if comp not in ("", "__main__"):
+        bad = [(t, line) for t, _, line in refs
+               if _component(t) != comp and _component(t) not in ALLOWED[comp]]
+        assert not bad, f"{module} refers against the layers: {bad}"
+    missing = [(t, a, line) for t, a, line in refs
+               if a is not None and not hasattr(importlib.import_module(t), a)]
+    assert not missing, f"{module} refers to what does not exist: {missing}"
+
+
+def test_the_registries_are_seen_by_the_reference_check():
+    """The check above can fail: it sees the sports' and the commands' references."""
+    sports = {t for t, _, _ in REFERENCES["ski_ocp.app.sports"]}
+    assert {"ski_ocp.jumper.tasks", "ski_ocp.skier.tasks", "ski_ocp.jumper.plots"} <= sports
+    assert ("ski_ocp.app.cli_results", "cmd_run") in {
+        (t, a) for t, a, _ in REFERENCES["ski_ocp.app.cli"]}
+    assert _component("ski_ocp.app.cli") not in ALLOWED["jumper"]
 
 
 @pytest.mark.parametrize("module", sorted(MODULES))

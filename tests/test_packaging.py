@@ -85,6 +85,12 @@ def test_the_wheel_carries_the_docs_the_docstrings_point_to(installed):
     assert [p for p in docs if p not in names] == []
 
 
+def test_the_wheel_marks_the_package_as_typed(installed):
+    """PEP 561: the ``py.typed`` marker ships, so type checkers read the package's hints."""
+    wheel, _, _ = installed
+    assert "ski_ocp/py.typed" in set(zipfile.ZipFile(wheel).namelist())
+
+
 def test_the_installed_package_is_the_wheel_not_the_checkout(installed):
     _, bin_dir, outside = installed
     where = _run([str(bin_dir / "python"), "-c", "import ski_ocp; print(ski_ocp.__file__)"],

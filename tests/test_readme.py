@@ -16,7 +16,7 @@ def _python_blocks():
 def test_the_readme_shows_the_public_api():
     code = "\n".join(_python_blocks())
     for call in ("ski_ocp.load(", "ski_ocp.solve(", "result.solution.sample(", "result.save(",
-                 "ski_ocp.sweep("):
+                 "ski_ocp.sweep(", "ski_ocp.open_result(", "result.figures(", "overrides="):
         assert call in code, call
 
 

@@ -4,41 +4,34 @@ an MP4 beside it when ffmpeg is installed. Reads the folder only; nothing is sol
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from ski_ocp.app.sports import resolve, sport
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.animation import animate_flight
+from ski_ocp.results import store
 from ski_ocp.results.tables import read_csv
-from ski_ocp.skier.animation import animate_stroke
 
 MAX_FRAMES = 400
 
 
 def animation_name(summary) -> str:
     """The animation's file name in a result folder of this kind."""
-    return "stroke.gif" if summary.get("kind") == "skier" else "flight.gif"
+    return _animation(summary).file
+
+
+def _animation(summary):
+    entry = sport(summary.get("kind", "jumper"))
+    if entry.animation is None:
+        raise InputError(f"the {entry.model} has no animation")
+    return entry.animation
 
 
 def _read(result_dir: Path):
-    if not result_dir.is_dir():
-        raise InputError("not a result folder (no such folder)" if not result_dir.exists()
-                         else "not a result folder (a file)", file=result_dir)
-    for name in ("solution.json", "trajectory.csv"):
-        if not (result_dir / name).is_file():
-            raise InputError(f"not a result folder (no {name})", file=result_dir)
+    summary, tr = store.load(result_dir)
     try:
-        summary = json.loads((result_dir / "solution.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}", file=result_dir / "solution.json") from None
-    if not isinstance(summary, dict):
-        raise InputError("not a result record (no JSON object)",
-                         file=result_dir / "solution.json")
-    try:
-        tr = read_csv(result_dir / "trajectory.csv")
-    except (OSError, ValueError, IndexError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}", file=result_dir / "trajectory.csv") from None
-    need = ("t", "Rx1", "Rx3") if summary.get("kind") == "skier" else ("t", "x_cm", "x_ankle")
+        need = _animation(summary).columns
+    except TypeError as err:   # a kind no sport registers
+        raise InputError(str(err), file=result_dir / "solution.json") from None
     missing = [c for c in need if c not in tr]
     if missing or len(tr["t"]) < 2:
         raise InputError(f"needs the columns {', '.join(need)} and two samples or more",
@@ -68,11 +61,8 @@ def animate_result_dir(result_dir, *, frames: int = 80, dpi: int = 80,
     if not 40 <= int(dpi) <= 200:
         raise InputError(f"must be between 40 and 200, got {dpi}", field="--dpi")
     summary, tr = _read(result_dir)
-    path = result_dir / animation_name(summary)
-    if summary.get("kind") == "skier":
-        ref_file = result_dir / "reference_no_push.csv"
-        ref = read_csv(ref_file) if ref_file.is_file() else None
-        return animate_stroke(summary, tr, ref, path, frames=frames, dpi=dpi, mp4=mp4)
-    hill_file = result_dir / "hill.csv"
-    hill = read_csv(hill_file) if hill_file.is_file() else None
-    return animate_flight(summary, tr, hill, path, frames=frames, dpi=dpi, mp4=mp4)
+    animation = _animation(summary)
+    extra_file = result_dir / animation.extra_table if animation.extra_table else None
+    extra = read_csv(extra_file) if extra_file is not None and extra_file.is_file() else None
+    return resolve(animation.function)(summary, tr, extra, result_dir / animation.file,
+                                       frames=frames, dpi=dpi, mp4=mp4)

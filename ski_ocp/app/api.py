@@ -1,177 +1,275 @@
-"""The public Python API: load a problem, solve or simulate it, save the result, run a sweep.
+"""The public Python API: load a problem, solve or simulate it, save the result, read a saved
+result back, run a sweep (``ski_ocp.sweep``, in ``app/api_sweep.py``).
 
     import ski_ocp
-    problem = ski_ocp.load("hubbard1989-optimal", set={"takeoff.vy": -0.5})
-    result = ski_ocp.solve(problem)
+    problem = ski_ocp.load("hubbard1989-optimal", overrides={"takeoff.vy": -0.5})
+    result = ski_ocp.solve(problem, max_iter=500)
     result.status, result.summary["distance_m"]
     result.solution.sample("th1", t)
     result.save("my-run")
-    sweep = ski_ocp.sweep(problem, vary={"takeoff.vx": "22:24:0.5"}, workers=2)
+    again = ski_ocp.open_result("my-run")
 
 Bad input raises :class:`ski_ocp.InputError`, whose message is the one line the command line
-prints. The problem-file fields are described in ``docs/PROBLEMS.md`` and by
-``ski-ocp show NAME``; the models in ``docs/MODELLING.md``.
+prints; a solve that does not converge returns a result with ``success`` false, or raises
+:class:`ski_ocp.SolverError` with ``check=True``. The problem-file fields are described in
+``docs/PROBLEMS.md`` and by ``ski-ocp show NAME``; the models in ``docs/MODELLING.md``.
 """
 
 from __future__ import annotations
 
-import copy
 import json
 import tempfile
+import warnings
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
+from os import PathLike
 from pathlib import Path
-
-import yaml
+from typing import TYPE_CHECKING, Any, Literal, Union
 
 from ski_ocp import problems
-from ski_ocp.app.figures import draw_figures
+from ski_ocp.app.figures import plot_result_dir, save_result
 from ski_ocp.app.run import run
-from ski_ocp.app.sweep import SweepResult, plan_sweep, run_sweep
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, SolverError
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
+from ski_ocp.results import store
+from ski_ocp.results.figures import captured
 from ski_ocp.results.record import RunResult
+from ski_ocp.results.saved import SavedSolution
+from ski_ocp.results.tables import read_csv
 
-Problem = JumperProblem | SkierProblem
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+Problem = Union[JumperProblem, SkierProblem]
+"""A validated problem: :class:`~ski_ocp.problems.JumperProblem` or
+:class:`~ski_ocp.problems.SkierProblem` (pydantic models; ``ski-ocp show`` prints one)."""
+
+ProblemRef = Union[str, "PathLike[str]", JumperProblem, SkierProblem]
+Overrides = Union[Mapping[str, Any], Sequence[str], str, None]
+Progress = Callable[[int, float, float, float], None]
 
 
-@dataclass
+@dataclass(eq=False)
 class Result(RunResult):
     """A solved or simulated problem.
 
     Attributes: ``success`` (bool), ``status`` (the solver's or simulator's status string),
     ``summary`` (every number of ``solution.json``: SI units, e.g. ``distance_m``,
     ``flight_time_s``), ``columns`` (the trajectory, name → array, as in ``trajectory.csv``),
-    ``units`` (column → unit), ``tables`` (extra CSV tables) and ``solution`` (the engine's
-    :class:`ski_ocp.ocp.Solution` for optimisation tasks, None for simulations), whose
-    ``sample(name, t)`` evaluates any state, control or algebraic variable at times ``t`` [s].
+    ``units`` (column → unit), ``tables`` (extra CSV tables) and ``solution``: the engine's
+    :class:`ski_ocp.Solution` for optimisation tasks (a
+    :class:`~ski_ocp.results.saved.SavedSolution` for a result read by :func:`open_result`,
+    None for simulations), whose ``sample(name, t)`` evaluates a variable at times ``t`` [s].
     """
 
     @property
-    def status(self) -> str:
+    def status(self) -> str | None:
+        """The solver's (or simulator's) status, e.g. ``Solve_Succeeded``."""
         return self.summary.get("status")
 
-    def save(self, out, *, figures: bool = True) -> Path:
+    def __repr__(self) -> str:
+        numbers = ", ".join(f"{k}={self.summary[k]:.6g}" for k in
+                            ("distance_m", "flight_time_s", "final_speed_mps")
+                            if isinstance(self.summary.get(k), (int, float)))
+        return (f"Result(problem={self.summary.get('problem')!r}, task={self.task!r}, "
+                f"status={self.status!r}" + (f", {numbers}" if numbers else "") + ")")
+
+    def check(self) -> Result:
+        """This result if it succeeded; else raise :class:`ski_ocp.SolverError` (one line:
+        problem, status, worst constraint violation)."""
+        if not self.success:
+            violation = self.summary.get("constraint_violation")
+            worst = (f", worst constraint violation {violation:.2e}"
+                     if isinstance(violation, (int, float)) else "")
+            raise SolverError(f"{self.summary.get('problem')}: solver did not converge: "
+                              f"{self.status}{worst}", solution=self.solution)
+        return self
+
+    def save(self, out: str | PathLike[str], *, figures: bool = True,
+             formats: Sequence[str] | None = None) -> Path:
         """Write the result folder the command line writes (``solution.json``,
-        ``trajectory.csv``, tables and, unless ``figures=False``, the figures) to ``out``; a
-        failed run goes to ``<out>.failed/``. Returns the folder written."""
-        where = RunResult.save(self, out)
-        if figures:
-            draw_figures(where)
-        return where
+        ``trajectory.csv``, tables and, unless ``figures=False``, the figures in ``formats``,
+        e.g. ``("png", "svg")``, default PNG) to ``out``; a failed run goes to
+        ``<out>.failed/``. Returns the folder written. Only an empty folder or a previous
+        ski_ocp result is replaced (else :class:`ski_ocp.InputError`)."""
+        return save_result(self, out, figures=figures, formats=formats)
+
+    def figures(self) -> dict[str, Figure]:
+        """The result's figures as matplotlib figures, in memory: file name (without suffix)
+        → :class:`matplotlib.figure.Figure`. Drawn without pyplot (no global state, no
+        window); nothing is left on disk. Needs matplotlib."""
+        output = self.summary.get("output")
+        with tempfile.TemporaryDirectory(prefix="ski_ocp-figures-") as tmp:
+            try:
+                where = save_result(self, Path(tmp) / "result", figures=False)
+                with captured() as drawn:
+                    plot_result_dir(where)
+            finally:
+                if output is None:
+                    self.summary.pop("output", None)
+                else:
+                    self.summary["output"] = output
+        return dict(drawn)
 
 
-def _assignments(set) -> list[str]:
+def _assignments(overrides: Overrides) -> list[str]:
     """``--set`` strings from a mapping {field path: value} (or a list of 'path=value')."""
-    if set is None:
+    if overrides is None:
         return []
-    if isinstance(set, dict):
+    if isinstance(overrides, Mapping):
         out = []
-        for path, value in set.items():
+        for path, value in overrides.items():
             text = value if isinstance(value, str) else json.dumps(value)
             out.append(f"{path}={text}")
         return out
-    if isinstance(set, str):
-        return [set]
-    return list(set)
+    if isinstance(overrides, str):
+        return [overrides]
+    return list(overrides)
 
 
-def load(problem, set=None) -> Problem:
+def _merged(overrides: Overrides, set_: Overrides) -> list[str]:
+    if set_ is not None:
+        warnings.warn("set= is deprecated: use overrides=", DeprecationWarning, stacklevel=3)
+    return _assignments(set_) + _assignments(overrides)
+
+
+def load(problem: ProblemRef, overrides: Overrides = None, *, set: Overrides = None) -> Problem:
     """A validated problem.
 
     Parameters
     ----------
     problem : str, path or problem
         A named problem (``ski-ocp list``), a YAML file, or an already loaded problem.
-    set : dict, optional
+    overrides : dict, optional
         Field overrides, ``{"takeoff.vy": -0.5}`` (field paths as in the YAML file, SI units,
-        degrees only in fields ending in ``_deg``), applied before validation.
+        degrees only in fields ending in ``_deg``), applied before validation; a list of
+        ``"path=value"`` strings (as ``--set``) is accepted too.
+    set : dict, optional
+        Deprecated name of ``overrides`` (``set`` shadows a builtin); warns.
 
     Raises
     ------
     InputError
         For any bad file, field or value; ``str(err)`` is one line naming file, field and why.
     """
+    assignments = _merged(overrides, set)
     if isinstance(problem, (JumperProblem, SkierProblem)):
-        if not set:
+        if not assignments:
             return problem
         data = problem.model_dump(mode="json")
-        problems.apply_overrides(data, _assignments(set))
+        problems.apply_overrides(data, assignments)
         return problems.validate(data)
-    loaded, _ = problems.load(problem, _assignments(set))
+    loaded, _ = problems.load(problem, assignments)
     return loaded
 
 
-def solve(problem, set=None, progress=None) -> Result:
+def _solver_overrides(name, max_iter, tol, linear_solver, print_level, jit,
+                      ipopt_options) -> dict:
+    given = {"solver.name": name, "solver.max_iter": max_iter, "solver.tol": tol,
+             "solver.linear_solver": linear_solver, "solver.print_level": print_level,
+             "solver.jit": jit}
+    out = {k: v for k, v in given.items() if v is not None}
+    for option, value in (ipopt_options or {}).items():
+        out[f"solver.options.{option}"] = value
+    return out
+
+
+def solve(problem: ProblemRef, overrides: Overrides = None, *,
+          progress: Progress | None = None, check: bool = False,
+          solver: Literal["ipopt", "fatrop"] | None = None, max_iter: int | None = None,
+          tol: float | None = None, linear_solver: str | None = None,
+          print_level: int | None = None, jit: bool | Literal["auto"] | None = None,
+          ipopt_options: Mapping[str, Any] | None = None,
+          set: Overrides = None) -> Result:
     """Solve (or, for ``task: simulate`` / ``replay``, simulate) a problem.
 
     Parameters
     ----------
     problem : str, path or problem
         As for :func:`load`.
-    set : dict, optional
+    overrides : dict, optional
         Field overrides, as for :func:`load`.
     progress : callable, optional
         Called with (iteration, objective, primal infeasibility, dual infeasibility) at every
         solver iteration; the objective in the problem's own units (the jumper's: minus the
         distance [m] plus the torque regulariser).
+    check : bool
+        Raise :class:`ski_ocp.SolverError` if the solver does not converge (default: return
+        the failed result, ``result.success`` false).
+    solver : {"ipopt", "fatrop"}, optional
+        The NLP solver (``solver.name``; see ``docs/PROBLEMS.md`` for the ``solver:`` fields,
+        which these keywords override; None keeps the problem's value).
+    max_iter : int, optional
+        Iteration limit (``solver.max_iter``).
+    tol : float, optional
+        Convergence tolerance (``solver.tol``).
+    linear_solver : str, optional
+        Ipopt's linear solver (``solver.linear_solver``), e.g. ``"mumps"``.
+    print_level : int, optional
+        Ipopt's print level, 0-12 (``solver.print_level``).
+    jit : bool or "auto", optional
+        Compile the NLP functions with the C compiler (``solver.jit``).
+    ipopt_options : dict, optional
+        Further Ipopt options (``solver.options``), e.g. ``{"mu_strategy": "monotone"}``.
+    set : dict, optional
+        Deprecated name of ``overrides``; warns.
 
     Returns
     -------
     Result
         Check ``result.success``: a solver that did not converge returns a result too, with
         its status and worst constraint violation in ``result.summary``.
+
+    Raises
+    ------
+    InputError
+        Bad problem, override or solver option (one line).
+    SolverError
+        With ``check=True`` only, when the solver did not converge.
     """
-    loaded = load(problem, set)
+    assignments = _merged(overrides, set) + _assignments(_solver_overrides(
+        solver, max_iter, tol, linear_solver, print_level, jit, ipopt_options))
+    loaded = load(problem, assignments)
     rr = run(loaded, progress=progress)
-    return Result(**{f.name: getattr(rr, f.name) for f in fields(RunResult)})
+    result = Result(**{f.name: getattr(rr, f.name) for f in fields(RunResult)})
+    return result.check() if check else result
 
 
-def sweep(problem, vary: dict, set=None, out=None, workers: int = 1, resume: bool = False,
-          figures: bool = True, scheduler: str | None = None,
-          sensitivity: bool = True) -> SweepResult:
-    """Solve a problem at every point of a grid of field values, each point warm-started from
-    its neighbour.
+def open_result(folder: str | PathLike[str]) -> Result:
+    """Read a saved result folder (``ski-ocp solve``, ``Result.save``) back, without
+    re-solving.
 
     Parameters
     ----------
-    problem : str, path or problem
-        As for :func:`load`.
-    vary : dict
-        Field path → ``"start:stop:step"`` (inclusive) or a list of values, e.g.
-        ``{"takeoff.vx": "22:24:0.5"}``; several fields make a grid.
-    set : dict, optional
-        Field overrides applied to every point.
-    out : path, optional
-        The sweep folder (default ``runs/sweeps/NAME``).
-    workers : int
-        Processes (1: in this process).
-    resume : bool
-        Keep points already solved in ``out`` for the same problem.
-    figures : bool
-        Draw the sweep's figures.
-    scheduler : str, optional
-        Address of a Dask distributed scheduler to run the chains on.
-    sensitivity : bool
-        For the jumper's optimal flight: d(distance)/d(take-off velocity) [m per m/s] at the
-        nominal take-off, into ``sensitivity.json`` (a few extra solves).
+    folder : path
+        A folder with ``solution.json`` and ``trajectory.csv``.
 
     Returns
     -------
-    SweepResult
-        ``rows`` (one dict per point, as in ``summary.csv``), ``failed``, ``wall_time_s``.
+    Result
+        ``summary`` as saved, ``columns`` the trajectory, ``tables`` the folder's other CSV
+        tables, ``solution`` a :class:`~ski_ocp.results.saved.SavedSolution` whose
+        ``sample(name, t)`` interpolates the saved trajectory.
+
+    Raises
+    ------
+    InputError
+        One line naming the folder or the damaged file.
     """
-    axes = [f"{p}={v if isinstance(v, str) else ','.join(str(x) for x in v)}"
-            for p, v in vary.items()]
-    if isinstance(problem, (JumperProblem, SkierProblem)):
-        with tempfile.TemporaryDirectory() as tmp:
-            path = Path(tmp) / f"{problem.name}.yaml"
-            data = copy.deepcopy(problem.model_dump(mode="json"))
-            path.write_text(yaml.safe_dump(data, sort_keys=False))
-            plan = plan_sweep(path, vary=axes, overrides=_assignments(set), out=out)
-    else:
-        plan = plan_sweep(problem, vary=axes, overrides=_assignments(set), out=out)
-    return run_sweep(plan, workers=workers, scheduler=scheduler, resume=resume,
-                     figures=figures, sensitivity=sensitivity)
+    folder = Path(folder)
+    summary, columns = store.load(folder)
+    tables = {}
+    for path in sorted(folder.glob("*.csv")):
+        if path.name == "trajectory.csv":
+            continue
+        try:
+            tables[path.name] = read_csv(path)
+        except (OSError, ValueError, IndexError, UnicodeDecodeError) as err:
+            raise InputError(f"unreadable: {err}".splitlines()[0], file=path) from None
+    return Result(kind=summary.get("kind", "jumper"), task=summary.get("task"),
+                  success=bool(summary.get("success", False)), summary=summary,
+                  columns=columns, units=dict(summary.get("units") or {}), tables=tables,
+                  solution=SavedSolution(columns, summary))
 
 
-__all__ = ["load", "solve", "sweep", "Result", "InputError"]
+__all__ = ["load", "solve", "open_result", "Result", "Problem", "InputError", "SolverError"]

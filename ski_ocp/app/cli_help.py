@@ -3,6 +3,21 @@
 from __future__ import annotations
 
 import argparse
+import sys
+
+EXIT_OK, EXIT_FAILED, EXIT_INPUT = 0, 1, 2
+EXIT_INTERRUPT, EXIT_BROKEN_PIPE = 130, 141   # 128 + SIGINT, 128 + SIGPIPE
+
+
+def say(args, *parts) -> None:
+    """Print on stdout unless ``--quiet`` or ``--json``."""
+    if not getattr(args, "quiet", False) and not getattr(args, "json", False):
+        print(*parts)
+
+
+def error(message: str) -> None:
+    """The command line's one-line error on stderr."""
+    print(f"ski-ocp: error: {message}", file=sys.stderr)
 
 _SOLVER_NOTE = """\
 The solver is Ipopt with the MUMPS linear solver (solver.linear_solver; others such as ma57
@@ -60,9 +75,11 @@ COMMANDS = {
                "ski-ocp sweep sweep-takeoff-vx --resume",
                "ski-ocp sweep sweep-takeoff-vx --scheduler tcp://host:8786"]),
     "bench": ("Time building and solving named problems, each repetition in a fresh process, "
-              "and update their sections of results/BENCH.md and results/bench.json (other "
-              "sections of BENCH.md are kept).",
+              "and the start-up (--help, list, import ski_ocp, the stages of an end-to-end "
+              "solve), and update their sections of results/BENCH.md and results/bench.json "
+              "(other sections of BENCH.md are kept).",
               ["ski-ocp bench", "ski-ocp bench --repeat 5 --scaling",
+               "ski-ocp bench --startup-only --repeat 7",
                "ski-ocp bench hubbard1989-optimal skate-push-max-distance --repeat 3"]),
 }
 

@@ -1,4 +1,6 @@
-"""Figures of a saved result folder, drawn by the sport that wrote it."""
+"""Result folders with their figures: the one writer of a result folder (:func:`save_result`,
+used by the command line and ``Result.save``), and the figures of a saved folder drawn by the
+sport that wrote it (its registration in ``app/sports.py``)."""
 
 from __future__ import annotations
 
@@ -6,10 +8,9 @@ import json
 import sys
 from pathlib import Path
 
-from ski_ocp.jumper.measured_plots import measured_figures
-from ski_ocp.jumper.plots import jumper_figures
+from ski_ocp.app.sports import sport
+from ski_ocp.results import store
 from ski_ocp.results.tables import dumps, read_csv, write_atomic
-from ski_ocp.skier.plots import skier_figures
 
 
 def plot_result_dir(result_dir, formats=None) -> list[Path]:
@@ -20,19 +21,18 @@ def plot_result_dir(result_dir, formats=None) -> list[Path]:
     result_dir = Path(result_dir)
     summary = json.loads((result_dir / "solution.json").read_text())
     tr = read_csv(result_dir / "trajectory.csv")
-    if summary.get("kind") == "skier":
-        paths = skier_figures(result_dir, summary, tr, formats=formats)
-    else:
-        paths = jumper_figures(result_dir, summary, tr, formats=formats)
-        if summary.get("task") in ("inverse-dynamics", "track"):
-            paths = list(paths) + measured_figures(result_dir, summary, tr, formats=formats)
+    paths = []
+    for draw in sport(summary.get("kind", "jumper")).figure_functions(summary.get("task")):
+        paths += draw(result_dir, summary, tr, formats=formats)
     return sorted(paths)
 
 
 def save_result(result, out, *, figures: bool = True, formats=None) -> Path:
-    """Write a result folder (``RunResult.save``), then draw its figures into it
-    (:func:`draw_figures`)."""
-    where = result.save(out)
+    """Write a result folder (``results.store.save``: ``solution.json``, ``trajectory.csv``, the
+    tables; a failed run into ``<out>.failed/``), then draw its figures into it
+    (:func:`draw_figures`) unless ``figures`` is false; ``formats`` as for
+    :func:`plot_result_dir`. Returns the folder written."""
+    where = store.save(result, out)
     if figures:
         draw_figures(where, formats=formats)
     return where

@@ -1,8 +1,8 @@
 """``ski-ocp report``: regenerate ``results/`` for every named problem and write REPORT.md.
 
 Every number in the report is read from the result folders that this command has just
-written (or, with ``--no-solve``, that are there already); the seeds' numbers come from
-``run.SEED_REFERENCE`` and are shown beside ours, never used as results.
+written (or, with ``--no-solve``, that are there already); the papers' numbers come from
+``jumper.tables.SEED_REFERENCE`` and are shown beside ours, never used as results.
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 
 from ski_ocp import problems
 from ski_ocp.app.animate import animate_result_dir
+from ski_ocp.app.cli_help import EXIT_OK, say
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.report_measured import MEASURED_PROBLEMS, measured_section
 from ski_ocp.app.report_measured import SWEEPS as MEASURED_SWEEPS
@@ -139,18 +140,18 @@ def _landing_table(results_dir: Path, names) -> list[str]:
                     f"{s.get('guess_used', '—')} |")
     if not rows:
         return []
-    return ["How the optimal flights land (SPEC 1.5 asks this to be reported): the skis' angle "
-            "to the local slope 0.3 s before touchdown (+ = nose up), the ski tail's smallest "
-            "height above the snow in the last 0.3 s, the CM's slope-normal speed at touchdown "
-            "and the fall height it is worth.", "",
+    return ["How the optimal flights land (the flight model's landing: docs/MODELLING.md): the "
+            "skis' angle to the local slope 0.3 s before touchdown (+ = nose up), the ski "
+            "tail's smallest height above the snow in the last 0.3 s, the CM's slope-normal "
+            "speed at touchdown and the fall height it is worth.", "",
             "| problem | skis to slope at t_f − 0.3 s | lowest tail clearance, last 0.3 s | "
             "normal speed | equivalent fall | initial guess used |", "|---|---|---|---|---|---|",
             *rows, ""]
 
 
 def _jumper_section(results_dir: Path, names) -> list[str]:
-    out = ["## Ski jumper (seed 000: Hubbard, Hibbard, Yeadon & Komor 1989)", "",
-           "| problem | ours: distance | ours: flight time | seed: distance | seed: flight time "
+    out = ["## Ski jumper (Hubbard, Hibbard, Yeadon & Komor 1989)", "",
+           "| problem | ours: distance | ours: flight time | paper: distance | paper: flight time "
            "| status | iterations | largest interval defect | touched by |",
            "|---|---|---|---|---|---|---|---|---|"]
     figs = []
@@ -188,7 +189,7 @@ def _jumper_section(results_dir: Path, names) -> list[str]:
 
 
 def _skier_section(results_dir: Path, names) -> list[str]:
-    out = ["## Skate skier (seed 001: three-body DAE)", "",
+    out = ["## Skate skier (three-body DAE of the skate-skiing dissertation)", "",
            "| problem | status | CoM X distance | final CoM speed | max constraint drift | "
            "objective | iterations |", "|---|---|---|---|---|---|---|"]
     for name in names:
@@ -237,10 +238,10 @@ def _push_table(results_dir: Path, names) -> list[str]:
             f" / {_sci(drift_b)} |")
     if not rows:
         return []
-    return ["Push problems (SPEC 2.4): CoM X distance over the stroke plus the following glide, "
-            "with the no-push reference (leg held at l = 0.5 m) in brackets; energy budget in J "
-            "(push + drivers − friction − drag − potential change = kinetic change); position "
-            "drift at the nodes, drift-free method / Baumgarte variant.", "",
+    return ["Push problems (docs/MODELLING.md): CoM X distance over the stroke plus the "
+            "following glide, with the no-push reference (leg held at l = 0.5 m) in brackets; "
+            "energy budget in J (push + drivers − friction − drag − potential change = kinetic "
+            "change); position drift at the nodes, drift-free method / Baumgarte variant.", "",
             "| problem | distance + glide | gain | mean CoM X speed | peak F_leg | push | "
             "drivers | friction loss | drag loss | potential change | kinetic change | "
             "balance residual | node drift: drift-free / Baumgarte |",
@@ -272,10 +273,10 @@ def _alpha_sentence(result_dir: Path) -> str:
     opened = (t[np.argmax(theta > theta[len(t) // 2] + 10)]
               if np.any(theta > theta[len(t) // 2] + 10) else t[-1])
     return (f"Our angle of attack is {at[0]:.0f}° at 10 % of the flight, {at[1]:.0f}° at half "
-            f"and {at[2]:.0f}° at 80 % (the seed's best jumper: ≈30° through mid-flight rising "
-            f"to ≈40° near landing; Remizov: the optimum rises through the flight). The jumper "
-            f"opens up for the landing (theta 10° above its mid-flight value) "
-            f"{t[-1] - opened:.2f} s before touchdown (the seed: a very rapid transition of "
+            f"and {at[2]:.0f}° at 80 % (Hubbard et al.'s best jumper: ≈30° through mid-flight "
+            f"rising to ≈40° near landing; Remizov: the optimum rises through the flight). The "
+            f"jumper opens up for the landing (theta 10° above its mid-flight value) "
+            f"{t[-1] - opened:.2f} s before touchdown (Hubbard et al.: a very rapid transition of "
             f"≈0.3 s).")
 
 
@@ -286,32 +287,32 @@ def discussion(results_dir: Path) -> list[str]:
     rd, rt = g("hubbard1989-rigid", "distance_m"), g("hubbard1989-rigid", "flight_time_s")
     if rd is not None:
         out.append(
-            f"- **Rigid flight (Table 3).** Ours: {rd:.2f} m in {rt:.2f} s; the seed: 91.86 m in "
-            "3.62 s. Tani & Iuchi's (1971) wind-tunnel tables, which the seed interpolated, are "
-            "not public: the default `hubbard1989` surrogate (SPEC 1.4: Chikazumi's fit, the "
-            "seed's ×1.2 lift and ×0.85 drag corrections, smooth posture factors, a pitching "
-            "moment trimming near 35°) has the right magnitudes but is not their data, and "
-            "`k89` is an ICR-1992-style stand-in for the 1988 normal hill, whose survey is not "
-            "public either.")
+            f"- **Rigid flight (Table 3).** Ours: {rd:.2f} m in {rt:.2f} s; Hubbard et al. "
+            "(1989): 91.86 m in 3.62 s. Tani & Iuchi's (1971) wind-tunnel tables, which the "
+            "paper interpolated, are not public: the default `hubbard1989` surrogate "
+            "(docs/MODELLING.md: Chikazumi's fit, the paper's ×1.2 lift and ×0.85 drag "
+            "corrections, smooth posture factors, a pitching moment trimming near 35°) has the "
+            "right magnitudes but is not their data, and `k89` is an ICR-1992-style stand-in for "
+            "the 1988 normal hill, whose survey is not public either.")
     om = g("hubbard1989-rigid-omega", "parameters", "omega")
     if om is not None:
         out.append(
-            f"- **Take-off rotation.** The seed chose omega to maximise the rigid range and used "
-            f"−0.34 rad/s; our rigid optimum is omega = {om:.3f} rad/s "
+            f"- **Take-off rotation.** Hubbard et al. chose omega to maximise the rigid range and "
+            f"used −0.34 rad/s; our rigid optimum is omega = {om:.3f} rad/s "
             f"({g('hubbard1989-rigid-omega', 'distance_m'):.2f} m), a flat maximum.")
     cal = g("calibrate-hubbard1989", "calibrated")
     if cal:
         out.append(
             f"- **Calibration.** Reproducing 91.86 m and 3.62 s needs lift scale "
-            f"{cal['lift_scale']:.3f} and drag scale {cal['drag_scale']:.3f} (seed: 1.2 and "
-            "0.85): the surrogate is within a few per cent of the seed's corrected data in the "
+            f"{cal['lift_scale']:.3f} and drag scale {cal['drag_scale']:.3f} (paper: 1.2 and "
+            "0.85): the surrogate is within a few per cent of the paper's corrected data in the "
             "ratio that decides the range.")
     od, ot = g("hubbard1989-optimal", "distance_m"), g("hubbard1989-optimal", "flight_time_s")
     if od is not None and rd is not None:
         h = g("hubbard1989-optimal", "landing_equivalent_fall_height_m")
         out.append(
             f"- **Optimal flight (Table 3).** {od:.2f} m in {ot:.2f} s, "
-            f"{100 * (od / rd - 1):+.1f} % distance over our rigid flight; the seed's "
+            f"{100 * (od / rd - 1):+.1f} % distance over our rigid flight; the paper's "
             "preliminary optimisation gave 95.3 m in 4.4 s (+6 % distance, +38 % time vs the "
             "actual jump). " + _alpha_sentence(results_dir / "hubbard1989-optimal")
             + (f" The touchdown is hard: the slope-normal speed is worth a {h:.2f} m fall." if h
@@ -341,9 +342,9 @@ def discussion(results_dir: Path) -> list[str]:
                              if m.endswith("-optimal")) if n is not None]
     if angles:
         out.append(
-            "- **Landing, a known limitation** (SPEC 1.5). Every optimum approaches tail-low, "
-            f"the skis {min(angles):.0f}–{max(angles):.0f}° nose-up to the slope 0.3 s before "
-            "touchdown, and pivots onto the slope at the end with the ski tail riding the "
+            "- **Landing, a known limitation** (docs/MODELLING.md). Every optimum approaches "
+            f"tail-low, the skis {min(angles):.0f}–{max(angles):.0f}° nose-up to the slope 0.3 s "
+            "before touchdown, and pivots onto the slope at the end with the ski tail riding the "
             "clearance (table above): a flight model without ground contact rewards it. "
             "Reported, not hidden.")
     push = g("skate-push-max-distance", "distance_with_glide_gain_percent")
@@ -353,8 +354,8 @@ def discussion(results_dir: Path) -> list[str]:
             f"- **Skate push.** The optimal push gains {push:.2f} % of stroke-plus-glide "
             f"distance over the no-push stroke, with the whole {e.get('push_work_J', 0):.0f} J "
             f"budget used; the prescribed roll/pitch drivers exchange "
-            f"{e.get('driver_work_J', 0):.0f} J with the body (SPEC 2.4: gains of a few per "
-            "cent, ~90 J of driver work). Only the push's component that shifts the body "
+            f"{e.get('driver_work_J', 0):.0f} J with the body (docs/MODELLING.md expects gains of "
+            "a few per cent, ~90 J of driver work). Only the push's component that shifts the body "
             "sideways, times sin(ski yaw), moves the CoM forward in this model, and most of "
             "F_leg carries body weight. The energy budget closes to the residual in the table.")
     out += ["- **Accuracy.** Every optimal solution is checked by re-integrating each mesh "
@@ -385,7 +386,7 @@ def _sensitivity(results_dir: Path) -> list[str]:
     dvy = (sens.get("d_distance_d_vy") or {}).get("parametric_ift")
     if dvy is not None:
         out += ["", f"Linearised, 1.1 m/s more vertical take-off velocity is worth "
-                f"{1.1 * dvy:+.1f} m here; the seed's sensitivity studies: ≈ +7 m."]
+                f"{1.1 * dvy:+.1f} m here; Hubbard et al.'s sensitivity studies: ≈ +7 m."]
     return out + [""]
 
 
@@ -467,3 +468,14 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
     path = results_dir / "REPORT.md"
     write_atomic(path, "\n".join(lines))
     return path
+
+
+def run_report_cli(args) -> int:
+    """``ski-ocp report``: regenerate the result folders and ``REPORT.md``."""
+    if Path(args.results).exists() and not Path(args.results).is_dir():
+        raise InputError("is not a folder", file=args.results, field="--results")
+    path = make_report(Path(args.results), names=args.problems or None,
+                       resolve=not args.no_solve, quiet=args.quiet, formats=args.format,
+                       animate=not args.no_animations)
+    say(args, f"report written to {path}")
+    return EXIT_OK

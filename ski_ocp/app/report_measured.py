@@ -19,8 +19,8 @@ SWEEPS = (
     ("track-synthetic-noise",
      "ski-ocp sweep track-synthetic-noise --vary measurement.sigma_angle=0.005,0.01,0.02 "
      "--out results/sweeps/track-synthetic-noise",
-     "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (seed "
-     "2000; positions 0.02 m), fitted with that sigma"),
+     "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (random "
+     "seed 2000; positions 0.02 m), fitted with that sigma"),
     ("track-synthetic",
      "ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02 "
      "--out results/sweeps/track-synthetic",
@@ -72,7 +72,8 @@ def measured_section(results_dir: Path) -> list[str]:
              "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
              "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
              "columns below come from that generator.", ""]
-    rows = [("inverse dynamics", id_tr), ("tracking (SPEC objective, 1e-6 ∫T²)", fit_tr),
+    rows = [("inverse dynamics", id_tr),
+            ("tracking (objective of docs/MEASURED_FLIGHTS.md, 1e-6 ∫T²)", fit_tr),
             ("tracking, smooth torques (1e-6 ∫T'², track-synthetic-smooth)", smooth_tr)]
     rows = [(label, tr) for label, tr in rows if tr is not None]
     if rows:
@@ -86,7 +87,7 @@ def measured_section(results_dir: Path) -> list[str]:
                                                       for k in ("Ta", "Th", "Ts", "L", "D",
                                                                 "PM")) + " |")
         lines += ["", "The tracking fit's loads follow the truth far better than the inverse "
-                  "dynamics'. With the SPEC's objective its torques (constant per 0.02 s sample "
+                  "dynamics'. With the default objective its torques (constant per 0.02 s sample "
                   "interval, with a small penalty on their size) fit the noise; with the torques "
                   "as states and their rates penalised instead "
                   "(`measurement.torque_rate_regularisation`) they follow the truth "

@@ -1,40 +1,26 @@
-"""Run a validated problem: the dispatch table from (model, task) to the sport's task function."""
+"""Run a validated problem: the task its sport registers for it (``app/sports.py``)."""
 
 from __future__ import annotations
 
-from ski_ocp.jumper import build as jumper_build
-from ski_ocp.jumper import tasks as jumper_tasks
-from ski_ocp.problems.schema import JumperProblem, SkierProblem
-from ski_ocp.results.record import RunResult
-from ski_ocp.skier import build as skier_build
-from ski_ocp.skier import tasks as skier_tasks
+from typing import TYPE_CHECKING
 
-TASKS = {
-    ("jumper", "simulate"): jumper_tasks.simulate,
-    ("jumper", "optimal"): jumper_tasks.optimise,
-    ("jumper", "rigid-omega"): jumper_tasks.optimise,
-    ("jumper", "calibrate"): jumper_tasks.optimise,
-    ("jumper", "inverse-dynamics"): jumper_tasks.inverse_dynamics,
-    ("jumper", "track"): jumper_tasks.track,
-    ("skier", "replay"): skier_tasks.replay,
-    ("skier", "max-distance"): skier_tasks.optimise,
-    ("skier", "min-effort"): skier_tasks.optimise,
-}
+from ski_ocp.app.sports import resolve, sport_of
+
+if TYPE_CHECKING:
+    from ski_ocp.results.record import RunResult
 
 
-def run(problem: JumperProblem | SkierProblem, progress=None) -> RunResult:
+def run(problem, progress=None) -> RunResult:
     """Simulate or solve a validated problem with the task it names; ``progress`` receives
     the solver's iterations (see ``ski_ocp.app.progress``)."""
-    task = TASKS.get((getattr(problem, "model", None), getattr(problem, "task", None)))
-    if task is None:
-        raise TypeError(f"not a problem: {type(problem).__name__}")
-    return task(problem, progress)
+    entry = sport_of(problem)
+    task = getattr(problem, "task", None)
+    if task not in entry.tasks:
+        raise TypeError(f"no task {task!r} is registered for the {entry.model}")
+    return entry.task(task)(problem, progress)
 
 
-def check(problem: JumperProblem | SkierProblem) -> None:
+def check(problem) -> None:
     """Check what validation of the file alone cannot: the data files a problem names and the
     geometry its defaults complete; raises :class:`~ski_ocp.errors.InputError`."""
-    if isinstance(problem, JumperProblem):
-        jumper_build.check_inputs(problem)
-    else:
-        skier_build.check_inputs(problem)
+    resolve(sport_of(problem).check_inputs)(problem)

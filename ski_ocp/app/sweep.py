@@ -15,10 +15,10 @@ marked failed, with its reason. A failure never stops the sweep.
 
 Skier push problems (``task: max-distance`` / ``min-effort``) continue the same way: the
 initial glide speed, mu, the drag area, the work budget and the glide time are constants of
-the push NLP (``skier_ocp.constants_for``), so a chain varying only those re-solves one built
+the push NLP (``skier.push.constants_for``), so a chain varying only those re-solves one built
 NLP from its neighbour's optimum; varying anything else (the ski yaw, the mesh) rebuilds the
 NLP for the point and still starts from the neighbour's trajectory. A cold start is
-``skier_ocp.solve_push`` from the point's own no-push stroke (via the coarse mesh, as
+``skier.push.solve_push`` from the point's own no-push stroke (via the coarse mesh, as
 ``ski-ocp solve`` does, without the Baumgarte comparison solve). The records and
 ``summary.csv`` carry the stroke's numbers (``SKIER_POINT_FIELDS``). Other problems (the
 skier replay, jumper simulations) run each point cold through ``ski_ocp.app.run.run``.
@@ -61,17 +61,17 @@ import numpy as np
 
 from ski_ocp import problems
 from ski_ocp.app.run import run
+from ski_ocp.app.sports import SPORTS, sport
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError, Interrupted
-from ski_ocp.jumper.sweep import JumperChain, sweep_sensitivity
+from ski_ocp.jumper.sweep import sweep_sensitivity
 from ski_ocp.jumper.wind_study import readme_lines as wind_readme_lines
 from ski_ocp.jumper.wind_study import varies_wind, wind_study
 from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.store import WRITTEN_BY, check_target
 from ski_ocp.results.tables import csv_text, dumps, jsonable, rows_text, write_atomic
-from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, SkierChain
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
                 "solve_time_s", "start", "attempts", "max_interval_defect", "reason",
@@ -84,8 +84,20 @@ STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps
 
 
 def point_fields(kind: str) -> tuple[str, ...]:
-    """The summary columns (after key and the varied fields) of a sweep of this kind."""
-    return POINT_FIELDS + (SKIER_POINT_FIELDS if kind == "skier-push" else ())
+    """The summary columns (after key and the varied fields) of a sweep of this kind (a sweep
+    chain's ``kind`` in ``app/sports.py``, or ``generic``)."""
+    chain = _chain_named(kind)
+    return POINT_FIELDS + (chain.fields() if chain is not None else ())
+
+
+def _chain_named(kind: str):
+    from_sport = (c for s in SPORTS.values() for c in s.chains if c.kind == kind)
+    return next(from_sport, None)
+
+
+def _chain_of(model: str | None, task: str | None):
+    """The sweep chain registered for (model, task), or None (each point solved cold)."""
+    return sport(model).chain_of(task) if model in SPORTS else None
 
 
 # --------------------------------------------------------------------------- definition
@@ -236,12 +248,8 @@ class SweepPlan:
 
     @property
     def kind(self) -> str:
-        p = self.problem
-        if p.model == "jumper" and p.task == "optimal":
-            return "jumper-optimal"
-        if p.model == "skier" and p.task in SKIER_PUSH_TASKS:
-            return "skier-push"
-        return "generic"
+        chain = _chain_of(self.problem.model, self.problem.task)
+        return chain.kind if chain is not None else "generic"
 
 
 def _problem_hash(data: dict) -> str:
@@ -347,8 +355,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     Each finished point is written at once; returns the records (with the trajectory text,
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    chains = {"jumper-optimal": JumperChain(task.get("predictor", "auto")),
-              "skier-push": SkierChain()}
+    options = {"predictor": task.get("predictor", "auto")}
+    chains = {}   # kind -> chain object, built on first use
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -367,11 +375,12 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
 
     def kind_of(entry):
         d = entry["data"]
-        if d["model"] == "jumper" and d.get("task") == "optimal":
-            return "jumper-optimal"
-        if d["model"] == "skier" and d.get("task") in SKIER_PUSH_TASKS:
-            return "skier-push"
-        return "generic"
+        chain = _chain_of(d["model"], d.get("task"))
+        if chain is None:
+            return "generic"
+        if chain.kind not in chains:
+            chains[chain.kind] = chain.build(**options)
+        return chain.kind
 
     def solve_chained(entry, guesses):
         problem, data = problem_of(entry)
@@ -792,7 +801,7 @@ def sensitivity_lines(sens: dict | None) -> list[str]:
                      f"{_fmt(e['finite_difference_resolves']['value']):>14} {_fmt(sw):>10}")
     v = sens["vy_plus_1_1"]
     lines.append(f"  +1.1 m/s vertical take-off velocity: ours {_fmt(v['resolved_m'], '+.2f')} m "
-                 f"(re-solved), {_fmt(v['linear_m'], '+.2f')} m (linear); seed ≈ "
+                 f"(re-solved), {_fmt(v['linear_m'], '+.2f')} m (linear); Hubbard et al. ≈ "
                  f"+{v['seed_m']:g} m ({v['seed_source']})")
     return lines
 

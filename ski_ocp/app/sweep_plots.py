@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
 import numpy as np
 
 from ski_ocp.app.sweep_points import points_dir
@@ -134,6 +133,7 @@ def plot_push_sweep(plan, rows, formats=None) -> list[Path]:
     coloured by the first varied field) and, for a 1-D sweep, ``gain-vs-X.png`` (distance gain
     over the no-push stroke, with and without the glide term) and ``peak-force-vs-X.png``
     (peak F_leg, its time and the centroid of the push work)."""
+    import matplotlib
     from matplotlib import cm, colors
     out, paths = Path(plan.out), []
     axis = plan.axes[0]

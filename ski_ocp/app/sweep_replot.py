@@ -11,6 +11,8 @@ import dataclasses
 import json
 from pathlib import Path
 
+from ski_ocp.app.cli_help import EXIT_OK, say
+from ski_ocp.app.figures import plot_result_dir
 from ski_ocp.app.sweep import collect, plan_sweep
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.errors import InputError
@@ -51,3 +53,17 @@ def replot_sweep(folder, problem_ref=None, formats=None) -> list[Path]:
         except ValueError:
             sens = None
     return plot_sweep(plan, rows, sens, formats=formats)
+
+
+def run_plot_cli(args) -> int:
+    """``ski-ocp plot FOLDER``: the figures of a result folder, or of a sweep folder."""
+    d = Path(args.result_dir)
+    if not (d / "solution.json").exists() and is_sweep_dir(d):
+        for p in replot_sweep(d, args.problem, formats=args.format):
+            say(args, p)
+        return EXIT_OK
+    if not (d / "solution.json").exists():
+        raise InputError("not a result folder (no solution.json)", file=d)
+    for p in plot_result_dir(d, formats=args.format):
+        say(args, p)
+    return EXIT_OK

@@ -2,11 +2,12 @@
 (docs/MODELLING.md).
 
 Both models answer the same question: given the angle of attack ``alpha`` (skis vs relative
-wind) and the posture angles ``theta`` (ankle), ``sigma`` (hip), ``phi`` (shoulder) of seed
-eq. 12, all in radians, return the lift area ``L/q`` [m^2], the drag area ``D/q`` [m^2] and the
-pitching-moment volume ``PM/q`` [m^3] (moment about the system CM, counter-clockwise positive),
-where ``q = rho |u|^2 / 2`` is the dynamic pressure. Inputs may be numbers, numpy arrays or
-CasADi SX/MX expressions (both models are smooth, so optimisers can differentiate them).
+wind) and the posture angles ``theta`` (ankle), ``sigma`` (hip), ``phi`` (shoulder) of Hubbard
+et al. (1989), eq. 12, all in radians, return the lift area ``L/q`` [m^2], the drag area
+``D/q`` [m^2] and the pitching-moment volume ``PM/q`` [m^3] (moment about the system CM,
+counter-clockwise positive), where ``q = rho |u|^2 / 2`` is the dynamic pressure. Inputs may be
+numbers, numpy arrays or CasADi SX/MX expressions (both models are smooth, so optimisers can
+differentiate them).
 """
 
 from __future__ import annotations
@@ -50,7 +51,8 @@ class Hubbard1989Aero:
     - posture factors about the max-L/D posture of Table 3 (``dT = theta - theta_ref`` etc.):
       ``fL = 1 - lift_theta sin^2 dT - lift_sigma sin^2 dS``,
       ``fD = 1 + drag_theta sin^2 dT + drag_sigma sin^2 dS + drag_phi sin^2 dP``;
-    - ``L/q = lift_scale L0 fL``, ``D/q = drag_scale D0 fD`` (the seed's 1.2 and 0.85 corrections);
+    - ``L/q = lift_scale L0 fL``, ``D/q = drag_scale D0 fD`` (the paper's 1.2 and 0.85
+      corrections);
     - ``PM/q = pm_scale (pm_alpha sin(pm_alpha_trim - alpha) + pm_phi sin(pm_phi_trim - phi))``
       [m^3] (``pm_scale`` 1 by default).
     """
@@ -112,7 +114,7 @@ VALUE_COLUMNS = ("lift_area_m2", "drag_area_m2", "pitch_moment_m3")
 class TableAero:
     """Aerodynamic areas tabulated on a full tensor grid, interpolated by a CasADi B-spline.
 
-    This is what the seed did with Tani & Iuchi's data (smooth in every angle, differentiable,
+    This is what Hubbard et al. did with Tani & Iuchi's data (smooth in every angle, differentiable,
     callable with SX). Grid axes absent from the table do not affect the result. The B-spline
     interpolates the grid values exactly and extrapolates its end polynomials outside the grid.
     Axes with 2 or 3 values use linear or quadratic B-splines, 4 or more cubic ones.

@@ -26,7 +26,7 @@ def smoothed_speed(v, eps: float = DEFAULT_EPS):
 def coulomb_friction(v, normal_force, mu: float = DEFAULT_MU, eps: float = DEFAULT_EPS):
     """Friction force ``f = -mu N v / sqrt(v.v + eps^2)`` on a ski moving at velocity ``v``.
 
-    ``normal_force`` is the magnitude N (body weight in the seed, or a computed normal
+    ``normal_force`` is the magnitude N (body weight in the dissertation, or a computed normal
     constraint force); ``v`` a 3-vector (CasADi or numpy, numpy may be 3 x n samples).
     """
     return -mu * normal_force * v / smoothed_speed(v, eps)

@@ -1,4 +1,4 @@
-"""Validated problem → model and environment objects (the stage after ``problems.py``)."""
+"""Validated problem → model and environment objects (the stage after ``problems/loading.py``)."""
 
 from __future__ import annotations
 

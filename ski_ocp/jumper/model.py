@@ -1,15 +1,16 @@
 """Four-link planar ski jumper of Hubbard, Hibbard, Yeadon & Komor (1989) (docs/MODELLING.md).
 
-Links (seed symbols): 1 skis (with boots, bindings and feet), 2 legs, 3 torso+head, 4 arms.
+Links (symbols of Hubbard et al. 1989): 1 skis (with boots, bindings and feet), 2 legs,
+3 torso+head, 4 arms.
 ``q = [x, y, th1, th2, th3, th4]`` with ``(x, y)`` the rear tip of the skis P0 and ``th_i`` the
 absolute link angles from +x, counter-clockwise positive. Joints: P1 ankle, P2 hip, P3
-shoulder, P4 wrist. Relative angles (seed eq. 12): ``theta = th2 - th1`` (ankle),
+shoulder, P4 wrist. Relative angles (Hubbard et al. 1989, eq. 12): ``theta = th2 - th1`` (ankle),
 ``sigma = th2 - th3`` (hip), ``phi = th3 - th4`` (shoulder); flight-path angle
 ``th0 = -atan2(u_y, u_x)`` and angle of attack ``alpha = th1 + th0`` with ``u = v_cm - wind``.
 
-Generalised forces (seed eq. 13): the aerodynamic force ``F = L + D`` acts at P0 together with
-``MB = PM + ((r_cm - P0) x F)_z``; ``Ta, Th, Ts`` are the ankle, hip and shoulder torques, each
-the torque of link i on link i+1, counter-clockwise positive:
+Generalised forces (Hubbard et al. 1989, eq. 13): the aerodynamic force ``F = L + D`` acts at
+P0 together with ``MB = PM + ((r_cm - P0) x F)_z``; ``Ta, Th, Ts`` are the ankle, hip and
+shoulder torques, each the torque of link i on link i+1, counter-clockwise positive:
 ``Q = [Fx, Fy, MB - Ta, Ta - Th, Th - Ts, Ts]``.
 """
 
@@ -234,7 +235,7 @@ class Jumper:
         L, D, PM = self.aero.loads(alpha, theta, sigma, phi, qdyn)
         L, D = lift_factor * L, drag_factor * D
         e = u / speed
-        # Lift is u rotated +90 deg, drag along -u (seed eqs. 10a, 10b).
+        # Lift is u rotated +90 deg, drag along -u (Hubbard et al. 1989, eqs. 10a, 10b).
         F = L * ca.vertcat(-e[1], e[0]) - D * e
         d = r_cm - ca.vertcat(q[0], q[1])
         MB = PM + d[0] * F[1] - d[1] * F[0]

@@ -5,7 +5,7 @@ lifted above the path; the landing at true scale; the take-off conditions as a t
 ``angles`` (segment angles AS/AL/AT/AU; ski, flight-path and attack angles), ``torques``
 (joint torques and relative joint angles, with the bounds of an optimal flight dashed) and
 ``aerodynamics`` (lift and drag, angular momentum, pitching moment: one unit per panel).
-A panel names the seed figure it corresponds to only when it shows the same flight
+A panel names the paper's figure it corresponds to only when it shows the same flight
 (``SEED_FIGURES``). Conventions: ``docs/FIGURES.md``.
 """
 
@@ -15,7 +15,6 @@ import math
 from pathlib import Path
 
 import numpy as np
-from matplotlib.lines import Line2D
 
 from ski_ocp.results.figures import bound_lines, label_axes, save_each, subplots
 from ski_ocp.results.tables import read_csv
@@ -24,9 +23,12 @@ DEG = 180.0 / np.pi
 # the figures of the 1989 paper that show the same flight as a named problem (the rigid
 # flight from Table 3; the paper's optimised flight is preliminary but from the same take-off)
 SEED_FIGURES = {
-    "hubbard1989-rigid": {"trajectory": "seed Fig. 6", "segments": "seed Fig. 8b",
-                          "attack": "seed Fig. 7a", "momentum": "seed Fig. 7b"},
-    "hubbard1989-optimal": {"segments": "seed Fig. 8c, the paper's preliminary optimum"},
+    "hubbard1989-rigid": {"trajectory": "Hubbard et al. 1989, Fig. 6",
+                          "segments": "Hubbard et al. 1989, Fig. 8b",
+                          "attack": "Hubbard et al. 1989, Fig. 7a",
+                          "momentum": "Hubbard et al. 1989, Fig. 7b"},
+    "hubbard1989-optimal": {"segments": "Hubbard et al. 1989, Fig. 8c, the paper's preliminary "
+                                        "optimum"},
 }
 SEGMENT_COLOURS = {"skis": "k", "legs + torso": "tab:red", "arms": "tab:orange"}
 JOINTS = (("Ta", "ankle Ta", "ankle_torque", "theta", "theta (ankle)", "theta_deg"),
@@ -46,7 +48,7 @@ def _title(summary):
 
 
 def seed_figure(summary, which: str) -> str:
-    """The seed figure that shows the same flight as this panel, or "" (a problem changed by
+    """The paper's figure that shows the same flight as this panel, or "" (a problem changed by
     ``--set`` overrides is no longer the paper's flight)."""
     if summary.get("overrides"):
         return ""
@@ -92,6 +94,7 @@ def lift_above_hill(tr, hill, frames, magnify, clearance=1.0) -> float:
 
 
 def _segment_legend():
+    from matplotlib.lines import Line2D
     return [Line2D([], [], color=c, lw=1.8, label=s) for s, c in SEGMENT_COLOURS.items()]
 
 

@@ -7,7 +7,7 @@
 - ``rigid-omega``: rigid flight (rigid-maintenance torques), the take-off angular velocity omega
   the only decision variable, maximise distance.
 - ``calibrate``: rigid flight with the lift and drag scales as decision variables, fitted so
-  that the flight reaches the target distance and flight time (the seed's calibration).
+  that the flight reaches the target distance and flight time (Hubbard et al.'s calibration).
 
 The rigid flights end at the first contact of any point with the hill. That event is
 not smooth in the decision variables where the touching point changes, so the rigid problems

@@ -30,7 +30,7 @@ from ski_ocp.results.tables import csv_text, read_csv
 # Hubbard et al. 1989: "1.1 m/s larger vertical takeoff velocity ... increases jump distance in
 # the neighborhood of 7 m". Shown beside our numbers, never used as a result.
 SEED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
-                    "source": "seed 000 (Hubbard et al. 1989), discussion of Table 2; SPEC 1.7"}
+                    "source": "Hubbard et al. 1989, discussion of Table 2"}
 
 
 # Problem sections whose values enter the optimal-flight NLP only as constants (see

@@ -17,14 +17,16 @@ from ski_ocp.problems.schema import JumperProblem
 # The source papers' numbers (Hubbard et al. 1989), shown beside ours — never used as results.
 SEED_REFERENCE = {
     "hubbard1989-rigid": {"distance_m": 91.86, "flight_time_s": 3.62,
-                          "source": "seed 000, Fig. 6 (rigid flight, Table 3)"},
+                          "source": "Hubbard et al. 1989, Fig. 6 (rigid flight, Table 3)"},
     "hubbard1989-optimal": {"distance_m": 95.3, "flight_time_s": 4.4,
-                            "source": "seed 000, Fig. 8c (preliminary optimised flight)"},
-    "nykanen1988-optimal": {"distance_m": 89.5, "source": "seed 000, Table 1 (measured, M.N.)"},
+                            "source": "Hubbard et al. 1989, Fig. 8c (preliminary optimised "
+                                      "flight)"},
+    "nykanen1988-optimal": {"distance_m": 89.5,
+                            "source": "Hubbard et al. 1989, Table 1 (measured, M.N.)"},
     "ulaga1988-optimal": {"distance_m": 72.0,
-                          "source": "seed 000, Table 1 (measured, P.U., second round)"},
+                          "source": "Hubbard et al. 1989, Table 1 (measured, P.U., second round)"},
     "edwards1988-optimal": {"distance_m": 55.0, "flight_time_s": 2.0,
-                            "source": "seed 000, Table 1 and text (measured, M.E.)"},
+                            "source": "Hubbard et al. 1989, Table 1 and text (measured, M.E.)"},
 }
 SEED_REFERENCE["hubbard1989-rigid-omega"] = SEED_REFERENCE["hubbard1989-rigid"]
 SEED_REFERENCE["calibrate-hubbard1989"] = SEED_REFERENCE["hubbard1989-rigid"]
@@ -78,7 +80,7 @@ def summary_of(problem: JumperProblem, **numbers) -> dict:
 
 
 def is_seed_takeoff(problem: JumperProblem) -> bool:
-    """True if the problem starts from its take-off preset unchanged: only then do the seed's
+    """True if the problem starts from its take-off preset unchanged: only then do Hubbard et al.'s
     numbers for that take-off apply (``--set takeoff.vy=-1.5`` is another jump)."""
     spec = problem.takeoff
     base = TAKEOFFS.get(spec.preset) if spec.preset else None

@@ -32,7 +32,6 @@ from typing import Callable, Sequence
 
 import casadi as ca
 import numpy as np
-from scipy.integrate import DOP853
 
 COORDINATE_NAMES = ("Rx", "Ry", "Rz", "phi", "theta", "psi")
 
@@ -89,7 +88,7 @@ def body_angular_velocity(phi, theta, phid, thetad, psid):
 
 @dataclass(frozen=True)
 class LinearLaw:
-    """``start + (end - start) t / duration`` (the seed's laws, eqs. 2.13-2.20)."""
+    """``start + (end - start) t / duration`` (the dissertation's laws, eqs. 2.13-2.20)."""
     start: float
     end: float
     duration: float
@@ -270,7 +269,8 @@ class System:
 
     def planar_contact(self, body, edge_angle: float, pitch: float, yaw: float,
                        line_through=(0.0, 0.0), group: str = "planar_contact") -> None:
-        """Ski-type contact: fixed roll, pitch, yaw, and no sideways slip (seed eqs. 2.3-2.6).
+        """Ski-type contact: fixed roll, pitch, yaw, and no sideways slip (dissertation eqs.
+        2.3-2.6).
 
         The body's origin stays on the horizontal line through ``line_through`` with heading
         ``yaw``: ``(Rx - x0) sin(psi) - (Ry - y0) cos(psi) = 0``.
@@ -285,7 +285,7 @@ class System:
                         f"{group}.no_lateral_slip", group)
 
     def spherical(self, b1, r1P, b2, r2P, group: str = "spherical") -> None:
-        """Point ``r1P`` of body 1 coincides with point ``r2P`` of body 2 (seed eq. 2.7)."""
+        """Point ``r1P`` of body 1 coincides with point ``r2P`` of body 2 (dissertation eq. 2.7)."""
         gap = self.point_position(b1, r1P) - self.point_position(b2, r2P)
         for k, axis in enumerate("xyz"):
             self.constraint(gap[k], f"{group}.{axis}", group)
@@ -294,7 +294,7 @@ class System:
                   group: str = "prismatic") -> None:
         """Slider along ``axis_local_b1`` of body 1; body frames taken as aligned at rest.
 
-        Following the seed (eqs. 2.8-2.12): with ``h1, h2`` the two body-1 directions normal
+        Following the dissertation (eqs. 2.8-2.12): with ``h1, h2`` the two body-1 directions normal
         to the axis ``h`` and ``g, g1`` body 2's copies of ``h`` and ``h1``, the constraints
         are ``h1.g = h2.g = h2.g1 = 0`` (no relative rotation) and ``h1.d = h2.d = 0``
         (no translation across the axis) with ``d`` from point 1 to point 2.
@@ -323,7 +323,8 @@ class System:
 
     def drive_distance(self, b1, point1, b2, point2, law: Callable, name: str = "distance",
                        group: str | None = None) -> None:
-        """Rheonomic driver ``|r2 - r1| = law(t)`` between two body points (seed eq. 2.21)."""
+        """Rheonomic driver ``|r2 - r1| = law(t)`` between two body points (dissertation
+        eq. 2.21)."""
         d = self.point_position(b2, point2) - self.point_position(b1, point1)
         self.constraint(ca.sqrt(ca.dot(d, d)) - law(self.t), name, group)
 
@@ -400,7 +401,7 @@ class System:
                 + self.point_force(b1, -magnitude * e, point1))
 
     def augmented_residual(self, qdd, lam, Qe) -> ca.SX:
-        """Residual of seed eq. 2.1, for collocation:
+        """Residual of dissertation eq. 2.1, for collocation:
         ``[M q'' + Cq^T lam - Qe - Qv; Cq q'' - Qd]``."""
         M, Cq = self.mass_matrix(), self.Cq()
         return ca.vertcat(ca.mtimes(M, qdd) + ca.mtimes(Cq.T, lam) - Qe
@@ -445,7 +446,8 @@ class NumericSystem:
 
     def accelerations(self, q, qd, t, p=(), baumgarte: tuple[float, float] | None = None,
                       lam_coupling=True):
-        """Solve seed eq. 2.1 for ``(q'', lam)``; Baumgarte adds ``-2 a C' - b^2 C`` to Qd."""
+        """Solve dissertation eq. 2.1 for ``(q'', lam)``; Baumgarte adds ``-2 a C' - b^2 C`` to
+        Qd."""
         M, Cq, F, Qd, B = (np.asarray(x)
                            for x in self.f_terms(q, qd, t, np.asarray(p, dtype=float)))
         if baumgarte is not None:
@@ -533,7 +535,7 @@ class Trajectory:
 def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
              rtol=1e-10, atol=1e-11, projection=True, baumgarte=None, max_step=np.inf,
              lam_coupling=True) -> Trajectory:
-    """Integrate the index-1 form of seed eq. 2.1 with DOP853.
+    """Integrate the index-1 form of dissertation eq. 2.1 with DOP853.
 
     Drift control: with ``projection`` the state is projected back onto ``C = 0, C' = 0``
     after every accepted step (and the output samples, interpolated within a step, are
@@ -562,6 +564,7 @@ def simulate(num: NumericSystem, q0, qd0, t_eval, push: Callable | None = None,
         out_q.append(np.array(q0))
         out_qd.append(np.array(qd0))
         k = 1
+    from scipy.integrate import DOP853
     solver = DOP853(rhs, 0.0, y, float(t_eval[-1]), rtol=rtol, atol=atol, max_step=max_step)
     n_steps = 0
     while k < len(t_eval):

@@ -3,10 +3,10 @@
 Coordinates ``q = [x, y, th1, ..., thn]``: ``(x, y)`` is ``P0``, the free (rear) end of link 1,
 and ``th_i`` the absolute angle of link i from +x, counter-clockwise positive. The joints are
 ``P_i = P_{i-1} + l_i (cos th_i, sin th_i)`` and the CM of link i lies at
-``P_{i-1} + b_i (cos th_i, sin th_i)`` (seed eqs. 2-4). Gravity acts in -y.
+``P_{i-1} + b_i (cos th_i, sin th_i)`` (Hubbard et al. 1989, eqs. 2-4). Gravity acts in -y.
 
 The equations ``M(q) q'' + bias(q, q') = Q`` are derived symbolically with CasADi from the
-Lagrangian ``T - V`` (seed eqs. 5-8):
+Lagrangian ``T - V`` (Hubbard et al. 1989, eqs. 5-8):
 
     M    = d2T / dq' dq'
     bias = (d/dq (dT/dq')) q' - dT/dq + dV/dq
@@ -83,7 +83,7 @@ class PlanarChain:
                 for i in range(self.n + 1)]
 
     def link_com(self, q, i: int):
-        """CM of link ``i`` (1-based, as in the seed)."""
+        """CM of link ``i`` (1-based, as in Hubbard et al. 1989)."""
         if not 1 <= i <= self.n:
             raise IndexError(f"link index {i} outside 1..{self.n}")
         coms = _call(self._fun["link_coms"], q)

@@ -35,7 +35,7 @@ Algebraic unknowns Z_r exist at every point of every interval (with piecewise-co
 an algebraic such as an acceleration jumps at a mesh node, so neighbours do not share it).
 
 ``interval_function`` builds ONE casadi SX Function of an interval (defects, algebraic residuals,
-path constraints, quadrature), which ``solve.py`` maps over the mesh.
+path constraints, quadrature), which ``nlp.py`` maps over the mesh.
 """
 
 from __future__ import annotations

@@ -655,7 +655,8 @@ class CollocationNLP:
         lam = None
         if isinstance(guess, Solution):
             tf = guess.final_time
-            get = lambda name, t: guess.sample(name, t)  # noqa: E731
+            # held at the guess's end beyond its horizon (a final time clipped to new bounds)
+            get = lambda name, t: guess.sample(name, np.clip(t, 0.0, tf))  # noqa: E731
             p_get = guess.parameters
             lam_x, lam_g = guess.multipliers["lam_x"], guess.multipliers["lam_g"]
             same_nlp = (guess.mesh.same_as(self.mesh)

@@ -6,7 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ski_ocp.errors import InputError
 from ski_ocp.ocp.collocation import Transcription
 from ski_ocp.ocp.mesh import Mesh
 
@@ -24,12 +23,33 @@ def by_name(vars_, matrix) -> dict:
     return out
 
 
-@dataclass
+def horizon_times(t, final_time: float) -> np.ndarray:
+    """``t`` [s] as a 1-D float array, checked to lie in the horizon [0, final_time] (up to
+    1e-9 of it, then clipped onto it).
+
+    Raises
+    ------
+    ValueError
+        For a time outside the horizon or not finite, naming the first one and the horizon.
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=float))
+    tol = 1e-9 * max(abs(final_time), 1.0)
+    bad = ~np.isfinite(t) | (t < -tol) | (t > final_time + tol)
+    if bad.any():
+        raise ValueError(f"time {t[bad][0]:.6g} s is outside the horizon [0, "
+                         f"{final_time:.6g}] s")
+    return np.clip(t, 0.0, final_time)
+
+
+@dataclass(eq=False, repr=False)
 class Solution:
     """An OCP solution, by name. Arrays of states, controls and algebraics are aligned with ``t``
     (all state points: t0, then each interval's state points); size-1 variables are 1-D arrays,
     larger ones (len(t), size). A control at an interval's end point is that interval's own
-    value; an algebraic at t0 comes from the first interval's polynomial."""
+    value; an algebraic at t0 comes from the first interval's polynomial.
+
+    Two solutions are equal only if they are the same object (their arrays are not compared);
+    the repr is one line (status, iterations, objective, horizon, variables)."""
 
     t: np.ndarray
     states: dict
@@ -110,13 +130,25 @@ class Solution:
                    _lam_x=np.array(res["lam_x"]).ravel(), _lam_g=np.array(res["lam_g"]).ravel(),
                    _constants=cval)
 
+    def __repr__(self) -> str:
+        names = self.names
+        shown = ", ".join(names[:8]) + (f", … ({len(names)} in all)" if len(names) > 8 else "")
+        return (f"Solution(status={self.status!r}, success={self.success}, iterations="
+                f"{self.iterations}, objective={self.objective:.6g}, final_time="
+                f"{self.final_time:.6g} s, {self.t.size} points, variables: {shown})")
+
+    @property
+    def names(self) -> list[str]:
+        """The names :meth:`sample` knows: states, controls, algebraics, parameters."""
+        return [*self.states, *self.controls, *self.algebraics, *self.parameters]
+
     # ---- dense output ---------------------------------------------------------------------
     def _role(self, name):
         var = self._nlp.ocp.variables.get(name)
         if var is None:  # the der(x) algebraics of implicit dynamics live in the canonical form
             var = next((v for v in self._nlp.canon.algebraics if v.name == name), None)
         if var is None:
-            raise InputError("no such variable", field=name)
+            raise KeyError(f"no variable {name!r}; known: {', '.join(self.names)}")
         return var
 
     def _column(self, vars_, name):
@@ -125,19 +157,41 @@ class Solution:
             if v.name == name:
                 return slice(off, off + v.size)
             off += v.size
-        raise InputError("no such variable", field=name)
+        raise KeyError(f"no variable {name!r}; known: {', '.join(self.names)}")
 
     def sample(self, name: str, t) -> np.ndarray:
         """Value of a state, control, algebraic or parameter at times ``t``, using the
         transcription's own interpolants (states: collocation polynomials; controls:
-        piecewise constant or linear as transcribed; algebraics: polynomial through the points)."""
+        piecewise constant or linear as transcribed; algebraics: polynomial through the points).
+
+        Parameters
+        ----------
+        name : str
+            A variable of :attr:`names`.
+        t : float or array_like
+            Times [s] in the horizon [0, ``final_time``].
+
+        Returns
+        -------
+        numpy.ndarray
+            ``(len(t),)`` for a scalar variable, ``(len(t), size)`` otherwise.
+
+        Raises
+        ------
+        KeyError
+            For an unknown name (the message lists the known ones).
+        ValueError
+            For a time outside the horizon (no extrapolation, no clamping).
+        """
         nlp, b, tr = self._nlp, self._blocks, self.transcription
-        cn = nlp.canon
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        tf = self.final_time
+        t = horizon_times(t, tf)
         if name in self.parameters:
             return np.full(t.shape, self.parameters[name])
+        if nlp is None:
+            raise KeyError(f"no variable {name!r}; known: {', '.join(self.names)}")
+        cn = nlp.canon
         var = self._role(name)
-        tf = self.final_time
         xi = np.clip(t / tf, 0.0, 1.0)
         k = self.mesh.interval_of(xi)
         tau = (xi - self.mesh.starts[k]) / self.mesh.lengths[k]

@@ -1,7 +1,7 @@
 """Optimal-control problem statement, independent of any transcription.
 
 What is solved lives here; how it is solved (transcription, mesh, solver) lives in
-``collocation.py``, ``mesh.py`` and ``solve.py``. The statement reads like the mathematics::
+``collocation.py``, ``mesh.py`` and ``nlp.py``. The statement reads like the mathematics::
 
     ocp = OCP()
     x = ocp.state("x", lb=-1, ub=2, kind="position")

@@ -23,6 +23,7 @@ from pathlib import Path
 TABLE = Path(__file__).resolve().parent / "ipopt_options.json"
 
 # Ipopt's own list of linear solvers; which of them load depends on the build and on HSL
+DEFAULT_LINEAR_SOLVER = "mumps"   # bundled with CasADi's Ipopt: always loads
 LINEAR_SOLVERS = ("mumps", "ma27", "ma57", "ma77", "ma86", "ma97", "spral", "pardiso",
                   "pardisomkl")
 
@@ -83,7 +84,10 @@ def available_linear_solvers() -> tuple[str, ...]:
 
 def check_linear_solver(value: str) -> str:
     """Pydantic validator: ``value`` must be a linear solver this build can load (a probe that
-    cannot run at all refuses nothing)."""
+    cannot run at all refuses nothing). MUMPS, the one CasADi's Ipopt is built with and the
+    default, is not probed; any other name is probed at most once per process."""
+    if value == DEFAULT_LINEAR_SOLVER:
+        return value
     if _loads(value) is False:
         raise ValueError(f"linear solver '{value}' cannot be loaded by this CasADi/Ipopt build;"
                          f" available: {', '.join(available_linear_solvers()) or 'none'}")

@@ -288,8 +288,10 @@ class JumperObjective(_Strict):
 
 
 class Calibration(_Strict):
-    target_distance: Finite = Field(91.86, gt=0, le=1000, description="m (seed Fig. 6)")
-    target_flight_time: Finite = Field(3.62, gt=0, le=MAX_DURATION, description="s (seed)")
+    target_distance: Finite = Field(91.86, gt=0, le=1000,
+                                    description="m (Hubbard et al. 1989, Fig. 6)")
+    target_flight_time: Finite = Field(3.62, gt=0, le=MAX_DURATION,
+                                       description="s (Hubbard et al. 1989)")
     parameters: list[Literal["lift_scale", "drag_scale"]] = ["lift_scale", "drag_scale"]
 
 

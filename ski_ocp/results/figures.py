@@ -9,17 +9,24 @@ bounds an optimum can ride are dashed lines.
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 from pathlib import Path
 
 import numpy as np
-from matplotlib.figure import Figure
-from matplotlib.ticker import ScalarFormatter
 
-FORMATS = ("png", "svg", "pdf")
+from ski_ocp.results import FORMATS
+
+__all__ = ["FORMATS", "subplots", "no_offsets", "figure_paths", "save_figure", "captured",
+           "label_axes", "constant_band", "flat_if_constant", "bound_lines", "save_each"]
+
+# while ``captured()`` is active in this context: the list that collects (name, figure) pairs
+_CAPTURE: contextvars.ContextVar[list | None] = contextvars.ContextVar("figures", default=None)
 
 
 def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, **kwargs):
     """A new figure and its axes, like ``pyplot.subplots`` but owned by no global state."""
+    from matplotlib.figure import Figure
     fig = Figure(figsize=figsize)
     return fig, fig.subplots(nrows, ncols, **kwargs)
 
@@ -27,6 +34,7 @@ def subplots(nrows: int = 1, ncols: int = 1, *, figsize=None, **kwargs):
 def no_offsets(fig) -> None:
     """Turn off matplotlib's offset tick labels on every axis of ``fig`` (tick labels then
     show the values themselves, so a change of 3 µm on 18 mm cannot pass for a trend)."""
+    from matplotlib.ticker import ScalarFormatter
     for ax in fig.axes:
         for axis in (ax.xaxis, ax.yaxis):
             fmt = axis.get_major_formatter()
@@ -62,10 +70,27 @@ def save_figure(fig, path, dpi: int = 110, formats=None, tight: bool = True,
     no_offsets(fig)
     if tight:
         fig.tight_layout()
+    collected = _CAPTURE.get()
+    if collected is not None:   # in memory (``captured``): nothing written
+        collected.append((Path(path).stem, fig))
+        return []
     paths = figure_paths(path, formats)
     for p in paths:
         fig.savefig(p, dpi=dpi, **savefig)
     return paths
+
+
+@contextlib.contextmanager
+def captured():
+    """Collect the figures :func:`save_figure` is given in this context instead of writing
+    them: ``with captured() as figures: ...`` leaves ``[(name, Figure), ...]`` in ``figures``
+    (name: the file name without suffix). Context-local (``contextvars``), not pyplot state."""
+    collected: list = []
+    token = _CAPTURE.set(collected)
+    try:
+        yield collected
+    finally:
+        _CAPTURE.reset(token)
 
 
 def label_axes(ax, xlabel, ylabel, title, **legend):

@@ -10,9 +10,10 @@ import numpy as np
 from ski_ocp.results import store
 
 
-@dataclass
+@dataclass(eq=False)
 class RunResult:
-    """What a run produced, independent of how it is stored."""
+    """What a run produced, independent of how it is stored. Two results are equal only if
+    they are the same object (their arrays are not compared)."""
     kind: str                      # 'jumper' or 'skier'
     task: str
     success: bool

@@ -19,10 +19,9 @@ import subprocess
 import tempfile
 import time
 from datetime import datetime, timezone
-from importlib import metadata
+from importlib import metadata, util
 from pathlib import Path
 
-import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
@@ -37,7 +36,7 @@ def versions() -> dict:
     """Provenance of a result: ski_ocp's version, every dependency that affects the numbers,
     the platform, the date (UTC, ISO 8601) and, run from a git checkout, its revision with a
     ``dirty`` flag for uncommitted changes (left out when git or the checkout is absent)."""
-    out = {"ski_ocp": __version__, "casadi": ca.__version__, "ipopt": ipopt_version(),
+    out = {"ski_ocp": __version__, "casadi": _casadi_version(), "ipopt": ipopt_version(),
            "python": platform.python_version()}
     for dist in _NUMERIC_DEPENDENCIES:
         try:
@@ -80,13 +79,23 @@ def git_revision() -> dict | None:
     return {"revision": sha, "dirty": bool(status)}
 
 
+def _casadi_version() -> str | None:
+    try:
+        return metadata.version("casadi")
+    except metadata.PackageNotFoundError:
+        return None
+
+
 def ipopt_version() -> str:
-    """Ipopt's version as bundled in CasADi, read off the shared library's file name."""
-    for cand in sorted(Path(ca.__file__).parent.glob("libipopt.so.*")):
+    """Ipopt's version as bundled in CasADi, read off the shared library's file name (without
+    importing CasADi)."""
+    spec = util.find_spec("casadi")
+    folder = Path(spec.origin).parent if spec is not None and spec.origin else None
+    for cand in sorted(folder.glob("libipopt.so.*")) if folder is not None else ():
         parts = cand.name.split(".so.")[-1]
         if parts.count(".") == 2:
             return parts
-    return "unknown (bundled with casadi " + ca.__version__ + ")"
+    return f"unknown (bundled with casadi {_casadi_version()})"
 
 
 def failed_dir(out: Path) -> Path:
@@ -285,7 +294,37 @@ def _swap_in(staging: Path, target: Path) -> None:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
 
 
-def load(result_dir: Path) -> tuple[dict, dict[str, np.ndarray]]:
+def load(result_dir) -> tuple[dict, dict[str, np.ndarray]]:
+    """A saved result folder's ``solution.json`` (a dict) and ``trajectory.csv`` (column name →
+    array, a ``t`` column [s] with two samples or more).
+
+    Raises
+    ------
+    InputError
+        One line naming the folder or file: no such folder, a file, a missing or unreadable
+        ``solution.json`` / ``trajectory.csv``, no JSON object, no ``t`` column.
+    """
     result_dir = Path(result_dir)
-    summary = json.loads((result_dir / "solution.json").read_text())
-    return summary, read_csv(result_dir / "trajectory.csv")
+    if not result_dir.is_dir():
+        raise InputError("not a result folder (no such folder)" if not result_dir.exists()
+                         else "not a result folder (a file)", file=result_dir)
+    for name in ("solution.json", "trajectory.csv"):
+        if not (result_dir / name).is_file():
+            raise InputError(f"not a result folder (no {name})", file=result_dir)
+    try:
+        summary = json.loads((result_dir / "solution.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError, UnicodeDecodeError) as err:
+        raise InputError(f"unreadable: {err}".splitlines()[0],
+                         file=result_dir / "solution.json") from None
+    if not isinstance(summary, dict):
+        raise InputError("not a result record (no JSON object)",
+                         file=result_dir / "solution.json")
+    try:
+        tr = read_csv(result_dir / "trajectory.csv")
+    except (OSError, ValueError, IndexError, UnicodeDecodeError) as err:
+        raise InputError(f"unreadable: {err}".splitlines()[0],
+                         file=result_dir / "trajectory.csv") from None
+    if "t" not in tr or len(tr["t"]) < 2:
+        raise InputError("needs a column t and two samples or more",
+                         file=result_dir / "trajectory.csv")
+    return summary, tr

@@ -2,9 +2,9 @@
 
 CSV files with columns ``t, Fx, Fy, Fz`` (s, N; force of the leg on the binding in the ski
 frame: x along the ski, y to its left, z up). Lines starting with ``#`` are comments. The
-workflow of the seed (after Fintelman et al.): segment the record into strokes where the
-vertical force exceeds a threshold, fit each stroke by a Fourier series whose period is the
-stroke's duration, and use the continuous fit as the push force of the model.
+workflow of the skate-skiing dissertation (after Fintelman et al.): segment the record into
+strokes where the vertical force exceeds a threshold, fit each stroke by a Fourier series whose
+period is the stroke's duration, and use the continuous fit as the push force of the model.
 
 No measured data are public; ``synthetic_force_binding`` generates a labelled stand-in
 (``python -m ski_ocp.skier.forcedata --write-synthetic PATH``; the shipped file is

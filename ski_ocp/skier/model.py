@@ -5,13 +5,13 @@ with boot (slender rod along its local x), body 2 the lower leg (rod along its l
 body 3 the rest of the skier with its origin at the skier's centre of mass. X forward along
 the track, Y left, Z up; rotations ``A = Rz(psi) Rx(phi) Ry(theta)``.
 
-The 17 constraints (seed Table 2.1), in the order of the multipliers ``lam``:
+The 17 constraints (dissertation Table 2.1), in the order of the multipliers ``lam``:
 
 ====  ==========================  =======================================================
 0-3   ``ski_snow``                phi1 = edge, theta1 = 0, psi1 = ski yaw, no lateral slip
 4-6   ``ankle``                   spherical, ``R1 + A1 r1P = R2 + A2 r2P``
 7-11  ``knee``                    prismatic along the leg's local z (3 rotations, 2 slides)
-12    ``track_height``            ``R1z = z(t)`` (seed) or the inclined plane in position
+12    ``track_height``            ``R1z = z(t)`` (dissertation) or the inclined plane in position
 13-15 ``leg_roll/pitch/yaw``      ``phi2, theta2, psi2`` follow their laws of t
 16    ``leg_extension``           ``|R3 - R1| = l(t)``
 ====  ==========================  =======================================================
@@ -27,13 +27,13 @@ affect reactions. Only force components along the ski line change the glide: a
 world-vertical push does nothing, and with the track height prescribed in time gravity does
 no work on the glide. Hence also the inclined track in position (``track="incline"``).
 
-Forces (docs/MODELLING.md): gravity; smoothed Coulomb friction on the ski,
-``f = -mu N v1 / sqrt(v1.v1 + eps^2)``, applied at the ski's centre of mass with ``v1`` the
-ski's velocity (seed eq. 2.23), N the body weight (seed default) or the snow's normal
-reaction computed from the track-height multiplier ``lam[12]``: the constraint force on the
-ski is ``-lam12 grad_R1 C13``, so ``N = -lam12 |grad_R1 C13|`` (= ``-lam12`` on the seed's
-track, ``-lam12 / cos(slope)`` on the incline); air drag on body 3 ``-1/2 rho CdA |v3| v3``;
-a push force given in the ski frame, ``A1 F``, on body 3's centre of mass.
+Forces (docs/MODELLING.md): gravity; smoothed Coulomb friction on the ski, ``f = -mu N v1 /
+sqrt(v1.v1 + eps^2)``, applied at the ski's centre of mass with ``v1`` the ski's velocity
+(dissertation eq. 2.23), N the body weight (the dissertation's default) or the snow's normal
+reaction computed from the track-height multiplier ``lam[12]``: the constraint force on the ski
+is ``-lam12 grad_R1 C13``, so ``N = -lam12 |grad_R1 C13|`` (= ``-lam12`` on the dissertation's
+track, ``-lam12 / cos(slope)`` on the incline); air drag on body 3 ``-1/2 rho CdA |v3| v3``; a
+push force given in the ski frame, ``A1 F``, on body 3's centre of mass.
 """
 
 from __future__ import annotations
@@ -81,14 +81,15 @@ class SkaterParameters:
     ski_pitch_deg: float = 0.0
     ski_yaw_deg: float = 15.0
     leg_yaw_deg: float | None = None          # None: equal to the ski yaw
-    track: str = "time"                       # "time": R1z = z(t) (seed); "incline": in position
+    # "time": R1z = z(t) (dissertation); "incline": in position
+    track: str = "time"
     track_height: tuple = (0.0, 0.14)         # z(0), z(T) of the time law [m]
     track_slope_deg: float = 2.0              # incline, uphill along the ski line
     leg_roll_deg: tuple = (0.0, 45.0)
     leg_pitch_deg: tuple = (-20.0, 20.0)
     leg_extension: tuple = (0.5, 0.9)         # |R3 - R1| [m]
     duration: float = 1.0
-    law: str = "linear"                       # "linear" (seed), "cosine", "fourier"
+    law: str = "linear"                       # "linear" (dissertation), "cosine", "fourier"
     fourier_laws: Mapping | None = None       # driver name -> (a0, a, b, period) for law="fourier"
     g: float = 9.81
     mu: float = 0.03
@@ -221,7 +222,7 @@ class Skier:
         return out
 
     def equations(self, friction=True, drag=True) -> dict:
-        """Symbols and SX expressions of seed eq. 2.1, for a collocation transcription.
+        """Symbols and SX expressions of dissertation eq. 2.1, for a collocation transcription.
 
         Returns ``q, qd, qdd, t, lam, push`` (symbols), ``M, Qv, Qe, C, Cq, Ct, Qd, Cdot``
         and ``residual = [M qdd + Cq^T lam - Qe - Qv; Cq qdd - Qd]``; ``Qe`` contains ``lam``
@@ -308,7 +309,7 @@ class Skier:
         return ca.mtimes(ca.jacobian(self.slider_length(), s.q), s.qd)
 
     def extension_length(self):
-        """``l = |R3 - R1|``, the seed's leg extension (eq. 2.21), which follows from d."""
+        """``l = |R3 - R1|``, the dissertation's leg extension (eq. 2.21), which follows from d."""
         s = self.system
         d = s.body(self.upper).R - s.body(self.ski).R
         return ca.sqrt(ca.dot(d, d))
@@ -562,7 +563,8 @@ class ReplayConfig:
     threshold: float | None = None      # N; None: 10 % of the peak Fz
     duration: float | None = None       # None: the stroke's loaded duration
     apply_push: bool = True
-    mu: float | None = 0.03             # None: mean Fy/Fz of the replayed stroke (seed eq. 2.24)
+    # None: mean Fy/Fz of the replayed stroke (dissertation eq. 2.24)
+    mu: float | None = 0.03
     friction: bool = True
     drag: bool = True
     n_samples: int = 201

@@ -1,6 +1,6 @@
 """The skate skier's push-profile optimal-control problems (docs/MODELLING.md), on the OCP engine.
 
-The seed's leg-extension driver is replaced by an actuated prismatic knee: the skier DAE of
+The dissertation's leg-extension driver is replaced by an actuated prismatic knee: the skier DAE of
 ``models/skier.py`` with ``drive_extension=False`` has 16 constraints on 18 coordinates, two
 degrees of freedom (the glide s along the ski line and the slider d = |R3 - R2| along the
 lower leg's axis), and the control is the leg force ``F_leg(t) >= 0`` pushing the lower leg
@@ -14,7 +14,7 @@ Problems (task of the ``SkierProblem``):
 - ``max-distance``: maximise ``X_cm(T) - X_cm(0) + v_X,cm(T) T_glide``;
 - ``min-effort``: minimise ``int F_leg^2 dt`` with a mean CoM X speed at least ``speed_gain``
   above that of the no-push reference (the same stroke with the leg held at l = l(0) by the
-  seed's extension driver, simulated first).
+  dissertation's extension driver, simulated first).
 
 Both: one stroke of duration T from a glide at v0 along the ski with l(0) = extension[0],
 d'(0) = 0; ``0 <= F_leg <= max_force_body_weights m g``, ``l`` within ``control.extension``,
@@ -116,7 +116,7 @@ def settings(problem: SkierProblem) -> PushSettings:
 # the no-push reference stroke
 
 def reference_stroke(st: PushSettings, t_eval=None):
-    """The same stroke with the leg held at l(0) by the seed's extension driver, no push."""
+    """The same stroke with the leg held at l(0) by the dissertation's extension driver, no push."""
     ref_params = replace(st.params, drive_extension=True, mu=st.mu, CdA=st.CdA,
                          leg_extension=(st.extension0, st.extension0))
     t_eval = np.linspace(0.0, ref_params.duration, 401) if t_eval is None else t_eval

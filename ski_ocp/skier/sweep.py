@@ -22,7 +22,7 @@ from ski_ocp.skier.push import (
     solve_push,
 )
 
-# skier push sweeps add the stroke's numbers (names of skier_ocp.point_numbers)
+# skier push sweeps add the stroke's numbers (names of skier.push.point_numbers)
 SKIER_POINT_FIELDS = ("distance_with_glide_m", "final_speed_mps", "no_push_distance_m",
                       "no_push_distance_with_glide_m", "distance_gain_m",
                       "distance_with_glide_gain_m", "distance_with_glide_gain_percent",
@@ -36,7 +36,7 @@ SKIER_POINT_FIELDS = ("distance_with_glide_m", "final_speed_mps", "no_push_dista
                       "final_mesh_iterations", "total_iterations")
 
 
-# problem fields that enter the skier push NLP only as constants (skier_ocp.constants_for):
+# problem fields that enter the skier push NLP only as constants (skier.push.constants_for):
 # a chain that varies only these re-solves one built NLP
 PUSH_CONSTANT_FIELDS = (("stroke", "v0"), ("snow", "mu"), ("air", "cda"),
                         ("control", "max_work"), ("control", "glide_time"))
@@ -74,7 +74,7 @@ class SkierChain:
     """Solves skier push points (skate-push-max-distance / -min-effort), reusing one built NLP
     while only OCP constants vary (``PUSH_CONSTANT_FIELDS``: a v0 sweep), rebuilding it when
     anything else changes (e.g. the ski yaw). Warm: the neighbour's Solution (primal values
-    and, on the same NLP, multipliers). Cold: ``skier_ocp.solve_push`` from the point's own
+    and, on the same NLP, multipliers). Cold: ``skier.push.solve_push`` from the point's own
     no-push stroke (via the coarse mesh), as ``ski-ocp solve`` does — without the Baumgarte
     comparison solve, which a sweep point does not need (the drift-free numbers are the
     result)."""

@@ -1,5 +1,5 @@
-"""The skier tasks: a validated problem in, a RunResult out (the seed's stroke replay, the push
-optimisations)."""
+"""The skier tasks: a validated problem in, a RunResult out (the dissertation's stroke replay,
+the push optimisations)."""
 
 from __future__ import annotations
 
@@ -112,7 +112,7 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
             "kinetic_change_J": float(ref.energy["kinetic"][-1] - ref.energy["kinetic"][0])},
         "timings": sol.timings,
     })
-    # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the seed,
+    # the synthetic (noise-free) force-binding shape Fz(t), the "measured" push of the dissertation,
     # and the same shape scaled to the optimum's mean leg force, for comparison
     fz_bw = forcedata.synthetic_stroke_shape(sol.t / T)[1]
     shape = fz_bw * st.params.body_weight

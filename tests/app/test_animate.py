@@ -5,7 +5,6 @@ and nothing written."""
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
 import pytest
 from PIL import Image
@@ -13,16 +12,15 @@ from PIL import Image
 from ski_ocp.app.cli import main
 from ski_ocp.results.tables import read_csv
 
-RESULTS = Path(__file__).resolve().parents[2] / "results"
 
-
-def _copy(name, tmp_path):
-    src = RESULTS / name
-    if not (src / "solution.json").exists():
-        pytest.skip(f"no committed results/{name}")
-    dst = tmp_path / name
-    shutil.copytree(src, dst, ignore=shutil.ignore_patterns("*.gif", "*.mp4"))
-    return dst
+@pytest.fixture
+def copy_result(result_folder, tmp_path):
+    """``copy_result(name)``: a copy, in tmp_path, of the tests' own run of a named problem."""
+    def copy(name):
+        dst = tmp_path / name
+        shutil.copytree(result_folder(name), dst, ignore=shutil.ignore_patterns("*.gif", "*.mp4"))
+        return dst
+    return copy
 
 
 def _durations(im):
@@ -33,8 +31,8 @@ def _durations(im):
     return out
 
 
-def test_animate_jumper_writes_gif_with_the_frame_count_size_and_real_time_playback(tmp_path):
-    d = _copy("hubbard1989-optimal", tmp_path)
+def test_animate_jumper_writes_gif_with_the_frame_count_size_and_real_time_playback(copy_result):
+    d = copy_result("hubbard1989-optimal")
     assert main(["animate", str(d), "--frames", "24", "--no-mp4", "-q"]) == 0
     gif = d / "flight.gif"
     with Image.open(gif) as im:
@@ -48,16 +46,16 @@ def test_animate_jumper_writes_gif_with_the_frame_count_size_and_real_time_playb
 
 
 @pytest.mark.slow
-def test_animate_jumper_default_frames_stay_under_two_megabytes(tmp_path):
-    d = _copy("hubbard1989-optimal", tmp_path)
+def test_animate_jumper_default_frames_stay_under_two_megabytes(copy_result):
+    d = copy_result("hubbard1989-optimal")
     assert main(["animate", str(d), "--no-mp4", "-q"]) == 0
     with Image.open(d / "flight.gif") as im:
         assert 60 <= im.n_frames <= 100
     assert (d / "flight.gif").stat().st_size < 2_000_000
 
 
-def test_animate_skier_writes_the_stroke_in_slow_motion_when_too_fast_for_a_gif(tmp_path):
-    d = _copy("skate-push-max-distance", tmp_path)
+def test_animate_skier_writes_the_stroke_in_slow_motion_when_too_fast_for_a_gif(copy_result):
+    d = copy_result("skate-push-max-distance")
     assert main(["animate", str(d), "--frames", "41", "--no-mp4", "-q"]) == 0
     with Image.open(d / "stroke.gif") as im:
         assert im.n_frames == 41
@@ -87,16 +85,16 @@ def test_bad_result_dir_is_exit_2_with_one_line_and_nothing_written(tmp_path, ca
         assert sorted(p.name for p in d.iterdir()) == before
 
 
-def test_frame_count_out_of_range_is_exit_2(tmp_path, capsys):
-    d = _copy("hubbard1989-rigid", tmp_path)
+def test_frame_count_out_of_range_is_exit_2(copy_result, capsys):
+    d = copy_result("hubbard1989-rigid")
     assert main(["animate", str(d), "--frames", "1"]) == 2
     assert "--frames" in capsys.readouterr().err
     assert not (d / "flight.gif").exists()
 
 
-def test_mp4_is_written_beside_the_gif_exactly_when_ffmpeg_is_present(tmp_path):
+def test_mp4_is_written_beside_the_gif_exactly_when_ffmpeg_is_present(copy_result):
     from ski_ocp.results.animation import ffmpeg_available
-    d = _copy("hubbard1989-rigid", tmp_path)
+    d = copy_result("hubbard1989-rigid")
     assert main(["animate", str(d), "--frames", "4", "-q"]) == 0
     assert (d / "flight.gif").is_file()
     assert (d / "flight.mp4").is_file() == ffmpeg_available()

@@ -53,9 +53,9 @@ def test_solve_help_names_the_ipopt_log_and_the_linear_solver(capsys):
 
 def test_seed_numbers_are_shown_only_beside_the_seeds_take_off(tmp_path, capsys):
     assert cli.main([*RIGID, "--out", str(tmp_path / "a")]) == 0
-    assert "(seed: 91.86 m)" in capsys.readouterr().out
+    assert "(paper: 91.86 m)" in capsys.readouterr().out
     assert cli.main([*RIGID, "--set", "takeoff.vy=-1.5", "--out", str(tmp_path / "b")]) == 0
-    assert "(seed:" not in capsys.readouterr().out
+    assert "(paper:" not in capsys.readouterr().out
     summary = json.loads((tmp_path / "b" / "solution.json").read_text())
     assert "seed_reference" not in summary
 

@@ -17,7 +17,6 @@ import pytest
 from ski_ocp.app.sweep import plan_sweep, points_dir, run_sweep
 from ski_ocp.app.sweep_points import read_point
 
-COARSE = "transcription.intervals=20"
 VX = "takeoff.vx=22.5,23.5,24.5,25.5"
 STOP_WITHIN_S = 20.0
 
@@ -28,9 +27,9 @@ def _exit_code(signum):
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_jumper_solve_interrupted_in_ipopt_stops_with_128_plus_signal_and_writes_nothing(
-        tmp_path, signum, ski_ocp_cli):
+        tmp_path, signum, ski_ocp_cli, coarse):
     out = tmp_path / "run"
-    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", COARSE, "--set",
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", *coarse("jumper"), "--set",
                 "solver.print_level=5", "--out", str(out), "--no-figures"], tmp_path)
     assert cli.wait_until(lambda: cli.iterations_seen() >= 2), "".join(cli.err)
     code, took = cli.stop(signum)
@@ -58,9 +57,10 @@ def test_a_skier_solve_interrupted_in_ipopt_stops_before_the_baumgarte_compariso
     assert len(zeros) <= 2, f"{len(zeros)} Ipopt runs started, {n_seen} iterations seen"
 
 
-def _sweep_cli(ski_ocp_cli, out, cwd, *extra, delay=None):
+def _sweep_cli(ski_ocp_cli, out, cwd, coarse, *extra, delay=None):
     env = {"SKI_OCP_TEST_POINT_DELAY": str(delay)} if delay else {}
-    return ski_ocp_cli(["sweep", "hubbard1989-optimal", "--vary", VX, "--set", COARSE, "--out",
+    return ski_ocp_cli(["sweep", "hubbard1989-optimal", "--vary", VX, "--set", *coarse("jumper"),
+                        "--out",
                  str(out), "--no-figures", "-q", *extra], cwd, env)
 
 
@@ -68,8 +68,8 @@ def _finished(out):
     return sorted(p.stem for p in points_dir(out).glob("*.json"))
 
 
-def _resume_completes(out, kept, *overrides):
-    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=[COARSE, *overrides],
+def _resume_completes(out, kept, coarse, *overrides):
+    plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=[*coarse("jumper"), *overrides],
                       out=out)
     res = run_sweep(plan, resume=True, figures=False, sensitivity=False)
     assert res.skipped == len(kept)
@@ -78,9 +78,10 @@ def _resume_completes(out, kept, *overrides):
 
 
 def test_a_serial_sweep_interrupted_in_ipopt_stops_keeps_its_points_and_resumes(tmp_path,
-                                                                                ski_ocp_cli):
+                                                                                ski_ocp_cli,
+                                                                                coarse):
     out = tmp_path / "sweep"
-    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, "--set", "solver.print_level=5")
+    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, coarse, "--set", "solver.print_level=5")
     # inside the second point's solve: one point finished, Ipopt iterating again
     assert cli.wait_until(lambda: len(_finished(out)) >= 1), "".join(cli.err)
     n0 = cli.iterations_seen()
@@ -95,14 +96,14 @@ def test_a_serial_sweep_interrupted_in_ipopt_stops_keeps_its_points_and_resumes(
     # the interrupted point is not recorded as failed (nor retried cold and finished)
     for key in kept:
         assert read_point(out, key)["success"], key
-    _resume_completes(out, kept, "solver.print_level=5")
+    _resume_completes(out, kept, coarse, "solver.print_level=5")
 
 
 @pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
 def test_a_two_worker_sweep_stops_on_a_signal_and_its_workers_with_it(tmp_path, signum,
-                                                                     ski_ocp_cli):
+                                                                     ski_ocp_cli, coarse):
     out = tmp_path / "sweep"
-    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, "--workers", "2", delay=1.0)
+    cli = _sweep_cli(ski_ocp_cli, out, tmp_path, coarse, "--workers", "2", delay=1.0)
     assert cli.wait_until(lambda: len(_finished(out)) >= 1), "".join(cli.err)
     code, took = cli.stop(signum)
     assert code == _exit_code(signum), "".join(cli.err)
@@ -111,4 +112,4 @@ def test_a_two_worker_sweep_stops_on_a_signal_and_its_workers_with_it(tmp_path, 
     time.sleep(3.0)   # a surviving worker would go on writing points
     assert _finished(out) == kept
     assert 1 <= len(kept) < 4
-    _resume_completes(out, kept)
+    _resume_completes(out, kept, coarse)

@@ -51,9 +51,9 @@ def test_bad_measurement_file_exits_2_with_one_line_and_writes_nothing(tmp_path,
 
 def test_missing_measurement_file_is_rejected_at_loading(tmp_path):
     with pytest.raises(ski_ocp.InputError, match="measurement.file: file not found"):
-        ski_ocp.load("track-synthetic", set={"measurement.file": str(tmp_path / "none.csv")})
+        ski_ocp.load("track-synthetic", overrides={"measurement.file": str(tmp_path / "none.csv")})
 
 
 def test_measured_task_without_a_measurement_section_is_rejected():
     with pytest.raises(ski_ocp.InputError, match="needs a 'measurement' section"):
-        ski_ocp.load("hubbard1989-optimal", set={"task": "track"})
+        ski_ocp.load("hubbard1989-optimal", overrides={"task": "track"})

@@ -31,9 +31,10 @@ def _processes_mentioning(text: str) -> list[str]:
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_a_first_solve_leaves_no_compiler_running_and_the_library_compiled(tmp_path, ski_ocp_cli):
+def test_a_first_solve_leaves_no_compiler_running_and_the_library_compiled(tmp_path, ski_ocp_cli,
+                                                                           coarse):
     cache = tmp_path / "cache"
-    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", "transcription.intervals=20",
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", *coarse("jumper"),
                 "--out", str(tmp_path / "run"), "--no-figures"], tmp_path,
                {"SKI_OCP_CACHE": str(cache)})
     code = cli.p.wait(timeout=600)
@@ -45,16 +46,27 @@ def test_a_first_solve_leaves_no_compiler_running_and_the_library_compiled(tmp_p
     assert not list((cache / "jit").glob("*.building"))
 
 
+def _slow_compiler(folder: Path) -> Path:
+    """A C compiler that takes a minute over each object file (``cc -c``) and is quick
+    otherwise, so that a Ctrl-C always finds the background compilation running."""
+    real = shutil.which(os.environ.get("CC") or "gcc") or shutil.which("cc")
+    wrapper = folder / "slow-cc"
+    wrapper.write_text(f"#!/bin/sh\ncase \"$1\" in -c) sleep 60;; esac\nexec {real} \"$@\"\n")
+    wrapper.chmod(0o755)
+    return wrapper
+
+
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
-def test_ctrl_c_while_the_library_compiles_kills_the_compilers(tmp_path, ski_ocp_cli):
+def test_ctrl_c_while_the_library_compiles_kills_the_compilers(tmp_path, ski_ocp_cli, coarse):
     cache = tmp_path / "cache"
-    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", "transcription.intervals=20",
-                "--out", str(tmp_path / "run"), "--no-figures"], tmp_path,
-               {"SKI_OCP_CACHE": str(cache)})
-    started = cli.wait_until(lambda: _processes_mentioning(str(cache / "jit")))
-    if not started:
-        pytest.skip("the compilation finished before it could be interrupted")
+    cli = ski_ocp_cli(["solve", "hubbard1989-optimal", "--set", *coarse("jumper"),
+                       "--out", str(tmp_path / "run"), "--no-figures"], tmp_path,
+                      {"SKI_OCP_CACHE": str(cache), "CC": str(_slow_compiler(tmp_path))})
+    assert cli.wait_until(lambda: _processes_mentioning(str(cache / "jit"))), \
+        "no background compiler was seen: " + "".join(cli.err)
     code, _ = cli.stop(signal.SIGINT)
     assert code == 130, "".join(cli.err)
     assert _processes_mentioning(str(cache)) == []
+    assert _processes_mentioning(str(tmp_path / "slow-cc")) == []
     assert not list((cache / "jit").glob("*.building"))
+    assert not list((cache / "jit").glob("intervals_*.so")), "a killed build left a library"

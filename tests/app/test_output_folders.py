@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
-from ski_ocp.app import cli
+from ski_ocp.app import cli, cli_results
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import run
 from ski_ocp.results import store
@@ -34,7 +34,7 @@ def no_solve(monkeypatch):
     """Fails the test if a problem is solved: path errors are found before."""
     def must_not_run(*a, **k):
         raise AssertionError("solved although the output folder was refused")
-    monkeypatch.setattr(cli, "run", must_not_run)
+    monkeypatch.setattr(cli_results, "run", must_not_run)
 
 
 def test_a_foreign_folder_is_refused_before_the_solve_and_left_as_it_was(tmp_path, capsys,

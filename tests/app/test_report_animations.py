@@ -10,17 +10,17 @@ import pytest
 from ski_ocp.app import report
 from ski_ocp.app.cli import main
 
-RESULTS = Path(__file__).resolve().parents[2] / "results"
 NAMES = ["hubbard1989-rigid", "hubbard1989-optimal", "skate-push-max-distance"]
 
 
 @pytest.fixture
-def results(tmp_path):
+def results(tmp_path, result_folder):
+    """A results folder with the tests' own runs of the headline problems, figures drawn
+    (the report embeds a folder's animation beside its figures)."""
     for name in NAMES:
-        if not (RESULTS / name / "solution.json").exists():
-            pytest.skip(f"no committed results/{name}")
-        shutil.copytree(RESULTS / name, tmp_path / name,
+        shutil.copytree(result_folder(name), tmp_path / name,
                         ignore=shutil.ignore_patterns("*.gif", "*.mp4"))
+        assert main(["plot", str(tmp_path / name), "-q"]) == 0
     return tmp_path
 
 

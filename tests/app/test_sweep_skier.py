@@ -1,6 +1,6 @@
-"""Sweeps of the skate skier's push OCP (SPEC 2.4) over the initial glide speed: warm-started
-continuation on one built NLP, the stroke's numbers in the summary, the figures, resume, and
-the physics of the v0 dependence.
+"""Sweeps of the skate skier's push OCP (docs/MODELLING.md) over the initial glide speed:
+warm-started continuation on one built NLP, the stroke's numbers in the summary, the figures,
+resume, and the physics of the v0 dependence.
 
 Without air drag the push problem is Galilean invariant along the ski line (the ski's
 orientation is fixed, every rotation is prescribed in time, Coulomb friction does not depend
@@ -137,7 +137,7 @@ def test_a_lost_point_resumes_warm_from_its_saved_neighbour(warm, tmp_path, coar
 
 def test_a_yaw_sweep_rebuilds_the_nlp_and_a_larger_yaw_gains_more(tmp_path, coarse):
     # the yaw is not an NLP constant: every point is rebuilt, still warm from its neighbour;
-    # the push moves the CoM's X only through the sideways shift times sin(yaw) (SPEC 2.4)
+    # the push moves the CoM's X only through the sideways shift times sin(yaw) (docs/MODELLING.md)
     res = _sweep(coarse, tmp_path, vary="stroke.ski_yaw_deg=10,15", figures=False)
     a, b = res.rows
     assert a["success"] and b["success"]

@@ -1,5 +1,5 @@
-"""Aerodynamics: the hubbard1989 surrogate (SPEC 1.4), the table kind, and the force directions
-of the jumper's aerodynamic state."""
+"""Aerodynamics: the hubbard1989 surrogate (Hubbard et al. 1989; docs/MODELLING.md), the table kind,
+and the force directions of the jumper's aerodynamic state."""
 
 import math
 from pathlib import Path

@@ -1,4 +1,5 @@
-"""Hill profile (SPEC 1.5): the ICR-1992 generator, the B-spline profile, arc length, CSV."""
+"""Hill profile (docs/MODELLING.md): the ICR-1992 generator, the B-spline profile, arc length,
+CSV."""
 
 import math
 
@@ -59,7 +60,7 @@ def test_profile_spline_is_c2_everywhere(k89):
 
 
 def test_k_lies_at_the_spec_arc_length_from_f(k89):
-    # SPEC 1.5: "K lies at 88.66 m of arc from F"
+    # docs/MODELLING.md: "K lies at 88.66 m of arc from F"
     assert k89.arc_length(k89.K[0]) == pytest.approx(88.66, abs=0.01)
     assert k89.arc_length(0.0) == pytest.approx(0.0, abs=1e-12)
 

@@ -19,12 +19,10 @@ from ski_ocp.jumper.statements import ipopt_options, takeoff_constants
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.continuation import Continuation, PrimalDual
 
-COARSE = ["transcription.intervals=20"]
-
 
 @pytest.fixture(scope="module")
-def flight():
-    fl = OptimalFlight(problems.load("hubbard1989-optimal", COARSE)[0])
+def flight(coarse):
+    fl = OptimalFlight(problems.load("hubbard1989-optimal", coarse("jumper"))[0])
     sol, _ = fl.solve()
     assert sol.success
     return fl, sol
@@ -93,9 +91,9 @@ def test_a_step_too_long_for_the_corrector_is_halved_and_ends_at_the_cold_optimu
     cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=vx))
     assert cold.success
     assert rec.halvings >= 1 and rec.intermediate_steps
-    if sol is None:        # what the sweep chain does next: the cold solve
-        assert rec.method == "failed"
-        sol = cold
+    # the shortened steps must arrive: a continuation that gave up (and a comparison of the
+    # cold solve with itself) would prove nothing
+    assert sol is not None and rec.method != "failed", rec.notes
     assert sol.success
     assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
         distance_of(fl.jumper, fl.hill, cold), abs=1e-6)

@@ -20,7 +20,7 @@ from ski_ocp import problems
 from ski_ocp.jumper import build, guess, statements, tables
 from ski_ocp.ocp import LGR, OCP, CollocationNLP, transcribe
 
-solve_module = importlib.import_module("ski_ocp.ocp.jit")
+jit_module = importlib.import_module("ski_ocp.ocp.jit")
 
 
 def _jumper_nlp(coarse, sets=(), assembly="mapped"):
@@ -87,7 +87,7 @@ def _small_ocp(x_end=2.0):
     return ocp
 
 
-@pytest.mark.skipif(not solve_module.jit_available()[0], reason="no C compiler")
+@pytest.mark.skipif(not jit_module.jit_available()[0], reason="no C compiler")
 def test_compiled_interval_functions_give_the_interpreted_optimum_and_are_cached(tmp_path):
     ref = transcribe(_small_ocp(), LGR(3), 10).solve(jit=False)
     nlp = transcribe(_small_ocp(), LGR(3), 10)
@@ -105,7 +105,7 @@ def test_compiled_interval_functions_give_the_interpreted_optimum_and_are_cached
     assert other.objective > ref.objective              # farther: a longer descent
 
 
-@pytest.mark.skipif(not solve_module.jit_available()[0], reason="no C compiler")
+@pytest.mark.skipif(not jit_module.jit_available()[0], reason="no C compiler")
 def test_auto_jit_solves_interpreted_while_the_library_compiles_in_the_background(tmp_path):
     ref = transcribe(_small_ocp(), LGR(3), 8).solve(jit=False)
     cold = transcribe(_small_ocp(), LGR(3), 8).solve(jit="auto", jit_cache=tmp_path)
@@ -123,7 +123,7 @@ def test_auto_jit_solves_interpreted_while_the_library_compiles_in_the_backgroun
 
 def test_jit_without_a_compiler_falls_back_with_a_message(monkeypatch, tmp_path):
     ref = transcribe(_small_ocp(), LGR(3), 8).solve(jit=False)
-    monkeypatch.setattr(solve_module.shutil, "which", lambda name: None)
+    monkeypatch.setattr(jit_module.shutil, "which", lambda name: None)
     monkeypatch.setenv("CC", "no-such-compiler")
     with pytest.warns(RuntimeWarning, match="JIT"):
         forced = transcribe(_small_ocp(), LGR(3), 8).solve(jit=True, jit_cache=tmp_path)

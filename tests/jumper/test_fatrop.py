@@ -15,14 +15,13 @@ from ski_ocp.jumper.flights import OptimalFlight, solve_rigid
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.jit import jit_available
 
-COARSE = ["transcription.intervals=20"]
-
 
 @pytest.mark.slow
 @pytest.mark.skipif(not jit_available()[0], reason="fatrop needs a C compiler")
-def test_fatrop_finds_the_ipopt_optimum_of_the_optimal_flight():
-    ip = OptimalFlight(problems.load("hubbard1989-optimal", COARSE)[0])
-    fa = OptimalFlight(problems.load("hubbard1989-optimal", COARSE + ["solver.name=fatrop"])[0])
+def test_fatrop_finds_the_ipopt_optimum_of_the_optimal_flight(coarse):
+    ip = OptimalFlight(problems.load("hubbard1989-optimal", coarse("jumper"))[0])
+    fa = OptimalFlight(problems.load("hubbard1989-optimal",
+                                     coarse("jumper") + ["solver.name=fatrop"])[0])
     s_ip, _ = ip.solve()
     s_fa, _ = fa.solve()
     assert s_ip.success and s_fa.success
@@ -31,8 +30,8 @@ def test_fatrop_finds_the_ipopt_optimum_of_the_optimal_flight():
     assert s_fa.final_time == pytest.approx(s_ip.final_time, abs=1e-6)
 
 
-def test_fatrop_refuses_an_ocp_with_free_parameters_with_one_line():
-    problem = problems.load("hubbard1989-rigid-omega", COARSE + ["solver.name=fatrop"])[0]
+def test_fatrop_refuses_an_ocp_with_free_parameters_with_one_line(coarse):
+    problem = problems.load("hubbard1989-rigid-omega", coarse("jumper") + ["solver.name=fatrop"])[0]
     with pytest.raises(InputError) as err:
         solve_rigid(problem, free=("omega",))
     assert "fatrop" in str(err.value) and "\n" not in str(err.value)

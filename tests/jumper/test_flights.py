@@ -99,7 +99,7 @@ def test_no_point_of_the_jumper_goes_below_the_hill(optimal):
     # between nodes the polynomial may dip by the collocation error only
     assert clear[body][:, :-1].min() > -1e-3
     skis = [POINT_NAMES.index(n) for n in ("ski_tail", "ski_tip")]
-    inner = t < t[-1] - 0.02      # ski ends exempt at touchdown itself (SPEC 1.5)
+    inner = t < t[-1] - 0.02      # ski ends exempt at touchdown itself (docs/MODELLING.md)
     assert np.where(ahead[skis][:, inner], clear[skis][:, inner], 1.0).min() > -1e-3
 
 

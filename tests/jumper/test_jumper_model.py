@@ -1,5 +1,5 @@
-"""Four-link jumper (SPEC 1.1-1.3, 1.6): parameters, dynamics, rigid torques, take-off and the
-forward simulation of a flight to touchdown."""
+"""Four-link jumper (Hubbard et al. 1989; docs/MODELLING.md): parameters, dynamics, rigid torques,
+take-off and the forward simulation of a flight to touchdown."""
 
 import math
 

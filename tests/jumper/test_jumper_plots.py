@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import copy
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -21,15 +20,15 @@ from ski_ocp.jumper.plots import (
 )
 from ski_ocp.results.tables import read_csv
 
-RESULTS = Path(__file__).resolve().parents[2] / "results"
 
-
-def _load(name):
-    d = RESULTS / name
-    if not (d / "solution.json").exists():
-        pytest.skip(f"no committed results/{name}")
-    return (json.loads((d / "solution.json").read_text()), read_csv(d / "trajectory.csv"),
-            read_csv(d / "hill.csv"))
+@pytest.fixture
+def load(result_folder):
+    """``load(name)``: (summary, trajectory, hill) of the tests' own run of a named problem."""
+    def read(name):
+        d = result_folder(name)
+        return (json.loads((d / "solution.json").read_text()), read_csv(d / "trajectory.csv"),
+                read_csv(d / "hill.csv"))
+    return read
 
 
 def _dashed_levels(ax):
@@ -37,8 +36,8 @@ def _dashed_levels(ax):
                   if ln.get_linestyle() == "--" and np.ptp(ln.get_ydata()) == 0)
 
 
-def test_optimal_flight_draws_torque_bounds_and_joint_limits_dashed_at_resolved_values():
-    summary, tr, _ = _load("hubbard1989-optimal")
+def test_optimal_flight_draws_torque_bounds_and_joint_limits_dashed_at_resolved_values(load):
+    summary, tr, _ = load("hubbard1989-optimal")
     rp = summary["resolved_problem"]
     fig = jumper_torques(summary, tr)
     torque_ax, angle_ax = fig.axes
@@ -49,20 +48,20 @@ def test_optimal_flight_draws_torque_bounds_and_joint_limits_dashed_at_resolved_
     assert _dashed_levels(angle_ax) == limits
 
 
-def test_optimum_rides_the_ankle_bound_drawn_in_its_figure():
-    summary, tr, _ = _load("hubbard1989-optimal")
+def test_optimum_rides_the_ankle_bound_drawn_in_its_figure(load):
+    summary, tr, _ = load("hubbard1989-optimal")
     ub = summary["resolved_problem"]["controls"]["ankle_torque"]["ub"]
     assert np.isclose(np.max(tr["Ta"]), ub, rtol=1e-3)  # so the dashed line is where it rides
     assert ub in _dashed_levels(jumper_torques(summary, tr).axes[0])
 
 
-def test_rigid_flight_has_no_torque_bounds_drawn():
-    summary, tr, _ = _load("hubbard1989-rigid")
+def test_rigid_flight_has_no_torque_bounds_drawn(load):
+    summary, tr, _ = load("hubbard1989-rigid")
     assert _dashed_levels(jumper_torques(summary, tr).axes[0]) == []
 
 
-def test_magnified_stick_figures_are_drawn_clear_of_the_hill_and_have_a_segment_legend():
-    summary, tr, hill = _load("hubbard1989-optimal")
+def test_magnified_stick_figures_are_drawn_clear_of_the_hill_and_have_a_segment_legend(load):
+    summary, tr, hill = load("hubbard1989-optimal")
     frames = np.unique(np.round(np.linspace(0, len(tr["t"]) - 1, 11)).astype(int))
     lift = lift_above_hill(tr, hill, frames, 3.0)
     for k in frames:
@@ -75,8 +74,8 @@ def test_magnified_stick_figures_are_drawn_clear_of_the_hill_and_have_a_segment_
     assert "×3 about the CM" in legend.get_title().get_text()
 
 
-def test_trajectory_figure_draws_the_takeoff_table_from_solution_json():
-    summary, tr, hill = _load("hubbard1989-optimal")
+def test_trajectory_figure_draws_the_takeoff_table_from_solution_json(load):
+    summary, tr, hill = load("hubbard1989-optimal")
     fig = jumper_trajectory(summary, tr, hill)
     tables = [c for ax in fig.axes for c in ax.get_children() if isinstance(c, Table)]
     assert len(tables) == 1
@@ -86,9 +85,9 @@ def test_trajectory_figure_draws_the_takeoff_table_from_solution_json():
     assert any("vy [m/s]" in c for c in cells)
 
 
-def test_seed_figure_is_named_only_for_the_flight_it_shows():
-    rigid, tr_r, hill = _load("hubbard1989-rigid")
-    optimal, tr_o, _ = _load("hubbard1989-optimal")
+def test_seed_figure_is_named_only_for_the_flight_it_shows(load):
+    rigid, tr_r, hill = load("hubbard1989-rigid")
+    optimal, tr_o, _ = load("hubbard1989-optimal")
     assert "Fig. 6" in jumper_trajectory(rigid, tr_r, hill).axes[0].get_title()
     assert "Fig." not in jumper_trajectory(optimal, tr_o, hill).axes[0].get_title()
     changed = copy.deepcopy(rigid)
@@ -96,8 +95,8 @@ def test_seed_figure_is_named_only_for_the_flight_it_shows():
     assert "Fig." not in jumper_trajectory(changed, tr_r, hill).axes[0].get_title()
 
 
-def test_every_aerodynamics_axis_names_a_quantity_and_exactly_one_unit():
-    summary, tr, _ = _load("hubbard1989-rigid")
+def test_every_aerodynamics_axis_names_a_quantity_and_exactly_one_unit(load):
+    summary, tr, _ = load("hubbard1989-rigid")
     fig = jumper_aero(summary, tr)
     for ax in fig.axes:
         for label in (ax.get_xlabel(), ax.get_ylabel()):
@@ -106,7 +105,7 @@ def test_every_aerodynamics_axis_names_a_quantity_and_exactly_one_unit():
     assert units == {"N]", "kg m²/s]", "N m]"}
 
 
-def test_a_figure_that_cannot_be_drawn_does_not_stop_the_others(tmp_path):
+def test_a_figure_that_cannot_be_drawn_does_not_stop_the_others(tmp_path, result_folder):
     """A trajectory full of NaN (a failed iterate) cannot be drawn over the hill; the other
     figures of the folder are still written and the skipped one is named in the note."""
     import shutil
@@ -114,8 +113,7 @@ def test_a_figure_that_cannot_be_drawn_does_not_stop_the_others(tmp_path):
     from ski_ocp.app.figures import draw_figures
     from ski_ocp.results.tables import csv_text, read_csv
     folder = tmp_path / "r"
-    shutil.copytree(Path(__file__).resolve().parents[2] / "results" / "hubbard1989-optimal",
-                    folder)
+    shutil.copytree(result_folder("hubbard1989-optimal"), folder)
     for p in folder.glob("*.png"):
         p.unlink()
     tr = read_csv(folder / "trajectory.csv")

@@ -176,7 +176,7 @@ def test_default_regularisation_biases_noise_free_scales_below_1e_3(truth):
 
 def test_smooth_torque_tracking_recovers_torques_from_noisy_film(truth):
     # torques as states with 1e-6 on their squared rates (no size penalty); measured: 1.9,
-    # 1.7, 1.2 N m RMS, against ~43 N m with the SPEC's size penalty
+    # 1.7, 1.2 N m RMS, against ~43 N m with the default size penalty
     flight = me.read_measured_flight(SHIPPED)
     guess = guess_from_inverse_dynamics(inverse_dynamics(Jumper(), flight, 0.01, 0.02))
     problem = _problem(torque_regularisation=0.0, torque_rate_regularisation=1e-6)

@@ -1,6 +1,6 @@
-"""Independent check: a rigid-maintenance flight of the four-link chain is the flight of one
-rigid body with the chain's composite inertia, driven by the same aerodynamics (SPEC 1.2, 1.4).
-The rigid body below is written from the SPEC with numpy only: CM equation, I_cm psi'' = PM."""
+"""Independent check: a rigid-maintenance flight of the four-link chain is the flight of one rigid
+body with the chain's composite inertia, driven by the same aerodynamics (Hubbard et al. 1989). The
+rigid body below is written from docs/MODELLING.md with numpy only: CM equation, I_cm psi'' = PM."""
 
 from __future__ import annotations
 
@@ -16,7 +16,8 @@ NAMES = ["ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist"]
 
 
 def _surrogate(u, th):
-    """SPEC 1.4 written out again: lift, drag (as a force vector) and PM."""
+    """The aerodynamic surrogate of docs/MODELLING.md written out again: lift, drag (as a force
+    vector) and PM."""
     speed = np.hypot(*u)
     alpha = th[0] - np.arctan2(u[1], u[0])
     theta, sigma, phi = th[1] - th[0], th[1] - th[2], th[2] - th[3]

@@ -14,8 +14,6 @@ from ski_ocp.jumper.model import TAKEOFFS, Jumper, initial_state
 from ski_ocp.jumper.sweep import _nlp_signature
 from ski_ocp.jumper.tables import distance_of
 
-COARSE = ["transcription.intervals=20"]
-
 
 def test_prescribed_posture_with_zero_joint_acceleration_is_the_rigid_flight():
     jumper = Jumper(wind=(-1.0, 0.3))
@@ -50,10 +48,10 @@ def test_nlp_signature_ignores_wind_values_but_not_station_positions():
         _nlp_signature({"model": "jumper", "wind": {"x": -1.0, "y": 0.5}})
 
 
-def test_one_nlp_re_solved_in_other_wind_equals_a_fresh_build_in_that_wind():
+def test_one_nlp_re_solved_in_other_wind_equals_a_fresh_build_in_that_wind(coarse):
     stations = "wind.stations=[{x: 20, wx: 0, wy: 0}, {x: 60, wx: -2, wy: 0.5}]"
-    calm, _ = problems.load("hubbard1989-optimal", COARSE + [stations])
-    windy, _ = problems.load("hubbard1989-optimal", COARSE + [
+    calm, _ = problems.load("hubbard1989-optimal", coarse("jumper") + [stations])
+    windy, _ = problems.load("hubbard1989-optimal", coarse("jumper") + [
         "wind.stations=[{x: 20, wx: 1, wy: 0}, {x: 60, wx: -2.5, wy: 0.5}]"])
     flight = OptimalFlight(calm)
     reused, _ = flight.solve(wind=build.wind(windy))
@@ -64,12 +62,13 @@ def test_one_nlp_re_solved_in_other_wind_equals_a_fresh_build_in_that_wind():
     d_fresh = distance_of(fresh_flight.jumper, fresh_flight.hill, fresh)
     assert abs(d_reused - d_fresh) < 1e-6
     with pytest.raises(ValueError, match="other wind stations"):
-        flight.solve(wind=build.wind(problems.load("hubbard1989-optimal", COARSE)[0]))
+        flight.solve(wind=build.wind(problems.load("hubbard1989-optimal", coarse("jumper"))[0]))
 
 
 @pytest.mark.slow
-def test_headwind_flies_farther_and_tailwind_shorter_optimal_and_with_the_calm_posture(tmp_path):
-    plan = plan_sweep("hubbard1989-optimal", vary=["wind.x=-2,0,2"], overrides=COARSE,
+def test_headwind_flies_farther_and_tailwind_shorter_optimal_and_with_the_calm_posture(tmp_path,
+                                                                                       coarse):
+    plan = plan_sweep("hubbard1989-optimal", vary=["wind.x=-2,0,2"], overrides=coarse("jumper"),
                       out=tmp_path / "wind")
     res = run_sweep(plan, figures=False, sensitivity=False)
     assert not res.failed
@@ -85,10 +84,10 @@ def test_headwind_flies_farther_and_tailwind_shorter_optimal_and_with_the_calm_p
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["sweep-wind-uniform", "sweep-wind-phase"])
-def test_every_wind_sweep_point_solves(tmp_path, monkeypatch, name):
+def test_every_wind_sweep_point_solves(tmp_path, monkeypatch, name, coarse):
     # the points only: the wind study's forward simulations are tested above
     monkeypatch.setattr("ski_ocp.app.sweep.wind_study", lambda *a, **k: None)
-    plan = plan_sweep(name, overrides=COARSE, out=tmp_path / name)
+    plan = plan_sweep(name, overrides=coarse("jumper"), out=tmp_path / name)
     res = run_sweep(plan, figures=False, sensitivity=False)
     assert not res.failed, [r["key"] for r in res.failed]
     assert len(res.rows) == (13 if name == "sweep-wind-uniform" else 7)

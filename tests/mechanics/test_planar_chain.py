@@ -10,7 +10,7 @@ from ski_ocp.mechanics.planar_chain import Link, PlanarChain
 
 G = 9.81
 
-# seed Table 3 / SPEC 1.3 jumper, plus a fifth "hands" link (the seed's suggested extension)
+# the jumper of Hubbard et al. 1989 (Table 3), plus a fifth "hands" link (their suggested extension)
 JUMPER_LINKS = [Link("skis", 1.105, 1.200, 14.24, 3.97), Link("legs", 0.869, 0.543, 17.58, 1.05),
                 Link("torso", 0.510, 0.336, 34.68, 2.28), Link("arms", 0.588, 0.311, 6.00, 0.281)]
 HANDS = Link("hands", 0.19, 0.09, 0.8, 0.003)

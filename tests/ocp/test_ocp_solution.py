@@ -21,7 +21,7 @@ from ski_ocp.ocp import (
     transcribe,
 )
 
-solve_module = importlib.import_module("ski_ocp.ocp.jit")   # the module, not the function
+jit_module = importlib.import_module("ski_ocp.ocp.jit")   # the module, not the function
 
 G = 9.81
 
@@ -179,7 +179,7 @@ def test_iteration_callback_sees_every_iteration():
 
 
 def test_jit_falls_back_with_a_message_when_no_compiler(monkeypatch):
-    monkeypatch.setattr(solve_module.shutil, "which", lambda name: None)
+    monkeypatch.setattr(jit_module.shutil, "which", lambda name: None)
     monkeypatch.setenv("CC", "no-such-compiler")
     with pytest.warns(RuntimeWarning, match="JIT"):
         sol = solve(brachistochrone(), LGR(3), intervals=10, jit=True)
@@ -187,7 +187,7 @@ def test_jit_falls_back_with_a_message_when_no_compiler(monkeypatch):
     assert any("no C compiler" in m for m in sol.messages)
 
 
-@pytest.mark.skipif(not solve_module.jit_available()[0], reason="no C compiler")
+@pytest.mark.skipif(not jit_module.jit_available()[0], reason="no C compiler")
 def test_jit_compiled_nlp_gives_the_same_optimum_and_is_cached(tmp_path):
     ref = solve(brachistochrone(), LGR(3), intervals=10)
     nlp = transcribe(brachistochrone(), LGR(3), 10)

@@ -13,7 +13,7 @@ import yaml
 
 from ski_ocp import problems
 from ski_ocp.app.cli import main
-from ski_ocp.problems import loading
+from ski_ocp.problems import files
 from ski_ocp.problems.ipopt import option_table
 
 
@@ -245,14 +245,14 @@ def test_list_into_a_closed_pipe_exits_quietly():
 
 # ----------------------------------------------------------------------- named-problems folder
 def test_empty_named_problems_folder_is_one_line(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(loading, "PROBLEMS_DIR", tmp_path)
+    monkeypatch.setattr(files, "PROBLEMS_DIR", tmp_path)
     assert main(["list"]) == 2
     err = capsys.readouterr().err.strip()
     assert "no named problems" in err and str(tmp_path) in err and "\n" not in err
 
 
 def test_missing_named_problems_folder_is_one_line(tmp_path, monkeypatch, capsys):
-    monkeypatch.setattr(loading, "PROBLEMS_DIR", tmp_path / "nowhere")
+    monkeypatch.setattr(files, "PROBLEMS_DIR", tmp_path / "nowhere")
     assert main(["list"]) == 2
     assert "cannot read the named-problems folder" in capsys.readouterr().err
 
@@ -262,7 +262,7 @@ def test_unreadable_named_problems_folder_is_one_line(tmp_path, monkeypatch, cap
     folder = tmp_path / "locked"
     folder.mkdir()
     folder.chmod(0)
-    monkeypatch.setattr(loading, "PROBLEMS_DIR", folder)
+    monkeypatch.setattr(files, "PROBLEMS_DIR", folder)
     try:
         assert main(["list"]) == 2
     finally:
@@ -273,7 +273,7 @@ def test_unreadable_named_problems_folder_is_one_line(tmp_path, monkeypatch, cap
 def test_binary_named_problem_is_listed_as_invalid(tmp_path, monkeypatch, capsys):
     (tmp_path / "garbage.yaml").write_bytes(bytes(range(256)))
     (tmp_path / "fine.yaml").write_text("model: jumper\ndescription: a fine one\n")
-    monkeypatch.setattr(loading, "PROBLEMS_DIR", tmp_path)
+    monkeypatch.setattr(files, "PROBLEMS_DIR", tmp_path)
     assert main(["list"]) == 0
     out = capsys.readouterr().out
     assert "garbage" in out and "invalid" in out and "a fine one" in out

@@ -1,4 +1,5 @@
-"""Optimal push profiles of the skate skier (SPEC 2.4) on a coarse mesh (15 LGR(3) intervals).
+"""Optimal push profiles of the skate skier (docs/MODELLING.md) on a coarse mesh (15 LGR(3)
+intervals).
 
 Physics checked: the drift-free DAE keeps all 16 constraints at the nodes; the optimal
 stroke's energy budget closes; the bounds on force, extension and push work hold; tighter
@@ -12,8 +13,7 @@ import pytest
 
 from ski_ocp import problems
 from ski_ocp.ocp import CollocationNLP
-from ski_ocp.skier import forcedata
-from ski_ocp.skier import push as so
+from ski_ocp.skier import forcedata, push
 from ski_ocp.skier.model import SkaterParameters, Skier
 
 N = 15
@@ -26,13 +26,13 @@ def load(name, *sets):
 
 @pytest.fixture(scope="module")
 def max_distance():
-    st = so.settings(load("skate-push-max-distance"))
-    ref = so.reference_stroke(st)
-    po = so.build_push_ocp(st, ref)
+    st = push.settings(load("skate-push-max-distance"))
+    ref = push.reference_stroke(st)
+    po = push.build_push_ocp(st, ref)
     nlp = CollocationNLP(po.ocp, st.transcription, N)
-    _, _, sol, _ = so.solve_push(st, ref, po=po, nlp=nlp)
+    _, _, sol, _ = push.solve_push(st, ref, po=po, nlp=nlp)
     assert sol.success, sol.status
-    return st, ref, po, nlp, sol, so.evaluate(po, sol)
+    return st, ref, po, nlp, sol, push.evaluate(po, sol)
 
 
 def resolve(case, **constants):
@@ -42,7 +42,7 @@ def resolve(case, **constants):
     c.update(constants)
     new = nlp.solve(guess=sol, solver_options=st.ipopt, constants=c)
     assert new.success, new.status
-    return new, so.evaluate(po, new, c)
+    return new, push.evaluate(po, new, c)
 
 
 def test_actuated_initial_state_is_consistent_with_two_free_coordinates():
@@ -70,9 +70,9 @@ def test_baumgarte_variant_reported_beside_the_drift_free_one(max_distance):
     st, ref, _, _, sol, ps = max_distance
     # started from the drift-free optimum (from the reference stroke Ipopt crawls through the
     # flat objective for hundreds of iterations in this index-1 form)
-    pb, _, solb, _ = so.solve_push(st, ref, dae="baumgarte", intervals=N, guess=sol)
+    pb, _, solb, _ = push.solve_push(st, ref, dae="baumgarte", intervals=N, guess=sol)
     assert solb.success, solb.status
-    pbs = so.evaluate(pb, solb)
+    pbs = push.evaluate(pb, solb)
     print(f"\nnode drift (position / velocity): drift-free {ps.drift.max_position_at_nodes:.1e} / "
           f"{ps.drift.max_velocity_at_nodes:.1e}; "
           f"Baumgarte {pbs.drift.max_position_at_nodes:.1e} / "
@@ -90,7 +90,7 @@ def test_energy_balance_of_the_optimal_stroke_closes(max_distance):
     lhs = (e["push_work_J"] + e["driver_work_J"] - e["friction_loss_J"] - e["drag_loss_J"]
            - e["potential_change_J"])
     assert lhs == pytest.approx(e["kinetic_change_J"], abs=1e-3)
-    # the prescribed roll/pitch drivers exchange tens of joules with the body (SPEC 2.4)
+    # the prescribed roll/pitch drivers exchange tens of joules with the body (docs/MODELLING.md)
     assert abs(e["driver_work_J"]) > 20.0
     assert e["friction_loss_J"] > 0 and e["drag_loss_J"] > 0
     # the work state and the quadrature of F d' are two evaluations of the same integral
@@ -135,18 +135,18 @@ def test_doubling_friction_or_drag_shortens_the_distance(max_distance, what):
 
 def test_resimulation_with_the_optimal_push_lands_on_the_collocation_solution(max_distance):
     _, _, po, _, sol, ps = max_distance
-    rs = so.resimulation(po, sol)
+    rs = push.resimulation(po, sol)
     assert rs["distance_m"] == pytest.approx(ps.distance, abs=1e-4)
     assert rs["max_position_drift"] < 1e-6
 
 
 @pytest.fixture(scope="module")
 def min_effort():
-    st = so.settings(load("skate-push-min-effort"))
-    ref = so.reference_stroke(st)
-    po, nlp, sol, _ = so.solve_push(st, ref)
+    st = push.settings(load("skate-push-min-effort"))
+    ref = push.reference_stroke(st)
+    po, nlp, sol, _ = push.solve_push(st, ref)
     assert sol.success, sol.status
-    return st, ref, po, nlp, sol, so.evaluate(po, sol)
+    return st, ref, po, nlp, sol, push.evaluate(po, sol)
 
 
 def test_min_effort_meets_the_speed_target_with_the_least_squared_force(min_effort):
@@ -214,7 +214,7 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
     k = int(np.argmax(fz))
     np.testing.assert_allclose(scaled, scaled[k] / fz[k] * fz, rtol=1e-12, atol=1e-9)
     tau = np.linspace(0.0, 1.0, 20001)
-    bw = so.settings(pr).params.body_weight
+    bw = push.settings(pr).params.body_weight
     shape_mean = np.trapezoid(forcedata.synthetic_stroke_shape(tau)[1], tau) * bw
     assert scaled[k] / fz[k] * shape_mean == pytest.approx(
         s["push_impulse_Ns"] / s["duration_s"], rel=1e-3)
@@ -226,8 +226,8 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
 def test_drift_free_with_hermite_simpson_is_refused_and_baumgarte_accepted():
     from ski_ocp.errors import InputError
     with pytest.raises(InputError, match="LGR"):
-        so.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson"))
-    st = so.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson",
+        push.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson"))
+    st = push.settings(load("skate-push-max-distance", "transcription.method=hermite-simpson",
                           "control.dae=baumgarte"))
     assert st.dae == "baumgarte"
 
@@ -236,10 +236,10 @@ def test_one_built_nlp_serves_another_glide_speed(max_distance):
     """A slower start (constants only, no rebuild) gives a shorter optimal stroke whose
     initial state is the consistent one for that speed."""
     st, _, po, nlp, sol, ps = max_distance
-    c, ref = so.constants_for(po, v0=4.5)
+    c, ref = push.constants_for(po, v0=4.5)
     new = nlp.solve(guess=sol, solver_options=st.ipopt, constants=c)
     assert new.success, new.status
-    slow = so.evaluate(po, new, c)
+    slow = push.evaluate(po, new, c)
     assert slow.columns["sd"][0] == pytest.approx(4.5, abs=1e-9)
     assert slow.objective_distance < ps.objective_distance
     assert slow.drift.max_position_at_nodes <= 1e-8

@@ -1,5 +1,6 @@
-"""Three-body skate skier (SPEC 2): counting, drift, an independent minimal-coordinate
-solution, energy and momentum balances, and the known properties of SPEC 2.2."""
+"""Three-body skate skier (the skate-skiing dissertation): counting, drift, an independent
+minimal-coordinate solution, energy and momentum balances, and the known properties of
+docs/MODELLING.md."""
 
 import casadi as ca
 import numpy as np
@@ -180,8 +181,8 @@ def test_effective_mass_of_the_glide_is_the_total_mass(model, seed_stroke):
 
 
 def test_vertical_push_and_gravity_do_nothing_to_the_glide_on_the_time_track(model):
-    """SPEC 2.2: with the height prescribed in time, a world-vertical push (ski frame z, the
-    ski being flat) and gravity (g doubled) leave s(t) unchanged; only the reactions differ."""
+    """docs/MODELLING.md: with the height prescribed in time, a world-vertical push (ski frame z,
+    the ski being flat) and gravity (g doubled) leave s(t) unchanged; only the reactions differ."""
     base = sk.simulate(V0, friction=False, skier=model)
     pushed = sk.simulate(V0, friction=False, push=lambda t: (0.0, 0.0, 900.0), skier=model)
     heavy = sk.simulate(V0, friction=False, g=2 * 9.81)

@@ -4,7 +4,6 @@ bounds dashed, the energy bars labelled as losses."""
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,14 +16,14 @@ from ski_ocp.skier.plots import (
     push_resistance,
 )
 
-RESULTS = Path(__file__).resolve().parents[2] / "results"
 
-
-def _load(name="skate-push-max-distance"):
-    d = RESULTS / name
-    if not (d / "solution.json").exists():
-        pytest.skip(f"no committed results/{name}")
-    return d, json.loads((d / "solution.json").read_text()), read_csv(d / "trajectory.csv")
+@pytest.fixture
+def load(result_folder):
+    """``load()``: (folder, summary, trajectory) of the tests' own optimal push."""
+    def read(name="skate-push-max-distance"):
+        d = result_folder(name)
+        return d, json.loads((d / "solution.json").read_text()), read_csv(d / "trajectory.csv")
+    return read
 
 
 def _dashed_levels(ax):
@@ -32,14 +31,14 @@ def _dashed_levels(ax):
             if ln.get_linestyle() == "--" and np.ptp(ln.get_ydata()) == 0]
 
 
-def test_top_view_is_drawn_at_equal_scale():
-    d, summary, tr = _load()
+def test_top_view_is_drawn_at_equal_scale(load):
+    d, summary, tr = load()
     fig = com_path_and_speed(summary, tr, read_csv(d / "reference_no_push.csv"))
     assert fig.axes[0].get_aspect() == 1.0
 
 
-def test_leg_force_bound_is_dashed_at_the_resolved_bound():
-    d, summary, tr = _load()
+def test_leg_force_bound_is_dashed_at_the_resolved_bound(load):
+    d, summary, tr = load()
     fmax = summary["resolved_problem"]["control"]["max_force_body_weights"]
     ref, opt = read_csv(d / "reference_no_push.csv"), read_csv(d / "optimal_push.csv")
     assert fmax in _dashed_levels(push_profile(summary, tr, ref, opt).axes[0])
@@ -51,8 +50,8 @@ def test_leg_force_bound_is_dashed_at_the_resolved_bound():
     assert {lo, hi} <= set(_dashed_levels(push_profile(summary, tr, ref, opt).axes[1]))
 
 
-def test_energy_bars_name_losses_without_minus_signs_and_draw_them_negative():
-    d, summary, _ = _load()
+def test_energy_bars_name_losses_without_minus_signs_and_draw_them_negative(load):
+    d, summary, _ = load()
     ax = push_energy(d, summary).axes[0]
     labels = [t.get_text() for t in ax.get_xticklabels()]
     assert "friction loss" in labels and "drag loss" in labels

@@ -1,0 +1,327 @@
+"""Problem files as data: YAML (guarded against hostile files) → merged data (``extends:``,
+``--set`` overrides), and the named problems shipped with the package.
+
+Nothing here validates (that is ``loading.py``, on the pydantic schema), so that listing the
+named problems reads YAML only. Every mistake becomes one :class:`~ski_ocp.errors.InputError`
+line naming the file, the line (when the YAML parser knows it), the field path and what is
+wrong.
+"""
+
+from __future__ import annotations
+
+import copy
+import os
+import re
+import sys
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from ski_ocp.errors import InputError, read_text_file
+
+# the named problems ship inside the package (``named/``); SKI_OCP_PROBLEMS points elsewhere
+PROBLEMS_DIR = Path(os.environ.get("SKI_OCP_PROBLEMS", Path(__file__).resolve().parent / "named"))
+
+
+# Limits on what a problem file may be: a problem is a few hundred lines of text, so these
+# only stop hostile or broken files (an alias bomb, /dev/zero, a 5000-deep nesting) from
+# hanging or crashing the process.
+MAX_DEPTH = 50              # nesting of mappings and sequences
+MAX_NODES = 100_000         # YAML nodes after alias expansion
+MAX_EXTENDS = 20            # length of an ``extends:`` chain
+
+
+class _GuardedLoader(yaml.SafeLoader):
+    """SafeLoader that refuses alias bombs, self-referencing aliases, deep nesting and
+    duplicate keys, each with a YAML error naming the place."""
+
+    def __init__(self, stream):
+        super().__init__(stream)
+        self._depth = 0
+        self._nodes = 0
+        self._open_anchors: set = set()
+        self._sizes: dict = {}
+
+    def _count(self, n, mark):
+        self._nodes += n
+        if self._nodes > MAX_NODES:
+            raise yaml.composer.ComposerError(
+                None, None, f"more than {MAX_NODES} values (aliases expanding too far?)", mark)
+
+    def _measure(self, node) -> tuple[int, int]:
+        """(nodes, nesting depth) of ``node`` with every alias expanded (memoised, so linear in
+        the graph; a cycle is refused before it is measured)."""
+        key = id(node)
+        if key not in self._sizes:
+            self._sizes[key] = (1, 0)
+            children = []
+            if isinstance(node, yaml.SequenceNode):
+                children = node.value
+            elif isinstance(node, yaml.MappingNode):
+                children = [n for pair in node.value for n in pair]
+            measured = [self._measure(n) for n in children]
+            self._sizes[key] = (1 + sum(m[0] for m in measured),
+                                (1 + max(m[1] for m in measured)) if measured else 0)
+        return self._sizes[key]
+
+    def compose_node(self, parent, index):
+        event = self.peek_event()
+        if isinstance(event, yaml.AliasEvent):
+            if event.anchor in self._open_anchors:
+                raise yaml.composer.ComposerError(
+                    None, None, f"alias *{event.anchor} refers to a node that contains it",
+                    event.start_mark)
+            if event.anchor in self.anchors:
+                size, depth = self._measure(self.anchors[event.anchor])
+                self._count(size, event.start_mark)
+                if self._depth + depth > MAX_DEPTH:
+                    raise yaml.composer.ComposerError(
+                        None, None, f"nested deeper than {MAX_DEPTH} levels (through aliases)",
+                        event.start_mark)
+            return super().compose_node(parent, index)
+        self._count(1, event.start_mark)
+        anchor = getattr(event, "anchor", None)
+        nested = isinstance(event, (yaml.SequenceStartEvent, yaml.MappingStartEvent))
+        if nested:
+            self._depth += 1
+            if self._depth > MAX_DEPTH:
+                raise yaml.composer.ComposerError(
+                    None, None, f"nested deeper than {MAX_DEPTH} levels", event.start_mark)
+        if anchor is not None:
+            self._open_anchors.add(anchor)
+        try:
+            return super().compose_node(parent, index)
+        finally:
+            if anchor is not None:
+                self._open_anchors.discard(anchor)
+            if nested:
+                self._depth -= 1
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge" or not isinstance(key_node,
+                                                                            yaml.ScalarNode):
+                continue
+            key = key_node.value
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key '{key:.40}' (first on line {seen[key]})",
+                    key_node.start_mark)
+            seen[key] = key_node.start_mark.line + 1
+        return super().construct_mapping(node, deep=deep)
+
+
+# YAML 1.1 reads ``1e-4`` (an exponent without a dot) as a string; numbers are numbers here,
+# as in YAML 1.2, so that the schema's strict number fields accept them
+_GuardedLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float", re.compile(r"^[-+]?[0-9][0-9_]*(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"))
+
+
+class _LineLoader(_GuardedLoader):
+    """Guarded loader that remembers the line of every mapping key and sequence item."""
+
+
+def _construct_mapping(loader, node):
+    mapping = loader.construct_mapping(node, deep=True)
+    lines = {}
+    for key_node, value_node in node.value:
+        lines[key_node.value] = key_node.start_mark.line + 1
+    mapping["__lines__"] = lines
+    return mapping
+
+
+_LineLoader.add_constructor(yaml.resolver.BaseResolver.DEFAULT_MAPPING_TAG, _construct_mapping)
+
+
+def _parse_yaml(text: str, loader):
+    """YAML text → data; a number that Python cannot convert (a 5000-digit integer) is a
+    YAML error too, not a ValueError from deep inside the constructor."""
+    try:
+        return yaml.load(text, Loader=loader)
+    except yaml.YAMLError:
+        raise
+    except (ValueError, OverflowError) as err:
+        if "integer string conversion" in str(err):
+            raise yaml.YAMLError("an integer too long to read (more than "
+                                 f"{sys.get_int_max_str_digits()} digits)") from None
+        raise yaml.YAMLError(f"unreadable value ({str(err)[:60]})") from None
+    except RecursionError:
+        raise yaml.YAMLError("nested too deeply") from None
+
+
+def _strip_lines(obj, path=(), table=None):
+    """Remove the ``__lines__`` entries, collecting a map field path → line."""
+    if table is None:
+        table = {}
+    if isinstance(obj, dict):
+        lines = obj.pop("__lines__", {})
+        for k, v in obj.items():
+            table[path + (str(k),)] = lines.get(k)
+            _strip_lines(v, path + (str(k),), table)
+    elif isinstance(obj, list):
+        for i, v in enumerate(obj):
+            _strip_lines(v, path + (str(i),), table)
+    return obj, table
+
+
+def _read_yaml(path: Path) -> tuple[dict, dict]:
+    text = read_text_file(path, "problem file")
+    try:
+        data = _parse_yaml(text, _LineLoader)
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        what = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise InputError(f"malformed YAML: {what}", file=path,
+                         line=mark.line + 1 if mark else None) from None
+    if data is None:
+        raise InputError("empty problem file", file=path)
+    if not isinstance(data, dict):
+        raise InputError("a problem file must be a mapping of fields", file=path)
+    return _strip_lines(data)
+
+
+def named_problems() -> dict[str, Path]:
+    """Named problems: every ``problems/*.yaml`` by its file stem.
+
+    A missing, unreadable or empty folder (``SKI_OCP_PROBLEMS``) is an :class:`InputError`."""
+    try:
+        names = sorted(e.name for e in os.scandir(PROBLEMS_DIR) if e.name.endswith(".yaml"))
+    except OSError as err:
+        raise InputError(f"cannot read the named-problems folder: {err.strerror}",
+                         file=PROBLEMS_DIR) from None
+    if not names:
+        raise InputError("no named problems (*.yaml) in this folder (SKI_OCP_PROBLEMS)",
+                         file=PROBLEMS_DIR)
+    return {Path(n).stem: PROBLEMS_DIR / n for n in names}
+
+
+def locate(name_or_file: str | os.PathLike) -> Path:
+    """A problem name (``hubbard1989-optimal``) or a path to a YAML file."""
+    text = str(name_or_file)
+    path = Path(text)
+    if path.suffix in (".yaml", ".yml") or os.sep in text or path.exists():
+        return path
+    named = named_problems()
+    if text not in named:
+        close = ", ".join(sorted(named)) or "(none)"
+        raise InputError(f"unknown problem '{text}'; named problems: {close}")
+    return named[text]
+
+
+def _deep_merge(base: dict, over: dict) -> dict:
+    out = copy.deepcopy(base)
+    for k, v in over.items():
+        if isinstance(v, dict) and isinstance(out.get(k), dict):
+            out[k] = _deep_merge(out[k], v)
+        else:
+            out[k] = copy.deepcopy(v)
+    return out
+
+
+def _resolve_paths(data: dict, directory: Path):
+    """Make data-file fields absolute, relative to the file that named them."""
+    for section, key in (("aerodynamics", "table"), ("hill", "profile"), ("push", "data"),
+                         ("measurement", "file")):
+        sec = data.get(section)
+        if isinstance(sec, dict) and isinstance(sec.get(key), str):
+            p = Path(sec[key])
+            if not p.is_absolute():
+                sec[key] = str((directory / p).resolve())
+
+
+def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
+    """Read a problem file and everything it ``extends:``, merged, before validation.
+
+    Returns the merged data, the field-path → line table of the file itself, and its path.
+    """
+    path = locate(name_or_file)
+    data, lines = _read_yaml(path)
+    _resolve_paths(data, path.parent)
+    _seen = set() if _seen is None else _seen
+    key = path.resolve()
+    if key in _seen:
+        raise InputError("'extends' forms a cycle", file=path, field="extends",
+                         line=lines.get(("extends",)))
+    if len(_seen) >= MAX_EXTENDS:
+        raise InputError(f"'extends' chain longer than {MAX_EXTENDS} files", file=path,
+                         field="extends", line=lines.get(("extends",)))
+    _seen.add(key)
+    own_name = data.get("name", path.stem)
+    parent = data.pop("extends", None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise InputError("must be a problem name or file", file=path, field="extends",
+                             line=lines.get(("extends",)))
+        target = parent
+        if parent.endswith((".yaml", ".yml")) and not Path(parent).is_absolute():
+            target = str(path.parent / parent)
+        try:
+            base, _, _ = load_raw(target, _seen)
+        except InputError as err:
+            if err.file is None:
+                raise InputError(err.message, file=path, field="extends",
+                                 line=lines.get(("extends",))) from None
+            raise
+        base.pop("description", None)
+        base.pop("sweep", None)  # a sweep block describes its own file, not its children
+        data = _deep_merge(base, data)
+    data["name"] = own_name
+    return data, lines, path
+
+
+def parse_assignment(text: str) -> tuple[str, Any]:
+    """``path.to.field=value`` with the value read as YAML (numbers, lists, booleans)."""
+    if "=" not in text:
+        raise InputError(f"--set expects path=value, got '{text}'", field="--set")
+    path, value = text.split("=", 1)
+    path = path.strip()
+    if not path or any(not part for part in path.split(".")):
+        raise InputError(f"bad field path '{path}'", field="--set")
+    try:
+        parsed = _parse_yaml(value, _GuardedLoader) if value.strip() else None
+    except yaml.YAMLError as err:
+        why = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise InputError(f"cannot read value '{value:.40}': {why}", field=path) from None
+    return path, parsed
+
+
+def apply_overrides(data: dict, assignments: list[str] | None) -> list[tuple[str, Any]]:
+    done = []
+    for text in assignments or []:
+        path, value = parse_assignment(text)
+        node = data
+        parts = path.split(".")
+        for i, part in enumerate(parts[:-1]):
+            if isinstance(node, list):
+                node = node[_list_index(node, part, parts[:i], path)]
+                continue
+            if not isinstance(node.get(part, {}), (dict, list)):
+                raise InputError(f"'{part}' is not a section", field=path)
+            if part not in node and parts[i + 1].isdigit():
+                raise InputError(f"'{'.'.join(parts[:i + 1])}' is not given in this problem: "
+                                 f"no item {parts[i + 1]} to set (lists are numbered from 0)",
+                                 field=path)
+            node = node.setdefault(part, {})
+        if isinstance(node, list):
+            node[_list_index(node, parts[-1], parts[:-1], path)] = value
+        else:
+            node[parts[-1]] = value
+        done.append((path, value))
+    return done
+
+
+def _list_index(items: list, part: str, parents: list, path: str) -> int:
+    """The item of a list that a path names: lists are numbered from 0, like the field paths
+    in error messages (``wind.stations.0`` is the first station)."""
+    where = ".".join(parents)
+    if not part.isdigit():
+        raise InputError(f"'{where}' is a list: name an item by its number (from 0), "
+                         f"got '{part}'", field=path)
+    k = int(part)
+    if k >= len(items):
+        raise InputError(f"'{where}' has {len(items)} item(s), numbered 0 to {len(items) - 1}: "
+                         f"no item {k}", field=path)
+    return k
