@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi
 
 from ski_ocp import problems
+from ski_ocp.app import bench_startup
 from ski_ocp.app.run import run
 from ski_ocp.environment.hill import Hill
 from ski_ocp.errors import InputError
@@ -148,7 +149,7 @@ def _worker_rss(spec: dict, cache: str | None = None) -> dict:
 def forward_simulations(repeat: int = 1) -> dict:
     """Wall time [s] of the forward simulations, in this process (the rigid-flight functions
     built once before): the rigid flight from every named take-off to touchdown on k89, and
-    the seed's skier stroke (DAE with projection, v0 = 5 m/s). Medians over ``repeat``."""
+    the dissertation's skier stroke (DAE with projection, v0 = 5 m/s). Medians over ``repeat``."""
     jumper, hill = Jumper(), Hill.k89()
     simulate_flight(jumper, hill, TAKEOFFS["hubbard1989"])       # build the functions once
     flights = {}
@@ -297,10 +298,14 @@ def markdown(report: dict) -> str:
 
 
 def markdown_sections(report: dict) -> dict[str, str]:
-    """The BENCH.md sections this report rewrites: ``problems`` always, ``simulations`` (the
-    forward simulations) when measured, ``scaling`` when the report has a scaling study (see
-    :mod:`ski_ocp.results.sections`)."""
-    out = {"problems": _problems_markdown(report)}
+    """The BENCH.md sections this report rewrites: ``problems`` (unless ``--startup-only``),
+    ``startup`` (start-up and the stages of an end-to-end solve, ``app/bench_startup.py``),
+    ``simulations`` (the forward simulations) when measured, ``scaling`` when the report has a
+    scaling study (see :mod:`ski_ocp.results.sections`)."""
+    out = {"problems": _problems_markdown(report)} if report.get("problems") else {}
+    if report.get("startup"):
+        out["startup"] = bench_startup.markdown(
+            report["startup"], _load_text(report["machine"].get("load_average_at_start")))
     if report.get("simulations"):
         out["simulations"] = _simulations_markdown(report)
     if report.get("scaling"):
@@ -397,9 +402,19 @@ def run_bench_cli(args) -> int:
         problems.load(name)
     repeat = int(args.repeat)
     quiet = bool(getattr(args, "quiet", False))
-    report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine(),
-              "problems": [bench_problem(n, repeat, quiet) for n in names],
-              "simulations": forward_simulations(repeat)}
+    report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine()}
+    if getattr(args, "startup_only", False):   # the start-up section alone
+        report["startup"] = bench_startup.startup_report(names[0], repeat, quiet=quiet)
+        if args.json_out:
+            write_atomic(Path(args.json_out), json.dumps(report, indent=1, default=str))
+        Path("results").mkdir(exist_ok=True)
+        update_sections(Path("results") / "BENCH.md", markdown_sections(report), TITLE)
+        if not quiet:
+            print(markdown(report))
+        return 0 if report["startup"]["all_succeeded"] else 1
+    report.update(problems=[bench_problem(n, repeat, quiet) for n in names],
+                  startup=bench_startup.startup_report(names[0], repeat, quiet=quiet),
+                  simulations=forward_simulations(repeat))
     if getattr(args, "scaling", False):
         report["scaling_problem"] = names[0]
         report["scaling"] = scaling_study(names[0], quiet)
@@ -420,7 +435,8 @@ def run_bench_cli(args) -> int:
     update_sections(out_dir / "BENCH.md", markdown_sections(report), TITLE)
     if not quiet:
         print(markdown(report))
-    return 0 if all(p["all_succeeded"] for p in report["problems"]) else 1
+    return 0 if (all(p["all_succeeded"] for p in report["problems"])
+                 and report["startup"]["all_succeeded"]) else 1
 
 
 def _main(argv):

@@ -9,8 +9,29 @@ import os
 
 import pytest
 
-from ski_ocp.app import bench, cli
+from ski_ocp.app import bench, bench_startup, cli
 from ski_ocp.jumper.model import TAKEOFFS
+
+
+@pytest.fixture(scope="module")
+def stages(coarse):
+    """One end-to-end solve in a fresh process, split into its stages (coarse mesh)."""
+    return bench_startup.solve_stages("hubbard1989-optimal", coarse("jumper"))
+
+
+def _fake_startup(name="hubbard1989-optimal", repeat=1, sets=(), quiet=True):
+    one = {"median": 0.05, "min": 0.04, "max": 0.07}
+    return {"problem": name, "set": [], "repeat": repeat,
+            "commands_s": {k: dict(one) for k in ("python", "import ski_ocp", "ski-ocp --help",
+                                                  "ski-ocp list")},
+            "solve_stages_s": {k: 0.1 for k, _ in bench_startup.STAGES},
+            "solve_total_s": {"median": 0.9, "min": 0.9, "max": 0.9}, "all_succeeded": True}
+
+
+@pytest.fixture(autouse=True)
+def no_real_startup_runs(monkeypatch):
+    """The command tests below fake the start-up measurements (tested on their own)."""
+    monkeypatch.setattr(bench_startup, "startup_report", _fake_startup)
 
 
 @pytest.fixture(scope="module")
@@ -124,3 +145,30 @@ def test_bad_bench_arguments_are_exit_2_before_anything_runs(tmp_path, monkeypat
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and err.startswith("ski-ocp: error:")
     assert not (tmp_path / "results").exists()
+
+
+def test_the_stages_of_an_end_to_end_solve_add_up_to_its_wall_time(stages):
+    assert stages["success"]
+    parts = [stages[k] for k, _ in bench_startup.STAGES]
+    assert all(p >= -1e-3 for p in parts), dict(zip(bench_startup.STAGES, parts))
+    assert sum(parts) == pytest.approx(stages["total_s"], rel=1e-6, abs=1e-6)
+    # the solver's own share is there, and the interpreter is not free
+    assert stages["ipopt_s"] > 0 and stages["imports_s"] > 0 and stages["build_s"] > 0
+
+
+def test_startup_only_rewrites_the_startup_section_and_keeps_the_others(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results").mkdir()
+    problems = "<!-- bench:problems -->\nthe problem table\n<!-- /bench:problems -->"
+    (tmp_path / "results" / "BENCH.md").write_text(f"# ski_ocp benchmark\n\n{problems}\n")
+
+    def must_not_run(*a, **k):
+        raise AssertionError("a problem benchmark ran")
+    monkeypatch.setattr(bench, "bench_problem", must_not_run)
+    assert cli.main(["bench", "--startup-only", "--repeat", "1", "-q"]) == 0
+    md = (tmp_path / "results" / "BENCH.md").read_text()
+    assert problems in md and "<!-- bench:startup -->" in md
+    for label in ("`ski-ocp --help`", "`ski-ocp list`", "`import ski_ocp`", "JIT load", "Ipopt",
+                  "load average"):
+        assert label in md, label
+    assert not (tmp_path / "results" / "bench.json").exists()

@@ -1,0 +1,195 @@
+"""Start-up time: what ``ski-ocp --help``, ``ski-ocp list`` and ``import ski_ocp`` cost in a
+fresh interpreter, and where the time of an end-to-end ``ski-ocp solve NAME --no-figures``
+goes (``ski-ocp bench``, section ``startup`` of ``results/BENCH.md``).
+
+Every measurement is a fresh process, timed by the parent from just before it is started to
+its exit (wall clock). The solve's parts are read in the child, which runs what
+``ski-ocp solve`` runs (``python -m ski_ocp.app.bench_startup --worker JSON``), with time
+stamps (``time.time()``, shared with the parent) between the stages:
+
+- interpreter and imports: process start to the end of this module's imports, which are those
+  of the ``solve`` command (the command line, problem validation, result folders);
+- problem loading: YAML, ``extends:``, the schema (pydantic, imported here), validation;
+- the sport's task modules: importing the task the sport registers (the model, the OCP, the
+  engine, CasADi);
+- build: the NLP (canonical form, interval functions, derivatives, the solver object), the JIT
+  library load excluded;
+- JIT load: loading the compiled interval functions (``casadi.external``), warm cache;
+- Ipopt: the solve itself (``solve_time_s``);
+- the rest of the task: initial guess, result tables, accuracy checks;
+- writing: the result folder;
+- exit: the end of the child to its exit (background JIT compilers of a first run, the
+  interpreter's teardown).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import casadi
+
+from ski_ocp import problems
+from ski_ocp.app.figures import save_result
+from ski_ocp.app.sports import sport_of
+from ski_ocp.ocp import jit
+
+# (key, label) of the stages of an end-to-end solve, in order
+STAGES = (("imports_s", "interpreter and imports"), ("loading_s", "problem loading"),
+          ("task_import_s", "the sport's task modules"), ("build_s", "build (NLP, solver)"),
+          ("jit_load_s", "JIT load"), ("ipopt_s", "Ipopt"),
+          ("task_rest_s", "rest of the task (guess, tables, checks)"),
+          ("writing_s", "writing the folder"), ("exit_s", "exit"))
+
+
+def _timed_casadi_external():
+    """Wrap ``casadi.external`` so that the time spent loading compiled libraries is counted
+    (measurement only: the functions returned are casadi's own)."""
+    spent = [0.0]
+    original = casadi.external
+
+    def external(*args, **kwargs):
+        t0 = time.perf_counter()
+        try:
+            return original(*args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t0
+    casadi.external = external
+    return spent
+
+
+def _worker(spec: dict) -> dict:
+    """The stages of ``ski-ocp solve NAME --no-figures --out OUT`` in this fresh process."""
+    marks = {"imported": time.time()}
+    problem, _ = problems.load(spec["problem"], list(spec.get("set", [])))
+    marks["loaded"] = time.time()
+    task = sport_of(problem).task(problem.task)
+    marks["task_imported"] = time.time()
+    jit_spent = _timed_casadi_external()
+    result = task(problem, None)
+    marks["solved"] = time.time()
+    save_result(result, spec["out"], figures=False)
+    marks["written"] = time.time()
+    jit.finish_background(wait=True)   # as the command does: a first run's compilers finish
+    s = result.summary
+    build = float(s.get("build_time_s") or 0.0)
+    ipopt = float(s.get("solve_time_s") or 0.0)
+    jit_load = min(jit_spent[0], build)
+    return {"marks": marks, "success": bool(result.success), "build_s": build - jit_load,
+            "jit_load_s": jit_load, "ipopt_s": ipopt,
+            "task_rest_s": marks["solved"] - marks["task_imported"] - build - ipopt}
+
+
+def _env() -> dict:
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get(
+        "PYTHONPATH", "")
+    return env
+
+
+def _wall(argv, cwd) -> float:
+    """Wall time [s] of a fresh process, start to exit; raises if it fails."""
+    t0 = time.perf_counter()
+    subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd,
+                   env=_env(), check=True)
+    return time.perf_counter() - t0
+
+
+def solve_stages(name: str, sets=(), cwd=None) -> dict:
+    """One end-to-end solve in a fresh process, split into :data:`STAGES` [s]."""
+    with tempfile.TemporaryDirectory() as tmp:
+        spec = {"problem": name, "set": list(sets), "out": str(Path(tmp) / "out")}
+        launched = time.time()
+        r = subprocess.run([sys.executable, "-m", "ski_ocp.app.bench_startup", "--worker",
+                            json.dumps(spec)], capture_output=True, text=True, cwd=cwd or tmp,
+                           env=_env(), check=True)
+        ended = time.time()
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    m = out.pop("marks")
+    out.update(imports_s=m["imported"] - launched, loading_s=m["loaded"] - m["imported"],
+               task_import_s=m["task_imported"] - m["loaded"],
+               writing_s=m["written"] - m["solved"], exit_s=ended - m["written"],
+               total_s=ended - launched)
+    return out
+
+
+def _median(values) -> float:
+    return float(statistics.median(values))
+
+
+def startup_report(name: str = "hubbard1989-optimal", repeat: int = 5, sets=(),
+                   quiet: bool = True) -> dict:
+    """Medians over ``repeat`` fresh processes: bare ``python``, ``import ski_ocp``,
+    ``ski-ocp --help``, ``ski-ocp list``, and the stages of a ``--no-figures`` solve of
+    ``name`` (the JIT cache warmed by one solve first)."""
+    say = (lambda *a: None) if quiet else (lambda *a: print(*a, file=sys.stderr, flush=True))
+    py = sys.executable
+    commands = {"python": [py, "-c", "pass"], "import ski_ocp": [py, "-c", "import ski_ocp"],
+                "ski-ocp --help": [py, "-m", "ski_ocp", "--help"],
+                "ski-ocp list": [py, "-m", "ski_ocp", "list"]}
+    with tempfile.TemporaryDirectory() as tmp:
+        times = {k: [] for k in commands}
+        for _ in range(repeat):
+            for label, argv in commands.items():
+                times[label].append(_wall(argv, tmp))
+        say("start-up: " + ", ".join(f"{k} {_median(v):.3f} s" for k, v in times.items()))
+        solve_stages(name, sets, tmp)          # warms the JIT cache (and the OS file cache)
+        runs = [solve_stages(name, sets, tmp) for _ in range(repeat)]
+    say(f"start-up: {name} end to end {_median([r['total_s'] for r in runs]):.3f} s")
+    stages = {k: _median([r[k] for r in runs]) for k, _ in STAGES}
+    return {"problem": name, "set": list(sets), "repeat": repeat,
+            "commands_s": {k: {"median": _median(v), "min": min(v), "max": max(v)}
+                           for k, v in times.items()},
+            "solve_stages_s": stages, "solve_total_s": {
+                "median": _median([r["total_s"] for r in runs]),
+                "min": min(r["total_s"] for r in runs), "max": max(r["total_s"] for r in runs)},
+            "all_succeeded": all(r["success"] for r in runs)}
+
+
+# the targets of issue 18 (medians on the 2-core machine), beside the numbers
+TARGETS = {"ski-ocp --help": 0.15, "ski-ocp list": 0.4, "import ski_ocp": 0.1}
+SOLVE_TARGET_S = 0.9
+
+
+def markdown(report: dict, load_text: str) -> str:
+    """The ``startup`` section of ``BENCH.md``."""
+    c = report["commands_s"]
+    lines = ["## Start-up", "",
+             f"Fresh interpreters, wall time from start to exit, medians of {report['repeat']} "
+             f"(min–max); load average at start {load_text} — other processes share the cores, "
+             "so these are upper bounds of an idle machine's.", "",
+             "| command | median [s] | min–max [s] | target [s] |", "|---|---|---|---|"]
+    for label, s in c.items():
+        target = TARGETS.get(label)
+        lines.append(f"| `{label}` | {s['median']:.3f} | {s['min']:.3f}–{s['max']:.3f} | "
+                     f"{'' if target is None else f'≤ {target:.2f}'} |")
+    total = report["solve_total_s"]
+    lines += ["", f"`ski-ocp solve {report['problem']} --no-figures` (warm JIT cache): "
+              f"{total['median']:.3f} s median ({total['min']:.3f}–{total['max']:.3f}; target "
+              f"≤ {SOLVE_TARGET_S:.1f} s), by stage (medians; they need not add up exactly):", "",
+              "| stage | [s] | share |", "|---|---|---|"]
+    whole = sum(report["solve_stages_s"].values()) or 1.0
+    for key, label in STAGES:
+        v = report["solve_stages_s"][key]
+        lines.append(f"| {label} | {v:.3f} | {100 * v / whole:.0f} % |")
+    lines.append("")
+    return "\n".join(lines)
+
+
+def _main(argv) -> int:
+    if len(argv) >= 2 and argv[0] == "--worker":
+        print(json.dumps(_worker(json.loads(argv[1]))))
+        return 0
+    print("usage: python -m ski_ocp.app.bench_startup --worker JSON (run by ski-ocp bench)",
+          file=sys.stderr)
+    return 2
+
+
+if __name__ == "__main__":
+    sys.exit(_main(sys.argv[1:]))
