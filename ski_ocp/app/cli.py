@@ -7,6 +7,7 @@ Exit codes: 0 solved, 1 the solver did not converge (the failed result is kept a
 from __future__ import annotations
 
 import argparse
+import atexit
 import json
 import os
 import sys
@@ -24,7 +25,7 @@ from ski_ocp.app.sports import resolve
 from ski_ocp.errors import InputError, SolverError, interrupts_caught
 from ski_ocp.results import FORMATS
 
-__all__ = ["main", "parser", "COMMANDS", "EXIT_OK", "EXIT_FAILED", "EXIT_INPUT"]
+__all__ = ["main", "entry", "parser", "COMMANDS", "EXIT_OK", "EXIT_FAILED", "EXIT_INPUT"]
 
 # each command's function, ``(args) -> exit code``, imported when the command runs: the parser
 # and ``--help`` load none of them (nor numpy, CasADi, pydantic, matplotlib)
@@ -239,5 +240,20 @@ def main(argv=None) -> int:
         return EXIT_BROKEN_PIPE
 
 
+def entry() -> None:
+    """The ``ski-ocp`` console script and ``python -m ski_ocp``: :func:`main`, then the exit
+    handlers, the streams flushed, and an exit that skips tearing the interpreter down (the
+    destructors of CasADi's graphs take longer than many a command; every file is closed and
+    every child process waited for by then)."""
+    code = main()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):   # a closed pipe or stream: nothing more to say
+            pass
+    os._exit(code)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

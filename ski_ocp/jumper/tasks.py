@@ -9,7 +9,6 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import refine_optimal, solve_optimal, solve_rigid
-from ski_ocp.jumper.measured_tasks import inverse_dynamics_task, track_task
 from ski_ocp.jumper.model import simulate_flight
 from ski_ocp.jumper.tables import (
     JUMPER_UNITS,
@@ -108,8 +107,3 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
     summary.update(wind_summary(problem, hill, cols))
     return RunResult("jumper", problem.task, landed, summary, cols, JUMPER_UNITS,
                      tables={"hill.csv": hill_table(hill)})
-
-
-# measured flights (ski_ocp.jumper.measured_tasks)
-inverse_dynamics = inverse_dynamics_task
-track = track_task

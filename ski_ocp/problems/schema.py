@@ -28,7 +28,9 @@ from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # defer_build: a model's validator is built when first used (a jumper solve never builds the
+    # skier's), which lowers the cost of importing the schema by about a quarter
+    model_config = ConfigDict(extra="forbid", validate_assignment=True, defer_build=True)
 
 
 def _check_interval(value):
