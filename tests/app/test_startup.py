@@ -60,13 +60,14 @@ def test_the_public_names_load_on_first_use(tmp_path):
 
 @pytest.mark.parametrize("argv", [["--help"], ["solve", "--help"]])
 def test_help_loads_no_numerical_library(argv, tmp_path):
-    code, loaded = loaded_after(argv, HEAVY + ("numpy", "casadi", "pydantic", "yaml"),
-                                tmp_path)
+    code, loaded = loaded_after(argv, HEAVY + ("numpy", "casadi", "pydantic", "yaml",
+                                              "ski_ocp.jumper", "ski_ocp.skier"), tmp_path)
     assert code == 0 and loaded == []
 
 
 def test_list_reads_yaml_only(tmp_path):
-    code, loaded = loaded_after(["list"], HEAVY + ("numpy", "casadi", "pydantic"), tmp_path)
+    code, loaded = loaded_after(["list"], HEAVY + ("numpy", "casadi", "pydantic",
+                                                   "ski_ocp.jumper", "ski_ocp.skier"), tmp_path)
     assert code == 0 and loaded == []
 
 
@@ -94,3 +95,16 @@ def test_the_probe_sees_a_module_that_was_loaded(tmp_path):
     code, loaded = loaded_after(["schema"], ("matplotlib", "json"), tmp_path,
                                 setup="import matplotlib\n")
     assert code == 0 and loaded == ["matplotlib", "json"]
+
+
+def test_the_console_entry_flushes_everything_and_keeps_the_exit_codes(tmp_path):
+    """``python -m ski_ocp`` exits without tearing the interpreter down: what it printed is
+    all there (a long JSON document through a pipe) and the exit codes are main's."""
+    r = subprocess.run([sys.executable, "-m", "ski_ocp", "schema"], capture_output=True,
+                       text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0 and len(r.stdout) > 10_000
+    assert json.loads(r.stdout)["$schema"].startswith("https://json-schema.org/")
+    bad = subprocess.run([sys.executable, "-m", "ski_ocp", "solve", "no-such-problem"],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert bad.returncode == 2 and len(bad.stderr.strip().splitlines()) == 1
+    assert "no-such-problem" in bad.stderr
