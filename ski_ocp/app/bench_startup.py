@@ -18,8 +18,8 @@ stamps (``time.time()``, shared with the parent) between the stages:
 - Ipopt: the solve itself (``solve_time_s``);
 - the rest of the task: initial guess, result tables, accuracy checks;
 - writing: the result folder;
-- exit: the end of the child to its exit (background JIT compilers of a first run, the
-  interpreter's teardown).
+- exit: the end of the child to its exit (background JIT compilers of a first run, the exit
+  handlers; the teardown of the interpreter is skipped, as by the console script).
 """
 
 from __future__ import annotations
@@ -36,6 +36,7 @@ from pathlib import Path
 import casadi
 
 from ski_ocp import problems
+from ski_ocp.app.cli import fast_exit
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.sports import sport_of
 from ski_ocp.ocp import jit
@@ -164,11 +165,14 @@ def markdown(report: dict, load_text: str) -> str:
              f"Fresh interpreters, wall time from start to exit, medians of {report['repeat']} "
              f"(min–max); load average at start {load_text} — other processes share the cores, "
              "so these are upper bounds of an idle machine's.", "",
-             "| command | median [s] | min–max [s] | target [s] |", "|---|---|---|---|"]
+             "| command | median [s] | min–max [s] | above bare `python` [s] | target [s] |",
+             "|---|---|---|---|---|"]
+    bare = c["python"]["median"]
     for label, s in c.items():
         target = TARGETS.get(label)
+        above = "" if label == "python" else f"{s['median'] - bare:+.3f}"
         lines.append(f"| `{label}` | {s['median']:.3f} | {s['min']:.3f}–{s['max']:.3f} | "
-                     f"{'' if target is None else f'≤ {target:.2f}'} |")
+                     f"{above} | {'' if target is None else f'≤ {target:.2f}'} |")
     total = report["solve_total_s"]
     lines += ["", f"`ski-ocp solve {report['problem']} --no-figures` (warm JIT cache): "
               f"{total['median']:.3f} s median ({total['min']:.3f}–{total['max']:.3f}; target "
@@ -185,7 +189,7 @@ def markdown(report: dict, load_text: str) -> str:
 def _main(argv) -> int:
     if len(argv) >= 2 and argv[0] == "--worker":
         print(json.dumps(_worker(json.loads(argv[1]))))
-        return 0
+        fast_exit(0)   # as the console script ends (``cli.entry``)
     print("usage: python -m ski_ocp.app.bench_startup --worker JSON (run by ski-ocp bench)",
           file=sys.stderr)
     return 2

@@ -245,7 +245,12 @@ def entry() -> None:
     handlers, the streams flushed, and an exit that skips tearing the interpreter down (the
     destructors of CasADi's graphs take longer than many a command; every file is closed and
     every child process waited for by then)."""
-    code = main()
+    fast_exit(main())
+
+
+def fast_exit(code: int) -> None:
+    """Run the exit handlers, flush stdout and stderr, and end the process with ``code``
+    without the interpreter's teardown."""
     atexit._run_exitfuncs()
     for stream in (sys.stdout, sys.stderr):
         try:
