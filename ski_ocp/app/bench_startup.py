@@ -87,29 +87,36 @@ def _worker(spec: dict) -> dict:
             "task_rest_s": marks["solved"] - marks["task_imported"] - build - ipopt}
 
 
-def _env() -> dict:
+def _env(bytecode: str | None = None) -> dict:
+    """This environment with this copy of ski_ocp first on the path; with ``bytecode`` (a
+    folder), compiled modules are cached there, as after an installation, even where
+    ``PYTHONDONTWRITEBYTECODE`` is set (which would make every run compile ski_ocp again)."""
     env = dict(os.environ)
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get(
         "PYTHONPATH", "")
+    if bytecode is not None:
+        env.pop("PYTHONDONTWRITEBYTECODE", None)
+        env["PYTHONPYCACHEPREFIX"] = bytecode
     return env
 
 
-def _wall(argv, cwd) -> float:
+def _wall(argv, cwd, bytecode=None) -> float:
     """Wall time [s] of a fresh process, start to exit; raises if it fails."""
     t0 = time.perf_counter()
     subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, cwd=cwd,
-                   env=_env(), check=True)
+                   env=_env(bytecode), check=True)
     return time.perf_counter() - t0
 
 
-def solve_stages(name: str, sets=(), cwd=None) -> dict:
-    """One end-to-end solve in a fresh process, split into :data:`STAGES` [s]."""
+def solve_stages(name: str, sets=(), cwd=None, bytecode=None) -> dict:
+    """One end-to-end solve in a fresh process, split into :data:`STAGES` [s] (``bytecode``:
+    a folder for compiled modules, see :func:`_env`)."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = {"problem": name, "set": list(sets), "out": str(Path(tmp) / "out")}
         launched = time.time()
         r = subprocess.run([sys.executable, "-m", "ski_ocp.app.bench_startup", "--worker",
                             json.dumps(spec)], capture_output=True, text=True, cwd=cwd or tmp,
-                           env=_env(), check=True)
+                           env=_env(bytecode), check=True)
         ended = time.time()
     out = json.loads(r.stdout.strip().splitlines()[-1])
     m = out.pop("marks")
@@ -135,13 +142,16 @@ def startup_report(name: str = "hubbard1989-optimal", repeat: int = 5, sets=(),
                 "ski-ocp --help": [py, "-m", "ski_ocp", "--help"],
                 "ski-ocp list": [py, "-m", "ski_ocp", "list"]}
     with tempfile.TemporaryDirectory() as tmp:
+        bytecode = str(Path(tmp) / "bytecode")
         times = {k: [] for k in commands}
+        for label, argv in commands.items():   # compiles the modules (and fills OS caches)
+            _wall(argv, tmp, bytecode)
         for _ in range(repeat):
             for label, argv in commands.items():
-                times[label].append(_wall(argv, tmp))
+                times[label].append(_wall(argv, tmp, bytecode))
         say("start-up: " + ", ".join(f"{k} {_median(v):.3f} s" for k, v in times.items()))
-        solve_stages(name, sets, tmp)          # warms the JIT cache (and the OS file cache)
-        runs = [solve_stages(name, sets, tmp) for _ in range(repeat)]
+        solve_stages(name, sets, tmp, bytecode)     # warms the JIT cache and the bytecode
+        runs = [solve_stages(name, sets, tmp, bytecode) for _ in range(repeat)]
     say(f"start-up: {name} end to end {_median([r['total_s'] for r in runs]):.3f} s")
     stages = {k: _median([r[k] for r in runs]) for k, _ in STAGES}
     return {"problem": name, "set": list(sets), "repeat": repeat,
@@ -163,8 +173,9 @@ def markdown(report: dict, load_text: str) -> str:
     c = report["commands_s"]
     lines = ["## Start-up", "",
              f"Fresh interpreters, wall time from start to exit, medians of {report['repeat']} "
-             f"(min–max); load average at start {load_text} — other processes share the cores, "
-             "so these are upper bounds of an idle machine's.", "",
+             f"(min–max), modules compiled once before (as after an installation); load "
+             f"average at start {load_text} — other processes share the cores, so these are "
+             "upper bounds of an idle machine's.", "",
              "| command | median [s] | min–max [s] | above bare `python` [s] | target [s] |",
              "|---|---|---|---|---|"]
     bare = c["python"]["median"]
