@@ -20,8 +20,8 @@ SWEEPS = (
     ("track-synthetic-noise",
      "ski-ocp sweep track-synthetic-noise --vary measurement.sigma_angle=0.005,0.01,0.02 "
      "--out results/sweeps/track-synthetic-noise",
-     "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (seed "
-     "2000; positions 0.02 m), fitted with that sigma"),
+     "Noise level: the noise-free film with Gaussian angle noise of sigma_angle added (random "
+     "seed 2000; positions 0.02 m), fitted with that sigma"),
     ("track-synthetic",
      "ski-ocp sweep track-synthetic --vary measurement.sigma_angle=0.005,0.01,0.02 "
      "--out results/sweeps/track-synthetic",

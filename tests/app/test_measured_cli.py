@@ -63,9 +63,9 @@ def test_binary_measurement_file_exits_2_with_one_line(tmp_path, capsys):
 
 def test_missing_measurement_file_is_rejected_at_loading(tmp_path):
     with pytest.raises(ski_ocp.InputError, match="measurement.file: file not found"):
-        ski_ocp.load("track-synthetic", set={"measurement.file": str(tmp_path / "none.csv")})
+        ski_ocp.load("track-synthetic", overrides={"measurement.file": str(tmp_path / "none.csv")})
 
 
 def test_measured_task_without_a_measurement_section_is_rejected():
     with pytest.raises(ski_ocp.InputError, match="needs a 'measurement' section"):
-        ski_ocp.load("hubbard1989-optimal", set={"task": "track"})
+        ski_ocp.load("hubbard1989-optimal", overrides={"task": "track"})
