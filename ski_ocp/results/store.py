@@ -8,6 +8,9 @@ drawn here (they are derived data, drawn afterwards from the saved folder).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import functools
 import glob
 import json
@@ -16,6 +19,7 @@ import platform
 import shutil
 import signal
 import subprocess
+import sys
 import tempfile
 import time
 from datetime import datetime, timezone
@@ -183,29 +187,39 @@ def _alive(pid: int) -> bool:
 
 def clean_staging(target: Path) -> None:
     """Remove the hidden staging folders (``.NAME.tmp-PID-*``, ``.NAME.old-PID-*``) that a
-    killed run left beside ``target``; a run killed between its two renames left the previous
-    result as ``.old-``: it comes back as ``target``. Folders of a run still alive stay."""
+    killed run left beside ``target``. A run killed right after swapping the folders left the
+    previous result at its staging name (marked by :data:`OLD_MARK`): the user's files in it
+    are moved into ``target`` first; a run killed between the two renames of the fallback left
+    the previous result as ``.old-``: it comes back as ``target``. Folders of a run still alive
+    stay (see docs/ARCHITECTURE.md, "Result folders")."""
     target = Path(target)
     if not target.parent.is_dir():
         return
     pattern = "." + glob.escape(target.name) + ".%s-*"
+    live = False
     for kind in ("old", "tmp"):
         for p in sorted(target.parent.glob(pattern % kind)):
             pid = p.name.rsplit(f".{kind}-", 1)[1].split("-", 1)[0]
             if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+                live = True
                 continue
             if not pid.isdigit() and time.time() - p.lstat().st_mtime < 3600:
+                live = True
                 continue   # an older run's name without a pid: only when clearly abandoned
             try:
                 if kind == "old" and not target.exists() and p.is_dir():
                     os.replace(p, target)
-                elif kind == "old" and p.is_dir() and not p.is_symlink():
+                elif p.is_dir() and not p.is_symlink() and (
+                        kind == "old" or os.path.lexists(p / OLD_MARK)):
                     _carry_over(p, target)   # killed before it moved the user's files over
                     shutil.rmtree(p, ignore_errors=True)
                 elif p.is_dir() and not p.is_symlink():
                     shutil.rmtree(p, ignore_errors=True)
             except OSError:
                 pass
+    if not live:   # a mark left in the folder by a run killed before its swap
+        with contextlib.suppress(OSError):
+            os.unlink(target / OLD_MARK)
 
 
 def save(result, out: Path) -> Path:
@@ -259,13 +273,105 @@ def _carry_over(old: Path, new: Path) -> None:
     previous run the new one does not write, e.g. figures in another format, stay too)."""
     for entry in os.scandir(old):
         dest = new / entry.name
-        if not os.path.lexists(dest):
+        if entry.name != OLD_MARK and not os.path.lexists(dest):
             os.replace(entry.path, dest)
 
 
+def _link_user_files(old: Path, staging: Path) -> None:
+    """Before the swap: hard-link the files (and copy the symbolic links) of the previous
+    result that the new one does not write into ``staging``, so that they are in ``--out`` at
+    every moment; folders, and files that cannot be linked, are moved after the swap."""
+    for entry in os.scandir(old):
+        dest = staging / entry.name
+        if entry.name == OLD_MARK or os.path.lexists(dest):
+            continue
+        with contextlib.suppress(OSError):
+            if entry.is_symlink():
+                os.symlink(os.readlink(entry.path), dest)
+            elif entry.is_file(follow_symlinks=False):
+                os.link(entry.path, dest, follow_symlinks=False)
+
+
+# the mark a folder about to be swapped out gets: after the swap the previous result sits at
+# the staging name, and a run killed there is told apart from a staging folder by it
+OLD_MARK = ".ski_ocp-replaced"
+RENAME_EXCHANGE = 2     # linux/fs.h
+_AT_FDCWD = -100
+# renameat2's number where libc has no wrapper (glibc < 2.28, musl < 1.2.x)
+_SYS_RENAMEAT2 = {"x86_64": 316, "amd64": 316, "aarch64": 276, "arm64": 276, "riscv64": 276,
+                  "i386": 353, "i686": 353, "armv7l": 382, "armv6l": 382, "ppc64le": 357,
+                  "ppc64": 357, "s390x": 347, "loongarch64": 276}
+# errno values that say "this system or file system cannot exchange": use the two renames
+_NO_EXCHANGE = {errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EPERM,
+                errno.EXDEV}
+
+
+_RENAMEAT2_ARGS = (ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint)
+
+
+def _libc():
+    if sys.platform != "linux":
+        return None
+    try:
+        return ctypes.CDLL(None, use_errno=True)
+    except OSError:
+        return None
+
+
+def renameat2_libc():
+    """libc's ``renameat2`` (glibc 2.28+) as ``call(olddirfd, old, newdirfd, new, flags) ->
+    (result, errno)``, or None."""
+    fn = getattr(_libc(), "renameat2", None)
+    if fn is None:
+        return None
+    fn.argtypes, fn.restype = _RENAMEAT2_ARGS, ctypes.c_int
+
+    def call(*a):
+        return fn(*a), ctypes.get_errno()
+    return call
+
+
+def renameat2_syscall():
+    """The same through ``syscall(SYS_renameat2, ...)`` where libc has no wrapper (older glibc
+    and musl); None off Linux or on a machine whose system call number is not known here."""
+    number = _SYS_RENAMEAT2.get(platform.machine().lower())
+    syscall = getattr(_libc(), "syscall", None)
+    if number is None or syscall is None:
+        return None
+    syscall.restype = ctypes.c_long
+
+    def call(*a):
+        res = syscall(ctypes.c_long(number), *(t(v) for t, v in zip(_RENAMEAT2_ARGS, a)))
+        return res, ctypes.get_errno()
+    return call
+
+
+@functools.lru_cache(maxsize=1)
+def _renameat2():
+    return renameat2_libc() or renameat2_syscall()
+
+
+def exchange(a: Path, b: Path) -> bool:
+    """Swap the two existing paths ``a`` and ``b`` in one step (Linux ``renameat2`` with
+    ``RENAME_EXCHANGE``): at no moment is either name missing. False where the system or the
+    file system cannot (then nothing changed); other failures raise OSError."""
+    call = _renameat2()
+    if call is None:
+        return False
+    ctypes.set_errno(0)
+    res, err = call(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
+    if res == 0:
+        return True
+    if err in _NO_EXCHANGE:
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
 def _swap_in(staging: Path, target: Path) -> None:
-    """Put ``staging`` in place of ``target`` with two renames; Ctrl-C waits until both are
-    done, so an interrupt never leaves the result only in a hidden folder."""
+    """Put ``staging`` in place of ``target``: one atomic exchange of the two folders where the
+    system has it (``target`` is never missing), else two renames; then the user's files of the
+    previous result are moved over and it is removed. Ctrl-C waits until the swap is done, so an
+    interrupt never leaves the result only in a hidden folder."""
     blocked = {signal.SIGINT, signal.SIGTERM}
     try:
         signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
@@ -274,9 +380,25 @@ def _swap_in(staging: Path, target: Path) -> None:
     try:
         old = None
         if target.exists():
-            old = target.with_name(f".{target.name}.old-{os.getpid()}-{os.urandom(4).hex()}")
-            os.replace(target, old)
-        os.replace(staging, target)
+            mark = target / OLD_MARK
+            try:
+                mark.write_text(f"{os.getpid()}\n")
+                _link_user_files(target, staging)
+                swapped = exchange(staging, target)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    mark.unlink()
+                raise
+            if swapped:
+                old = staging
+            else:
+                mark.unlink()
+                old = target.with_name(f".{target.name}.old-{os.getpid()}-"
+                                       f"{os.urandom(4).hex()}")
+                os.replace(target, old)
+                os.replace(staging, target)
+        else:
+            os.replace(staging, target)
         if old is not None:
             _carry_over(old, target)
             shutil.rmtree(old, ignore_errors=True)
