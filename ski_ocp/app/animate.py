@@ -4,12 +4,12 @@ an MP4 beside it when ffmpeg is installed. Reads the folder only; nothing is sol
 
 from __future__ import annotations
 
-import json
+import os
 from pathlib import Path
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.animation import animate_flight
-from ski_ocp.results.tables import read_csv
+from ski_ocp.results import store
 from ski_ocp.skier.animation import animate_stroke
 
 MAX_FRAMES = 400
@@ -20,30 +20,13 @@ def animation_name(summary) -> str:
     return "stroke.gif" if summary.get("kind") == "skier" else "flight.gif"
 
 
+def trajectory_columns(summary) -> tuple[str, ...]:
+    """The columns every figure and animation of a result of this kind draws from."""
+    return ("t", "Rx1", "Rx3") if summary.get("kind") == "skier" else ("t", "x_cm", "x_ankle")
+
+
 def _read(result_dir: Path):
-    if not result_dir.is_dir():
-        raise InputError("not a result folder (no such folder)" if not result_dir.exists()
-                         else "not a result folder (a file)", file=result_dir)
-    for name in ("solution.json", "trajectory.csv"):
-        if not (result_dir / name).is_file():
-            raise InputError(f"not a result folder (no {name})", file=result_dir)
-    try:
-        summary = json.loads((result_dir / "solution.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}", file=result_dir / "solution.json") from None
-    if not isinstance(summary, dict):
-        raise InputError("not a result record (no JSON object)",
-                         file=result_dir / "solution.json")
-    try:
-        tr = read_csv(result_dir / "trajectory.csv")
-    except (OSError, ValueError, IndexError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}", file=result_dir / "trajectory.csv") from None
-    need = ("t", "Rx1", "Rx3") if summary.get("kind") == "skier" else ("t", "x_cm", "x_ankle")
-    missing = [c for c in need if c not in tr]
-    if missing or len(tr["t"]) < 2:
-        raise InputError(f"needs the columns {', '.join(need)} and two samples or more",
-                         file=result_dir / "trajectory.csv")
-    return summary, tr
+    return store.load(result_dir, need=trajectory_columns)
 
 
 def animate_result_dir(result_dir, *, frames: int = 80, dpi: int = 80,
@@ -71,8 +54,11 @@ def animate_result_dir(result_dir, *, frames: int = 80, dpi: int = 80,
     path = result_dir / animation_name(summary)
     if summary.get("kind") == "skier":
         ref_file = result_dir / "reference_no_push.csv"
-        ref = read_csv(ref_file) if ref_file.is_file() else None
+        ref = (store.read_columns(ref_file, ("t", "Rx1", "Rx3"),
+                                  what="reference stroke")
+               if os.path.lexists(ref_file) else None)
         return animate_stroke(summary, tr, ref, path, frames=frames, dpi=dpi, mp4=mp4)
     hill_file = result_dir / "hill.csv"
-    hill = read_csv(hill_file) if hill_file.is_file() else None
+    hill = (store.read_columns(hill_file, ("x", "y"), what="hill profile")
+            if os.path.lexists(hill_file) else None)
     return animate_flight(summary, tr, hill, path, frames=frames, dpi=dpi, mp4=mp4)

@@ -6,9 +6,13 @@ import json
 import sys
 from pathlib import Path
 
+from ski_ocp.app.animate import trajectory_columns
+from ski_ocp.errors import InputError
 from ski_ocp.jumper.measured_plots import measured_figures
 from ski_ocp.jumper.plots import jumper_figures
-from ski_ocp.results.tables import dumps, read_csv, write_atomic
+from ski_ocp.results import store
+from ski_ocp.results.figures import FiguresSkipped
+from ski_ocp.results.tables import dumps, write_atomic
 from ski_ocp.skier.plots import skier_figures
 
 
@@ -18,14 +22,20 @@ def plot_result_dir(result_dir, formats=None) -> list[Path]:
     ``formats`` (e.g. ``("svg",)`` or ``("png", "svg")``) chooses the file formats; the
     default is PNG only (see docs/FIGURES.md)."""
     result_dir = Path(result_dir)
-    summary = json.loads((result_dir / "solution.json").read_text())
-    tr = read_csv(result_dir / "trajectory.csv")
-    if summary.get("kind") == "skier":
-        paths = skier_figures(result_dir, summary, tr, formats=formats)
-    else:
-        paths = jumper_figures(result_dir, summary, tr, formats=formats)
-        if summary.get("task") in ("inverse-dynamics", "track"):
-            paths = list(paths) + measured_figures(result_dir, summary, tr, formats=formats)
+    summary, tr = store.load(result_dir, need=trajectory_columns)
+    try:
+        if summary.get("kind") == "skier":
+            paths = skier_figures(result_dir, summary, tr, formats=formats)
+        else:
+            paths = jumper_figures(result_dir, summary, tr, formats=formats)
+            if summary.get("task") in ("inverse-dynamics", "track"):
+                paths = list(paths) + measured_figures(result_dir, summary, tr, formats=formats)
+    except KeyError as err:   # a field or column a damaged or foreign folder lacks
+        raise InputError(f"cannot draw its figures: no {err.args[0]!r} in solution.json or "
+                         "trajectory.csv (a damaged or foreign result folder)",
+                         file=result_dir) from None
+    except FiguresSkipped as err:   # the others are written; a value of the wrong kind
+        raise InputError(f"figures not drawn: {err}", file=result_dir) from None
     return sorted(paths)
 
 
@@ -46,7 +56,9 @@ def draw_figures(where: Path, formats=None) -> str | None:
         plot_result_dir(where, formats=formats)
     except (ValueError, ArithmeticError, RuntimeError, OSError, KeyError, TypeError,
             IndexError) as exc:
-        note = f"figures not drawn: {type(exc).__name__}: {exc}".splitlines()[0]
+        why = exc.message if isinstance(exc, InputError) else f"{type(exc).__name__}: {exc}"
+        note = why if why.startswith("figures not drawn") else f"figures not drawn: {why}"
+        note = note.splitlines()[0]
         print(f"ski-ocp: note: {where}: {note}", file=sys.stderr)
         summary = json.loads((Path(where) / "solution.json").read_text())
         summary["figures_note"] = note

@@ -47,7 +47,9 @@ def replot_sweep(folder, problem_ref=None, formats=None) -> list[Path]:
     sens = None
     if (folder / "sensitivity.json").is_file():
         try:
-            sens = json.loads((folder / "sensitivity.json").read_text())
-        except ValueError:
+            sens = json.loads((folder / "sensitivity.json").read_text(encoding="utf-8"))
+        except (OSError, ValueError, RecursionError):   # damaged: the figures go without it
+            sens = None
+        if not isinstance(sens, dict):
             sens = None
     return plot_sweep(plan, rows, sens, formats=formats)

@@ -84,9 +84,11 @@ class JumperChain:
         sig = _nlp_signature(data)
         if sig != self.signature:
             self.flight, self.signature = OptimalFlight(problem), sig
-            self.continuation = None if self.predictor == "none" else Continuation(
-                self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
-                predictor=self.predictor)
+            path = Continuation(self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
+                                predictor="tangent" if self.predictor == "none"
+                                else self.predictor)
+            self.continuation = None if self.predictor == "none" else path
+            self.polisher = path
         return self.flight
 
     def attempt(self, problem, data, guess, label):
@@ -109,10 +111,15 @@ class JumperChain:
                 sol = guess
         else:
             sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1, wind=wind)
+        iterations, polish_iterations = int(sol.iterations), None
+        if sol.success and (step is None or step.method != "failed"):
+            # every point to the same tolerance whatever its start (cold, continued, a saved
+            # neighbour after --resume): a resumed sweep is the uninterrupted one
+            sol, polish_iterations = self.polisher.polish(sol)
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
-               "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
-               "guess_used": info.get("guess_used")}
+               "iterations": iterations, "solve_time_s": time.perf_counter() - t0,
+               "guess_used": info.get("guess_used"), "polish_iterations": polish_iterations}
         if step is not None:
             rec.update({"iterations": step.iterations,
                         "method": step.method, "predictor": step.predictor,

@@ -27,7 +27,7 @@ import scipy.sparse.linalg as spla
 from ski_ocp.ocp.solution import Solution
 
 __all__ = ["PrimalDual", "ActiveSet", "Continuation", "StepRecord", "kkt_tangent",
-           "active_set_of", "WARM_IPOPT"]
+           "active_set_of", "WARM_IPOPT", "POLISH_FACTOR"]
 
 # Ipopt from a predicted primal-dual point: start the barrier where the prediction is (mu_init
 # 1e-9, the optimum's own order) and push nothing off its bounds, so the predicted active
@@ -37,6 +37,12 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-9,
               "warm_start_bound_push": 1e-9, "warm_start_bound_frac": 1e-9,
               "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
               "warm_start_slack_bound_frac": 1e-9}
+
+
+# the tolerance a sweep point is corrected to (:meth:`Continuation.polish`), relative to the
+# problem's: measured on hubbard1989-optimal at vx 23 (tol 1e-8), distances of a cold and a
+# continued solve polished to 1e-10 agree to 1e-9 m, 1e-12 moves them by another 1e-9 m
+POLISH_FACTOR = 1e-2
 
 
 @dataclass
@@ -350,13 +356,16 @@ class Continuation:
                           c_new), "zeroth-order"
 
     def correct(self, pred: PrimalDual, max_iter: int | None = None,
-                duals: bool = True) -> Solution:
+                duals: bool = True, tol: float | None = None) -> Solution:
         """Ipopt from the predicted point, at most ``max_iter`` iterations (the problem's own
         limit if None): primal-dual with ``WARM_IPOPT``, or (``duals=False``) the predicted
         primal point only with mu_init 1e-9 — the robust start where the active set changes,
         since predicted multipliers are wrong exactly where bounds switch (measured: 9 against
-        27 iterations at vx + 0.1 m/s from hubbard1989-optimal)."""
+        27 iterations at vx + 0.1 m/s from hubbard1989-optimal). ``tol``: Ipopt's tolerance
+        in place of the problem's (:meth:`polish`)."""
         opts = dict(self.solver_options)
+        if tol is not None:
+            opts["tol"] = float(tol)
         if duals:
             opts.update(WARM_IPOPT)
         else:
@@ -437,6 +446,18 @@ class Continuation:
         a1 = active_set_of(nlp, point.lam_x, point.lam_g, self.active_tol)
         rec.active_set_changed = not a0.same_as(a1)
         return sol_here, rec
+
+    def polish(self, sol: Solution) -> tuple[Solution, int]:
+        """The converged ``sol`` corrected once more, from its own primal-dual point
+        (``WARM_IPOPT``), to ``POLISH_FACTOR`` times the problem's tolerance: (Solution,
+        iterations it took). Ipopt stops anywhere within its tolerance of the optimum, and where
+        depends on the start (cold, a neighbour's prediction, a saved neighbour): on the jumper's
+        flat optimum that is 2e-5 m of jump distance at tol 1e-8 (hubbard1989-optimal, vx 23:
+        88.362901 m cold, 88.362921 m continued). Tightened from where it stopped, every start
+        lands on the same point (to 1e-9 m there); a polish that fails keeps ``sol``."""
+        tol = float(self.solver_options.get("tol", 1e-8)) * POLISH_FACTOR
+        tight = self.correct(PrimalDual.of(sol), tol=tol)
+        return (tight if tight.success else sol), int(tight.iterations)
 
     def constants_dict(self, c) -> dict:
         """The flat constant vector as ``{name: value}`` (what ``CollocationNLP.solve`` takes)."""

@@ -18,6 +18,7 @@ import os
 import platform
 import shutil
 import signal
+import stat
 import subprocess
 import sys
 import tempfile
@@ -29,7 +30,7 @@ from pathlib import Path
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 from ski_ocp.results.tables import csv_text, dumps, read_csv
 from ski_ocp.version import __version__
 
@@ -407,7 +408,66 @@ def _swap_in(staging: Path, target: Path) -> None:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
 
 
-def load(result_dir: Path) -> tuple[dict, dict[str, np.ndarray]]:
+MAX_SUMMARY_BYTES = 50_000_000
+
+
+def read_summary(path) -> dict:
+    """A result's ``solution.json``: a JSON object; anything else (missing, empty, binary, a
+    special file, not JSON, nested too deep) is an InputError naming the file."""
+    text = read_text_file(path, "result record (solution.json)", limit=MAX_SUMMARY_BYTES)
+    if not text.strip():
+        raise InputError("empty file: not a result record", file=path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InputError(f"not JSON: {err.msg} (column {err.colno})", file=path,
+                         line=err.lineno) from None
+    except (ValueError, RecursionError) as err:   # a 5000-digit number, 100000 brackets
+        raise InputError(f"not a readable result record: {str(err)[:80]}", file=path) from None
+    if not isinstance(data, dict):
+        raise InputError("not a result record (the JSON is not an object)", file=path)
+    return data
+
+
+def read_columns(path, need=(), min_rows: int = 2, what: str = "table"):
+    """A table of a result folder (:func:`~ski_ocp.results.tables.read_csv`) with the columns
+    ``need``, each finite in every row, and at least ``min_rows`` rows; else an InputError
+    naming the file, the column and the line."""
+    cols = read_csv(path, what)
+    missing = [c for c in need if c not in cols]
+    if missing:
+        raise InputError(f"no column {', '.join(missing)} (a damaged or foreign {what})",
+                         file=path)
+    n = len(next(iter(cols.values())))
+    if n < min_rows:
+        raise InputError(f"{n} row(s) of numbers, at least {min_rows} needed", file=path)
+    for c in need:
+        bad = np.nonzero(~np.isfinite(cols[c]))[0]
+        if bad.size:
+            raise InputError(f"not finite ({cols[c][bad[0]]}) in row {bad[0] + 1} of {n}: the "
+                             f"columns {', '.join(need)} must be finite", file=path, field=c,
+                             line=int(bad[0]) + 2)
+    return cols
+
+
+def load(result_dir: Path, need=()) -> tuple[dict, dict[str, np.ndarray]]:
+    """A result folder's ``solution.json`` and ``trajectory.csv``, checked: a folder (not a
+    file, FIFO or device), a JSON object, a table of numbers with the columns ``need`` (a
+    sequence, or a function of the summary giving one) finite in every row and two rows or
+    more. Anything else is one InputError naming the folder or the file."""
     result_dir = Path(result_dir)
-    summary = json.loads((result_dir / "solution.json").read_text())
-    return summary, read_csv(result_dir / "trajectory.csv")
+    try:
+        info = os.stat(result_dir)
+    except FileNotFoundError:
+        raise InputError("not a result folder (no such folder)", file=result_dir) from None
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", file=result_dir) from None
+    if not stat.S_ISDIR(info.st_mode):
+        raise InputError("not a result folder (a file, not a folder)", file=result_dir)
+    for name in ("solution.json", "trajectory.csv"):
+        if not os.path.lexists(result_dir / name):
+            raise InputError(f"not a result folder (no {name})", file=result_dir)
+    summary = read_summary(result_dir / "solution.json")
+    if callable(need):
+        need = need(summary)
+    return summary, read_columns(result_dir / "trajectory.csv", need, what="trajectory")

@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from ski_ocp.errors import InputError, read_text_file
+
 
 def jsonable(obj):
     if isinstance(obj, dict):
@@ -64,10 +66,43 @@ def rows_text(rows: list[dict], columns: list[str]) -> str:
     return buf.getvalue()
 
 
-def read_csv(path) -> dict[str, np.ndarray]:
-    with open(path, newline="") as fh:
-        rows = list(csv.reader(fh))
-    names, body = rows[0], np.array(rows[1:], dtype=float).reshape(-1, len(rows[0]))
+# the largest table a result folder holds (a trajectory of a fine mesh is a few MB)
+MAX_TABLE_BYTES = 200_000_000
+
+
+def read_csv(path, what: str = "table") -> dict[str, np.ndarray]:
+    """A table a result folder holds: a header row of column names, then rows of numbers
+    (``nan``/``inf`` as ski_ocp writes them). Anything else (a missing, empty, binary or
+    special file, a ragged row, text where a number belongs) is an
+    :class:`~ski_ocp.errors.InputError` naming the file and the line."""
+    text = read_text_file(path, what, limit=MAX_TABLE_BYTES)
+    try:
+        rows = [r for r in csv.reader(io.StringIO(text, newline="")) if r]
+    except csv.Error as err:
+        raise InputError(f"not a CSV table: {err}", file=path) from None
+    if not rows:
+        raise InputError(f"{what} is empty", file=path)
+    names = [n.strip() for n in rows[0]]
+    if not all(names) or len(set(names)) != len(names):
+        raise InputError("the header row must name every column once, got "
+                         f"{','.join(names)[:60]!r}", file=path, line=1)
+    try:
+        body = np.array(rows[1:], dtype=float).reshape(-1, len(names))
+    except ValueError:
+        body = None
+    if body is None:   # find the first bad row for the message
+        lines = [i + 1 for i, ln in enumerate(text.splitlines()) if ln.strip()]
+        for lineno, row in zip(lines[1:], rows[1:]):
+            if len(row) != len(names):
+                raise InputError(f"{len(row)} fields, expected {len(names)}", file=path,
+                                 line=lineno)
+            for name, cell in zip(names, row):
+                try:
+                    float(cell)
+                except ValueError:
+                    raise InputError(f"not a number: {cell.strip()[:40]!r}", file=path,
+                                     field=name, line=lineno) from None
+        raise InputError("not a table of numbers", file=path)
     return {n: body[:, i] for i, n in enumerate(names)}
 
 

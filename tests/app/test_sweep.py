@@ -222,8 +222,39 @@ def test_killed_sweeps_resume_to_every_point_once_with_the_same_numbers(referenc
     assert sorted(_finished(out)) == sorted(keys)    # one file per point, no strays counted
     ref = _distances(reference.rows)
     for k, v in _distances(res.rows).items():
-        assert v == pytest.approx(ref[k], abs=1e-4)
+        assert v == pytest.approx(ref[k], abs=1e-6)
     assert [r["key"] for r in collect(plan)] == [r["key"] for r in reference.rows]
+
+
+@pytest.mark.parametrize("first", ["takeoff.vx=23", "takeoff.vx=22"],
+                         ids=["restarted-cold", "restarted-from-the-saved-neighbour"])
+def test_a_resumed_sweep_gives_the_uninterrupted_sweeps_numbers_to_1e_6(tmp_path, coarse,
+                                                                        first):
+    """Ipopt stops anywhere within its tolerance, and where depends on the start: at tol 1e-6
+    a cold solve of vx 23 lands 2e-5 m from the continued one. Part of the sweep first (the
+    kill), then --resume: vx 23 is then solved cold, or vx 22.5 from the saved vx 22 file.
+    Every point is polished to the same tolerance, so the numbers agree to 1e-6 whatever the
+    start."""
+    sets = [f"--set={o}" for o in coarse("jumper") + ["solver.tol=1e-6"]]
+    full = "takeoff.vx=22:23:0.5"
+    clean, resumed = tmp_path / "clean", tmp_path / "resumed"
+    assert cli.main(["sweep", "hubbard1989-optimal", "--vary", full, *sets, "--out",
+                     str(clean), "--no-figures", "-q"]) == 0
+    assert cli.main(["sweep", "hubbard1989-optimal", "--vary", first, *sets, "--out",
+                     str(resumed), "--no-figures", "-q"]) == 0
+    assert cli.main(["sweep", "hubbard1989-optimal", "--vary", full, *sets, "--out",
+                     str(resumed), "--no-figures", "-q", "--resume"]) == 0
+    a = {r["key"]: r for r in read_summary(clean / "summary.csv")}
+    b = {r["key"]: r for r in read_summary(resumed / "summary.csv")}
+    assert sorted(a) == sorted(b) and len(a) == 3
+    starts = {k: json.loads((points_dir(resumed) / f"{k}.json").read_text())["start"] for k in b}
+    assert starts[first] == "cold"                  # the part run before the "kill"
+    assert any(v != "cold" for v in starts.values())
+    for k in a:
+        assert a[k]["success"] == b[k]["success"] == "True"
+        assert float(b[k]["distance_m"]) == pytest.approx(float(a[k]["distance_m"]), abs=1e-6)
+        assert float(b[k]["flight_time_s"]) == pytest.approx(float(a[k]["flight_time_s"]),
+                                                             abs=1e-6)
 
 
 def test_an_infeasible_point_fails_with_its_reason_and_the_rest_complete(tmp_path, coarse):
