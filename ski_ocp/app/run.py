@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+from ski_ocp.errors import InputError
 from ski_ocp.jumper import build as jumper_build
 from ski_ocp.jumper import tasks as jumper_tasks
+from ski_ocp.problems.loading import located
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.record import RunResult
 from ski_ocp.skier import build as skier_build
@@ -28,13 +30,19 @@ def run(problem: JumperProblem | SkierProblem, progress=None) -> RunResult:
     task = TASKS.get((getattr(problem, "model", None), getattr(problem, "task", None)))
     if task is None:
         raise TypeError(f"not a problem: {type(problem).__name__}")
-    return task(problem, progress)
+    try:
+        return task(problem, progress)
+    except InputError as err:   # found by the sport's build code: name the file and line
+        raise located(err, problem) from None
 
 
 def check(problem: JumperProblem | SkierProblem) -> None:
     """Check what validation of the file alone cannot: the data files a problem names and the
     geometry its defaults complete; raises :class:`~ski_ocp.errors.InputError`."""
-    if isinstance(problem, JumperProblem):
-        jumper_build.check_inputs(problem)
-    else:
-        skier_build.check_inputs(problem)
+    try:
+        if isinstance(problem, JumperProblem):
+            jumper_build.check_inputs(problem)
+        else:
+            skier_build.check_inputs(problem)
+    except InputError as err:
+        raise located(err, problem) from None

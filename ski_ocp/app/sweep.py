@@ -264,8 +264,13 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
         axes = [parse_vary(v) for v in vary]
     elif nominal.sweep is not None:
         together = nominal.sweep.together
-        axes = [Axis(p, parse_values(spec, p, unique=not together))
-                for p, spec in nominal.sweep.vary.items()]
+        axes = []
+        for p, spec in nominal.sweep.vary.items():
+            try:
+                axes.append(Axis(p, parse_values(spec, p, unique=not together)))
+            except InputError as err:   # the file's sweep block, not a --vary flag
+                raise InputError(err.message, file=path, field=f"sweep.vary.{p}",
+                                 line=lines.get(("sweep", "vary", p))) from None
     else:
         raise InputError("nothing to vary: give --vary PATH=START:STOP:STEP or a 'sweep:' block",
                          file=path, field="sweep")
@@ -276,26 +281,39 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
         if a.path in seen:
             raise InputError("varied twice", field=f"--vary {a.path}")
         seen.add(a.path)
+    # a problem with the points themselves: from --vary, or from the file's sweep block
+    where = {"field": "--vary"} if vary else {"file": path, "field": "sweep.vary",
+                                              "line": lines.get(("sweep", "vary"))}
     if not vary and nominal.sweep is not None and nominal.sweep.together:
         points = together_points(axes, path)
     else:
         points = continuation_order(axes)
     if len(points) > 20000:
-        raise InputError(f"{len(points)} points: more than 20000", field="--vary")
+        raise InputError(f"{len(points)} points: more than 20000", **where)
     point_data, point_hash = {}, {}
     for pt in points:
         d = copy.deepcopy(data)
         try:
             problems.apply_overrides(d, [f"{p}={v!r}" for p, v in pt.values])
         except InputError as err:
-            raise InputError(err.message, file=path, field=f"--vary {err.field}") from None
+            if vary:
+                raise InputError(err.message, file=path, field=f"--vary {err.field}") from None
+            raise InputError(err.message, file=path, field=f"sweep.vary.{err.field}",
+                             line=lines.get(("sweep", "vary", err.field))) from None
         try:
             pb = problems.validate(d, file=path, lines=lines)
         except InputError as err:
-            raise InputError(f"at {pt.key}: {err.message}", file=path, field=err.field,
-                             line=err.line) from None
+            hit = next((p for p, _ in pt.values if err.field and (
+                err.field == p or err.field.startswith(p + "."))), None)
+            if hit is None:
+                raise InputError(f"at {pt.key}: {err.message}", file=path, field=err.field,
+                                 line=err.line) from None
+            # a varied value: named where it was given (the flag, or the sweep block's line)
+            raise InputError(f"at {pt.key}: {err.message}", file=path,
+                             field=f"--vary {err.field}" if vary else f"sweep.vary.{hit}",
+                             line=None if vary else lines.get(("sweep", "vary", hit))) from None
         if pt.key in point_data:
-            raise InputError(f"two points share the key {pt.key}", field="--vary")
+            raise InputError(f"two points share the key {pt.key}", **where)
         dumped = pb.model_dump(mode="json")
         point_data[pt.key] = dumped
         point_hash[pt.key] = _problem_hash(dumped)

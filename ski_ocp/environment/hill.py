@@ -234,6 +234,9 @@ class Hill:
             if not xs[k] > xs[k - 1]:
                 raise InputError(f"x must increase strictly ({xs[k]:g} after {xs[k - 1]:g})",
                                  file=file, field="x", line=lines[k + 1][0])
+            if xs[k] - xs[k - 1] < MIN_SPACING:
+                raise InputError(_spacing_message(xs[k - 1], xs[k]), file=file, field="x",
+                                 line=lines[k + 1][0])
         return cls(xs, ys, name or path.stem, source=file)
 
     def to_csv(self, path) -> Path:
@@ -339,6 +342,10 @@ def _ident(name: str) -> str:
 
 
 MAX_COORDINATE = 2000.0    # m
+#: closest two profile points may be [m]: a survey resolves centimetres; closer points are a
+#: unit or typing slip, and would make the spline's tangent continuation behind the edge
+#: (``BACK_EXTENSION`` / spacing points) and its arc-length table absurdly large
+MIN_SPACING = 1e-3
 
 
 def _check_points(x, y, source):
@@ -359,3 +366,13 @@ def _check_points(x, y, source):
         k = int(bad[0]) + 1
         raise InputError(f"x must increase strictly (point {k}: {x[k]:g} after {x[k - 1]:g})",
                          file=source, field="x")
+    close = np.nonzero(np.diff(x) < MIN_SPACING)[0]
+    if close.size:
+        k = int(close[0]) + 1
+        raise InputError(_spacing_message(x[k - 1], x[k]) + f" (points {k - 1} and {k})",
+                         file=source, field="x")
+
+
+def _spacing_message(x_before: float, x_after: float) -> str:
+    return (f"points {x_after - x_before:.3g} m apart (x = {x_after:.12g} after "
+            f"{x_before:.12g}): consecutive points must be at least {MIN_SPACING:g} m apart")

@@ -80,7 +80,7 @@ def aerodynamics(problem: JumperProblem):
     unknown = sorted(set(fields) - known)
     if unknown:
         raise InputError(f"unknown coefficient '{unknown[0]}'; known: {', '.join(sorted(known))}",
-                         field="aerodynamics.coefficients")
+                         field=f"aerodynamics.coefficients.{unknown[0]}")
     surrogate = aero.Hubbard1989Aero(**fields)
     _check_drag_positive(surrogate, problem)
     return surrogate

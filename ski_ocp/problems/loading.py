@@ -112,6 +112,20 @@ class _GuardedLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+def _construct_int(loader, node):
+    """An integer; one too long for Python to convert (a 5000-digit number) is a YAML error
+    at its line, not a ValueError from inside the constructor."""
+    try:
+        return yaml.constructor.SafeConstructor.construct_yaml_int(loader, node)
+    except ValueError:
+        raise yaml.constructor.ConstructorError(
+            None, None, "an integer too long to read (more than "
+            f"{sys.get_int_max_str_digits()} digits)", node.start_mark) from None
+
+
+_GuardedLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)
+
+
 # YAML 1.1 reads ``1e-4`` (an exponent without a dot) as a string; numbers are numbers here,
 # as in YAML 1.2, so that the schema's strict number fields accept them
 _GuardedLoader.add_implicit_resolver(
@@ -231,10 +245,12 @@ def _resolve_paths(data: dict, directory: Path):
                 sec[key] = str((directory / p).resolve())
 
 
-def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
+def load_raw(name_or_file, _seen=None, origins: dict | None = None) -> tuple[dict, dict, Path]:
     """Read a problem file and everything it ``extends:``, merged, before validation.
 
     Returns the merged data, the field-path → line table of the file itself, and its path.
+    ``origins``, if given, is filled with field path (a tuple) → (file, line) of where each
+    field of the merged data was given, a file's own fields over its parent's.
     """
     path = locate(name_or_file)
     data, lines = _read_yaml(path)
@@ -258,7 +274,7 @@ def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
         if parent.endswith((".yaml", ".yml")) and not Path(parent).is_absolute():
             target = str(path.parent / parent)
         try:
-            base, _, _ = load_raw(target, _seen)
+            base, _, _ = load_raw(target, _seen, origins)
         except InputError as err:
             if err.file is None:
                 raise InputError(err.message, file=path, field="extends",
@@ -268,6 +284,8 @@ def load_raw(name_or_file, _seen=None) -> tuple[dict, dict, Path]:
         base.pop("sweep", None)  # a sweep block describes its own file, not its children
         data = _deep_merge(base, data)
     data["name"] = own_name
+    if origins is not None:
+        origins.update({loc: (path, line) for loc, line in lines.items()})
     return data, lines, path
 
 
@@ -366,7 +384,8 @@ def validate(data: dict, *, file=None, lines=None):
 
 def load(name_or_file, overrides: list[str] | None = None):
     """Load, merge, override and validate a problem. Returns (problem, applied overrides)."""
-    data, lines, path = load_raw(name_or_file)
+    origins: dict = {}
+    data, lines, path = load_raw(name_or_file, origins=origins)
     try:
         applied = apply_overrides(data, overrides)
     except InputError as err:
@@ -382,7 +401,38 @@ def load(name_or_file, overrides: list[str] | None = None):
         raise InputError(f"{err.message} (from --set {hit})", file=path, field=err.field) \
             from None
     check_files(problem, path, lines)
+    origins.update({tuple(p.split(".")): ("--set", None) for p, _ in applied})
+    problem._origins = {"file": path, "fields": origins}
     return problem, applied
+
+
+_FIELD_PATH = re.compile(r"\b[a-z_][a-z0-9_]*(?:\.[a-z0-9_]+)+\b")
+
+
+def located(err: InputError, problem) -> InputError:
+    """``err`` with the problem file and the line of its field attached, for an error found
+    after loading (by a sport's build code) that names a field but no file. The line is that of
+    the field named, or of the nearest enclosing section the files give; if no file gives it,
+    that of another field the message names (``l(0) ... is outside control.extension``); a
+    field set by ``--set`` says so. Errors that name a file already, and problems not loaded
+    from a file, are returned as they are."""
+    source = getattr(problem, "_origins", None)
+    if err.file is not None or not source:
+        return err
+    fields = source["fields"]
+    named = [err.field] if err.field else []
+    named += [m for m in _FIELD_PATH.findall(err.message) if m not in named]
+    locs = [tuple(name.split(".")) for name in named]
+    # the fields named themselves first, then their enclosing sections
+    for loc in [loc for loc in locs] + [loc[:n] for loc in locs for n in range(len(loc) - 1, 0,
+                                                                                 -1)]:
+        if loc in fields:
+            file, line = fields[loc]
+            if file == "--set":
+                return InputError(f"{err.message} (from --set {'.'.join(loc)})",
+                                  file=source["file"], field=err.field)
+            return InputError(err.message, file=file, field=err.field, line=line)
+    return InputError(err.message, file=source["file"], field=err.field)
 
 
 def check_files(problem, path, lines):

@@ -18,6 +18,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
     field_validator,
     model_validator,
@@ -29,6 +30,8 @@ from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", validate_assignment=True)
+    # where each field was given (file, line), filled by problems.loading.load
+    _origins: dict | None = PrivateAttr(default=None)
 
 
 def _check_interval(value):

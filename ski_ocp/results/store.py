@@ -132,6 +132,9 @@ def check_target(target: Path, owned=is_result_folder, field: str = "--out") -> 
     foreign non-empty folder in the way (``owned`` says what counts as ours), and a parent
     folder where we can create files. Raises InputError with one line; returns ``target``."""
     target = Path(os.path.realpath(target))
+    if os.path.lexists(target) and not os.path.exists(target):
+        raise output_error(target, "is a symbolic link that leads nowhere (a loop of links)",
+                           field)
     if target == Path(target.anchor):
         raise output_error(target, "is the root folder: give a folder of its own", field)
     cwd = Path.cwd().resolve()

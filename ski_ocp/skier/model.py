@@ -618,8 +618,9 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
                 else forcedata.synthetic_force_binding())
     strokes = forcedata.segment_strokes(data, threshold=config.threshold)
     if not 0 <= config.stroke < len(strokes):
-        raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found", file=str(path),
-                         field="stroke")
+        # the problem's field: the loader puts its file and line in front (problems.located)
+        raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found in {path} "
+                         "(numbered from 0)", field="push.stroke")
     segment = strokes[config.stroke]
     period = float(segment.t[-1] - segment.t[0])
     tau = segment.t - segment.t[0]
