@@ -9,6 +9,7 @@ from ski_ocp.problems.loading import located
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.record import RunResult
 from ski_ocp.skier import build as skier_build
+from ski_ocp.skier import push as skier_push
 from ski_ocp.skier import tasks as skier_tasks
 
 TASKS = {
@@ -44,5 +45,7 @@ def check(problem: JumperProblem | SkierProblem) -> None:
             jumper_build.check_inputs(problem)
         else:
             skier_build.check_inputs(problem)
+            if problem.task in skier_push.TASKS:   # friction, extension bounds, mesh
+                skier_push.settings(problem)
     except InputError as err:
         raise located(err, problem) from None

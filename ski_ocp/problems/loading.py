@@ -172,7 +172,7 @@ def _strip_lines(obj, path=(), table=None):
     if isinstance(obj, dict):
         lines = obj.pop("__lines__", {})
         for k, v in obj.items():
-            table[path + (str(k),)] = lines.get(k)
+            table[path + (str(k),)] = lines.get(k, lines.get(str(k)))
             _strip_lines(v, path + (str(k),), table)
     elif isinstance(obj, list):
         for i, v in enumerate(obj):

@@ -93,9 +93,13 @@ def test_a_field_given_by_the_parent_names_the_parents_line(tmp_path, capsys):
              f"{parent}:4: aerodynamics.coefficients.lift_cX: unknown coefficient")
 
 
-def test_validate_names_the_line_too(tmp_path, capsys):
-    path = _write(tmp_path, "p.yaml", LATE_ERRORS["unknown aerodynamic coefficient"][0])
-    _refused(capsys, ["validate", str(path)], f"{path}:5: aerodynamics.coefficients.drag_cX")
+@pytest.mark.parametrize("case", ["unknown aerodynamic coefficient",
+                                  "snow.mu null in a push problem",
+                                  "stroke extension outside the control bounds"])
+def test_validate_finds_them_and_names_the_line_too(tmp_path, capsys, case):
+    text, line, field, what = LATE_ERRORS[case]
+    path = _write(tmp_path, "p.yaml", text)
+    _refused(capsys, ["validate", str(path)], f"{path}:{line}: {field}: ", what)
 
 
 def test_a_5000_digit_integer_names_its_line(tmp_path, capsys):
