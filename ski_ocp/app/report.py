@@ -23,7 +23,7 @@ from ski_ocp.app.report_wind import wind_section
 from ski_ocp.app.run import run
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.tables import SEED_REFERENCE
-from ski_ocp.results.store import check_output
+from ski_ocp.results.store import check_output, read_summary
 from ski_ocp.results.tables import read_csv, write_atomic
 
 # Order of the report; sweeps are run by `ski-ocp sweep` and linked when present.
@@ -73,10 +73,10 @@ def _fmt(v, unit="", digits=2):
 def _summary(results_dir: Path, name: str):
     p = results_dir / name / "solution.json"
     if p.exists():
-        return json.loads(p.read_text())
+        return read_summary(p)
     f = results_dir / (name + ".failed") / "solution.json"
     if f.exists():
-        return json.loads(f.read_text())
+        return read_summary(f)
     return None
 
 
@@ -369,7 +369,7 @@ def _sensitivity(results_dir: Path) -> list[str]:
     p = results_dir / "sweeps" / "sweep-takeoff-vx" / "sensitivity.json"
     if not p.exists():
         return []
-    sens = json.loads(p.read_text())
+    sens = read_summary(p, "sweep sensitivity")
     out = ["### Sensitivity of the optimal distance to the take-off velocity", "",
            "At the nominal take-off (hubbard1989-optimal), in m per m/s: the NLP's parametric "
            "sensitivity (implicit-function theorem on the KKT system), finite differences of "

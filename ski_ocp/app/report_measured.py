@@ -3,13 +3,13 @@ synthetic film, against the truth it was generated from, and the sweep over sigm
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.jumper import measurement as me
+from ski_ocp.results.store import read_summary
 from ski_ocp.results.tables import read_csv
 
 MEASURED_PROBLEMS = ["inverse-dynamics-synthetic", "track-synthetic", "track-synthetic-smooth"]
@@ -39,8 +39,8 @@ def _truth_scales() -> dict:
 def _load(folder: Path):
     if not (folder / "solution.json").exists():
         return None, None
-    return (json.loads((folder / "solution.json").read_text()),
-            read_csv(folder / "trajectory.csv"))
+    return (read_summary(folder / "solution.json"),
+            read_csv(folder / "trajectory.csv", "trajectory"))
 
 
 def _errors(tr, truth, edge=0.1) -> dict:
@@ -124,7 +124,7 @@ def measured_section(results_dir: Path) -> list[str]:
 
 def _sweep_lines(folder: Path, command: str, caption: str) -> list[str]:
     points = sorted((folder / "points").glob("*.json")) if folder.exists() else []
-    recs = [json.loads(p.read_text()) for p in points]
+    recs = [read_summary(p, "sweep point") for p in points]
     recs = [r for r in recs if r.get("parameters") and "measurement.sigma_angle" in
             r.get("values", {})]
     if not recs:

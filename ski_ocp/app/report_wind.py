@@ -4,8 +4,9 @@ by ``ski-ocp sweep``); every number below comes from there. See ``docs/WIND.md``
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
+
+from ski_ocp.results.store import read_summary
 
 UNIFORM, PHASE = "sweep-wind-uniform", "sweep-wind-phase"
 
@@ -14,7 +15,7 @@ def _study(results_dir: Path, name: str) -> dict | None:
     p = results_dir / "sweeps" / name / "wind_study.json"
     if not p.exists():
         return None
-    res = json.loads(p.read_text())
+    res = read_summary(p, "wind study")
     return res if "calm_distance_m" in res else None
 
 

@@ -414,10 +414,11 @@ def _swap_in(staging: Path, target: Path) -> None:
 MAX_SUMMARY_BYTES = 50_000_000
 
 
-def read_summary(path) -> dict:
-    """A result's ``solution.json``: a JSON object; anything else (missing, empty, binary, a
-    special file, not JSON, nested too deep) is an InputError naming the file."""
-    text = read_text_file(path, "result record (solution.json)", limit=MAX_SUMMARY_BYTES)
+def read_summary(path, what: str = "result record") -> dict:
+    """A result's ``solution.json`` (or another JSON record ski_ocp writes: a sweep point,
+    ``sensitivity.json``): a JSON object; anything else (missing, empty, binary, a special file,
+    not JSON, nested too deep) is an InputError naming the file."""
+    text = read_text_file(path, what, limit=MAX_SUMMARY_BYTES)
     if not text.strip():
         raise InputError("empty file: not a result record", file=path)
     try:

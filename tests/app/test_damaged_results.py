@@ -142,3 +142,17 @@ def test_a_damaged_skier_reference_stroke_is_named(tmp_path, capsys):
     assert cli.main(["animate", str(folder), "--frames", "2", "--no-mp4"]) == 2
     err = capsys.readouterr().err.strip()
     assert f"{folder}/reference_no_push.csv:4: Rx1: not a number" in err, err
+
+
+def test_report_from_a_damaged_result_is_one_line_naming_the_file(tmp_path, capsys):
+    results = tmp_path / "results"
+    results.mkdir()
+    shutil.copytree(JUMPER, results / "hubbard1989-optimal",
+                    ignore=shutil.ignore_patterns("*.png", "*.gif"))
+    (results / "hubbard1989-optimal" / "solution.json").write_text("{oops\n")
+    code = cli.main(["report", "--no-solve", "--no-animations", "--results", str(results)])
+    err = capsys.readouterr().err.strip()
+    assert code == 2, err
+    assert len(err.splitlines()) == 1, err
+    assert f"{results}/hubbard1989-optimal/solution.json:1: not JSON" in err, err
+    assert not (results / "REPORT.md").exists()
