@@ -3,9 +3,10 @@ point) and ``points/<key>.csv`` (its trajectory), each written atomically."""
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
+from ski_ocp.errors import InputError
+from ski_ocp.results.store import read_summary
 from ski_ocp.results.tables import dumps, write_atomic
 
 
@@ -17,9 +18,9 @@ def read_point(out, key: str, expected_hash: str | None = None) -> dict | None:
     """The finished record of a point, or None if it is absent, unreadable, for another
     problem (hash) or missing its trajectory. Never a partial record: files are atomic."""
     d = points_dir(out)
-    try:
-        rec = json.loads((d / f"{key}.json").read_text())
-    except (OSError, ValueError):
+    try:   # a FIFO, a binary or a 100000-deep file there is never read (nor waited on)
+        rec = read_summary(d / f"{key}.json", "sweep point")
+    except InputError:
         return None
     if not isinstance(rec, dict) or rec.get("key") != key:
         return None

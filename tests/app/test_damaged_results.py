@@ -156,3 +156,26 @@ def test_report_from_a_damaged_result_is_one_line_naming_the_file(tmp_path, caps
     assert len(err.splitlines()) == 1, err
     assert f"{results}/hubbard1989-optimal/solution.json:1: not JSON" in err, err
     assert not (results / "REPORT.md").exists()
+
+
+@pytest.mark.parametrize("damage", ["fifo", "deep", "binary", "not an object"])
+def test_a_damaged_sweep_point_record_counts_as_unfinished_and_is_never_waited_on(tmp_path,
+                                                                                damage):
+    import threading
+
+    from ski_ocp.app.sweep_points import points_dir, read_point
+    pdir = points_dir(tmp_path)
+    pdir.mkdir()
+    path = pdir / "takeoff.vx=23.json"
+    if damage == "fifo":
+        os.mkfifo(path)
+    else:
+        path.write_bytes({"deep": b"[" * 100000 + b"]" * 100000, "binary": b"\xff\x00",
+                          "not an object": b"[1]"}[damage])
+    (pdir / "takeoff.vx=23.csv").write_text("t,x\n0,1\n")
+    got = []
+    reader = threading.Thread(target=lambda: got.append(read_point(tmp_path, "takeoff.vx=23")),
+                              daemon=True)
+    reader.start()
+    reader.join(timeout=20)
+    assert got == [None]      # recomputed by --resume, not half-read, not hanging
