@@ -60,7 +60,7 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp import problems
-from ski_ocp.app.run import run
+from ski_ocp.app.run import check, run
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError, Interrupted
@@ -253,13 +253,17 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
                out=None) -> SweepPlan:
     """Read the problem, the axes (``vary`` flags, else the file's ``sweep:`` block) and
     validate every point. Raises InputError for anything wrong."""
-    data, lines, path = problems.load_raw(problem_ref)
+    origins: dict = {}
+    data, lines, path = problems.load_raw(problem_ref, origins=origins)
     try:
-        problems.apply_overrides(data, overrides)
+        applied = problems.apply_overrides(data, overrides)
     except InputError as err:
         raise InputError(err.message, file=path, field=err.field) from None
     nominal = problems.validate(copy.deepcopy(data), file=path, lines=lines)
     problems.check_files(nominal, path, lines)
+    origins.update({tuple(p.split(".")): ("--set", None) for p, _ in applied})
+    nominal._origins = {"file": path, "fields": origins}
+    check(nominal)   # what the sports' build code would refuse at every point: exit 2 now
     if vary:
         axes = [parse_vary(v) for v in vary]
     elif nominal.sweep is not None:

@@ -201,3 +201,13 @@ def test_a_loop_of_symbolic_links_as_out_is_refused_before_the_solve(tmp_path, c
     monkeypatch.setattr(cli, "run", lambda *a, **k: pytest.fail("solved before refusing"))
     _refused(capsys, ["simulate", "hubbard1989-rigid", "--out", str(tmp_path / "a")],
              "--out", "leads nowhere")
+
+
+def test_a_sweep_of_a_problem_the_build_code_refuses_is_exit_2_before_any_point(tmp_path,
+                                                                              capsys):
+    text, line, field, what = LATE_ERRORS["snow.mu null in a push problem"]
+    path = _write(tmp_path, "p.yaml", text)
+    out = tmp_path / "sweep"
+    _refused(capsys, ["sweep", str(path), "--vary", "stroke.v0=5,6", "--out", str(out),
+                      "--no-figures"], f"{path}:{line}: {field}: ", what)
+    assert not out.exists()   # no point was solved (each would have failed alike)
