@@ -387,16 +387,23 @@ def _swap_in(staging: Path, target: Path) -> None:
             mark = target / OLD_MARK
             try:
                 mark.write_text(f"{os.getpid()}\n")
-                _link_user_files(target, staging)
-                swapped = exchange(staging, target)
-            except BaseException:
-                with contextlib.suppress(OSError):
-                    mark.unlink()
-                raise
+                marked = True
+            except OSError:   # a folder we cannot mark (read-only): the two renames, unmarked
+                marked = False
+            swapped = False
+            if marked:
+                try:
+                    _link_user_files(target, staging)
+                    swapped = exchange(staging, target)
+                except BaseException:
+                    with contextlib.suppress(OSError):
+                        mark.unlink()
+                    raise
             if swapped:
                 old = staging
             else:
-                mark.unlink()
+                if marked:
+                    mark.unlink()
                 old = target.with_name(f".{target.name}.old-{os.getpid()}-"
                                        f"{os.urandom(4).hex()}")
                 os.replace(target, old)

@@ -192,3 +192,25 @@ def test_a_mark_left_by_a_run_killed_before_its_swap_is_removed(tmp_path):
     store.clean_staging(out)
     assert _hidden(tmp_path) == [] and _hidden(out) == []
     assert _whole(out)["run"] == 0
+
+
+def test_a_previous_result_that_cannot_be_marked_is_replaced_by_the_two_renames(
+        tmp_path, monkeypatch):
+    """Without the mark a kill after an exchange could not be told from a staging folder, so
+    an unmarkable folder (read-only) is never exchanged; it is still replaced."""
+    out = tmp_path / "run"
+    store.save(_result(0), out)
+    (out / "notes.txt").write_text("mine\n")
+    real_write = type(out).write_text
+    exchanges = []
+
+    def refuse_the_mark(self, *a, **k):
+        if self.name == store.OLD_MARK:
+            raise PermissionError(errno.EACCES, os.strerror(errno.EACCES))
+        return real_write(self, *a, **k)
+    monkeypatch.setattr(type(out), "write_text", refuse_the_mark)
+    monkeypatch.setattr(store, "exchange", lambda a, b: exchanges.append(a) or True)
+    store.save(_result(1), out)
+    assert exchanges == []
+    assert _whole(out)["run"] == 1 and (out / "notes.txt").read_text() == "mine\n"
+    assert _hidden(tmp_path) == [] and _hidden(out) == []
