@@ -22,7 +22,8 @@ def plot_result_dir(result_dir, formats=None) -> list[Path]:
     ``formats`` (e.g. ``("svg",)`` or ``("png", "svg")``) chooses the file formats; the
     default is PNG only (see docs/FIGURES.md)."""
     result_dir = Path(result_dir)
-    summary, tr = store.load(result_dir, need=trajectory_columns)
+    # NaN (a failed iterate's) are drawn as gaps; a figure that cannot be drawn is named
+    summary, tr = store.load(result_dir, need=trajectory_columns, finite=False)
     try:
         if summary.get("kind") == "skier":
             paths = skier_figures(result_dir, summary, tr, formats=formats)

@@ -440,10 +440,11 @@ def read_summary(path, what: str = "result record") -> dict:
     return data
 
 
-def read_columns(path, need=(), min_rows: int = 2, what: str = "table"):
+def read_columns(path, need=(), min_rows: int = 2, what: str = "table", finite: bool = True):
     """A table of a result folder (:func:`~ski_ocp.results.tables.read_csv`) with the columns
-    ``need``, each finite in every row, and at least ``min_rows`` rows; else an InputError
-    naming the file, the column and the line."""
+    ``need``, each finite in every row (unless not ``finite``: a failed iterate's NaN are
+    drawn as gaps), and at least ``min_rows`` rows; else an InputError naming the file, the
+    column and the line."""
     cols = read_csv(path, what)
     missing = [c for c in need if c not in cols]
     if missing:
@@ -452,7 +453,7 @@ def read_columns(path, need=(), min_rows: int = 2, what: str = "table"):
     n = len(next(iter(cols.values())))
     if n < min_rows:
         raise InputError(f"{n} row(s) of numbers, at least {min_rows} needed", file=path)
-    for c in need:
+    for c in need if finite else ():
         bad = np.nonzero(~np.isfinite(cols[c]))[0]
         if bad.size:
             raise InputError(f"not finite ({cols[c][bad[0]]}) in row {bad[0] + 1} of {n}: the "
@@ -461,11 +462,11 @@ def read_columns(path, need=(), min_rows: int = 2, what: str = "table"):
     return cols
 
 
-def load(result_dir: Path, need=()) -> tuple[dict, dict[str, np.ndarray]]:
+def load(result_dir: Path, need=(), finite: bool = True) -> tuple[dict, dict[str, np.ndarray]]:
     """A result folder's ``solution.json`` and ``trajectory.csv``, checked: a folder (not a
     file, FIFO or device), a JSON object, a table of numbers with the columns ``need`` (a
-    sequence, or a function of the summary giving one) finite in every row and two rows or
-    more. Anything else is one InputError naming the folder or the file."""
+    sequence, or a function of the summary giving one), finite in every row if ``finite``,
+    and two rows or more. Anything else is one InputError naming the folder or the file."""
     result_dir = Path(result_dir)
     try:
         info = os.stat(result_dir)
@@ -481,4 +482,5 @@ def load(result_dir: Path, need=()) -> tuple[dict, dict[str, np.ndarray]]:
     summary = read_summary(result_dir / "solution.json")
     if callable(need):
         need = need(summary)
-    return summary, read_columns(result_dir / "trajectory.csv", need, what="trajectory")
+    return summary, read_columns(result_dir / "trajectory.csv", need, what="trajectory",
+                                 finite=finite)

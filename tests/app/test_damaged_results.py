@@ -25,6 +25,19 @@ def _replace_column(path: Path, column: str, value: str, row: int = 3):
     path.write_text("\n".join(lines) + "\n")
 
 
+def _all_nan(d):
+    """A failed iterate: every column but the time NaN."""
+    lines = (d / "trajectory.csv").read_text().splitlines()
+    body = [",".join([row.split(",")[0]] + ["nan"] * (row.count(","))) for row in lines[1:]]
+    (d / "trajectory.csv").write_text("\n".join([lines[0]] + body) + "\n")
+
+
+# ``plot`` draws NaN as gaps (a failed iterate's figures are kept): a figure that cannot be
+# drawn at all is named, the others are written; ``animate`` needs finite positions
+PLOT_DRAWS = {"trajectory.csv NaN column": None,
+              "trajectory.csv all NaN": ("", "figures not drawn: skipped trajectory.png")}
+
+
 def _ragged(d):
     with open(d / "trajectory.csv", "a") as fh:
         fh.write("1,2\n")
@@ -67,6 +80,7 @@ DAMAGE = {
                               "trajectory.csv", "not UTF-8"),
     "trajectory.csv NaN column": (lambda d: _replace_column(d / "trajectory.csv", "x_cm", "nan"),
                                   "trajectory.csv:4", "x_cm: not finite"),
+    "trajectory.csv all NaN": (_all_nan, "trajectory.csv:2", "not finite"),
     "trajectory.csv ragged row": (_ragged, "trajectory.csv", "2 fields, expected"),
     "trajectory.csv without a needed column": (
         lambda d: (d / "trajectory.csv").write_text("t,y\n0,1\n1,2\n"),
@@ -89,6 +103,12 @@ def test_a_damaged_result_folder_is_one_line_naming_the_file_and_exit_2(tmp_path
     shutil.copytree(JUMPER, folder, ignore=shutil.ignore_patterns("*.png", "*.gif"))
     spoil, where, what = DAMAGE[damage]
     spoil(folder)
+    if command == "plot" and damage in PLOT_DRAWS:
+        if PLOT_DRAWS[damage] is None:
+            assert cli.main(["plot", str(folder)]) == 0   # a gap in the curves
+            assert (folder / "trajectory.png").is_file()
+            return
+        where, what = PLOT_DRAWS[damage]
     before = sorted(p.name for p in folder.iterdir())
     extra = ["--frames", "2", "--no-mp4"] if command == "animate" else []
     code = cli.main([command, str(folder), *extra])
@@ -100,7 +120,7 @@ def test_a_damaged_result_folder_is_one_line_naming_the_file_and_exit_2(tmp_path
     assert len(err.splitlines()) == 1 and "Traceback" not in err, err
     assert f"{folder}/{where}" in err if where else str(folder) in err, err
     assert what in err, err
-    if damage != "solution.json values of the wrong kind":   # no figure is drawn
+    if "values of the wrong kind" not in damage and damage not in PLOT_DRAWS:   # none drawn
         assert sorted(p.name for p in folder.iterdir()) == before
 
 
