@@ -4,12 +4,12 @@ an MP4 beside it when ffmpeg is installed. Reads the folder only; nothing is sol
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 from ski_ocp.app.sports import resolve, sport
 from ski_ocp.errors import InputError
 from ski_ocp.results import store
-from ski_ocp.results.tables import read_csv
 
 MAX_FRAMES = 400
 
@@ -26,17 +26,22 @@ def _animation(summary):
     return entry.animation
 
 
-def _read(result_dir: Path):
-    summary, tr = store.load(result_dir)
+def trajectory_columns(summary) -> tuple[str, ...]:
+    """The columns every figure and animation of a result of this kind draws from."""
     try:
-        need = _animation(summary).columns
+        return _animation(summary).columns
     except TypeError as err:   # a kind no sport registers
-        raise InputError(str(err), file=result_dir / "solution.json") from None
-    missing = [c for c in need if c not in tr]
-    if missing or len(tr["t"]) < 2:
-        raise InputError(f"needs the columns {', '.join(need)} and two samples or more",
-                         file=result_dir / "trajectory.csv")
-    return summary, tr
+        raise InputError(str(err), field="kind") from None
+
+
+def _read(result_dir: Path):
+    try:
+        return store.load(result_dir, need=trajectory_columns)
+    except InputError as err:
+        if err.field == "kind" and err.file is None:   # a kind no sport registers
+            raise InputError(err.message, file=result_dir / "solution.json",
+                             field="kind") from None
+        raise
 
 
 def animate_result_dir(result_dir, *, frames: int = 80, dpi: int = 80,
@@ -63,6 +68,7 @@ def animate_result_dir(result_dir, *, frames: int = 80, dpi: int = 80,
     summary, tr = _read(result_dir)
     animation = _animation(summary)
     extra_file = result_dir / animation.extra_table if animation.extra_table else None
-    extra = read_csv(extra_file) if extra_file is not None and extra_file.is_file() else None
+    extra = (store.read_columns(extra_file, animation.extra_columns, what=animation.extra_table)
+             if extra_file is not None and os.path.lexists(extra_file) else None)
     return resolve(animation.function)(summary, tr, extra, result_dir / animation.file,
                                        frames=frames, dpi=dpi, mp4=mp4)

@@ -257,7 +257,7 @@ def open_result(folder: str | PathLike[str]) -> Result:
         One line naming the folder or the damaged file.
     """
     folder = Path(folder)
-    summary, columns = store.load(folder)
+    summary, columns = store.load(folder, finite=False)
     tables = {}
     for path in sorted(folder.glob("*.csv")):
         if path.name == "trajectory.csv":

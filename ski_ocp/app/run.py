@@ -5,6 +5,8 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from ski_ocp.app.sports import resolve, sport_of
+from ski_ocp.errors import InputError
+from ski_ocp.problems.files import located
 
 if TYPE_CHECKING:
     from ski_ocp.results.record import RunResult
@@ -17,10 +19,16 @@ def run(problem, progress=None) -> RunResult:
     task = getattr(problem, "task", None)
     if task not in entry.tasks:
         raise TypeError(f"no task {task!r} is registered for the {entry.model}")
-    return entry.task(task)(problem, progress)
+    try:
+        return entry.task(task)(problem, progress)
+    except InputError as err:   # found by the sport's build code: name the file and line
+        raise located(err, problem) from None
 
 
 def check(problem) -> None:
     """Check what validation of the file alone cannot: the data files a problem names and the
     geometry its defaults complete; raises :class:`~ski_ocp.errors.InputError`."""
-    resolve(sport_of(problem).check_inputs)(problem)
+    try:
+        resolve(sport_of(problem).check_inputs)(problem)
+    except InputError as err:
+        raise located(err, problem) from None

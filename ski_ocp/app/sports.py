@@ -28,12 +28,14 @@ class Animation(NamedTuple):
 
     ``function(summary, trajectory, extra, path, frames=, dpi=, mp4=)`` writes ``file`` (and an
     MP4 beside it) and returns the files written; ``extra`` is the table ``extra_table`` of the
-    folder (None when absent); ``columns`` are the trajectory columns it needs."""
+    folder (None when absent, read checked for ``extra_columns``); ``columns`` are the
+    trajectory columns it needs."""
 
     function: str
     file: str
     columns: tuple[str, ...]
     extra_table: str | None = None
+    extra_columns: tuple[str, ...] = ()
 
 
 class SweepChain(NamedTuple):
@@ -120,7 +122,7 @@ JUMPER = Sport(
     task_figures={"inverse-dynamics": ("ski_ocp.jumper.measured_plots:measured_figures",),
                   "track": ("ski_ocp.jumper.measured_plots:measured_figures",)},
     animation=Animation("ski_ocp.jumper.animation:animate_flight", "flight.gif",
-                        ("t", "x_cm", "x_ankle"), "hill.csv"),
+                        ("t", "x_cm", "x_ankle"), "hill.csv", ("x", "y")),
     resolved="ski_ocp.jumper.show:resolved",
     chains=(SweepChain("jumper-optimal", ("optimal",), "ski_ocp.jumper.sweep:JumperChain",
                        options=("predictor",)),),
@@ -134,7 +136,8 @@ SKIER = Sport(
     check_inputs="ski_ocp.skier.build:check_inputs",
     figures="ski_ocp.skier.plots:skier_figures",
     animation=Animation("ski_ocp.skier.animation:animate_stroke", "stroke.gif",
-                        ("t", "Rx1", "Rx3"), "reference_no_push.csv"),
+                        ("t", "Rx1", "Rx3"), "reference_no_push.csv",
+                        ("t", "Rx1", "Rx3")),
     chains=(SweepChain("skier-push", ("max-distance", "min-effort"),
                        "ski_ocp.skier.sweep:SkierChain",
                        point_fields="ski_ocp.skier.sweep:SKIER_POINT_FIELDS"),),

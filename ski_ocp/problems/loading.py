@@ -17,13 +17,14 @@ from ski_ocp.problems.files import (
     apply_overrides,
     load_raw,
     locate,
+    located,
     named_problems,
     parse_assignment,
 )
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 
 __all__ = ["PROBLEMS_DIR", "apply_overrides", "load_raw", "locate", "named_problems",
-           "parse_assignment", "validate", "load", "check_files"]
+           "parse_assignment", "validate", "load", "check_files", "located"]
 
 
 def validate(data: dict, *, file=None, lines=None):
@@ -66,7 +67,8 @@ def validate(data: dict, *, file=None, lines=None):
 
 def load(name_or_file, overrides: list[str] | None = None):
     """Load, merge, override and validate a problem. Returns (problem, applied overrides)."""
-    data, lines, path = load_raw(name_or_file)
+    origins: dict = {}
+    data, lines, path = load_raw(name_or_file, origins=origins)
     try:
         applied = apply_overrides(data, overrides)
     except InputError as err:
@@ -82,6 +84,8 @@ def load(name_or_file, overrides: list[str] | None = None):
         raise InputError(f"{err.message} (from --set {hit})", file=path, field=err.field) \
             from None
     check_files(problem, path, lines)
+    origins.update({tuple(p.split(".")): ("--set", None) for p, _ in applied})
+    problem._origins = {"file": path, "fields": origins}
     return problem, applied
 
 

@@ -18,6 +18,7 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
     field_validator,
     model_validator,
@@ -31,6 +32,8 @@ class _Strict(BaseModel):
     # defer_build: a model's validator is built when first used (a jumper solve never builds the
     # skier's), which lowers the cost of importing the schema by about a quarter
     model_config = ConfigDict(extra="forbid", validate_assignment=True, defer_build=True)
+    # where each field was given (file, line), filled by problems.loading.load
+    _origins: dict | None = PrivateAttr(default=None)
 
 
 def _check_interval(value):

@@ -8,6 +8,9 @@ drawn here (they are derived data, drawn afterwards from the saved folder).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import errno
 import functools
 import glob
 import json
@@ -15,7 +18,9 @@ import os
 import platform
 import shutil
 import signal
+import stat
 import subprocess
+import sys
 import tempfile
 import time
 from datetime import datetime, timezone
@@ -24,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ski_ocp.errors import InputError
+from ski_ocp.errors import InputError, read_text_file
 from ski_ocp.results.tables import csv_text, dumps, read_csv
 from ski_ocp.version import __version__
 
@@ -136,6 +141,9 @@ def check_target(target: Path, owned=is_result_folder, field: str = "--out") -> 
     foreign non-empty folder in the way (``owned`` says what counts as ours), and a parent
     folder where we can create files. Raises InputError with one line; returns ``target``."""
     target = Path(os.path.realpath(target))
+    if os.path.lexists(target) and not os.path.exists(target):
+        raise output_error(target, "is a symbolic link that leads nowhere (a loop of links)",
+                           field)
     if target == Path(target.anchor):
         raise output_error(target, "is the root folder: give a folder of its own", field)
     cwd = Path.cwd().resolve()
@@ -192,29 +200,39 @@ def _alive(pid: int) -> bool:
 
 def clean_staging(target: Path) -> None:
     """Remove the hidden staging folders (``.NAME.tmp-PID-*``, ``.NAME.old-PID-*``) that a
-    killed run left beside ``target``; a run killed between its two renames left the previous
-    result as ``.old-``: it comes back as ``target``. Folders of a run still alive stay."""
+    killed run left beside ``target``. A run killed right after swapping the folders left the
+    previous result at its staging name (marked by :data:`OLD_MARK`): the user's files in it
+    are moved into ``target`` first; a run killed between the two renames of the fallback left
+    the previous result as ``.old-``: it comes back as ``target``. Folders of a run still alive
+    stay (see docs/ARCHITECTURE.md, "Result folders")."""
     target = Path(target)
     if not target.parent.is_dir():
         return
     pattern = "." + glob.escape(target.name) + ".%s-*"
+    live = False
     for kind in ("old", "tmp"):
         for p in sorted(target.parent.glob(pattern % kind)):
             pid = p.name.rsplit(f".{kind}-", 1)[1].split("-", 1)[0]
             if pid.isdigit() and int(pid) != os.getpid() and _alive(int(pid)):
+                live = True
                 continue
             if not pid.isdigit() and time.time() - p.lstat().st_mtime < 3600:
+                live = True
                 continue   # an older run's name without a pid: only when clearly abandoned
             try:
                 if kind == "old" and not target.exists() and p.is_dir():
                     os.replace(p, target)
-                elif kind == "old" and p.is_dir() and not p.is_symlink():
+                elif p.is_dir() and not p.is_symlink() and (
+                        kind == "old" or os.path.lexists(p / OLD_MARK)):
                     _carry_over(p, target)   # killed before it moved the user's files over
                     shutil.rmtree(p, ignore_errors=True)
                 elif p.is_dir() and not p.is_symlink():
                     shutil.rmtree(p, ignore_errors=True)
             except OSError:
                 pass
+    if not live:   # a mark left in the folder by a run killed before its swap
+        with contextlib.suppress(OSError):
+            os.unlink(target / OLD_MARK)
 
 
 def save(result, out: Path) -> Path:
@@ -268,13 +286,105 @@ def _carry_over(old: Path, new: Path) -> None:
     previous run the new one does not write, e.g. figures in another format, stay too)."""
     for entry in os.scandir(old):
         dest = new / entry.name
-        if not os.path.lexists(dest):
+        if entry.name != OLD_MARK and not os.path.lexists(dest):
             os.replace(entry.path, dest)
 
 
+def _link_user_files(old: Path, staging: Path) -> None:
+    """Before the swap: hard-link the files (and copy the symbolic links) of the previous
+    result that the new one does not write into ``staging``, so that they are in ``--out`` at
+    every moment; folders, and files that cannot be linked, are moved after the swap."""
+    for entry in os.scandir(old):
+        dest = staging / entry.name
+        if entry.name == OLD_MARK or os.path.lexists(dest):
+            continue
+        with contextlib.suppress(OSError):
+            if entry.is_symlink():
+                os.symlink(os.readlink(entry.path), dest)
+            elif entry.is_file(follow_symlinks=False):
+                os.link(entry.path, dest, follow_symlinks=False)
+
+
+# the mark a folder about to be swapped out gets: after the swap the previous result sits at
+# the staging name, and a run killed there is told apart from a staging folder by it
+OLD_MARK = ".ski_ocp-replaced"
+RENAME_EXCHANGE = 2     # linux/fs.h
+_AT_FDCWD = -100
+# renameat2's number where libc has no wrapper (glibc < 2.28, musl < 1.2.x)
+_SYS_RENAMEAT2 = {"x86_64": 316, "amd64": 316, "aarch64": 276, "arm64": 276, "riscv64": 276,
+                  "i386": 353, "i686": 353, "armv7l": 382, "armv6l": 382, "ppc64le": 357,
+                  "ppc64": 357, "s390x": 347, "loongarch64": 276}
+# errno values that say "this system or file system cannot exchange": use the two renames
+_NO_EXCHANGE = {errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP, errno.ENOTSUP, errno.EPERM,
+                errno.EXDEV}
+
+
+_RENAMEAT2_ARGS = (ctypes.c_int, ctypes.c_char_p, ctypes.c_int, ctypes.c_char_p, ctypes.c_uint)
+
+
+def _libc():
+    if sys.platform != "linux":
+        return None
+    try:
+        return ctypes.CDLL(None, use_errno=True)
+    except OSError:
+        return None
+
+
+def renameat2_libc():
+    """libc's ``renameat2`` (glibc 2.28+) as ``call(olddirfd, old, newdirfd, new, flags) ->
+    (result, errno)``, or None."""
+    fn = getattr(_libc(), "renameat2", None)
+    if fn is None:
+        return None
+    fn.argtypes, fn.restype = _RENAMEAT2_ARGS, ctypes.c_int
+
+    def call(*a):
+        return fn(*a), ctypes.get_errno()
+    return call
+
+
+def renameat2_syscall():
+    """The same through ``syscall(SYS_renameat2, ...)`` where libc has no wrapper (older glibc
+    and musl); None off Linux or on a machine whose system call number is not known here."""
+    number = _SYS_RENAMEAT2.get(platform.machine().lower())
+    syscall = getattr(_libc(), "syscall", None)
+    if number is None or syscall is None:
+        return None
+    syscall.restype = ctypes.c_long
+
+    def call(*a):
+        res = syscall(ctypes.c_long(number), *(t(v) for t, v in zip(_RENAMEAT2_ARGS, a)))
+        return res, ctypes.get_errno()
+    return call
+
+
+@functools.lru_cache(maxsize=1)
+def _renameat2():
+    return renameat2_libc() or renameat2_syscall()
+
+
+def exchange(a: Path, b: Path) -> bool:
+    """Swap the two existing paths ``a`` and ``b`` in one step (Linux ``renameat2`` with
+    ``RENAME_EXCHANGE``): at no moment is either name missing. False where the system or the
+    file system cannot (then nothing changed); other failures raise OSError."""
+    call = _renameat2()
+    if call is None:
+        return False
+    ctypes.set_errno(0)
+    res, err = call(_AT_FDCWD, os.fsencode(a), _AT_FDCWD, os.fsencode(b), RENAME_EXCHANGE)
+    if res == 0:
+        return True
+    if err in _NO_EXCHANGE:
+        return False
+    raise OSError(err, os.strerror(err), str(b))
+
+
 def _swap_in(staging: Path, target: Path) -> None:
-    """Put ``staging`` in place of ``target`` with two renames; Ctrl-C waits until both are
-    done, so an interrupt never leaves the result only in a hidden folder."""
+    """Put ``staging`` in place of ``target``: one atomic exchange of the two folders where the
+    system has it (``target`` is never missing), else two renames; then the user's files of the
+    previous result are moved over and it is removed. Ctrl-C waits until the swap is done, so an
+    interrupt never leaves the result only in a hidden folder."""
     blocked = {signal.SIGINT, signal.SIGTERM}
     try:
         signal.pthread_sigmask(signal.SIG_BLOCK, blocked)
@@ -283,9 +393,32 @@ def _swap_in(staging: Path, target: Path) -> None:
     try:
         old = None
         if target.exists():
-            old = target.with_name(f".{target.name}.old-{os.getpid()}-{os.urandom(4).hex()}")
-            os.replace(target, old)
-        os.replace(staging, target)
+            mark = target / OLD_MARK
+            try:
+                mark.write_text(f"{os.getpid()}\n")
+                marked = True
+            except OSError:   # a folder we cannot mark (read-only): the two renames, unmarked
+                marked = False
+            swapped = False
+            if marked:
+                try:
+                    _link_user_files(target, staging)
+                    swapped = exchange(staging, target)
+                except BaseException:
+                    with contextlib.suppress(OSError):
+                        mark.unlink()
+                    raise
+            if swapped:
+                old = staging
+            else:
+                if marked:
+                    mark.unlink()
+                old = target.with_name(f".{target.name}.old-{os.getpid()}-"
+                                       f"{os.urandom(4).hex()}")
+                os.replace(target, old)
+                os.replace(staging, target)
+        else:
+            os.replace(staging, target)
         if old is not None:
             _carry_over(old, target)
             shutil.rmtree(old, ignore_errors=True)
@@ -294,37 +427,69 @@ def _swap_in(staging: Path, target: Path) -> None:
             signal.pthread_sigmask(signal.SIG_UNBLOCK, blocked)
 
 
-def load(result_dir) -> tuple[dict, dict[str, np.ndarray]]:
-    """A saved result folder's ``solution.json`` (a dict) and ``trajectory.csv`` (column name →
-    array, a ``t`` column [s] with two samples or more).
+MAX_SUMMARY_BYTES = 50_000_000
 
-    Raises
-    ------
-    InputError
-        One line naming the folder or file: no such folder, a file, a missing or unreadable
-        ``solution.json`` / ``trajectory.csv``, no JSON object, no ``t`` column.
-    """
+
+def read_summary(path, what: str = "result record") -> dict:
+    """A result's ``solution.json`` (or another JSON record ski_ocp writes: a sweep point,
+    ``sensitivity.json``): a JSON object; anything else (missing, empty, binary, a special file,
+    not JSON, nested too deep) is an InputError naming the file."""
+    text = read_text_file(path, what, limit=MAX_SUMMARY_BYTES)
+    if not text.strip():
+        raise InputError("empty file: not a result record", file=path)
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise InputError(f"not JSON: {err.msg} (column {err.colno})", file=path,
+                         line=err.lineno) from None
+    except (ValueError, RecursionError) as err:   # a 5000-digit number, 100000 brackets
+        raise InputError(f"not a readable result record: {str(err)[:80]}", file=path) from None
+    if not isinstance(data, dict):
+        raise InputError("not a result record (the JSON is not an object)", file=path)
+    return data
+
+
+def read_columns(path, need=(), min_rows: int = 2, what: str = "table", finite: bool = True):
+    """A table of a result folder (:func:`~ski_ocp.results.tables.read_csv`) with the columns
+    ``need``, each finite in every row (unless not ``finite``: a failed iterate's NaN are
+    drawn as gaps), and at least ``min_rows`` rows; else an InputError naming the file, the
+    column and the line."""
+    cols = read_csv(path, what)
+    missing = [c for c in need if c not in cols]
+    if missing:
+        raise InputError(f"no column {', '.join(missing)} (a damaged or foreign {what})",
+                         file=path)
+    n = len(next(iter(cols.values())))
+    if n < min_rows:
+        raise InputError(f"{n} row(s) of numbers, at least {min_rows} needed", file=path)
+    for c in need if finite else ():
+        bad = np.nonzero(~np.isfinite(cols[c]))[0]
+        if bad.size:
+            raise InputError(f"not finite ({cols[c][bad[0]]}) in row {bad[0] + 1} of {n}: the "
+                             f"columns {', '.join(need)} must be finite", file=path, field=c,
+                             line=int(bad[0]) + 2)
+    return cols
+
+
+def load(result_dir: Path, need=("t",), finite: bool = True) -> tuple[dict, dict[str, np.ndarray]]:
+    """A result folder's ``solution.json`` and ``trajectory.csv``, checked: a folder (not a
+    file, FIFO or device), a JSON object, a table of numbers with the columns ``need`` (a
+    sequence, or a function of the summary giving one), finite in every row if ``finite``,
+    and two rows or more. Anything else is one InputError naming the folder or the file."""
     result_dir = Path(result_dir)
-    if not result_dir.is_dir():
-        raise InputError("not a result folder (no such folder)" if not result_dir.exists()
-                         else "not a result folder (a file)", file=result_dir)
+    try:
+        info = os.stat(result_dir)
+    except FileNotFoundError:
+        raise InputError("not a result folder (no such folder)", file=result_dir) from None
+    except OSError as err:
+        raise InputError(f"cannot read: {err.strerror}", file=result_dir) from None
+    if not stat.S_ISDIR(info.st_mode):
+        raise InputError("not a result folder (a file, not a folder)", file=result_dir)
     for name in ("solution.json", "trajectory.csv"):
-        if not (result_dir / name).is_file():
+        if not os.path.lexists(result_dir / name):
             raise InputError(f"not a result folder (no {name})", file=result_dir)
-    try:
-        summary = json.loads((result_dir / "solution.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}".splitlines()[0],
-                         file=result_dir / "solution.json") from None
-    if not isinstance(summary, dict):
-        raise InputError("not a result record (no JSON object)",
-                         file=result_dir / "solution.json")
-    try:
-        tr = read_csv(result_dir / "trajectory.csv")
-    except (OSError, ValueError, IndexError, UnicodeDecodeError) as err:
-        raise InputError(f"unreadable: {err}".splitlines()[0],
-                         file=result_dir / "trajectory.csv") from None
-    if "t" not in tr or len(tr["t"]) < 2:
-        raise InputError("needs a column t and two samples or more",
-                         file=result_dir / "trajectory.csv")
-    return summary, tr
+    summary = read_summary(result_dir / "solution.json")
+    if callable(need):
+        need = need(summary)
+    return summary, read_columns(result_dir / "trajectory.csv", need, what="trajectory",
+                                 finite=finite)

@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+from ski_ocp.errors import InputError
 from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.skier import forcedata
+
+# the tasks solved by the push-profile OCP (``skier/push.py``)
+PUSH_TASKS = ("max-distance", "min-effort")
 
 
 def skier_options(problem: SkierProblem) -> dict:
@@ -24,3 +28,20 @@ def check_inputs(problem: SkierProblem) -> None:
     :class:`InputError` without a replay or a solve (``ski-ocp validate``)."""
     if problem.push.data:
         forcedata.read_force_binding(problem.push.data)
+    if problem.task in PUSH_TASKS:
+        push_extension(problem)
+
+
+def push_extension(problem: SkierProblem) -> tuple[float, tuple[float, float]]:
+    """The push problems' settings that validation of the file alone cannot check: a friction
+    coefficient (``snow.mu: null`` reads it from force data, which only the replay does) and
+    the start extension inside the control bounds. Returns (l(0), (lower, upper)) [m]."""
+    if problem.snow.mu is None:
+        raise InputError("the push problems need a friction coefficient (mu: null reads it from "
+                         "force data, which only the replay does)", field="snow.mu")
+    l0 = float(problem.stroke.extension[0])
+    lo, hi = (float(x) for x in problem.control.extension)
+    if not lo - 1e-12 <= l0 <= hi + 1e-12:
+        raise InputError(f"l(0) = {l0} (stroke.extension[0]) is outside control.extension "
+                         f"[{lo}, {hi}]", field="stroke.extension")
+    return l0, (lo, hi)

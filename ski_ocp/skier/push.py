@@ -45,10 +45,10 @@ from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema import SkierProblem
-from ski_ocp.skier.build import skier_options
+from ski_ocp.skier.build import PUSH_TASKS, push_extension, skier_options
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier, simulate
 
-TASKS = ("max-distance", "min-effort")
+TASKS = PUSH_TASKS
 
 
 # --------------------------------------------------------------------------------------------
@@ -85,23 +85,16 @@ class PushSettings:
 def settings(problem: SkierProblem) -> PushSettings:
     if problem.task not in TASKS:
         raise InputError(f"the push OCP solves {TASKS}, not {problem.task!r}", field="task")
+    l0, (lo, hi) = push_extension(problem)
     opts = skier_options(problem)
     opts["duration"] = problem.stroke.duration
     mu = problem.snow.mu
-    if mu is None:
-        raise InputError("the push problems need a friction coefficient (mu: null reads it from "
-                         "force data, which only the replay does)", field="snow.mu")
     params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
     c, s = problem.control, problem.solver
     # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
     # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
     # inertia-corrected steps), and factorises faster on these chained dense blocks
     ipopt = ipopt_options(s, **({"mumps_pivot_order": 0} if s.linear_solver == "mumps" else {}))
-    l0 = float(problem.stroke.extension[0])
-    lo, hi = (float(x) for x in c.extension)
-    if not lo - 1e-12 <= l0 <= hi + 1e-12:
-        raise InputError(f"l(0) = {l0} (stroke.extension[0]) is outside control.extension "
-                         f"[{lo}, {hi}]", field="stroke.extension")
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
     return PushSettings(params=params, task=problem.task, v0=problem.stroke.v0, extension0=l0,
