@@ -332,12 +332,15 @@ class System:
                                 group: str | None = None) -> None:
         """Body origin on a plane rising at angle ``slope`` along the horizontal ``heading``.
 
-        ``Rz = height0 + tan(slope) ((Rx - x0) cos(heading) + (Ry - y0) sin(heading))``.
+        ``Rz = height0 + tan(slope) ((Rx - x0) cos(heading) + (Ry - y0) sin(heading))``;
+        ``slope`` and ``heading`` [rad] may be numbers or casadi symbols (a yaw or a slope
+        that an optimisation chooses or a sweep varies).
         """
         s = self.body(body)
         x0, y0 = through
-        along = (s.R[0] - x0) * np.cos(heading) + (s.R[1] - y0) * np.sin(heading)
-        self.constraint(s.R[2] - height0 - np.tan(slope) * along, name, group)
+        along = (s.R[0] - x0) * _cos(heading) + (s.R[1] - y0) * _sin(heading)
+        rise = ca.tan(slope) if _is_symbolic(slope) else np.tan(slope)
+        self.constraint(s.R[2] - height0 - rise * along, name, group)
 
     # -- dynamics (symbolic) --------------------------------------------------------------
     def kinetic_energy(self) -> ca.SX:

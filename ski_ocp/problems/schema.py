@@ -493,17 +493,35 @@ class PushControl(_Strict):
     _order = field_validator("extension")(_check_interval)
 
 
+class CycleControl(_Strict):
+    """The steady skating cycle (task cycle-max-speed; docs/MODELLING.md, "Steady skating")."""
+    power_w: Finite = Field(250.0, gt=0, le=5000,
+        description="mean power P of the work budget: push plus drivers <= P T [W]")
+    free_yaw: bool = Field(False, description="the optimiser chooses the ski yaw within "
+                           "yaw_bounds_deg (else stroke.ski_yaw_deg)")
+    yaw_bounds_deg: tuple[Annotated[Finite, Field(gt=0, lt=90)],
+                          Annotated[Finite, Field(gt=0, lt=90)]] = (5.0, 35.0)
+    v0_guess: Finite = Field(4.0, gt=0, le=MAX_SPEED,
+        description="glide speed of the initial guess (the no-push stroke) [m/s]")
+    formulation: Literal["cyclic", "single-phase"] = Field(
+        "cyclic", description="cyclic: one phase linked to itself by the transfer map; "
+        "single-phase: v0 a parameter with v0+ = v0 as a final constraint (a cross-check)")
+
+    _order = field_validator("yaw_bounds_deg")(_check_interval)
+
+
 class SkierProblem(_Strict):
     name: ProblemName
     description: str = ""
     model: Literal["skier"]
-    task: Literal["replay", "max-distance", "min-effort"] = "replay"
+    task: Literal["replay", "max-distance", "min-effort", "cycle-max-speed"] = "replay"
     skier: SkierBody = Field(default_factory=SkierBody)
     stroke: Stroke = Field(default_factory=Stroke)
     snow: Snow = Field(default_factory=Snow)
     air: Air = Field(default_factory=Air)
     push: PushData = Field(default_factory=PushData)
     control: PushControl = Field(default_factory=PushControl)
+    cycle: CycleControl = Field(default_factory=CycleControl)
     transcription: Transcription = Field(default_factory=lambda: Transcription(intervals=40))
     solver: Solver = Field(default_factory=Solver)
     sweep: SweepSpec | None = None

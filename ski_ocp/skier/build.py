@@ -24,3 +24,27 @@ def check_inputs(problem: SkierProblem) -> None:
     :class:`InputError` without a replay or a solve (``ski-ocp validate``)."""
     if problem.push.data:
         forcedata.read_force_binding(problem.push.data)
+
+
+def single_threaded_blas() -> bool:
+    """Run the BLAS under casadi's MUMPS on one thread (OpenBLAS' default is one per core).
+
+    The skier DAE's KKT systems have dense fronts of a few hundred rows, where OpenBLAS
+    threads: measured on skate-push-max-distance (40 intervals, a loaded 2-core machine) the
+    threads doubled the wall time of the factorisations (sys time 6 s of 11 s CPU, spinning
+    threads) and made the result depend on thread timing (50 Ipopt iterations and an optimum
+    5e-7 m away instead of 33 and the same optimum to 1e-12). Process-wide and idempotent;
+    returns False where casadi's OpenBLAS is not found (other platforms, other builds).
+    """
+    import ctypes
+    import os
+
+    import casadi
+
+    path = os.path.join(os.path.dirname(casadi.__file__), "libcasadi-tp-openblas.so.0")
+    try:
+        lib = ctypes.CDLL(path)
+        lib.openblas_set_num_threads(1)
+    except (OSError, AttributeError):
+        return False
+    return True

@@ -129,7 +129,10 @@ class Skier:
     with ``normal_force="constraint"``.
     """
 
-    def __init__(self, params: SkaterParameters | None = None):
+    def __init__(self, params: SkaterParameters | None = None, yaw=None, slope=None):
+        """``yaw`` and ``slope`` (casadi symbols [rad], optional) replace the parameters'
+        ``ski_yaw_deg`` and ``track_slope_deg`` in the constraints: a ski yaw that an
+        optimisation chooses, a slope that a sweep varies on one built problem."""
         self.params = p = params or SkaterParameters()
         self.ski = RigidBody("ski", p.ski_mass,
                              RigidBody.slender_rod_inertia(p.ski_mass, p.ski_length, "x"))
@@ -138,7 +141,8 @@ class Skier:
         self.upper = RigidBody("upper_body", p.body_mass, p.body_inertia)
         self.system = s = System([self.ski, self.leg, self.upper])
         self.push = ca.SX.sym("F_push", 3)
-        self.ski_yaw = np.radians(p.ski_yaw_deg)
+        self.ski_yaw = np.radians(p.ski_yaw_deg) if yaw is None else yaw
+        self.track_slope = np.radians(p.track_slope_deg) if slope is None else slope
         leg_yaw = self.ski_yaw if p.leg_yaw_deg is None else np.radians(p.leg_yaw_deg)
 
         s.planar_contact(self.ski, np.radians(p.edge_angle_deg), np.radians(p.ski_pitch_deg),
@@ -149,7 +153,7 @@ class Skier:
             s.drive_coordinate(self.ski, "Rz", self.law("track_height", *p.track_height),
                                name="track_height", group="track_height")
         else:
-            s.drive_height_on_incline(self.ski, np.radians(p.track_slope_deg), self.ski_yaw,
+            s.drive_height_on_incline(self.ski, self.track_slope, self.ski_yaw,
                                       name="track_height", group="track_height")
         s.drive_coordinate(self.leg, "phi", self.law("leg_roll", *np.radians(p.leg_roll_deg)),
                            name="leg_roll", group="leg_roll")

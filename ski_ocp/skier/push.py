@@ -45,7 +45,7 @@ from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema import SkierProblem
-from ski_ocp.skier.build import skier_options
+from ski_ocp.skier.build import single_threaded_blas, skier_options
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier, simulate
 
 TASKS = ("max-distance", "min-effort")
@@ -96,7 +96,12 @@ def settings(problem: SkierProblem) -> PushSettings:
     # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
     # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
     # inertia-corrected steps), and factorises faster on these chained dense blocks
-    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0} if s.linear_solver == "mumps" else {}))
+    # mumps_mem_percent: the first factorisation's delayed pivots (the KKT's zero diagonal of
+    # multipliers and accelerations) need ~4x MUMPS' estimate; from the jumper's 20 % it failed
+    # four times (-9) and was redone before Ipopt kept the larger workspace, at every solve
+    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0, "mumps_mem_percent": 400}
+                                if s.linear_solver == "mumps" else {}))
+    single_threaded_blas()
     l0 = float(problem.stroke.extension[0])
     lo, hi = (float(x) for x in c.extension)
     if not lo - 1e-12 <= l0 <= hi + 1e-12:

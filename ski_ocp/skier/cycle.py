@@ -1,0 +1,504 @@
+"""Steady skating: the push stroke as a cycle (docs/MODELLING.md, "Steady skating").
+
+One stroke cannot propel the three-body skier: the snow's reaction has no component along the
+gliding ski and the leg force is internal, so the CoM's momentum along the ski line changes only
+through friction, drag and the slope. A skater is propelled because the next stroke glides on
+the other ski (``skier/transfer.py``): the sideways velocity the push gives the body becomes,
+on the new ski's line, forward speed. The cycle is ONE stroke on ski A linked to itself through
+``mirror o transfer``; steady skating is ``v0+ = v0``.
+
+The stroke is the push model of ``skier/push.py`` (actuated prismatic leg, 18-coordinate
+augmented DAE in its drift-free transcription) with cosine driver laws, friction with N = body
+weight, drag, gravity and the track as an incline along the ski line (slope a, default 0). It
+starts in the start posture with every body gliding at ``v0 e_A``; l(0) = extension[0],
+d'(0) = 0; ``0 <= F_leg <= max_force``, ``l`` within ``control.extension``. Work budget per
+stroke: push plus drivers (the prescribed roll and pitch are muscles too),
+``int F_leg d' dt + W_drivers <= P T``. Maximise v0. The ski yaw psi is a constant or a
+decision within bounds; the stroke time T is a parameter of the problem (left free it runs to a
+bound, so the model does not determine it).
+
+Two formulations of the same problem:
+
+- ``cyclic`` (default): one phase of ``ocp/phases.py`` linked to itself by
+  ``mp.cyclic(map=...)``: x(0) = cycle_map(x(T)); maximise ``v0+ = v3(T) . e_B``;
+- ``single-phase``: v0 a parameter, x(0) the start posture at ``v0``, the final constraint
+  ``v3(T) . e_B = v0``; maximise v0. Kept as an independent cross-check (same v0).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.errors import InputError
+from ski_ocp.ocp.dae import (
+    MultibodyDAE,
+    add_multibody_dynamics,
+    check_transcription,
+    constraint_drift,
+    quadrature,
+)
+from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.ocp.options import ipopt_options, transcription_of
+from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.ocp.statement import OCP
+from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.skier.build import single_threaded_blas, skier_options
+from ski_ocp.skier.model import SkaterParameters, Skier, simulate
+from ski_ocp.skier.push import _forces, _model_symbols
+from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
+
+TASK = "cycle-max-speed"
+PHASE = "stroke"
+FORMULATIONS = ("cyclic", "single-phase")
+
+
+@dataclass
+class CycleSettings:
+    """Everything the cycle reads from a validated SkierProblem (angles in rad)."""
+    params: SkaterParameters          # the actuated model (drive_extension False)
+    yaw: float                        # the fixed yaw, or the initial guess of a free one
+    yaw_free: bool
+    yaw_bounds: tuple
+    slope: float
+    power: float                      # W
+    extension0: float
+    extension_bounds: tuple
+    max_force: float                  # N
+    v0_guess: float
+    formulation: str
+    dae: str
+    friction: bool
+    drag: bool
+    transcription: object
+    intervals: int
+    ipopt: dict
+
+    @property
+    def duration(self) -> float:
+        return self.params.duration
+
+    @property
+    def mu(self) -> float:
+        return self.params.mu if self.friction else 0.0
+
+    @property
+    def CdA(self) -> float:
+        return self.params.CdA if self.drag else 0.0
+
+
+def settings(problem: SkierProblem) -> CycleSettings:
+    """The cycle's settings from a validated problem (InputError on an inconsistent one)."""
+    if problem.task != TASK:
+        raise InputError(f"the cycle solves {TASK!r}, not {problem.task!r}", field="task")
+    if problem.stroke.track != "incline":
+        raise InputError("the cycle glides on the inclined track (track: incline); the time "
+                         "law of the seed's replay has no steady state", field="stroke.track")
+    opts = skier_options(problem)
+    opts["duration"] = problem.stroke.duration
+    mu = problem.snow.mu
+    if mu is None:
+        raise InputError("the cycle needs a friction coefficient (mu: null reads it from force "
+                         "data, which only the replay does)", field="snow.mu")
+    params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
+    c, cy, s = problem.control, problem.cycle, problem.solver
+    l0 = float(problem.stroke.extension[0])
+    lo, hi = (float(x) for x in c.extension)
+    if not lo - 1e-12 <= l0 <= hi + 1e-12:
+        raise InputError(f"l(0) = {l0} (stroke.extension[0]) is outside control.extension "
+                         f"[{lo}, {hi}]", field="stroke.extension")
+    yaw_lo, yaw_hi = (np.radians(float(x)) for x in cy.yaw_bounds_deg)
+    yaw = np.radians(problem.stroke.ski_yaw_deg)
+    if cy.free_yaw and not yaw_lo <= yaw <= yaw_hi:
+        yaw = 0.5 * (yaw_lo + yaw_hi)
+    if not cy.free_yaw and yaw <= 0:
+        raise InputError("ski A's yaw must be positive (ski B is its mirror image)",
+                         field="stroke.ski_yaw_deg")
+    tr = transcription_of(problem.transcription)
+    check_transcription(c.dae, tr)
+    # measured on the cycle and the push problems: see push.settings
+    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0, "mumps_mem_percent": 400}
+                                if s.linear_solver == "mumps" else {}))
+    single_threaded_blas()
+    return CycleSettings(params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
+                         yaw_bounds=(float(yaw_lo), float(yaw_hi)),
+                         slope=float(np.radians(problem.stroke.track_slope_deg)),
+                         power=cy.power_w, extension0=l0, extension_bounds=(lo, hi),
+                         max_force=c.max_force_body_weights * params.body_weight,
+                         v0_guess=cy.v0_guess, formulation=cy.formulation, dae=c.dae,
+                         friction=problem.snow.friction, drag=problem.air.drag,
+                         transcription=tr, intervals=problem.transcription.intervals,
+                         ipopt=ipopt)
+
+
+# --------------------------------------------------------------------------------------------
+# the stroke's statement
+
+@dataclass
+class CycleOCP:
+    ocp: OCP
+    mv: object                 # MultibodyVariables
+    skier: Skier               # built with symbolic yaw and slope (unit mu, CdA)
+    settings: CycleSettings
+    formulation: str
+    posture: StartPosture
+    symbols: dict              # model symbols: F, mu, CdA, psi, slope, lam
+    ocp_symbols: dict          # their OCP counterparts
+    outputs: ca.Function
+    output_names: list
+    constants: dict
+    stages: list = field(default_factory=list)
+
+
+def _driver_power(skier: Skier, lam):
+    """Power of each rheonomic driver on the system, ``-lam_k (Cq q')_k`` (= lam_k Ct_k on
+    the velocity constraint), by constraint name."""
+    s = skier.system
+    Cq_v = ca.mtimes(s.Cq(), s.qd)
+    return {c.name: -lam[k] * Cq_v[k] for k, c in enumerate(s.constraints) if c.rheonomic}
+
+
+def build_cycle_ocp(st: CycleSettings, formulation: str | None = None) -> CycleOCP:
+    """The stroke's OCP in either formulation (see the module doc)."""
+    form = formulation or st.formulation
+    if form not in FORMULATIONS:
+        raise InputError(f"must be one of {FORMULATIONS}, got {form!r}", field="cycle.formulation")
+    psi_m, slope_m = ca.SX.sym("psi_model"), ca.SX.sym("slope_model")
+    unit = replace(st.params, mu=1.0, CdA=1.0)
+    skier = Skier(unit, yaw=psi_m, slope=slope_m)
+    s = skier.system
+    F_m, mu_m, cda_m, lam = _model_symbols(skier)
+    Q, N, f_fric, f_drag = _forces(skier, F_m, mu_m, cda_m, lam)
+    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"] + s.quadratic_velocity_vector()
+    dae_model = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Qtot, s.C(), s.constraint_names)
+    posture = StartPosture.of(st.params, st.extension0)
+
+    ocp = OCP()
+    T = st.duration
+    ocp.fixed_time(T)
+    mu_c = ocp.constant("mu", 1, st.mu)
+    cda_c = ocp.constant("CdA", 1, st.CdA)
+    power_c = ocp.constant("power_w", 1, st.power)
+    slope_c = ocp.constant("track_slope", 1, st.slope)
+    if st.yaw_free:
+        psi = ocp.parameter("ski_yaw", lb=st.yaw_bounds[0], ub=st.yaw_bounds[1], init=st.yaw,
+                            scale=0.1)
+    else:
+        psi = ocp.constant("ski_yaw", 1, st.yaw)
+    bw = st.params.body_weight
+    F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
+    q0_guess = np.array(ca.DM(posture.coordinates(st.yaw))).ravel()
+    qd0_guess = np.array(ca.DM(posture.rates(st.yaw, st.slope, st.v0_guess))).ravel()
+    mv = add_multibody_dynamics(ocp, dae_model, st.dae,
+                                extra={F_m: F, mu_m: mu_c, cda_m: cda_c, psi_m: psi,
+                                       slope_m: slope_c},
+                                q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
+                                q_init=q0_guess, v_init=qd0_guess)
+    # one state for the budget's work, push plus drivers (their parts come from quadrature)
+    W = ocp.state("W_budget", scale=100.0, kind="energy")
+    ocp.set_der(W, F * mv.expr(skier.slider_rate())
+                + mv.expr(sum(_driver_power(skier, lam).values())))
+    lo, hi = st.extension_bounds
+    ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
+    ocp.subject_to_final(W - power_c * T, -np.inf, 0.0, scale=100.0, name="work budget")
+    v3_T = mv.v[12:15]
+    v0_plus = ca.dot(v3_T, ski_direction(psi, slope_c, -1))
+    constants = {"mu": st.mu, "CdA": st.CdA, "power_w": st.power, "track_slope": st.slope}
+    if not st.yaw_free:
+        constants["ski_yaw"] = st.yaw
+    if form == "single-phase":
+        v0 = ocp.parameter("v0", lb=0.0, ub=30.0, init=st.v0_guess)
+        ocp.initial_state(mv.q, posture.coordinates(psi))
+        ocp.initial_state(mv.v, posture.rates(psi, slope_c, v0))
+        ocp.initial_state(W, 0.0)
+        ocp.subject_to_final(v0_plus - v0, 0.0, 0.0, name="steady state")
+        ocp.minimize_mayer(-v0, name="-v0")
+    else:
+        ocp.minimize_mayer(-v0_plus, name="-v0")
+    outputs, names = _output_function(skier, F_m, mu_m, cda_m, psi_m, slope_m, lam, f_fric,
+                                      f_drag)
+    return CycleOCP(ocp, mv, skier, st, form, posture,
+                    {"F": F_m, "mu": mu_m, "CdA": cda_m, "psi": psi_m, "slope": slope_m,
+                     "lam": lam},
+                    {"F": F, "mu": mu_c, "CdA": cda_c, "psi": psi, "slope": slope_c},
+                    outputs, names, constants)
+
+
+def cyclic_problem(co: CycleOCP) -> MultiPhaseOCP:
+    """The stroke linked to itself through mirror o transfer (x(0) = cycle_map(x(T)))."""
+    st = co.settings
+    cmap = cycle_map_function(st.params, st.extension0)
+
+    def to_next_stroke(xa, p):
+        q0, qd0, _ = cmap(xa["q"], xa["v"], p["ski_yaw"], p["track_slope"])
+        return {"q": q0, "v": qd0, "W_budget": 0.0}
+
+    mp = MultiPhaseOCP()
+    mp.add_phase(PHASE, co.ocp, co.settings.transcription, co.settings.intervals)
+    mp.cyclic(map=to_next_stroke, name="transfer")
+    return mp
+
+
+def _output_function(skier, F_m, mu_m, cda_m, psi_m, slope_m, lam, f_fric, f_drag):
+    """Named pointwise outputs of (q, qd, t, lam, F, mu, CdA, psi, slope)."""
+    s = skier.system
+    v1, v3 = s.body(skier.ski).Rd, s.body(skier.upper).Rd
+    drivers = _driver_power(skier, lam)
+    outs = {"com": s.centre_of_mass(), "com_velocity": s.centre_of_mass_velocity(),
+            "friction": f_fric, "drag": f_drag, "l": skier.extension_length(),
+            "d": skier.slider_length(), "d_d": skier.slider_rate(),
+            "l_d": ca.mtimes(ca.jacobian(skier.extension_length(), s.q), s.qd),
+            "power_push": F_m * skier.slider_rate(), "power_friction": ca.dot(f_fric, v1),
+            "power_drag": ca.dot(f_drag, v3),
+            "power_drivers": sum(drivers.values()),
+            "kinetic_energy": s.kinetic_energy(),
+            "potential_energy": s.potential_energy(skier.params.g)}
+    for name, p in drivers.items():
+        outs[f"power_driver_{name}"] = p
+    f = ca.Function("cycle_outputs", [s.q, s.qd, s.t, lam, F_m, mu_m, cda_m, psi_m, slope_m],
+                    list(outs.values()),
+                    ["q", "qd", "t", "lam", "F", "mu", "CdA", "psi", "slope"], list(outs))
+    return f, list(outs)
+
+
+# --------------------------------------------------------------------------------------------
+# initial guess: the stroke with the leg held at l(0), no push
+
+def reference_stroke(st: CycleSettings, yaw: float | None = None, v0: float | None = None):
+    """The stroke with the leg held at l(0) by the seed's extension driver, no push, from a
+    glide at ``v0`` along ski A (``st.v0_guess``) at yaw ``yaw`` (``st.yaw``)."""
+    yaw = st.yaw if yaw is None else yaw
+    v0 = st.v0_guess if v0 is None else v0
+    p = replace(st.params, drive_extension=True, mu=st.mu, CdA=st.CdA,
+                leg_extension=(st.extension0, st.extension0), ski_yaw_deg=float(np.degrees(yaw)),
+                track_slope_deg=float(np.degrees(st.slope)))
+    t_eval = np.linspace(0.0, p.duration, 201)
+    # the replay's v0 is s' (horizontal speed along the heading): v0 along the line is
+    # v0 cos(slope) of it
+    return simulate(v0 * np.cos(st.slope), p.duration, push=None, friction=st.friction,
+                    drag=st.drag, t_eval=t_eval, skier=Skier(p))
+
+
+def guess_from_reference(co: CycleOCP, ref) -> dict:
+    """States, multipliers and the leg force that holds l(0), from the no-push stroke."""
+    s = co.skier.system
+    R3, R2 = ref.q[12:15], ref.q[6:9]
+    e = (R3 - R2) / np.linalg.norm(R3 - R2, axis=0)
+    F_hold = np.clip(np.sum(ref.reactions["leg_extension"][2] * e, axis=0), 0.0,
+                     co.settings.max_force)
+    g = {"t": ref.t, "q": ref.q.T, "v": ref.qd.T, "der(v)": ref.qdd.T, "lam": ref.lam[:s.m].T,
+         "F_leg": F_hold, "W_budget": np.zeros(ref.t.size)}
+    if co.formulation == "single-phase":
+        g["v0"] = co.settings.v0_guess
+    if co.settings.yaw_free:
+        g["ski_yaw"] = co.settings.yaw
+    return g
+
+
+# --------------------------------------------------------------------------------------------
+# solving
+
+@dataclass
+class CycleSolve:
+    co: CycleOCP
+    nlp: object                # CollocationNLP or MultiPhaseNLP
+    solution: object           # the raw solution (Solution or MultiPhaseSolution)
+    stroke: object             # the stroke's Solution
+    parameters: dict
+
+
+def make_nlp(co: CycleOCP, intervals: int | None = None):
+    n = intervals or co.settings.intervals
+    if co.formulation == "single-phase":
+        return CollocationNLP(co.ocp, co.settings.transcription, n)
+    mp = cyclic_problem(co)
+    if n != co.settings.intervals:
+        mp = mp.with_meshes({PHASE: n})
+    return MultiPhaseNLP(mp)
+
+
+def _stroke_of(co, sol):
+    return sol if co.formulation == "single-phase" else sol.phase(PHASE)
+
+
+def _guess_for(co, g):
+    return g if co.formulation == "single-phase" else {PHASE: g}
+
+
+def solve_cycle(st: CycleSettings, formulation: str | None = None, co: CycleOCP | None = None,
+                nlp=None, guess=None, constants: dict | None = None, progress=None,
+                coarse_intervals: int = 10) -> CycleSolve:
+    """Build (unless given) and solve the cycle. Without a ``guess``: the no-push stroke at
+    ``v0_guess``, solved first on ``coarse_intervals`` and interpolated onto the mesh (as the
+    push problems do)."""
+    co = co or build_cycle_ocp(st, formulation)
+    nlp = nlp or make_nlp(co)
+    opts = st.ipopt
+    g = guess
+    if g is None:
+        ref = reference_stroke(st)
+        g = _guess_for(co, guess_from_reference(co, ref))
+        if coarse_intervals and st.intervals > coarse_intervals:
+            coarse = make_nlp(co, coarse_intervals)
+            sc = coarse.solve(guess=g, solver_options=opts, callback=progress,
+                              constants=constants)
+            co.stages.append({"intervals": coarse_intervals, "status": sc.status,
+                              "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
+            if sc.success:
+                g = _stroke_of(co, sc)
+                g = _guess_for(co, g)
+    elif co.formulation != "single-phase" and not hasattr(guess, "phases"):
+        g = _guess_for(co, guess)
+    sol = nlp.solve(guess=g, solver_options=opts, callback=progress, constants=constants)
+    co.stages.append({"intervals": st.intervals, "status": sol.status,
+                      "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
+    stroke = _stroke_of(co, sol)
+    return CycleSolve(co, nlp, sol, stroke, dict(sol.parameters))
+
+
+# --------------------------------------------------------------------------------------------
+# evaluation
+
+def _value(co: CycleOCP, cs: CycleSolve, c: dict, name: str) -> float:
+    if name in cs.parameters:
+        return float(np.ravel(cs.parameters[name])[0])
+    return float(c[name])
+
+
+def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]:
+    """Numbers and columns of a solved cycle: the steady speed, the mean speed, the energy
+    flow of one stroke (push, drivers with their positive and negative parts, friction, drag,
+    potential change, transfer loss) and its residual, the periodicity residual, the drift.
+
+    Works by quadrature of the powers at the collocation points (the transcription's own rule);
+    energies from the end states; the transfer from ``transfer.cycle_map_function``.
+    Returns (numbers, columns).
+    """
+    co, sol = cs.co, cs.stroke
+    st = co.settings
+    c = dict(co.constants)
+    c.update(constants or {})
+    psi = _value(co, cs, c, "ski_yaw")
+    slope = float(c["track_slope"])
+    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
+    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
+    nt = sol.t.size
+    res = co.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
+                             psi, slope)
+    out = {n: np.array(r) for n, r in zip(co.output_names, res)}
+    cols = {"t": sol.t}
+    labels = co.skier.system.coordinate_labels()
+    for i, name in enumerate(labels):
+        cols[name] = q[:, i]
+    for i, name in enumerate(labels):
+        cols[name + "_d"] = v[:, i]
+    for i, a in enumerate("xyz"):
+        cols[f"{a}_cm"] = out["com"][i]
+        cols[f"v{a}_cm"] = out["com_velocity"][i]
+    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
+        cols[n] = out[n].ravel()
+    cols["F_leg"] = F
+    powers = [n for n in co.output_names if n.startswith("power_")]
+    for n in powers:
+        cols[n] = out[n].ravel()
+    drift = constraint_drift(sol, _numeric_dae(co, psi, slope))
+    cols["drift_position"] = np.max(np.abs(drift.position), axis=1)
+    cols["drift_velocity"] = np.max(np.abs(drift.velocity), axis=1)
+
+    work = {n[len("power_"):]: quadrature(sol, cols[n]) for n in powers}
+    p_drv = cols["power_drivers"]
+    drv_pos, drv_neg = quadrature(sol, np.maximum(p_drv, 0.0)), quadrature(sol, np.minimum(p_drv,
+                                                                                          0.0))
+    m = st.params.total_mass
+    cmap = cycle_map_function(st.params, st.extension0)
+    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q[-1], v[-1], psi, slope))
+    v0_plus = float(v0_plus[0])
+    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
+    v0 = float(np.dot(v[0, 12:15], e_A))
+    KE0, KET = float(cols["kinetic_energy"][0]), float(cols["kinetic_energy"][-1])
+    dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
+    transfer_loss = KET - 0.5 * m * v0_plus ** 2
+    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
+    balance = (work["push"] + work["drivers"] + work["friction"] + work["drag"] - dPE
+               - transfer_loss - steady_change)
+    posture_res = float(np.max(np.abs(q[0] - q0_next)))
+    velocity_res = float(np.max(np.abs(v[0] - qd0_next)))
+    T = sol.final_time
+    distance = float(cols["x_cm"][-1] - cols["x_cm"][0])
+    bw = st.params.body_weight
+    lo, hi = st.extension_bounds
+    tol = 1e-4
+    active = []
+    if np.max(F) >= st.max_force * (1 - tol):
+        active.append("F_leg <= max_force")
+    if np.min(F) <= st.max_force * tol:
+        active.append("F_leg >= 0")
+    if np.max(cols["l"]) >= hi - tol:
+        active.append("extension <= max")
+    if np.min(cols["l"][1:]) <= lo + tol:
+        active.append("extension >= min")
+    budget = work["push"] + work["drivers"]
+    if budget >= st.power * T - 1e-3 * max(1.0, st.power * T):
+        active.append("work budget")
+    if st.yaw_free:
+        if psi <= st.yaw_bounds[0] + 1e-6:
+            active.append("ski_yaw >= min")
+        if psi >= st.yaw_bounds[1] - 1e-6:
+            active.append("ski_yaw <= max")
+    numbers = {
+        "status": sol.status if hasattr(sol, "status") else cs.solution.status,
+        "success": bool(cs.solution.success), "objective": cs.solution.objective,
+        "iterations": cs.solution.iterations, "formulation": co.formulation,
+        "steady_speed_mps": v0, "v0_plus_mps": v0_plus, "mean_speed_mps": distance / T,
+        "stroke_time_s": T, "ski_yaw_deg": float(np.degrees(psi)),
+        "track_slope_deg": float(np.degrees(slope)), "power_w": float(c["power_w"]),
+        "work_budget_J": float(c["power_w"]) * T,
+        "push_work_J": work["push"],
+        "driver_work_J": {"net": work["drivers"], "positive": drv_pos, "negative": drv_neg,
+                          "by_driver": {k[len("driver_"):]: v for k, v in work.items()
+                                        if k.startswith("driver_")}},
+        "friction_work_J": work["friction"], "drag_work_J": work["drag"],
+        "potential_change_J": dPE, "kinetic_change_J": KET - KE0,
+        "transfer_loss_J": transfer_loss,
+        "energy_balance_residual_J": balance,
+        "periodicity_residual": {"speed_mps": abs(v0_plus - v0), "posture": posture_res,
+                                 "velocity_mps": velocity_res},
+        "peak_force_N": float(np.max(F)), "peak_force_body_weights": float(np.max(F)) / bw,
+        "final_extension_m": float(cols["l"][-1]), "final_extension_rate_mps": float(
+            cols["l_d"][-1]),
+        "distance_m": distance, "active_bounds": active,
+        "max_constraint_drift": drift.max_position, "max_velocity_drift": drift.max_velocity,
+        "max_drift_at_nodes": drift.max_position_at_nodes,
+        "max_velocity_drift_at_nodes": drift.max_velocity_at_nodes,
+        "intervals": int(sol.mesh.intervals),
+    }
+    numbers["transfer_gain_mps"] = transfer_gain(v[-1], psi, slope)
+    return numbers, cols
+
+
+def _numeric_dae(co: CycleOCP, psi: float, slope: float):
+    """The stroke's multibody variables with the yaw and slope of a solution put in (the drift
+    report evaluates the constraints in the model's own symbols)."""
+    d = co.mv.dae
+    sym = ca.vertcat(co.symbols["psi"], co.symbols["slope"])
+    val = ca.DM([psi, slope])
+    C, Q = (ca.substitute([x], [sym], [val])[0] for x in (d.C, d.Q))
+    return replace(co.mv, dae=MultibodyDAE(d.q, d.qd, d.t, d.lam, d.M, Q, C, d.names))
+
+
+def transfer_gain(v_T, psi: float, slope: float) -> float:
+    """How much of v0+ the transfer's redirection gives: ``v3(T) . e_B`` minus the speed body 3
+    would keep if the next ski pointed along the old one (``v3(T) . e_A``) [m/s]."""
+    v3 = np.asarray(v_T, dtype=float)[12:15]
+    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
+    e_B = np.array(ca.DM(ski_direction(psi, slope, -1))).ravel()
+    return float(np.dot(v3, e_B) - np.dot(v3, e_A))
+
+
+def timed_solve(st: CycleSettings, **kwargs) -> tuple[CycleSolve, float]:
+    t0 = time.perf_counter()
+    cs = solve_cycle(st, **kwargs)
+    return cs, time.perf_counter() - t0
