@@ -19,6 +19,7 @@ TASKS = {
     ("skier", "replay"): skier_tasks.replay,
     ("skier", "max-distance"): skier_tasks.optimise,
     ("skier", "min-effort"): skier_tasks.optimise,
+    ("skier", "cycle-max-speed"): skier_tasks.cycle,
 }
 
 

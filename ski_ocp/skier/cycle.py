@@ -421,6 +421,7 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     KE0, KET = float(cols["kinetic_energy"][0]), float(cols["kinetic_energy"][-1])
     dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
     transfer_loss = KET - 0.5 * m * v0_plus ** 2
+    climb = m * st.params.g * float(cols["Rz1"][-1] - cols["Rz1"][0])
     steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
     balance = (work["push"] + work["drivers"] + work["friction"] + work["drag"] - dPE
                - transfer_loss - steady_change)
@@ -461,7 +462,12 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
                           "by_driver": {k[len("driver_"):]: v for k, v in work.items()
                                         if k.startswith("driver_")}},
         "friction_work_J": work["friction"], "drag_work_J": work["drag"],
-        "potential_change_J": dPE, "kinetic_change_J": KET - KE0,
+        "potential_change_J": dPE,
+        # the track's climb (the whole mass rising with the ski) and the body raised on the
+        # leg, which the transfer's reset to the start posture discards
+        "potential_change_split_J": {"track_climb": climb,
+                                     "posture_reset": dPE - climb},
+        "kinetic_change_J": KET - KE0,
         "transfer_loss_J": transfer_loss,
         "energy_balance_residual_J": balance,
         "periodicity_residual": {"speed_mps": abs(v0_plus - v0), "posture": posture_res,
@@ -502,3 +508,27 @@ def timed_solve(st: CycleSettings, **kwargs) -> tuple[CycleSolve, float]:
     t0 = time.perf_counter()
     cs = solve_cycle(st, **kwargs)
     return cs, time.perf_counter() - t0
+
+
+def two_strokes(cols: dict, psi: float) -> dict:
+    """The top view of two consecutive strokes from one solved stroke's columns: stroke 1 on
+    ski A as solved, stroke 2 on ski B its mirror image (Y -> -Y) translated so that body 3
+    keeps its horizontal position at the step (as the transfer does). Returns arrays
+    ``t`` (both strokes, 0 .. 2T), ``ski_x, ski_y`` (ski origins), ``body_x, body_y``,
+    ``com_x, com_y`` and ``stroke`` (1 or 2) [m, s]."""
+    T = float(cols["t"][-1])
+    x1, y1 = np.asarray(cols["Rx1"]), np.asarray(cols["Ry1"])
+    b_x, b_y = np.asarray(cols["Rx3"]), np.asarray(cols["Ry3"])
+    c_x, c_y = np.asarray(cols["x_cm"]), np.asarray(cols["y_cm"])
+    dx, dy = b_x[-1] - b_x[0], b_y[-1] - (-b_y[0])
+
+    def second(x, y):
+        return x + dx, -y + dy
+
+    out = {"t": np.concatenate([cols["t"], T + np.asarray(cols["t"])]),
+           "stroke": np.concatenate([np.ones(x1.size), 2 * np.ones(x1.size)])}
+    for key, (x, y) in (("ski", (x1, y1)), ("body", (b_x, b_y)), ("com", (c_x, c_y))):
+        x2, y2 = second(x, y)
+        out[f"{key}_x"], out[f"{key}_y"] = np.concatenate([x, x2]), np.concatenate([y, y2])
+    out["yaw_deg"] = float(np.degrees(psi))
+    return out

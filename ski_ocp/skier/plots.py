@@ -17,6 +17,7 @@ import numpy as np
 
 from ski_ocp.results.figures import bound_lines, label_axes, save_each, subplots
 from ski_ocp.results.tables import read_csv
+from ski_ocp.skier.cycle_plots import cycle_figures
 
 
 def _ref(result_dir):
@@ -93,6 +94,8 @@ def push_fit(result_dir):
 def skier_figures(result_dir, summary, tr, formats=None) -> list[Path]:
     """Draw and write the skier's figures of a result folder; returns the files written."""
     result_dir = Path(result_dir)
+    if summary.get("task") == "cycle-max-speed":
+        return cycle_figures(result_dir, summary, tr, formats=formats)
     ref = _ref(result_dir)
     figures = [("com.png", lambda: com_path_and_speed(summary, tr, ref)),
                ("forces.png", lambda: forces(summary, tr)),

@@ -12,6 +12,9 @@ from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.results.record import RunResult
 from ski_ocp.skier import forcedata
 from ski_ocp.skier.build import skier_options
+from ski_ocp.skier.cycle import evaluate as evaluate_cycle
+from ski_ocp.skier.cycle import settings as cycle_settings
+from ski_ocp.skier.cycle import solve_cycle, two_strokes
 from ski_ocp.skier.model import ReplayConfig, replay_stroke
 from ski_ocp.skier.push import (
     evaluate,
@@ -135,3 +138,54 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
                      tables={"reference_no_push.csv": _reference_columns(ref),
                              "optimal_push.csv": opt_table, "work_budget.csv": budget},
                      solution=sol)
+
+
+def cycle(problem: SkierProblem, progress=None) -> RunResult:
+    """Solve the steady skating cycle (``task: cycle-max-speed``)."""
+    t_start = time.perf_counter()
+    st = cycle_settings(problem)
+    cs = solve_cycle(st, progress=progress)
+    numbers, cols = evaluate_cycle(cs)
+    sol = cs.stroke
+    summary = {
+        "problem": problem.name, "description": problem.description, "model": "skier",
+        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+        "objective_terms": cs.solution.objective_terms,
+        "solve_time_s": sum(x["solve_s"] for x in cs.co.stages),
+        "solve_stages": cs.co.stages, "transcription": st.transcription.describe(),
+        "parameters": cs.parameters,
+    }
+    summary.update(numbers)
+    summary["wall_time_s"] = time.perf_counter() - t_start
+    summary["timings"] = cs.solution.timings
+    if not cs.solution.success:
+        summary["status_message"] = (f"solver did not converge: {cs.solution.status} after "
+                                     f"{cs.solution.iterations} iterations")
+    view = two_strokes(cols, np.radians(numbers["ski_yaw_deg"]))
+    energy = cycle_energy_table(numbers)
+    units = dict(SKIER_UNITS)
+    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
+                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "l_d": "m/s",
+                  "W_budget": "J (push plus drivers)", "power_*": "W"})
+    node_t = sol.final_time * sol.mesh.breakpoints
+    budget = {"t": node_t}
+    for name in [n for n in cols if n.startswith("power_")]:
+        budget[f"work_{name[6:]}"] = cumulative_quadrature(sol, cols[name])
+    return RunResult("skier", problem.task, bool(cs.solution.success), summary, cols, units,
+                     tables={"two_strokes.csv": {k: v for k, v in view.items()
+                                                 if k != "yaw_deg"},
+                             "cycle_energy.csv": energy, "work_budget.csv": budget},
+                     solution=sol)
+
+
+def cycle_energy_table(numbers: dict) -> dict:
+    """The energy flow of one stroke [J], one column per term (one row): sources (push,
+    drivers' positive work) positive, sinks (drivers' negative work, friction, drag, potential
+    change, transfer loss) negative; they sum to zero up to the residual."""
+    d = numbers["driver_work_J"]
+    rows = [("push", numbers["push_work_J"]), ("drivers_positive", d["positive"]),
+            ("drivers_negative", d["negative"]), ("friction", numbers["friction_work_J"]),
+            ("drag", numbers["drag_work_J"]), ("potential", -numbers["potential_change_J"]),
+            ("transfer", -numbers["transfer_loss_J"]),
+            ("residual", -numbers["energy_balance_residual_J"])]
+    return {f"{name}_J": np.array([value]) for name, value in rows}
