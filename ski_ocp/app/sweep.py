@@ -71,7 +71,13 @@ from ski_ocp.ocp import jit
 from ski_ocp.problems.schema import JumperProblem, SkierProblem
 from ski_ocp.results.store import WRITTEN_BY, check_target
 from ski_ocp.results.tables import csv_text, dumps, jsonable, rows_text, write_atomic
-from ski_ocp.skier.sweep import SKIER_POINT_FIELDS, SKIER_PUSH_TASKS, SkierChain
+from ski_ocp.skier.sweep import (
+    CYCLE_POINT_FIELDS,
+    SKIER_POINT_FIELDS,
+    SKIER_PUSH_TASKS,
+    CycleChain,
+    SkierChain,
+)
 
 POINT_FIELDS = ("key", "status", "success", "distance_m", "flight_time_s", "iterations",
                 "solve_time_s", "start", "attempts", "max_interval_defect", "reason",
@@ -85,7 +91,8 @@ STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps
 
 def point_fields(kind: str) -> tuple[str, ...]:
     """The summary columns (after key and the varied fields) of a sweep of this kind."""
-    return POINT_FIELDS + (SKIER_POINT_FIELDS if kind == "skier-push" else ())
+    extra = {"skier-push": SKIER_POINT_FIELDS, "skier-cycle": CYCLE_POINT_FIELDS}
+    return POINT_FIELDS + extra.get(kind, ())
 
 
 # --------------------------------------------------------------------------- definition
@@ -241,6 +248,8 @@ class SweepPlan:
             return "jumper-optimal"
         if p.model == "skier" and p.task in SKIER_PUSH_TASKS:
             return "skier-push"
+        if p.model == "skier" and p.task == "cycle-max-speed":
+            return "skier-cycle"
         return "generic"
 
 
@@ -348,7 +357,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
     chains = {"jumper-optimal": JumperChain(task.get("predictor", "auto")),
-              "skier-push": SkierChain()}
+              "skier-push": SkierChain(), "skier-cycle": CycleChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -371,6 +380,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
             return "jumper-optimal"
         if d["model"] == "skier" and d.get("task") in SKIER_PUSH_TASKS:
             return "skier-push"
+        if d["model"] == "skier" and d.get("task") == "cycle-max-speed":
+            return "skier-cycle"
         return "generic"
 
     def solve_chained(entry, guesses):

@@ -21,7 +21,9 @@ LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "stroke.v0": "initial glide speed v0 [m/s]",
           "stroke.ski_yaw_deg": "ski yaw [deg]", "snow.mu": "snow friction coefficient mu",
           "air.cda": "drag area CdA [m²]", "control.max_work": "push work budget [J]",
-          "wind.x": "horizontal wind wx [m/s] (+ tailwind)", "wind.y": "vertical wind wy [m/s]"}
+          "wind.x": "horizontal wind wx [m/s] (+ tailwind)", "wind.y": "vertical wind wy [m/s]",
+          "stroke.track_slope_deg": "track slope, uphill [deg]",
+          "stroke.duration": "stroke time T [s]", "cycle.power_w": "mean power P [W]"}
 # a series whose range is below this fraction of its mean is drawn flat, labelled
 # "constant (±x)" (docs/FIGURES.md): a sweep's point is the trend, not the last digits
 CONSTANT_REL_TOL = 1e-3
@@ -47,6 +49,8 @@ def plot_sweep(plan, rows, sensitivity=None, formats=None) -> list[Path]:
     axes = plan.axes
     if getattr(plan, "kind", None) == "skier-push":
         paths += plot_push_sweep(plan, rows, formats)
+    if getattr(plan, "kind", None) == "skier-cycle":
+        return paths + plot_cycle_sweep(plan, rows, formats)
     if len(axes) == 1:
         path = axes[0].path
         x = np.array([_num(r[path]) for r in rows])
@@ -262,3 +266,20 @@ def _force_bound(plan):
         return float(p.control.max_force_body_weights * mass * b.g)
     except AttributeError:
         return None
+
+
+def plot_cycle_sweep(plan, rows, formats=None) -> list[Path]:
+    """Steady speed v0 and mean speed against the varied field of a steady skating sweep
+    (``skier/cycle_plots.speed_curve``)."""
+    from ski_ocp.skier.cycle_plots import speed_curve
+
+    if len(plan.axes) != 1:
+        return []
+    path = plan.axes[0].path
+    recs = [dict(r, _x=_num(r[path])) for r in rows
+            if r.get("success") and np.isfinite(_num(r.get("steady_speed_mps")))]
+    if not recs:
+        return []
+    fig = speed_curve(recs, "_x", _label(path), f"{plan.name}: steady skating against "
+                      f"{_label(path).split(' [')[0]}")
+    return save_figure(fig, Path(plan.out) / "cycle_speed.png", formats=formats)

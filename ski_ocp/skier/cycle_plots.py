@@ -119,7 +119,8 @@ def speed_curve(rows: list[dict], axis: str, xlabel: str, title: str):
     ax.plot(x, [r["steady_speed_mps"] for r in rows], "o-", label="steady glide speed v0")
     ax.plot(x, [r["mean_speed_mps"] for r in rows], "s--", label="mean forward speed v̄")
     yaw = np.array([r.get("ski_yaw_deg", np.nan) for r in rows], dtype=float)
-    if np.ptp(yaw[np.isfinite(yaw)], initial=0.0) > 1e-3:
+    finite = yaw[np.isfinite(yaw)]
+    if finite.size and np.ptp(finite) > 1e-3:
         ax2 = ax.twinx()
         ax2.plot(x, yaw, "^:", color="tab:red", label="ski yaw psi")
         ax2.set_ylabel("ski yaw psi [deg]", color="tab:red")

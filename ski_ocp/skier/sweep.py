@@ -12,6 +12,7 @@ import numpy as np
 
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.results.tables import csv_text, read_csv
+from ski_ocp.skier import cycle
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.push import (
     build_push_ocp,
@@ -147,3 +148,120 @@ class SkierChain:
         labels = (self.po.skier if self.po is not None
                   else Skier(SkaterParameters())).system.coordinate_labels()
         return _push_guess_from_csv(path, labels)
+
+
+# --------------------------------------------------------------------------------------------
+# steady skating cycles
+
+CYCLE_POINT_FIELDS = ("steady_speed_mps", "mean_speed_mps", "stroke_time_s", "ski_yaw_deg",
+                      "track_slope_deg", "power_w", "push_work_J", "driver_work_net_J",
+                      "driver_work_positive_J", "driver_work_negative_J", "friction_work_J",
+                      "drag_work_J", "potential_change_J", "transfer_loss_J",
+                      "transfer_gain_mps", "energy_balance_residual_J",
+                      "periodicity_residual_mps", "peak_force_N", "final_extension_m",
+                      "active_bounds", "objective", "max_constraint_drift", "nlp_reused",
+                      "final_mesh_iterations", "total_iterations")
+
+# problem fields that enter the cycle's NLP only as OCP constants (skier/cycle.py)
+CYCLE_CONSTANT_FIELDS = (("cycle", "power_w"), ("stroke", "track_slope_deg"), ("snow", "mu"),
+                         ("air", "cda"))
+
+
+def _cycle_signature(data: dict, yaw_free: bool) -> str:
+    rest = copy.deepcopy({k: v for k, v in data.items()
+                          if k not in ("name", "description", "sweep")})
+    fields = CYCLE_CONSTANT_FIELDS + ((("stroke", "ski_yaw_deg"),) if not yaw_free else ())
+    for section, key in fields:
+        if isinstance(rest.get(section), dict):
+            rest[section].pop(key, None)
+    return json.dumps(rest, sort_keys=True)
+
+
+def _time_scaled_guess(stroke, T_new: float, parameters: dict) -> dict:
+    """A neighbour's stroke (another stroke time) as samples on [0, T_new] at the same
+    fractions of the stroke."""
+    scale = T_new / stroke.final_time
+    g = {"t": stroke.t * scale, "final_time": T_new}
+    for group in (stroke.states, stroke.controls, stroke.algebraics):
+        for name, values in group.items():
+            g[name] = np.asarray(values)
+    g.update(parameters)
+    return g
+
+
+class CycleChain:
+    """Solves steady skating points, reusing one built NLP while only its constants vary
+    (power, slope, mu, CdA, a fixed yaw): warm from the neighbour's solution (primal and
+    multipliers); a point of another stroke time builds its own NLP and starts from the
+    neighbour's stroke stretched onto its duration; cold points as ``ski-ocp solve``."""
+
+    def __init__(self):
+        self.co, self.nlp, self.signature = None, None, None
+        self.current = None
+
+    def setup(self, problem, data):
+        st = cycle.settings(problem)
+        sig = _cycle_signature(data, st.yaw_free)
+        reused = sig == self.signature and self.co is not None
+        if not reused:
+            self.co = cycle.build_cycle_ocp(st)
+            self.nlp = cycle.make_nlp(self.co)
+            self.signature = sig
+        c = {"power_w": st.power, "track_slope": st.slope, "mu": st.mu, "CdA": st.CdA}
+        if not st.yaw_free:
+            c["ski_yaw"] = st.yaw
+        self.current = (st, c, reused)
+        return self.current
+
+    def attempt(self, problem, data, guess, label):
+        t0 = time.perf_counter()
+        st, c, reused = self.setup(problem, data)
+        co, nlp = self.co, self.nlp
+        n_before = len(co.stages)
+        if guess is None:
+            cs = cycle.solve_cycle(st, co=co, nlp=nlp, constants=c)
+            label = "cold"
+        else:
+            same = getattr(guess, "_cycle_nlp", None) is nlp
+            g = guess
+            if not same:
+                stroke = guess.phase(cycle.PHASE) if hasattr(guess, "phase") else guess
+                g = {cycle.PHASE: _time_scaled_guess(stroke, st.duration,
+                                                     dict(getattr(guess, "parameters", {})))}
+            sol = nlp.solve(guess=g, solver_options=st.ipopt, constants=c)
+            co.stages.append({"intervals": st.intervals, "status": sol.status,
+                              "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
+            cs = cycle.CycleSolve(co, nlp, sol, cycle._stroke_of(co, sol), dict(sol.parameters))
+        sol = cs.solution
+        sol._cycle_nlp = nlp
+        stages = co.stages[n_before:]
+        self.last_attempt = rec = {
+            "start": label, "status": sol.status, "success": bool(sol.success),
+            "iterations": int(sum(x["iterations"] for x in stages)),
+            "final_mesh_iterations": int(sol.iterations), "stages": stages,
+            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        nums = None
+        if sol.success:
+            nums = cycle.evaluate(cs, c)
+        else:
+            rec["reason"] = f"solver did not converge: {sol.status} after {sol.iterations} " \
+                            "iterations"
+        return sol, rec, nums
+
+    def finish(self, problem, sol, nums):
+        numbers, cols = nums
+        out = {k: v for k, v in numbers.items()
+               if k not in ("status", "success", "iterations", "driver_work_J",
+                            "periodicity_residual", "potential_change_split_J")}
+        d = numbers["driver_work_J"]
+        out.update(driver_work_net_J=d["net"], driver_work_positive_J=d["positive"],
+                   driver_work_negative_J=d["negative"],
+                   periodicity_residual_mps=numbers["periodicity_residual"]["speed_mps"],
+                   active_bounds=";".join(numbers["active_bounds"]),
+                   distance_m=numbers["distance_m"], max_interval_defect=None,
+                   nlp_reused=self.current[2],
+                   final_mesh_iterations=self.last_attempt["final_mesh_iterations"])
+        return out, csv_text(cols)
+
+    def guess_from_csv(self, path: Path):
+        return None

@@ -10,3 +10,5 @@ stroke:
 cycle:
   power_w: 250.0
   free_yaw: false
+transcription:
+  intervals: 20
