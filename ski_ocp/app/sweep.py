@@ -833,6 +833,30 @@ def _push_readme_table(rows) -> list[str]:
     return lines
 
 
+def _cycle_readme_table(rows) -> list[str]:
+    """The steady skating sweep's table: speeds, yaw and the stroke's energy flow."""
+    lines = ["Steady skating (docs/MODELLING.md): v0 the glide speed that repeats stroke after "
+             "stroke, v̄ the mean forward speed of the CoM; works over one stroke [J].", "",
+             "| point | status | start | v0 [m/s] | v̄ [m/s] | yaw [deg] | push [J] | "
+             "drivers +/− [J] | friction [J] | drag [J] | potential [J] | transfer [J] | "
+             "balance residual [J] | iterations | solve [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(
+            f"| {r['key']} | {r.get('status')} | {r.get('start') or ''} | "
+            f"{_fmt(r.get('steady_speed_mps'), '.4f')} | {_fmt(r.get('mean_speed_mps'), '.4f')} "
+            f"| {_fmt(r.get('ski_yaw_deg'), '.2f')} | {_fmt(r.get('push_work_J'), '.1f')} | "
+            f"{_fmt(r.get('driver_work_positive_J'), '.1f')} / "
+            f"{_fmt(r.get('driver_work_negative_J'), '.1f')} | "
+            f"{_fmt(r.get('friction_work_J'), '.1f')} | {_fmt(r.get('drag_work_J'), '.1f')} | "
+            f"{_fmt(r.get('potential_change_J'), '.1f')} | "
+            f"{_fmt(r.get('transfer_loss_J'), '.1f')} | "
+            f"{_fmt(r.get('energy_balance_residual_J'), '.1e')} | "
+            f"{r.get('iterations') if r.get('iterations') is not None else ''} | "
+            f"{_fmt(r.get('solve_time_s'), '.2f')} |")
+    return lines
+
+
 def write_readme(result: SweepResult) -> Path:
     plan, rows = result.plan, result.rows
     ok = [r for r in rows if r.get("success")]
@@ -857,10 +881,12 @@ def write_readme(result: SweepResult) -> Path:
              + (", `sensitivity.json`." if plan.kind == "jumper-optimal" else "."), ""]
     if plan.kind == "skier-push":
         lines += _push_readme_table(rows)
+    elif plan.kind == "skier-cycle":
+        lines += _cycle_readme_table(rows)
     else:
         lines += ["| point | status | start | distance [m] | flight time [s] | iterations | "
                   "solve [s] | max interval defect |", "|---|---|---|---|---|---|---|---|"]
-    for r in rows if plan.kind != "skier-push" else ():
+    for r in rows if plan.kind not in ("skier-push", "skier-cycle") else ():
         lines.append(f"| {r['key']} | {r.get('status')} | {r.get('start') or ''} | "
                      f"{_fmt(r.get('distance_m'))} | {_fmt(r.get('flight_time_s'))} | "
                      f"{r.get('iterations') if r.get('iterations') is not None else ''} | "

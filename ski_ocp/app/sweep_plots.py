@@ -14,6 +14,7 @@ import numpy as np
 from ski_ocp.app.sweep_points import points_dir
 from ski_ocp.results.figures import flat_if_constant, save_figure, subplots
 from ski_ocp.results.tables import read_csv
+from ski_ocp.skier.cycle_plots import speed_curve
 
 LABELS = {"takeoff.vx": "take-off CM velocity vx [m/s]",
           "takeoff.vy": "take-off CM velocity vy [m/s]",
@@ -271,8 +272,6 @@ def _force_bound(plan):
 def plot_cycle_sweep(plan, rows, formats=None) -> list[Path]:
     """Steady speed v0 and mean speed against the varied field of a steady skating sweep
     (``skier/cycle_plots.speed_curve``)."""
-    from ski_ocp.skier.cycle_plots import speed_curve
-
     if len(plan.axes) != 1:
         return []
     path = plan.axes[0].path

@@ -2,6 +2,11 @@
 
 from __future__ import annotations
 
+import ctypes
+import os
+
+import casadi
+
 from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.skier import forcedata
 
@@ -36,11 +41,6 @@ def single_threaded_blas() -> bool:
     5e-7 m away instead of 33 and the same optimum to 1e-12). Process-wide and idempotent;
     returns False where casadi's OpenBLAS is not found (other platforms, other builds).
     """
-    import ctypes
-    import os
-
-    import casadi
-
     path = os.path.join(os.path.dirname(casadi.__file__), "libcasadi-tp-openblas.so.0")
     try:
         lib = ctypes.CDLL(path)

@@ -152,6 +152,7 @@ def cycle(problem: SkierProblem, progress=None) -> RunResult:
         "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
         "objective_terms": cs.solution.objective_terms,
         "solve_time_s": sum(x["solve_s"] for x in cs.co.stages),
+        "build_time_s": cs.solution.timings.get("build_s"),
         "solve_stages": cs.co.stages, "transcription": st.transcription.describe(),
         "parameters": cs.parameters,
     }
