@@ -104,9 +104,9 @@ def cycle_section(results_dir) -> list[str]:
         out += ["**What the transfer is worth.** Of v0⁺ = v3(T)·e_B, "
                 f"{gain:.3f} m/s ({100 * gain / fixed['steady_speed_mps']:.1f} %) comes from "
                 "the redirection: v3(T)·e_B − v3(T)·e_A, the sideways velocity the push gives "
-                "the body, read along the new ski (sin 2ψ of it). Without it (ψ → 0) every "
-                "stroke loses speed to friction and drag and there is no steady state above "
-                f"zero. The step itself costs {fixed['transfer_loss_J']:.1f} J of kinetic "
+                "the body, read along the new ski (sin 2ψ of it; nothing at ψ = 0, where the "
+                "CoM's momentum along the ski only decays). The step itself costs "
+                f"{fixed['transfer_loss_J']:.1f} J of kinetic "
                 "energy (the velocity across the new ski, the ski's and leg's motion) and the "
                 f"reset to the start posture drops "
                 f"{fixed['potential_change_split_J']['posture_reset']:.1f} J of potential "
@@ -115,8 +115,9 @@ def cycle_section(results_dir) -> list[str]:
     if slope:
         slope.sort(key=lambda r: r["stroke.track_slope_deg"])
         widen = all(b["ski_yaw_deg"] > a["ski_yaw_deg"] for a, b in zip(slope, slope[1:]))
-        out += ["**Uphill.** | slope [deg] | v0 [m/s] | v̄ [m/s] | ψ [deg] | transfer gain "
-                "[m/s] |", "|---|---|---|---|---|"]
+        out += ["**Uphill** (skate-cycle-max-speed, ψ free in 5°-35°):", "",
+                "| slope [deg] | v0 [m/s] | v̄ [m/s] | ψ [deg] | transfer gain [m/s] |",
+                "|---|---|---|---|---|"]
         for r in slope:
             out.append(f"| {r['stroke.track_slope_deg']:g} | {r['steady_speed_mps']:.3f} | "
                        f"{r['mean_speed_mps']:.3f} | {r['ski_yaw_deg']:.1f} | "
@@ -139,15 +140,21 @@ def cycle_section(results_dir) -> list[str]:
     if stroke:
         stroke.sort(key=lambda r: r["stroke.duration"])
         best = max(stroke, key=lambda r: r["steady_speed_mps"])
-        out += ["**Stroke time** (ψ = 15°, 250 W, flat): "
-                + ", ".join(f"T = {r['stroke.duration']:.1f} s → {r['steady_speed_mps']:.2f} "
-                            f"m/s" for r in stroke)
-                + f". The fastest of these is T = {best['stroke.duration']:.1f} s; the model "
-                "does not determine T by itself (left free it runs to a bound), so T is a "
-                "parameter of the problem.", ""]
+        best_mean = max(stroke, key=lambda r: r["mean_speed_mps"])
+        means = [r["mean_speed_mps"] for r in stroke]
+        spread = max(means) - min(means)
+        out += ["**Stroke time** (ψ = 15°, P̄ = 250 W, so a longer stroke has a larger budget "
+                "P̄ T; flat): "
+                + ", ".join(f"T = {r['stroke.duration']:.1f} s → v0 {r['steady_speed_mps']:.2f}"
+                            f" / v̄ {r['mean_speed_mps']:.2f} m/s" for r in stroke)
+                + f". v0 is highest at T = {best['stroke.duration']:.1f} s, v̄ at T = "
+                f"{best_mean['stroke.duration']:.1f} s (v̄ varies by "
+                f"{spread:.2f}"
+                " m/s over the range). The model does not pick T by itself (left free it runs "
+                "to a bound), so T is a parameter of the problem.", ""]
     out += ["**Limits of the model, in plain words.** No poles: V2 skating takes much of its "
-            "propulsion from the poles, so these steady speeds are far below a race's (6-7 "
-            "m/s on the flat). One leg is modelled; the other is the next stroke's by "
+            "propulsion from the poles, so these steady speeds are far below a race's (roughly "
+            "6-7 m/s on flat sections). One leg is modelled; the other is the next stroke's by "
             "symmetry, and the swing leg's return, the step's timing and its cost are not "
             "modelled: the step is instantaneous and puts the body back in the start posture "
             "for nothing. Every rotation is prescribed by the driver laws; only the glide and "
