@@ -107,3 +107,38 @@ def test_without_push_there_is_no_steady_state(st):
     cs = C.solve_cycle(replace(st, max_force=1e-6, intervals=6), coarse_intervals=0)
     assert not cs.solution.success
     assert "Infeasible" in cs.solution.status or cs.solution.objective > -1e-3
+
+
+def test_bad_cycle_input_is_refused_naming_the_field():
+    from ski_ocp.errors import InputError
+
+    with pytest.raises(InputError) as err:
+        load("skate-cycle-fixed", ["cycle.yaw_bounds_deg=[30, 10]"])
+    assert "yaw_bounds_deg" in str(err.value)
+    with pytest.raises(InputError) as err:
+        C.settings(load("skate-cycle-fixed", ["stroke.track=time"])[0])
+    assert "stroke.track" in str(err.value)
+    with pytest.raises(InputError) as err:
+        C.settings(load("skate-cycle-fixed", ["stroke.ski_yaw_deg=-10"])[0])
+    assert "ski_yaw_deg" in str(err.value)
+
+
+def test_sweep_chain_warm_points_equal_cold_solves():
+    from ski_ocp.skier.sweep import CycleChain
+
+    def point(sets):
+        p = load("skate-cycle-fixed", [f"transcription.intervals={INTERVALS}"] + sets)[0]
+        return p, p.model_dump(mode="json")
+
+    chain = CycleChain()
+    first, rec0, _ = chain.attempt(*point([]), None, "cold")
+    assert rec0["success"] and rec0["start"] == "cold"
+    # another power re-solves the same NLP; another stroke time builds its own, from the
+    # neighbour stretched onto its duration
+    for sets, reused in ((["cycle.power_w=300"], True), (["stroke.duration=0.9"], False)):
+        sol, rec, nums = chain.attempt(*point(sets), first, "warm")
+        assert rec["success"] and rec["nlp_reused"] is reused
+        cold = C.solve_cycle(C.settings(point(sets)[0]))
+        assert nums[0]["steady_speed_mps"] == pytest.approx(
+            -cold.solution.objective, abs=1e-6)
+        first = sol
