@@ -48,7 +48,7 @@ from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema import SkierProblem
 from ski_ocp.skier.build import single_threaded_blas, skier_options
 from ski_ocp.skier.model import SkaterParameters, Skier, simulate
-from ski_ocp.skier.push import _forces, _model_symbols
+from ski_ocp.skier.push import SKIER_MUMPS, _forces, _model_symbols
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
 
 TASK = "cycle-max-speed"
@@ -119,9 +119,8 @@ def settings(problem: SkierProblem) -> CycleSettings:
                          field="stroke.ski_yaw_deg")
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
-    # measured on the cycle and the push problems: see push.settings
-    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0, "mumps_mem_percent": 400}
-                                if s.linear_solver == "mumps" else {}))
+    # the push problems' MUMPS settings (see push.settings)
+    ipopt = ipopt_options(s, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
     single_threaded_blas()
     return CycleSettings(params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
                          yaw_bounds=(float(yaw_lo), float(yaw_hi)),

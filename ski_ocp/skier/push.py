@@ -49,6 +49,7 @@ from ski_ocp.skier.build import single_threaded_blas, skier_options
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier, simulate
 
 TASKS = ("max-distance", "min-effort")
+SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}
 
 
 # --------------------------------------------------------------------------------------------
@@ -93,14 +94,14 @@ def settings(problem: SkierProblem) -> PushSettings:
                          "force data, which only the replay does)", field="snow.mu")
     params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
     c, s = problem.control, problem.solver
-    # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
-    # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
-    # inertia-corrected steps), and factorises faster on these chained dense blocks
-    # mumps_mem_percent: the first factorisation's delayed pivots (the KKT's zero diagonal of
-    # multipliers and accelerations) need ~4x MUMPS' estimate; from the jumper's 20 % it failed
-    # four times (-9) and was redone before Ipopt kept the larger workspace, at every solve
-    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0, "mumps_mem_percent": 400}
-                                if s.linear_solver == "mumps" else {}))
+    # MUMPS for the skier DAE's KKT systems (docs/MODELLING.md, "Solver speed"), measured on
+    # skate-push-max-distance at 40 intervals, one BLAS thread, CPU time of the whole solve:
+    # METIS ordering and pivot tolerance 1e-4 take 21 + 27 iterations and 5.0 s where the AMD
+    # ordering at MUMPS' 1e-6 took 22 + 33 and 9.2 s (its less stable pivots made Ipopt raise
+    # the tolerance and re-factorise again and again); min-effort 3.2 s instead of 3.6 s; optima
+    # unchanged (1.5e-11 m). mumps_mem_percent: the delayed pivots need ~4x MUMPS' estimate;
+    # from the jumper's 20 % the first factorisation failed four times (-9) and was redone.
+    ipopt = ipopt_options(s, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
     single_threaded_blas()
     l0 = float(problem.stroke.extension[0])
     lo, hi = (float(x) for x in c.extension)
