@@ -397,6 +397,7 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     for i, a in enumerate("xyz"):
         cols[f"{a}_cm"] = out["com"][i]
         cols[f"v{a}_cm"] = out["com_velocity"][i]
+    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
     for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
         cols[n] = out[n].ravel()
     cols["F_leg"] = F
