@@ -35,6 +35,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError, Interrupted, check_interrupt
+from ski_ocp.ocp.accuracy import IntervalDefects, interval_defects
 from ski_ocp.ocp.collocation import LGR, Transcription
 from ski_ocp.ocp.mesh import Mesh
 from ski_ocp.ocp.nlp import DEFAULT_IPOPT, CollocationNLP, IterationCallback
@@ -153,9 +154,10 @@ class MultiPhaseOCP:
         x_b(0) = map(x_a(T), p): a casadi Function of (x_a, p) or (x_a, p, c) with the states
         stacked in each phase's declaration order, p the stacked parameters of the whole
         problem (``MultiPhaseNLP.parameter_names``), c its constants; or a python callable
-        ``map(xa, p) -> {b's state name: expression}`` on dicts of symbols by name (``p`` holds
-        the parameters, the constants and each phase's duration as ``'<phase>.duration'``),
-        which links the states it names.
+        ``map(xa, p) -> {b's state name: expression}`` on dicts of symbols by name (``xa``: a's
+        states and the controls in effect at its end; ``p``: the parameters, the constants and
+        each phase's duration as ``'<phase>.duration'``), which links the states (or controls)
+        it names. ``states`` may list controls too (their values at the two ends).
         """
         kind = "continuity" if map is None else "map"
         name = name or f"{a}->{b}" + ("" if map is None else " map")
@@ -173,7 +175,8 @@ class MultiPhaseOCP:
         """General linkage rows lb <= g(x_a(T), x_b(0), p) <= ub (divided by ``scale``):
         ``g`` a casadi Function of (x_a, x_b, p) or (x_a, x_b, p, c) (stacked as in ``link``),
         or a python callable ``g(xa, xb, p)`` on dicts of symbols by name returning an
-        expression (``p`` as in ``link``: with the phases' durations, so that
+        expression (``xa``, ``xb``: states and the controls in effect at those ends; ``p`` as
+        in ``link``, with the phases' durations, so that
         ``lambda xa, xb, p: p['a.duration'] + p['b.duration']`` bounds a total time)."""
         name = name or f"{a}->{b} linkage {len(self.linkages)}"
         return self._add_linkage(Linkage(name, a, b, "general", None, g, lb, ub, scale))
@@ -253,6 +256,7 @@ class MultiPhaseNLP:
     Parameters
     ----------
     problem : MultiPhaseOCP
+        The phases and their linkages.
     assembly : {'mapped', 'plain'}
         As ``CollocationNLP`` (plain: one SX NLP, for cross-checks).
     map_parallelization : str
@@ -353,6 +357,14 @@ class MultiPhaseNLP:
         local = nlp.idx_b[:nx] if where == "start" else nlp.idx_b[nx:2 * nx]
         return self.idx[name][local]
 
+    def phase_control_indices(self, name: str, where: str) -> np.ndarray:
+        """Global indices of phase ``name``'s control values in effect at its 'start' or
+        'end' (the first or last interval's value; with linear controls, the node values)."""
+        nlp = self.phase_nlps[name]
+        nu, nU, start = nlp.sizes["nu"], nlp.sizes["nU"], nlp.slices["U"].start
+        first = start if where == "start" else start + (nU - 1) * nu
+        return self.idx[name][first + np.arange(nu)]
+
     def _linkage_function(self):
         """One SX function of the linked phase ends, the parameters and the constants giving
         every linkage row (divided by its scale), with its exact Jacobian and Hessian."""
@@ -360,7 +372,8 @@ class MultiPhaseNLP:
         ends = []
         for link in self.problem.linkages:
             a, b = link.a or names[-1], link.b or names[0]
-            ends += [self.phase_state_indices(a, "end"), self.phase_state_indices(b, "start")]
+            ends += [self.phase_state_indices(a, "end"), self.phase_state_indices(b, "start"),
+                     self.phase_control_indices(a, "end"), self.phase_control_indices(b, "start")]
         par = np.arange(self.n_parameters)
         durations = {name: self.idx[name][self.phase_nlps[name].slices["tf"]] for name in names}
         self.idx_link = np.unique(np.concatenate(ends + [par] + list(durations.values()))
@@ -387,7 +400,9 @@ class MultiPhaseNLP:
             a, b = link.a or names[-1], link.b or names[0]
             xa = physical(self.phase_state_indices(a, "end"))
             xb = physical(self.phase_state_indices(b, "start"))
-            r, lo, hi, sc = self._linkage_rows(link, a, b, xa, xb, p, c, p_by_name)
+            ua = physical(self.phase_control_indices(a, "end"))
+            ub = physical(self.phase_control_indices(b, "start"))
+            r, lo, hi, sc = self._linkage_rows(link, a, b, (xa, ua), (xb, ub), p, c, p_by_name)
             rows.append(r / ca.DM(sc))
             lbs.append(lo / sc)
             ubs.append(hi / sc)
@@ -405,11 +420,16 @@ class MultiPhaseNLP:
             "hess": ca.Function("linkage_hess", [wl, c, lam, sigma],
                                 [ca.triu(ca.hessian(ca.dot(lam, g), wl)[0])])}
 
-    def _linkage_rows(self, link, a, b, xa, xb, p, c, p_by_name):
-        """(rows, lb, ub, scale) of one linkage on the physical end states."""
+    def _linkage_rows(self, link, a, b, end_a, start_b, p, c, p_by_name):
+        """(rows, lb, ub, scale) of one linkage on the physical end values: ``end_a`` and
+        ``start_b`` are (stacked states, stacked controls) at a's end and b's start."""
         ca_, cb = self.phase_nlps[a].canon, self.phase_nlps[b].canon
-        da, db = _by_name(ca_.states, xa), _by_name(cb.states, xb)
-        b_scale = {v.name: v.scale for v in cb.states}
+        (xa, ua), (xb, ub) = end_a, start_b
+        # by name: the states, and the controls in effect there (callables and listed names)
+        da = {**_by_name(ca_.states, xa), **_by_name(ca_.controls, ua)}
+        db = {**_by_name(cb.states, xb), **_by_name(cb.controls, ub)}
+        b_scale = {v.name: v.scale for v in cb.states + cb.controls}
+        b_names = [v.name for v in cb.states + cb.controls]
         where = f"linkage '{link.name}'"
         if link.kind == "continuity":
             common = [v.name for v in cb.states if v.name in da]
@@ -419,8 +439,8 @@ class MultiPhaseNLP:
                                  field=where)
             for n in names:
                 if n not in da or n not in db:
-                    raise InputError(f"'{n}' is not a state of both '{a}' and '{b}'",
-                                     field=where)
+                    raise InputError(f"'{n}' is not a state (or control) of both '{a}' and "
+                                     f"'{b}'", field=where)
                 if da[n].numel() != db[n].numel():
                     raise InputError(f"'{n}' has another size in '{a}' and '{b}'", field=where)
             rows = ca.vertcat(*[db[n] - da[n] for n in names])
@@ -441,12 +461,17 @@ class MultiPhaseNLP:
             if not isinstance(out, dict) or not out:
                 raise InputError("a callable map returns {state name: expression}", field=where)
             rows, sc = [], []
-            for n in [v.name for v in cb.states if v.name in out]:
-                rows.append(db[n] - ca.vec(ca.SX(out[n])))
-                sc.append(b_scale[n])
             unknown = set(out) - set(db)
             if unknown:
-                raise InputError(f"not states of phase '{b}': {sorted(unknown)}", field=where)
+                raise InputError(f"not states or controls of phase '{b}': {sorted(unknown)}",
+                                 field=where)
+            for n in [n for n in b_names if n in out]:
+                value = ca.vec(ca.SX(out[n]))
+                if value.numel() != db[n].numel():
+                    raise InputError(f"the map gives {value.numel()} values for '{n}', which "
+                                     f"has {db[n].numel()}", field=where)
+                rows.append(db[n] - value)
+                sc.append(b_scale[n])
             rows = ca.vertcat(*rows)
             return rows, np.zeros(rows.numel()), np.zeros(rows.numel()), np.concatenate(sc)
         if isinstance(fun, ca.Function):
@@ -499,7 +524,7 @@ class MultiPhaseNLP:
         X = ca.MX if mapped else ca.SX
         W, C = X.sym("w", self.nw), X.sym("c", self.canon.c.numel())
         fs, gs, terms = [], [], []
-        grads, jac_nz, hess_nz = [], [], []
+        grads, jac_nz, hess_nz, fs_d, gs_d = [], [], [], [], []
         LAM, SIG = X.sym("lam_g", self.ng), X.sym("lam_f")
         for name, (pn, derivs) in parts.items():
             nlp = self.phase_nlps[name]
@@ -508,9 +533,13 @@ class MultiPhaseNLP:
             fs.append(ca.Function(f"{name}_f", [pn["x"], pn["p"]], [pn["f"]])(Wk, Ck))
             gs.append(ca.Function(f"{name}_g", [pn["x"], pn["p"]], [pn["g"]])(Wk, Ck))
             terms.append(nlp.terms_fun(Wk, Ck))
-            if mapped:
-                grads.append(ca.densify(derivs["grad_f"](Wk, Ck)[1]))
-                jac_nz.append(derivs["jac_g"](Wk, Ck)[1].nz[:])
+            if mapped:     # f and g from the same calls as their derivatives (one pass)
+                fk, gradk = derivs["grad_f"](Wk, Ck)
+                gk, jack = derivs["jac_g"](Wk, Ck)
+                fs_d.append(fk)
+                gs_d.append(gk)
+                grads.append(ca.densify(gradk))
+                jac_nz.append(jack.nz[:])
                 hess_nz.append(derivs["hess_lag"](Wk, Ck, SIG,
                                                   LAM[self.row_slices[name]]).nz[:])
         Wl = W[self.idx_link.tolist()] if self.idx_link.size else X(0, 1)
@@ -526,9 +555,12 @@ class MultiPhaseNLP:
         jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(*jac_nz)))
         grad = ca.mtimes(self._Agrad, ca.vertcat(*grads))
         hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(*hess_nz)))
-        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"],
+        f_d = ca.densify(sum(fs_d[1:], fs_d[0]))
+        g_d = ca.vertcat(*gs_d, gl)
+        derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f_d, grad], ["x", "p"],
                                         ["f", "grad"]),
-                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g, jac], ["x", "p"], ["g", "jac"]),
+                  "jac_g": ca.Function("nlp_jac_g", [W, C], [g_d, jac], ["x", "p"],
+                                       ["g", "jac"]),
                   "hess_lag": ca.Function("nlp_hess_l", [W, C, SIG, LAM], [hess],
                                           ["x", "p", "lam_f", "lam_g"], ["hess"])}
         return nlp, derivs, terms_fun
@@ -587,14 +619,20 @@ class MultiPhaseNLP:
 
     # ---- guesses ---------------------------------------------------------------------------
     def initial_guess(self, guess):
-        """(scaled w, multipliers or None) from ``guess``: None, a MultiPhaseSolution (of this
-        NLP: its unknowns and multipliers as they are; of another mesh: each phase sampled),
-        or {phase name: anything ``CollocationNLP.initial_guess`` takes}."""
+        """(scaled w, multipliers or None) from ``guess``: None, a MultiPhaseSolution (of an
+        NLP of this structure: its unknowns as they are, and its multipliers where the NLPs
+        scale alike; of other meshes: each phase sampled), or {phase name: anything
+        ``CollocationNLP.initial_guess`` takes}, of which only the primal values are used (the
+        phases' multipliers of problems solved apart are no start for the linked one)."""
         if isinstance(guess, MultiPhaseSolution):
-            if guess.nlp is not None and self._same_structure(guess.nlp):
-                w = np.clip(guess.scaled_unknowns, self.lbw, self.ubw)
+            other = guess.nlp
+            if other is not None and self._same_structure(other):
+                w = np.clip(guess.scaled_unknowns * other.w_scale / self.w_scale, self.lbw,
+                            self.ubw)
+                same_scaling = other is self or (np.array_equal(other.w_scale, self.w_scale)
+                                                 and np.array_equal(other.g_scale, self.g_scale))
                 lam = (guess.multipliers["lam_x"], guess.multipliers["lam_g"]) \
-                    if guess.success else None
+                    if guess.success and same_scaling else None
                 return w, lam
             guess = {name: guess.phase(name) for name in guess.phase_names
                      if name in self.phase_nlps}
@@ -607,17 +645,9 @@ class MultiPhaseNLP:
         if unknown:
             raise InputError(f"no such phase: {sorted(unknown)}", field="guess")
         w = np.zeros(self.nw)
-        lam_x, lam_g = np.zeros(self.nw), np.zeros(self.ng)
-        all_lam = True
-        for name in reversed(list(self.phase_nlps)):
-            wk, lam = self.phase_nlps[name].initial_guess(guess.get(name))
-            w[self.idx[name]] = wk
-            if lam is None:
-                all_lam = False
-            else:
-                lam_x[self.idx[name]] = lam[0]
-                lam_g[self.row_slices[name]] = lam[1]
-        return np.clip(w, self.lbw, self.ubw), ((lam_x, lam_g) if all_lam and guess else None)
+        for name in reversed(list(self.phase_nlps)):    # a shared parameter: the first phase's
+            w[self.idx[name]] = self.phase_nlps[name].initial_guess(guess.get(name))[0]
+        return np.clip(w, self.lbw, self.ubw), None
 
     def _same_structure(self, other) -> bool:
         if other is self:
@@ -667,9 +697,38 @@ class MultiPhaseNLP:
               jit_cache=None, jit_flags=("-O1",), constants: dict | None = None,
               callback=None, warm_start: bool = True, initial_point: tuple | None = None,
               bounds: tuple | None = None, solver: str = "ipopt") -> "MultiPhaseSolution":
-        """Solve with Ipopt; the arguments mean what they mean in ``CollocationNLP.solve``
-        (``guess`` as in ``initial_guess``; ``constants`` by name, shared by the phases;
-        ``jit`` compiles each phase's interval functions, cached per phase structure)."""
+        """Solve the whole problem with Ipopt.
+
+        Parameters
+        ----------
+        guess : None, MultiPhaseSolution or dict
+            As ``initial_guess``: {phase name: a phase guess in its local time [s]}, or a
+            previous solution (a warm start where the NLP is the same).
+        solver_options : dict, optional
+            Ipopt options on top of ``nlp.DEFAULT_IPOPT``.
+        jit : bool or 'auto'
+            Compile each phase's interval functions (one cached library per phase structure,
+            ``ocp/jit.py``): True now, 'auto' from the cache or in the background.
+        jit_cache, jit_flags
+            The library folder and the compiler flags.
+        constants : dict, optional
+            {name: value} in place of the declared values, in every phase at once.
+        callback : callable, optional
+            ``callback(iteration, objective, inf_pr, inf_du)`` at every Ipopt iteration.
+        warm_start : bool
+            Start Ipopt from the guess's multipliers where it has them.
+        initial_point : tuple, optional
+            (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's).
+        bounds : tuple, optional
+            (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own.
+        solver : str
+            'ipopt' (the stage-wise Fatrop layout is single-phase only).
+
+        Returns
+        -------
+        MultiPhaseSolution
+            Check ``success``: a failed solve is returned too, with its status.
+        """
         if solver != "ipopt":
             raise InputError("multi-phase problems are solved by ipopt", field="solver.name")
         t0 = time.perf_counter()
@@ -865,6 +924,15 @@ class MultiPhaseSolution:
     def final_time(self) -> float:
         """The end of the whole horizon [s] (the sum of the durations)."""
         return self.phases[-1].end
+
+    def interval_defects(self, rtol: float = 1e-10, atol: float = 1e-12) -> dict:
+        """{phase: IntervalDefects}: every interval of every phase re-integrated from the
+        solution's state at its start with its own controls (``accuracy.interval_defects``;
+        ``rtol``, ``atol``: the integrator's tolerances)."""
+        out: dict[str, IntervalDefects] = {}
+        for name in self.phase_names:
+            out[name] = interval_defects(self._solutions[name], rtol, atol)
+        return out
 
     def _has(self, phase: str, name: str) -> bool:
         nlp = self._solutions[phase].nlp

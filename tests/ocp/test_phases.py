@@ -149,6 +149,25 @@ def test_jacobian_is_the_phases_blocks_plus_only_the_linkage_rows(split_solution
     assert link.sum() == 6 and rows.size == total + 6           # x, y, v continuous: 2 each
 
 
+def test_a_control_listed_in_a_link_is_continuous_across_the_junction():
+    """Piecewise-constant path angles on a coarse mesh jump where the phases meet, unless the
+    link names the control too (its last value in one phase, its first in the next)."""
+    def solved(names):
+        mp = MultiPhaseOCP()
+        mp.add_phase("upper", brachistochrone(x_event=5.0), LGR(3), 3)
+        mp.add_phase("lower", brachistochrone(start=False, end=(10.0, 5.0)), LGR(3), 3)
+        mp.link("upper", "lower", states=names)
+        sol = MultiPhaseNLP(mp).solve(solver_options=TIGHT)
+        assert sol.success, sol.status
+        return sol, sol.phase("lower").controls["theta"][1] - \
+            sol.phase("upper").controls["theta"][-1]
+    free, jump_free = solved(None)
+    held, jump_held = solved(["x", "y", "v", "theta"])
+    assert abs(jump_free) > 0.05 and abs(jump_held) < 1e-10
+    assert held.final_time > free.final_time    # one more constraint costs time
+    assert held.final_time - free.final_time < 0.01
+
+
 def test_one_phase_linked_to_itself_gives_the_van_der_pol_period():
     ocp = OCP()
     x1, x2 = ocp.state("x1", lb=-5, ub=5), ocp.state("x2", lb=-5, ub=5)
@@ -171,6 +190,59 @@ def test_one_phase_linked_to_itself_gives_the_van_der_pol_period():
     cyc = sol.phase("cycle")
     assert interval_defects(cyc).max < 1e-7
     assert abs(cyc.states["x1"][-1] - cyc.states["x1"][0]) < 1e-10   # the orbit closes
+
+
+def van_der_pol(lb, ub, init):
+    ocp = OCP()
+    x1, x2 = ocp.state("x1", lb=-5, ub=5), ocp.state("x2", lb=-5, ub=5)
+    ocp.set_der(x1, x2)
+    ocp.set_der(x2, (1 - x1 ** 2) * x2 - x1)
+    ocp.free_time(lb, ub, init=init)
+    return ocp, x1, x2
+
+
+def half_cycle_guess(sign=1.0):
+    w = np.pi / 3.3
+    return lambda t: {"x1": sign * 2 * np.cos(w * t), "x2": -sign * 2 * w * np.sin(w * t)}
+
+
+def test_half_cycle_mirrored_onto_itself_gives_half_the_van_der_pol_period():
+    """The cycle is symmetric under x -> -x: half of it, mapped by the mirror onto its own
+    start, is periodic with half the period."""
+    ocp, x1, x2 = van_der_pol(2.0, 5.0, 3.3)
+    ocp.subject_to_initial(x2, 0.0, 0.0)
+    ocp.subject_to_initial(x1, 1.0, 3.0)
+    mp = MultiPhaseOCP()
+    mp.add_phase("half", ocp, LGR(5), 20)
+    xs = ca.SX.sym("x", 2)
+    mp.cyclic(map=ca.Function("mirror", [xs], [-xs]))
+    sol = MultiPhaseNLP(mp).solve(guess={"half": half_cycle_guess()}, solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert abs(2 * sol.final_time - 6.6632868593) < 1e-6
+    half = sol.phase("half")
+    assert half.states["x1"][-1] == pytest.approx(-half.states["x1"][0], abs=1e-10)
+
+
+def test_two_phases_linked_both_ways_close_the_cycle_with_equal_halves():
+    """Two phases each ending on the event x2 = 0, linked a -> b and cyclically b -> a: the
+    durations are free and come out as the two (equal, by symmetry) halves of the period."""
+    a, a1, a2 = van_der_pol(1.0, 6.0, 3.0)
+    a.subject_to_initial(a2, 0.0, 0.0)
+    a.subject_to_initial(a1, 1.0, 3.0)
+    a.subject_to_final(a2, 0.0, 0.0)
+    a.subject_to_final(a1, -3.0, -1.0)
+    b, b1, b2 = van_der_pol(1.0, 6.0, 3.6)
+    mp = MultiPhaseOCP()
+    mp.add_phase("a", a, LGR(5), 20)
+    mp.add_phase("b", b, LGR(5), 20)
+    mp.link("a", "b")
+    mp.cyclic()
+    sol = MultiPhaseNLP(mp).solve(guess={"a": half_cycle_guess(), "b": half_cycle_guess(-1)},
+                                  solver_options=TIGHT)
+    assert sol.success, sol.status
+    assert abs(sol.final_time - 6.6632868593) < 1e-6
+    assert sol.phases[0].duration == pytest.approx(sol.phases[1].duration, abs=1e-6)
+    assert len(sol.nlp.linkage_rows) == 2
 
 
 # ---- the bouncing ball ------------------------------------------------------------------------
@@ -278,9 +350,17 @@ def test_bouncing_ball_with_drag_beats_the_best_angle_of_a_simulated_grid(drag_s
     assert drag_solution.parameters["theta"] < np.pi / 4          # drag lowers the best angle
 
 
-def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_solution):
-    for name in drag_solution.phase_names:
-        assert interval_defects(drag_solution.phase(name)).max < 1e-7
+def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_solution,
+                                                                    split_solution):
+    # the ball's flights (no control) and the bead's two parts (its own linear control on
+    # every interval), each interval integrated by cvodes from the solution's state
+    for sol in (drag_solution, split_solution):
+        defects = sol.interval_defects()
+        assert list(defects) == sol.phase_names
+        for name, d in defects.items():
+            assert d.max < 1e-7
+            assert d.max == interval_defects(sol.phase(name)).max
+            assert d.per_interval.shape[0] == sol.phase(name).mesh.intervals
 
 
 def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_solution):
@@ -486,3 +566,53 @@ def test_pendulum_released_into_flight_lands_at_the_analytic_farthest_point():
     assert np.allclose(sol.sample("lam", ts), 1.5 * G * (-qs[:, 1]) / L, atol=1e-4)
     with pytest.raises(InputError, match="not a variable of phase 'flight'"):
         sol.sample("lam", sol.final_time)
+
+
+def test_a_guess_from_another_nlp_of_the_same_mesh_is_taken_in_physical_units(split_solution):
+    """Another NLP of the same structure whose durations are scaled otherwise (the free-time
+    scale is its initial value): its unknowns are converted, its multipliers left out."""
+    mp = MultiPhaseOCP()
+    upper = brachistochrone(x_event=5.0)
+    upper.free_time(0.05, 5.0, init=3.0)                 # another scale of the duration
+    mp.add_phase("upper", upper, BRACH_TR, 10)
+    mp.add_phase("lower", brachistochrone(start=False, end=(10.0, 5.0)), BRACH_TR, 10)
+    mp.link("upper", "lower")
+    nlp = MultiPhaseNLP(mp)
+    assert not np.array_equal(nlp.w_scale, split_solution.nlp.w_scale)
+    w, lam = nlp.initial_guess(split_solution)
+    assert lam is None
+    assert np.allclose(w * nlp.w_scale, split_solution.scaled_unknowns
+                       * split_solution.nlp.w_scale)
+    sol = nlp.solve(guess=split_solution, solver_options=TIGHT)
+    assert sol.success
+    assert abs(sol.final_time - split_solution.final_time) < 1e-10
+    # phases solved apart give a primal start only
+    assert nlp.initial_guess({"upper": split_solution.phase("upper")})[1] is None
+
+
+def test_inconsistent_shared_symbols_and_bad_calls_are_refused_with_one_line():
+    def phase(scale=1.0, e=0.6):
+        ocp = OCP()
+        ocp.set_der(ocp.state("x"), ocp.parameter("k", scale=scale))
+        ocp.constant("e", value=e)
+        return ocp
+    mp = MultiPhaseOCP()
+    mp.add_phase("a", phase())
+    with pytest.raises(InputError, match="exists already"):
+        mp.add_phase("a", phase())
+    mp.add_phase("b", phase(scale=2.0))
+    with pytest.raises(InputError, match="scale differs in phase 'b'"):
+        MultiPhaseNLP(mp)
+    mp2 = MultiPhaseOCP()
+    mp2.add_phase("a", phase())
+    mp2.add_phase("b", phase(e=0.7))
+    with pytest.raises(InputError, match="another size or value in phase 'b'"):
+        MultiPhaseNLP(mp2)
+    nlp = MultiPhaseNLP(bouncing_ball())
+    with pytest.raises(InputError, match="no such phase"):
+        nlp.solve(guess={"flight3": None})
+    with pytest.raises(InputError, match="not a declared constant"):
+        nlp.solve(constants={"g": 9.81})
+    with pytest.raises(InputError, match="solved by ipopt") as err:
+        nlp.solve(solver="fatrop")
+    assert "\n" not in str(err.value) and "solver.name" in str(err.value)
