@@ -132,7 +132,8 @@ SKIER = Sport(
     model="skier",
     tasks={"replay": "ski_ocp.skier.tasks:replay",
            "max-distance": "ski_ocp.skier.tasks:optimise",
-           "min-effort": "ski_ocp.skier.tasks:optimise"},
+           "min-effort": "ski_ocp.skier.tasks:optimise",
+           "cycle-max-speed": "ski_ocp.skier.tasks:cycle"},
     check_inputs="ski_ocp.skier.build:check_inputs",
     figures="ski_ocp.skier.plots:skier_figures",
     animation=Animation("ski_ocp.skier.animation:animate_stroke", "stroke.gif",
@@ -140,7 +141,9 @@ SKIER = Sport(
                         ("t", "Rx1", "Rx3")),
     chains=(SweepChain("skier-push", ("max-distance", "min-effort"),
                        "ski_ocp.skier.sweep:SkierChain",
-                       point_fields="ski_ocp.skier.sweep:SKIER_POINT_FIELDS"),),
+                       point_fields="ski_ocp.skier.sweep:SKIER_POINT_FIELDS"),
+            SweepChain("skier-cycle", ("cycle-max-speed",), "ski_ocp.skier.sweep:CycleChain",
+                       point_fields="ski_ocp.skier.sweep:CYCLE_POINT_FIELDS")),
 )
 
 SPORTS: dict[str, Sport] = {s.model: s for s in (JUMPER, SKIER)}

@@ -25,6 +25,8 @@ a whole sweep (``nlp.solve(constants=...)``).
 
 from __future__ import annotations
 
+import ctypes
+import os
 import time
 from dataclasses import dataclass, field, replace
 
@@ -49,6 +51,26 @@ from ski_ocp.skier.build import PUSH_TASKS, push_extension, skier_options
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier, simulate
 
 TASKS = PUSH_TASKS
+SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}
+
+
+def single_threaded_blas() -> bool:
+    """Run the BLAS under casadi's MUMPS on one thread (OpenBLAS' default is one per core).
+
+    The skier DAE's KKT systems have dense fronts of a few hundred rows, where OpenBLAS
+    threads: measured on skate-push-max-distance (40 intervals, a loaded 2-core machine) the
+    threads doubled the wall time of the factorisations (sys time 6 s of 11 s CPU, spinning
+    threads) and made the result depend on thread timing (50 Ipopt iterations and an optimum
+    5e-7 m away instead of 33 and the same optimum to 1e-12). Process-wide and idempotent;
+    returns False where casadi's OpenBLAS is not found (other platforms, other builds).
+    """
+    path = os.path.join(os.path.dirname(ca.__file__), "libcasadi-tp-openblas.so.0")
+    try:
+        lib = ctypes.CDLL(path)
+        lib.openblas_set_num_threads(1)
+    except (OSError, AttributeError):
+        return False
+    return True
 
 
 # --------------------------------------------------------------------------------------------
@@ -91,10 +113,15 @@ def settings(problem: SkierProblem) -> PushSettings:
     mu = problem.snow.mu
     params = replace(SkaterParameters(), mu=mu, drive_extension=False, **opts)
     c, s = problem.control, problem.solver
-    # measured on skate-push-max-distance (15 intervals): AMD ordering converges in 51
-    # iterations where MUMPS' automatic choice wanders for 180 (different pivots in the
-    # inertia-corrected steps), and factorises faster on these chained dense blocks
-    ipopt = ipopt_options(s, **({"mumps_pivot_order": 0} if s.linear_solver == "mumps" else {}))
+    # MUMPS for the skier DAE's KKT systems (docs/MODELLING.md, "Solver speed"), measured on
+    # skate-push-max-distance at 40 intervals, one BLAS thread, CPU time of the whole solve:
+    # METIS ordering and pivot tolerance 1e-4 take 21 + 27 iterations and 5.0 s where the AMD
+    # ordering at MUMPS' 1e-6 took 22 + 33 and 9.2 s (its less stable pivots made Ipopt raise
+    # the tolerance and re-factorise again and again); min-effort 3.2 s instead of 3.6 s; optima
+    # unchanged (1.5e-11 m). mumps_mem_percent: the delayed pivots need ~4x MUMPS' estimate;
+    # from the jumper's 20 % the first factorisation failed four times (-9) and was redone.
+    ipopt = ipopt_options(s, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
+    single_threaded_blas()
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
     return PushSettings(params=params, task=problem.task, v0=problem.stroke.v0, extension0=l0,
