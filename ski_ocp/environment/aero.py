@@ -78,11 +78,17 @@ class Hubbard1989Aero:
     pm_alpha_trim_deg: float = 35.0
     pm_phi_trim_deg: float = 165.0
     pm_scale: float = 1.0            # multiplies PM/q (1: the surrogate as fitted)
+    knee_lift: float = 0.3           # five-link jumper: fL - knee_lift sin^2 kappa
+    knee_drag: float = 0.5           # five-link jumper: fD + knee_drag sin^2 kappa
 
     kind = "hubbard1989"
 
-    def areas(self, alpha, theta, sigma, phi):
-        """``(L/q [m^2], D/q [m^2], PM/q [m^3])`` for angles in radians, scales included."""
+    def areas(self, alpha, theta, sigma, phi, kappa=None):
+        """``(L/q [m^2], D/q [m^2], PM/q [m^3])`` for angles in radians, scales included.
+
+        ``kappa`` (the five-link jumper's knee flexion, 0 = straight) adds the bent knee's
+        loss of lift and extra drag to the posture factors: ``fL - knee_lift sin^2 kappa``,
+        ``fD + knee_drag sin^2 kappa`` (a surrogate, docs/MODELLING.md)."""
         lib = _lib(alpha, theta, sigma, phi)
         a = alpha / _DEG
         w = self.plateau_width_deg
@@ -94,13 +100,17 @@ class Hubbard1989Aero:
         sP2 = lib.sin(phi - self.phi_ref_deg * _DEG) ** 2
         fL = 1 - self.lift_theta * sT2 - self.lift_sigma * sS2
         fD = 1 + self.drag_theta * sT2 + self.drag_sigma * sS2 + self.drag_phi * sP2
+        if kappa is not None:
+            sK2 = lib.sin(kappa) ** 2
+            fL = fL - self.knee_lift * sK2
+            fD = fD + self.knee_drag * sK2
         pm = (self.pm_alpha * lib.sin(self.pm_alpha_trim_deg * _DEG - alpha)
               + self.pm_phi * lib.sin(self.pm_phi_trim_deg * _DEG - phi))
         return self.lift_scale * L0 * fL, self.drag_scale * D0 * fD, self.pm_scale * pm
 
-    def loads(self, alpha, theta, sigma, phi, dynamic_pressure):
+    def loads(self, alpha, theta, sigma, phi, dynamic_pressure, kappa=None):
         """``(L [N], D [N], PM [N m])`` at dynamic pressure ``q = rho |u|^2 / 2`` [Pa]."""
-        return tuple(dynamic_pressure * c for c in self.areas(alpha, theta, sigma, phi))
+        return tuple(dynamic_pressure * c for c in self.areas(alpha, theta, sigma, phi, kappa))
 
 
 # a fine 4-D grid is a few MB; far larger is not a table
@@ -142,7 +152,17 @@ class TableAero:
         return cls(axes, values, lift_scale=lift_scale, drag_scale=drag_scale, rho=rho,
                    source=str(path))
 
-    def areas(self, alpha, theta, sigma, phi):
+    def areas(self, alpha, theta, sigma, phi, kappa=None):
+        """The grid's areas at the angles [rad]; a bent knee (``kappa``, five-link jumper; the
+        grid is for straight knees) scales lift by ``1 - 0.3 sin^2 kappa`` and drag by
+        ``1 + 0.5 sin^2 kappa`` (docs/MODELLING.md)."""
+        L, D, PM = self._grid_areas(alpha, theta, sigma, phi)
+        if kappa is None:
+            return L, D, PM
+        sK2 = _lib(kappa).sin(kappa) ** 2
+        return L * (1 - 0.3 * sK2), D * (1 + 0.5 * sK2), PM
+
+    def _grid_areas(self, alpha, theta, sigma, phi):
         angles = dict(zip(GRID_COLUMNS, (alpha, theta, sigma, phi)))
         args = [angles[name] for name in self.axes]
         lib = _lib(*args)
@@ -156,8 +176,8 @@ class TableAero:
             out = [float(v) for v in out]
         return self.lift_scale * out[0], self.drag_scale * out[1], out[2]
 
-    def loads(self, alpha, theta, sigma, phi, dynamic_pressure):
-        return tuple(dynamic_pressure * c for c in self.areas(alpha, theta, sigma, phi))
+    def loads(self, alpha, theta, sigma, phi, dynamic_pressure, kappa=None):
+        return tuple(dynamic_pressure * c for c in self.areas(alpha, theta, sigma, phi, kappa))
 
 
 def _read_table(path: Path):

@@ -17,15 +17,26 @@ from ski_ocp.problems.schema import JumperProblem
 
 
 def jumper_links(problem: JumperProblem) -> dict:
+    """The link parameters: the Table 3 jumper, or built from the anthropometry, with the
+    problem's explicit entries on top; with ``jumper.knee`` the five links of the jumper with
+    knees (the legs split by Winter's fractions of the body's height and mass)."""
     body = problem.jumper
     if body.anthropometry is not None:
         a = body.anthropometry
         links = jm.links_from_anthropometry(height=a.height, mass=a.mass,
                                             equipment_mass=a.equipment_mass,
                                             ski_length=a.ski_length)
+        if body.knee:
+            links = jm.knee_links(links, height=a.height, mass=a.mass)
     else:
-        links = dict(jm.DEFAULT_LINKS)
-    links.update({k: v for k, v in body.links.model_dump().items() if v is not None})
+        links = dict(jm.DEFAULT_KNEE_LINKS if body.knee else jm.DEFAULT_LINKS)
+    given = {k: v for k, v in body.links.model_dump().items() if v is not None}
+    if not body.knee:
+        extra = sorted(k for k in given if k.endswith("5"))
+        if extra:
+            raise InputError("the four-link jumper has no link 5 (jumper.knee: true adds the "
+                             "knee)", field=f"jumper.links.{extra[0]}")
+    links.update(given)
     links["g"] = body.g
     check_link_geometry(links)
     return links
@@ -43,7 +54,7 @@ def check_link_geometry(links: dict) -> None:
     Parameters
     ----------
     links : dict
-        ``l1..l4`` lengths [m] and ``b1..b4`` CM distances from the proximal ends [m].
+        ``l1..ln`` lengths [m] and ``b1..bn`` CM distances from the proximal ends [m].
 
     Raises
     ------
@@ -51,7 +62,7 @@ def check_link_geometry(links: dict) -> None:
         Naming ``jumper.links.b<i>`` when ``b_i`` is outside ``[-0.5 l_i, 1.5 l_i]``.
     """
     lo, hi = CM_BAND
-    for i in range(1, 5):
+    for i in range(1, jm.n_links_of(links) + 1):
         length, b = links[f"l{i}"], links[f"b{i}"]
         if not lo * length <= b <= hi * length:
             raise InputError(f"CM distance {b:g} m is far off link {i} of length {length:g} m "
@@ -155,11 +166,15 @@ def jumper(problem: JumperProblem):
 
 
 def takeoff(problem: JumperProblem):
+    """The take-off state; a preset's four angles on the jumper with knees get a straight
+    knee (th3 = th2: shanks and thighs along the preset's legs)."""
     spec = problem.takeoff
     base = TAKEOFFS[spec.preset] if spec.preset else None
     vx = spec.vx if spec.vx is not None else base.vx
     vy = spec.vy if spec.vy is not None else base.vy
     th = spec.angles_deg if spec.angles_deg is not None else base.th_deg
+    if problem.jumper.knee and len(th) == 4:
+        th = (th[0], th[1], th[1], th[2], th[3])
     omega = spec.omega if spec.omega is not None else (base.omega if base else -0.34)
     return Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
                    ankle_position=tuple(spec.position))
@@ -173,3 +188,30 @@ def check_inputs(problem: JumperProblem) -> None:
     aerodynamics(problem)
     hill(problem)
     takeoff(problem)
+    if problem.task in ("jump", "table"):
+        inrun_crouch(problem)
+
+
+def inrun_crouch(problem: JumperProblem) -> np.ndarray:
+    """The in-run crouch's absolute angles [deg] (normalised), checked against the table and
+    the joint bounds of the table phase (docs/MODELLING.md): skis flat on the table
+    (th1 = -γ), theta up to ``joint_limits.table_theta_max_deg``, sigma and phi as in flight,
+    the knee within ``joint_limits.kappa_deg``."""
+    th = jm.normalised_angles_deg(problem.inrun.crouch_deg)
+    gamma = problem.table.angle_deg
+    field = "inrun.crouch_deg"
+    if abs(th[0] + gamma) > 1e-9:
+        raise InputError(f"th1 = {th[0]:g} deg: the skis lie flat on the {gamma:g} deg table, "
+                         f"th1 must be {-gamma:g}", field=field)
+    links = jumper_links(problem)
+    theta, sigma, phi, kappa = np.degrees(jm.posture_angles(np.r_[0.0, 0.0, np.radians(th)],
+                                                            links))
+    lim = problem.joint_limits
+    bounds = {"theta": (theta, (lim.theta_deg[0], lim.table_theta_max_deg)),
+              "sigma": (sigma, lim.sigma_deg), "phi": (phi, lim.phi_deg),
+              "kappa": (kappa, lim.kappa_deg)}
+    for name, (value, (lo, hi)) in bounds.items():
+        if not lo - 1e-9 <= value <= hi + 1e-9:
+            raise InputError(f"the crouch's {name} = {value:.1f} deg is outside its bounds "
+                             f"[{lo:g}, {hi:g}] deg", field=field)
+    return th

@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ski_ocp.jumper.model import Flight, Takeoff, simulate_flight
-from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
+from ski_ocp.jumper.statements import state_names
 
 
 def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> Flight:
@@ -19,18 +19,20 @@ def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> Flight:
     return simulate_flight(jumper, hill, takeoff, t_max=t_max, rtol=1e-10, atol=1e-10)
 
 
-def guess_from_flight(jumper, flight, names_torques=U_NAMES) -> dict:
+def guess_from_flight(jumper, flight, names_torques=None) -> dict:
     """Time samples of a forward flight as an initial guess (states, torques, accelerations)."""
+    q_names, qd_names, u_names = state_names(jumper)
+    names_torques = u_names if names_torques is None else names_torques
     t = flight.t
     g = {"t": t, "final_time": flight.flight_time}
-    for i, n in enumerate(Q_NAMES):
+    for i, n in enumerate(q_names):
         g[n] = flight.q[i]
-    for i, n in enumerate(QD_NAMES):
+    for i, n in enumerate(qd_names):
         g[n] = flight.qd[i]
     for i, n in enumerate(names_torques):
         g[n] = flight.torques[i]
     qdd = np.array(jumper.functions["qdd"].map(t.size)(flight.q, flight.qd, flight.torques).full())
-    for i, n in enumerate(QD_NAMES):
+    for i, n in enumerate(qd_names):
         g[f"der({n})"] = qdd[i]
     return g
 

@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ski_ocp.jumper.model import POINT_NAMES, Jumper, Takeoff, initial_state
+from ski_ocp.jumper.model import Jumper, Takeoff, initial_state, posture_angles
 from ski_ocp.ocp.options import ipopt_options as _ipopt_options
 from ski_ocp.ocp.options import transcription_of as _transcription_of
 from ski_ocp.ocp.statement import OCP
@@ -37,6 +37,22 @@ U_NAMES = ("Ta", "Th", "Ts")
 Q_KIND = ("position", "position", "angle", "angle", "angle", "angle")
 Q_SCALE = (50.0, 20.0, 1.0, 1.0, 1.0, 1.0)
 QD_SCALE = (25.0, 15.0, 1.0, 1.0, 1.0, 1.0)
+#: The five-link jumper's joint torques: ankle, knee, hip, shoulder (link i on link i+1).
+KNEE_U_NAMES = ("Ta", "Tk", "Th", "Ts")
+
+
+def state_names(jumper: Jumper) -> tuple:
+    """(coordinate names, rate names, joint-torque names) of a four- or five-link jumper."""
+    n = jumper.n_links
+    q = ("x", "y") + tuple(f"th{i}" for i in range(1, n + 1))
+    return q, tuple(f"{name}d" for name in q), KNEE_U_NAMES if jumper.knee else U_NAMES
+
+
+def knee_locked(problem) -> bool:
+    """The five-link jumper's knee held at one angle (equal ``joint_limits.kappa_deg``
+    bounds): the knee torque is then the reaction that keeps it there, not a control."""
+    lo, hi = problem.joint_limits.kappa_deg
+    return bool(problem.jumper.knee and lo == hi)
 
 
 def transcription_of(problem):
@@ -63,9 +79,16 @@ class JumperOCP:
     touch_point: str | None = None
 
 
-def _declare_states(ocp: OCP):
-    q = ca.vertcat(*[ocp.state(n, scale=s, kind=k) for n, s, k in zip(Q_NAMES, Q_SCALE, Q_KIND)])
-    qd = ca.vertcat(*[ocp.state(n, scale=s, kind="velocity") for n, s in zip(QD_NAMES, QD_SCALE)])
+def _declare_states(ocp: OCP, n_links: int = 4):
+    extra = n_links - 4
+    q_names, qd_names = Q_NAMES, QD_NAMES
+    if extra:
+        q_names = Q_NAMES + tuple(f"th{i}" for i in range(5, n_links + 1))
+        qd_names = tuple(f"{n}d" for n in q_names)
+    q = ca.vertcat(*[ocp.state(n, scale=s, kind=k) for n, s, k in
+                     zip(q_names, Q_SCALE + (1.0,) * extra, Q_KIND + ("angle",) * extra)])
+    qd = ca.vertcat(*[ocp.state(n, scale=s, kind="velocity")
+                      for n, s in zip(qd_names, QD_SCALE + (1.0,) * extra)])
     return q, qd
 
 
@@ -87,6 +110,7 @@ def wind_constants(jumper: Jumper) -> dict:
 
 # Residual scales: the translational rows are forces (~ m g), the rotational rows moments.
 RESIDUAL_SCALE = (700.0, 700.0, 100.0, 100.0, 100.0, 30.0)
+KNEE_RESIDUAL_SCALE = (700.0, 700.0, 100.0, 100.0, 100.0, 100.0, 30.0)
 
 
 def _set_dynamics(ocp, jumper, q, qd, torques, F, MB, explicit=False):
@@ -94,18 +118,19 @@ def _set_dynamics(ocp, jumper, q, qd, torques, F, MB, explicit=False):
     der(qd) are algebraic unknowns), or with ``explicit`` qd' = M(q)^-1 (Q - bias) (the
     symbolic 6x6 solve inside every collocation point; for the benchmark's comparison)."""
     ch = jumper.chain
-    for i, name in enumerate(Q_NAMES):
+    for i in range(ch.nq):
         ocp.set_der(q[i], qd[i])
     M, b = ch.mass_matrix(q), ch.bias(q, qd)
     Q = ch.generalized_forces(q, F, MB, torques)
     if explicit:
         qdd = ca.solve(M, Q - b)
-        for i in range(6):
+        for i in range(ch.nq):
             ocp.set_der(qd[i], qdd[i])
         ocp.set_simulation_rhs(ca.vertcat(qd, qdd))
         return qdd
-    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(6)])
-    ocp.set_implicit(ca.mtimes(M, qdd) + b - Q, scale=RESIDUAL_SCALE)
+    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(ch.nq)])
+    ocp.set_implicit(ca.mtimes(M, qdd) + b - Q,
+                     scale=KNEE_RESIDUAL_SCALE if jumper.knee else RESIDUAL_SCALE)
     # explicit form for re-integration checks only
     ocp.set_simulation_rhs(ca.vertcat(qd, ca.solve(M, Q - b)))
     return qdd
@@ -117,28 +142,29 @@ def _points(jumper, q):
 
 def _clearances(jumper, hill, q):
     P = _points(jumper, q)
-    return [P[1, k] - hill.height(P[0, k]) for k in range(len(POINT_NAMES))]
+    return [P[1, k] - hill.height(P[0, k]) for k in range(len(jumper.point_names))]
 
 
 def _initial_conditions(ocp, jumper, takeoff, q, qd, omega=None):
     """x(0) from the take-off. The take-off state enters as NLP constants ``q0``, ``qd0`` so
     that a sweep over take-off conditions reuses one NLP (and warm-starts it)."""
     q0, qd0 = initial_state(jumper, takeoff)
-    q0c = ocp.constant("q0", 6, q0)
+    nq = jumper.nq
+    q0c = ocp.constant("q0", nq, q0)
     if omega is None:
-        qd0c = ocp.constant("qd0", 6, qd0)
-        for i in range(6):
+        qd0c = ocp.constant("qd0", nq, qd0)
+        for i in range(nq):
             ocp.initial_state(q[i], q0c[i])
             ocp.initial_state(qd[i], qd0c[i])
         return q0, qd0
-    for i in range(6):
+    for i in range(nq):
         ocp.initial_state(q[i], q0c[i])
     # all links at omega; the CM velocity (vx, vy) fixed: xd, yd are linear in omega
     vc = ocp.constant("v_cm0", 2, [takeoff.vx, takeoff.vy])
-    unit = np.asarray(jumper.chain.com_velocity(q0, np.array([0, 0, 1.0, 1, 1, 1]))).ravel()
+    unit = np.asarray(jumper.chain.com_velocity(q0, np.r_[0.0, 0.0, np.ones(nq - 2)])).ravel()
     ocp.initial_state(qd[0], vc[0] - omega * unit[0])
     ocp.initial_state(qd[1], vc[1] - omega * unit[1])
-    for i in range(2, 6):
+    for i in range(2, nq):
         ocp.initial_state(qd[i], omega)
     return q0, qd0
 
@@ -161,62 +187,170 @@ def _time_scale(tf_guess: float) -> float:
     return float(2.0 ** round(math.log2(min(max(tf_guess, 0.5), 10.0))))
 
 
-def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
-                  tf_guess: float) -> JumperOCP:
-    ocp = OCP()
-    q, qd = _declare_states(ocp)
+def joint_torques(ocp: OCP, problem: JumperProblem, jumper: Jumper):
+    """The joint torques as controls within the problem's bounds: (Ta, Th, Ts), or (Ta, Tk,
+    Th, Ts) for the jumper with knees; a locked knee's torque is an algebraic variable (the
+    reaction that holds it, see :func:`knee_locked`)."""
     c = problem.controls
-    torques = ca.vertcat(
-        ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0),
-        ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0),
-        ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0))
-    # the take-off's constants first: they keep their places among the NLP's constants
-    _initial_conditions(ocp, jumper, takeoff, q, qd)
-    F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
-    _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
-                  explicit=problem.transcription.dynamics == "explicit")
-    ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
+    Ta = ocp.control("Ta", lb=c.ankle_torque.lb, ub=c.ankle_torque.ub, scale=100.0)
+    if jumper.knee:
+        if knee_locked(problem):
+            Tk = ocp.algebraic("Tk", scale=100.0)
+        else:
+            Tk = ocp.control("Tk", lb=c.knee_torque.lb, ub=c.knee_torque.ub, scale=100.0)
+    Th = ocp.control("Th", lb=c.hip_torque.lb, ub=c.hip_torque.ub, scale=100.0)
+    Ts = ocp.control("Ts", lb=c.shoulder_torque.lb, ub=c.shoulder_torque.ub, scale=100.0)
+    if jumper.knee:
+        return ca.vertcat(Ta, Tk, Th, Ts)
+    return ca.vertcat(Ta, Th, Ts)
 
-    t, tf = ocp.time, ocp.final_time
+
+def muscle_torques(problem: JumperProblem, torques):
+    """The torques the regulariser penalises: all but a locked knee's reaction."""
+    if knee_locked(problem):
+        return ca.vertcat(torques[0], torques[2], torques[3])
+    return torques
+
+
+def posture_rates(jumper: Jumper, q, qd):
+    """(theta', sigma', phi'[, kappa']) [rad/s]: the posture angles' rates."""
+    angles = [a for a in posture_angles(q, jumper.links) if a is not None]
+    if not jumper.knee:
+        return ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5])
+    return ca.mtimes(ca.jacobian(ca.vertcat(*angles), q), qd)
+
+
+def joint_constraints(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd, qdd,
+                      theta_max_deg=None):
+    """Joint-angle and joint-rate limits on the path (theta's upper bound replaced by
+    ``theta_max_deg`` on the table); a locked knee keeps kappa'' = 0 instead."""
     lim = problem.joint_limits
-    theta, sigma, phi = q[3] - q[2], q[3] - q[4], q[4] - q[5]
-    ocp.subject_to_path(ca.vertcat(theta, sigma, phi),
-                        lb=np.radians([lim.theta_deg[0], lim.sigma_deg[0], lim.phi_deg[0]]),
-                        ub=np.radians([lim.theta_deg[1], lim.sigma_deg[1], lim.phi_deg[1]]),
+    theta, sigma, phi, kappa = posture_angles(q, jumper.links)
+    theta_hi = lim.theta_deg[1] if theta_max_deg is None else theta_max_deg
+    angles, lo, hi = [theta, sigma, phi], [lim.theta_deg[0], lim.sigma_deg[0],
+                                           lim.phi_deg[0]], [theta_hi, lim.sigma_deg[1],
+                                                             lim.phi_deg[1]]
+    locked = knee_locked(problem)
+    if jumper.knee and not locked:
+        angles.append(kappa)
+        lo.append(lim.kappa_deg[0])
+        hi.append(lim.kappa_deg[1])
+    ocp.subject_to_path(ca.vertcat(*angles), lb=np.radians(lo), ub=np.radians(hi),
                         name="joint angles")
-    rates = ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5])
-    ocp.subject_to_path(rates, lb=-lim.rate_limit, ub=lim.rate_limit, name="joint rates")
+    rates = posture_rates(jumper, q, qd)
+    rate_lim = np.full(rates.numel(), lim.rate_limit)
+    if jumper.knee:
+        rate_lim[3] = lim.knee_rate_limit
+        if locked:
+            rates, rate_lim = rates[:3], rate_lim[:3]
+    ocp.subject_to_path(rates, lb=-rate_lim, ub=rate_lim, name="joint rates")
+    if locked:
+        ocp.set_implicit(qdd[4] - qdd[3], scale=1.0)
+    return theta, sigma, phi, kappa
+
+
+def set_locked_knee_simulation_rhs(ocp: OCP, jumper: Jumper, q, qd, torques, F, MB):
+    """x' for re-integration with the knee locked: q'' and the knee's reaction torque Tk from
+    ``M q'' - B_k Tk = Q(Tk = 0) - bias`` and ``kappa'' = 0``."""
+    ch = jumper.chain
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    Q = ch.generalized_forces(q, F, MB, torques)
+    Tk = torques[1]
+    B = ca.jacobian(Q, Tk)
+    Q0 = ca.substitute(Q, Tk, 0)
+    row = ca.DM.zeros(1, ch.nq)
+    row[4], row[3] = 1.0, -1.0
+    A = ca.vertcat(ca.horzcat(M, -B), ca.horzcat(row, ca.DM.zeros(1, 1)))
+    sol = ca.solve(A, ca.vertcat(Q0 - b, 0))
+    ocp.set_simulation_rhs(ca.vertcat(qd, sol[:ch.nq]))
+
+
+def body_and_ski_points(jumper: Jumper, values):
+    """``values`` (one per named point) split into the body's points and the two ski ends."""
+    names = jumper.point_names
+    body = [values[k] for k, n in enumerate(names) if n not in ("ski_tail", "ski_tip")]
+    skis = [values[names.index(n)] for n in ("ski_tail", "ski_tip")]
+    return body, skis
+
+
+def flight_constraints(ocp: OCP, problem: JumperProblem, jumper: Jumper, hill, q, qd, qdd,
+                       table=None):
+    """The flight's path and landing constraints and its distance (docs/MODELLING.md);
+    ``table`` (angle [rad], length [m]) adds: every point behind the edge (x <= 0) above
+    the table's line. Returns the ankle's x at t_f."""
+    t, tf = ocp.time, ocp.final_time
+    theta, sigma, phi, kappa = joint_constraints(ocp, problem, jumper, q, qd, qdd)
     land = problem.landing
     margin = clearance_margin(t, tf, land.clearance, land.clearance_time)
-    clear = _clearances(jumper, hill, q)
-    body = [clear[POINT_NAMES.index(n)] for n in ("ankle", "hip", "shoulder", "wrist")]
-    ski_ends = [clear[POINT_NAMES.index(n)] for n in ("ski_tail", "ski_tip")]
+    body, ski_ends = body_and_ski_points(jumper, _clearances(jumper, hill, q))
     ocp.subject_to_path(ca.vertcat(*body) - margin, lb=0.0, name="body clearance", scale=0.1)
     # at t_f the ski ends are exempt: flat on a curved transition they cannot both touch
     ocp.subject_to_path(ca.vertcat(*ski_ends) - margin, lb=0.0, name="ski clearance", scale=0.1,
                         at_final=False)
+    if table is not None:
+        ocp.subject_to_path(table_clearances(jumper, q, table[0]), lb=0.0,
+                            name="table clearance", scale=0.1)
 
     P = _points(jumper, q)
-    x_ankle, y_ankle = P[0, POINT_NAMES.index("ankle")], P[1, POINT_NAMES.index("ankle")]
+    ankle = jumper.point_names.index("ankle")
+    x_ankle, y_ankle = P[0, ankle], P[1, ankle]
     ocp.subject_to_final(y_ankle - hill.height(x_ankle), 0.0, 0.0, name="ankle on the hill")
     ocp.subject_to_final(q[2] - ca.atan(hill.slope(x_ankle)), 0.0, 0.0,
                          name="skis parallel to the slope")
     if land.posture:
+        torso = q[5] if jumper.knee else q[4]
         ocp.subject_to_final(theta, *np.radians(land.theta_deg), name="landing theta")
         ocp.subject_to_final(sigma, *np.radians(land.sigma_deg), name="landing sigma")
-        ocp.subject_to_final(q[4] - q[2], *np.radians(land.torso_to_ski_deg),
+        ocp.subject_to_final(torso - q[2], *np.radians(land.torso_to_ski_deg),
                              name="torso above the ski line")
-        ocp.subject_to_final(qd[2:6], -land.max_link_rate, land.max_link_rate,
+        ocp.subject_to_final(qd[2:jumper.nq], -land.max_link_rate, land.max_link_rate,
                              name="landing link rates")
+        if jumper.knee and not knee_locked(problem):
+            ocp.subject_to_final(kappa, *np.radians(land.kappa_deg), name="landing knee")
     if land.equivalent_fall_height is not None:
         normal_speed = hill.normal_speed(x_ankle, jumper.chain.com_velocity(q, qd))
         ocp.subject_to_final(normal_speed, -np.inf,
                              math.sqrt(2 * jumper.links["g"] * land.equivalent_fall_height),
                              name="landing normal speed")
+    return x_ankle
+
+
+def table_clearances(jumper: Jumper, q, gamma, points=None):
+    """Height [m] of the named points above the table's line ``y = -x tan(gamma)``, measured
+    normal to it, for points behind the edge (x <= 0). Ahead of the edge the table has ended:
+    ``100 max(x, 0)^2`` is added, exactly zero behind the edge and continuously
+    differentiable, so the constraint hands over to the hill's without a jump at x = 0."""
+    P = _points(jumper, q) if points is None else points
+    out = []
+    for k in range(P.shape[1]):
+        x, y = P[0, k], P[1, k]
+        normal = x * math.sin(gamma) + y * math.cos(gamma)
+        out.append(normal + 100.0 * ca.fmax(x, 0) ** 2)
+    return ca.vertcat(*out)
+
+
+def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
+                  tf_guess: float) -> JumperOCP:
+    ocp = OCP()
+    q, qd = _declare_states(ocp, jumper.n_links)
+    torques = joint_torques(ocp, problem, jumper)
+    # the take-off's constants first: they keep their places among the NLP's constants
+    _initial_conditions(ocp, jumper, takeoff, q, qd)
+    F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
+    qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
+                        explicit=problem.transcription.dynamics == "explicit")
+    if knee_locked(problem):
+        set_locked_knee_simulation_rhs(ocp, jumper, q, qd, torques, F, MB)
+    ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
+    table = problem.takeoff.table
+    x_ankle = flight_constraints(ocp, problem, jumper, hill, q, qd, qdd,
+                                 table=None if table is None else
+                                 (math.radians(table.angle_deg), table.length))
     ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
     reg = problem.objective.torque_regularisation
     if reg > 0:
-        ocp.minimize_lagrange(reg * ca.sumsqr(torques), name="regulariser")
+        ocp.minimize_lagrange(reg * ca.sumsqr(muscle_torques(problem, torques)),
+                              name="regulariser")
     return JumperOCP(ocp, q, qd, torques, "optimal")
 
 
@@ -224,7 +358,7 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
                 touch_point: str, free=("omega",), targets=None) -> JumperOCP:
     """Rigid flight; decision variables among omega, lift_scale, drag_scale."""
     ocp = OCP()
-    q, qd = _declare_states(ocp)
+    q, qd = _declare_states(ocp, jumper.n_links)
     omega = None
     if "omega" in free:
         spec = problem.free_parameters.get("omega")
@@ -233,21 +367,21 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
         omega = ocp.parameter("omega", lb=lb, ub=ub, init=init)
     lift = ocp.parameter("lift_factor", lb=0.2, ub=5.0, init=1.0) if "lift_scale" in free else 1.0
     drag = ocp.parameter("drag_factor", lb=0.2, ub=5.0, init=1.0) if "drag_scale" in free else 1.0
-    torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in U_NAMES])
+    torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])
     _initial_conditions(ocp, jumper, takeoff, q, qd, omega=omega)
     F, MB = _aero_loads(jumper, q, qd, lift, drag, ocp=ocp)
     qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB)
-    # rigid-maintenance torques: the four links share one angular acceleration
-    ocp.set_implicit(ca.vertcat(qdd[3] - qdd[2], qdd[4] - qdd[2], qdd[5] - qdd[2]), scale=1.0)
+    # rigid-maintenance torques: the links share one angular acceleration
+    ocp.set_implicit(ca.vertcat(*[qdd[i] - qdd[2] for i in range(3, jumper.nq)]), scale=1.0)
     # the simulation rhs above assumed given torques; for re-integration use the rigid ones
     ocp.set_simulation_rhs(_rigid_rhs(jumper, q, qd, F, MB))
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=max(tf_guess, 1.0))
     clear = ca.vertcat(*_clearances(jumper, hill, q))
     ocp.subject_to_path(clear, lb=0.0, name="clearance", scale=0.1)
-    k = POINT_NAMES.index(touch_point)
+    k = jumper.point_names.index(touch_point)
     ocp.subject_to_final(clear[k], 0.0, 0.0, name=f"touchdown of the {touch_point}")
     P = _points(jumper, q)
-    x_ankle = P[0, POINT_NAMES.index("ankle")]
+    x_ankle = P[0, jumper.point_names.index("ankle")]
     if targets is None:
         ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
     else:
@@ -258,29 +392,23 @@ def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, 
 
 
 def _rigid_rhs(jumper, q, qd, F, MB):
-    """x' for a rigid flight: unknowns xdd, ydd, the common angular acceleration and Ta, Th, Ts."""
+    """x' for a rigid flight: unknowns xdd, ydd, the common angular acceleration and the joint
+    torques."""
     ch = jumper.chain
     M, b = ch.mass_matrix(q), ch.bias(q, qd)
-    T = ca.SX.sym("T", 3)
+    T = ca.SX.sym("T", ch.n - 1)
     Q = ch.generalized_forces(q, F, MB, T)
     B = ca.jacobian(Q, T)                      # Q is affine in the torques
-    Q0 = ca.substitute(Q, T, ca.DM.zeros(3))
-    E = ca.DM([[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0, 1], [0, 0, 1], [0, 0, 1]])
+    Q0 = ca.substitute(Q, T, ca.DM.zeros(ch.n - 1))
+    E = ca.DM([[1, 0, 0], [0, 1, 0]] + [[0, 0, 1]] * ch.n)
     sol = ca.solve(ca.horzcat(ca.mtimes(M, E), -B), Q0 - b)
     return ca.vertcat(qd, ca.mtimes(E, sol[:3]))
 
 
-# --------------------------------------------------------------------------- guesses
-
-
-# --------------------------------------------------------------------------- results
-
-
-# --------------------------------------------------------------------------- tasks
-
-
-
-
-# public names for the other jumper statements (tracking a measured flight)
+# public names for the other jumper statements (tracking a measured flight, the table)
 declare_states = _declare_states
 set_dynamics = _set_dynamics
+aero_loads = _aero_loads
+initial_conditions = _initial_conditions
+clearances = _clearances
+time_scale = _time_scale

@@ -8,8 +8,8 @@ import numpy as np
 
 from ski_ocp.environment.wind import fis_numbers
 from ski_ocp.jumper import build
-from ski_ocp.jumper.model import AERO_OUTPUTS, POINT_NAMES, TAKEOFFS
-from ski_ocp.jumper.statements import Q_NAMES, QD_NAMES, U_NAMES
+from ski_ocp.jumper.model import TAKEOFFS
+from ski_ocp.jumper.statements import state_names
 from ski_ocp.ocp.accuracy import interval_defects, resimulate
 from ski_ocp.ocp.solution import Solution
 from ski_ocp.problems.schema import JumperProblem
@@ -38,32 +38,46 @@ JUMPER_UNITS = {
     "MB": "N m", "H": "kg m^2/s (angular momentum about the CM)",
     "x_<point>, y_<point>": "m (ski_tail, ski_tip, ankle, hip, shoulder, wrist)",
 }
+#: Units of the five-link jumper's columns (link 2 shanks, 3 thighs, 4 torso, 5 arms).
+KNEE_UNITS = {**JUMPER_UNITS, "th5": "rad", "th5d": "rad/s", "Tk": "N m",
+              "kappa": "rad (knee flexion, 0 straight)",
+              "x_<point>, y_<point>": "m (ski_tail, ski_tip, ankle, knee, hip, shoulder, wrist)"}
+
+
+def units_of(jumper) -> dict:
+    """The column units of a four- or five-link jumper's trajectory."""
+    return KNEE_UNITS if jumper.knee else JUMPER_UNITS
 
 
 def jumper_columns(jumper, t, q, qd, torques) -> dict[str, np.ndarray]:
     """Trajectory columns of a jumper flight from states and torques at times t."""
     t = np.asarray(t, dtype=float)
-    q = np.asarray(q, dtype=float).reshape(6, -1)
-    qd = np.asarray(qd, dtype=float).reshape(6, -1)
-    torques = np.asarray(torques, dtype=float).reshape(3, -1)
+    q_names, qd_names, u_names = state_names(jumper)
+    q = np.asarray(q, dtype=float).reshape(jumper.nq, -1)
+    qd = np.asarray(qd, dtype=float).reshape(jumper.nq, -1)
+    torques = np.asarray(torques, dtype=float).reshape(len(u_names), -1)
     cols = {"t": t}
-    for i, n in enumerate(("x", "y", "th1", "th2", "th3", "th4")):
+    for i, n in enumerate(q_names):
         cols[n] = q[i]
-    for i, n in enumerate(("xd", "yd", "th1d", "th2d", "th3d", "th4d")):
+    for i, n in enumerate(qd_names):
         cols[n] = qd[i]
-    for i, n in enumerate(("Ta", "Th", "Ts")):
+    for i, n in enumerate(u_names):
         cols[n] = torques[i]
     N = t.size
     outs = np.array(jumper.functions["outputs"].map(N)(q, qd).full())
     cols.update({"x_cm": outs[0], "y_cm": outs[1], "vx_cm": outs[2], "vy_cm": outs[3]})
-    named = dict(zip(AERO_OUTPUTS, outs[4:4 + len(AERO_OUTPUTS)]))
+    names = jumper.aero_outputs
+    named = dict(zip(names, outs[4:4 + len(names)]))
     for n in ("alpha", "th0", "theta", "sigma", "phi", "L", "D", "PM", "Fx", "Fy", "MB"):
         cols[n] = named[n]
-    cols["H"] = outs[4 + len(AERO_OUTPUTS)]
+    if jumper.knee:
+        cols["kappa"] = named["kappa"]
+    cols["H"] = outs[4 + len(names)]
     pts = np.array(jumper.functions["points"].map(N)(q).full())
-    for k, name in enumerate(POINT_NAMES):
-        cols[f"x_{name}"] = pts[0, k::len(POINT_NAMES)]
-        cols[f"y_{name}"] = pts[1, k::len(POINT_NAMES)]
+    points = jumper.point_names
+    for k, name in enumerate(points):
+        cols[f"x_{name}"] = pts[0, k::len(points)]
+        cols[f"y_{name}"] = pts[1, k::len(points)]
     return cols
 
 
@@ -111,10 +125,11 @@ def takeoff_dict(takeoff) -> dict:
 
 def solution_columns(jumper, sol: Solution, n: int = 401):
     t = np.linspace(0.0, sol.final_time, n)
-    q = np.vstack([sol.sample(name, t).ravel() for name in Q_NAMES])
-    qd = np.vstack([sol.sample(name, t).ravel() for name in QD_NAMES])
+    q_names, qd_names, u_names = state_names(jumper)
+    q = np.vstack([sol.sample(name, t).ravel() for name in q_names])
+    qd = np.vstack([sol.sample(name, t).ravel() for name in qd_names])
     # torques are controls (optimal flight) or algebraics (rigid flights): sample finds both
-    torques = np.vstack([sol.sample(name, t).ravel() for name in U_NAMES])
+    torques = np.vstack([sol.sample(name, t).ravel() for name in u_names])
     return jumper_columns(jumper, t, q, qd, torques)
 
 
@@ -133,9 +148,9 @@ def accuracy_numbers(sol: Solution) -> dict:
 
 def final_ankle_x(jumper, sol: Solution):
     """(q at t_f, the ankle's x there) of a solution."""
-    qf = np.array([sol.states[n][-1] for n in Q_NAMES]).ravel()
+    qf = np.array([sol.states[n][-1] for n in state_names(jumper)[0]]).ravel()
     P = np.array(jumper.functions["points"](qf).full())
-    return qf, float(P[0, POINT_NAMES.index("ankle")])
+    return qf, float(P[0, jumper.point_names.index("ankle")])
 
 
 def distance_of(jumper, hill, sol: Solution) -> float:
@@ -152,7 +167,7 @@ def solution_numbers(jumper, hill, sol: Solution) -> dict:
            "ski_angle_to_slope_deg": float(np.degrees(qf[2] - math.atan(hill.slope(xa)))),
            "parameters": {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()},
            "transcription": sol.transcription.describe(), "intervals": sol.mesh.intervals}
-    qdf = np.array([sol.states[n][-1] for n in QD_NAMES]).ravel()
+    qdf = np.array([sol.states[n][-1] for n in state_names(jumper)[1]]).ravel()
     out.update(landing_hardness(jumper, hill, xa, jumper.chain.com_velocity(qf, qdf)))
     return out
 
@@ -167,6 +182,7 @@ def wind_summary(problem: JumperProblem, hill, cols) -> dict:
 
 def node_table(sol: Solution) -> dict:
     cols = {"t": np.ravel(sol.t)}
-    for n in Q_NAMES + QD_NAMES:
-        cols[n] = np.ravel(sol.states[n])
+    for n in sol.states:
+        if n in ("x", "y", "xd", "yd") or n.startswith("th"):
+            cols[n] = np.ravel(sol.states[n])
     return cols

@@ -12,7 +12,6 @@ from ski_ocp.jumper.flights import refine_optimal, solve_optimal, solve_rigid
 from ski_ocp.jumper.measured_tasks import inverse_dynamics_task, track_task
 from ski_ocp.jumper.model import simulate_flight
 from ski_ocp.jumper.tables import (
-    JUMPER_UNITS,
     accuracy_numbers,
     hill_table,
     jumper_columns,
@@ -22,6 +21,7 @@ from ski_ocp.jumper.tables import (
     solution_numbers,
     summary_of,
     takeoff_dict,
+    units_of,
     wind_summary,
 )
 from ski_ocp.problems.schema import Calibration, JumperProblem
@@ -74,7 +74,7 @@ def optimise(problem: JumperProblem, progress=None) -> RunResult:
     summary = summary_of(problem, **numbers)
     cols = solution_columns(jumper, sol)
     summary.update(wind_summary(problem, hill, cols))
-    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, JUMPER_UNITS,
+    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, units_of(jumper),
                      tables={"hill.csv": hill_table(hill), "nodes.csv": node_table(sol)},
                      solution=sol)
 
@@ -95,8 +95,9 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
     t_end = flight.flight_time if landed else flight.t[-1]
     t = np.linspace(0.0, t_end, 401)
     X = flight.dense(t)
-    torques = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:6], X[6:]).full())
-    cols = jumper_columns(jumper, t, X[:6], X[6:], torques)
+    nq = jumper.nq
+    torques = np.array(jumper.functions["rigid_torques"].map(t.size)(X[:nq], X[nq:]).full())
+    cols = jumper_columns(jumper, t, X[:nq], X[nq:], torques)
     landing = (landing_hardness(jumper, hill, flight.touchdown_x, flight.com_velocity[:, -1])
                if landed else {})
     summary = summary_of(
@@ -106,7 +107,7 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
         ski_angle_to_slope_deg=np.degrees(flight.ski_angle_to_slope),
         takeoff=takeoff_dict(takeoff))
     summary.update(wind_summary(problem, hill, cols))
-    return RunResult("jumper", problem.task, landed, summary, cols, JUMPER_UNITS,
+    return RunResult("jumper", problem.task, landed, summary, cols, units_of(jumper),
                      tables={"hill.csv": hill_table(hill)})
 
 

@@ -94,6 +94,13 @@ class LinkTable(_Strict):
     I2: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
     I3: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
     I4: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    # the jumper with knees (jumper.knee: true) numbers its links 1 skis, 2 shanks, 3 thighs,
+    # 4 torso+head, 5 arms
+    l5: Finite | None = Field(None, gt=0, le=MAX_LENGTH,
+        description="five-link jumper: arms, shoulder → wrist [m]")
+    b5: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    m5: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    I5: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
 
 
 class Anthropometry(_Strict):
@@ -106,6 +113,8 @@ class Anthropometry(_Strict):
 
 
 class JumperBody(_Strict):
+    knee: bool = Field(False, description="five-link jumper: the legs split at the knee into "
+                       "shanks and thighs (docs/MODELLING.md); take-off angles th1..th5")
     anthropometry: Anthropometry | None = None
     links: LinkTable = Field(default_factory=LinkTable)
     ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH,
@@ -220,17 +229,47 @@ class HillSpec(_Strict):
         return self
 
 
+class TableSpec(_Strict):
+    """The take-off table (docs/MODELLING.md): straight, falling towards the edge at (0, 0)."""
+    angle_deg: Finite = Field(10.0, ge=0, le=30, description="inclination γ [deg]")
+    length: Finite = Field(6.0, gt=0, le=30, description="length along the table [m]")
+    mu: Finite = Field(0.03, ge=0, lt=1, description="ski-snow friction coefficient")
+
+
+class Inrun(_Strict):
+    """The start of the table phase: the in-run crouch sliding at the in-run speed."""
+    speed: Finite = Field(23.5, gt=0, le=MAX_SPEED, description="in-run speed v_in [m/s]")
+    start_distance: Finite = Field(6.0, gt=0, le=30,
+        description="the ankle's distance before the edge along the table at the start [m]")
+    crouch_deg: tuple[Angle, Angle, Angle, Angle, Angle] = Field(
+        (-10.0, 55.0, 165.0, 15.0, 190.0),
+        description="in-run crouch: absolute angles th1..th5 [deg] (th1 = -γ on the table)")
+    free_crouch: bool = Field(False, description="leave the crouch free within the joint "
+                              "bounds (zero joint rates) instead of prescribing it")
+
+
 class TakeoffSpec(_Strict):
     preset: Literal["hubbard1989", "nykanen1988", "ulaga1988", "edwards1988"] | None = None
     vx: Finite | None = Field(None, gt=0, le=MAX_SPEED, description="CM horizontal velocity [m/s]")
     vy: Finite | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED,
         description="CM vertical velocity [m/s]")
-    angles_deg: tuple[Angle, Angle, Angle, Angle] | None = Field(
-        None, description="absolute link angles th1..th4 [deg]")
-    omega: Rate | tuple[Rate, Rate, Rate, Rate] | None = Field(
+    angles_deg: tuple[Angle, ...] | None = Field(
+        None, description="absolute link angles th1..th4 [deg] (th1..th5 for the jumper with "
+        "knees)")
+    omega: Rate | tuple[Rate, ...] | None = Field(
         None, description="link angular velocity [rad/s], one for all or one per link")
     position: tuple[Coordinate, Coordinate] = Field((0.0, 0.0),
         description="ankle position at t=0 [m]")
+    table: TableSpec | None = Field(
+        None, description="the table this take-off left (a whole jump's takeoff_state): the "
+        "flight keeps above its line")
+
+    @field_validator("angles_deg", "omega")
+    @classmethod
+    def _one_per_link(cls, v):
+        if isinstance(v, tuple) and len(v) not in (4, 5):
+            raise ValueError(f"{len(v)} values: give one per link (4, or 5 with knees)")
+        return v
 
     @model_validator(mode="after")
     def _complete(self):
@@ -252,6 +291,8 @@ class Bound(_Strict):
 
 class JumperControls(_Strict):
     ankle_torque: Bound = Field(default_factory=lambda: Bound(lb=-300, ub=300))
+    knee_torque: Bound = Field(default_factory=lambda: Bound(lb=-600, ub=600),
+                               description="five-link jumper, both legs [N m]")
     hip_torque: Bound = Field(default_factory=lambda: Bound(lb=-400, ub=400))
     shoulder_torque: Bound = Field(default_factory=lambda: Bound(lb=-150, ub=150))
 
@@ -262,8 +303,13 @@ class JointLimits(_Strict):
     phi_deg: Interval = (30.0, 240.0)
     rate_limit: Finite = Field(10.0, gt=0, le=MAX_RATE,
         description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
+    kappa_deg: Interval = Field((0.0, 130.0), description="five-link jumper: knee flexion "
+                                "[deg]; equal bounds lock the knee at that angle")
+    knee_rate_limit: Finite = Field(15.0, gt=0, le=MAX_RATE, description="|kappa'| [rad/s]")
+    table_theta_max_deg: Finite = Field(150.0, ge=0, le=180,
+        description="upper bound of theta on the table (the in-run crouch) [deg]")
 
-    _order = field_validator("theta_deg", "sigma_deg", "phi_deg")(_check_interval)
+    _order = field_validator("theta_deg", "sigma_deg", "phi_deg", "kappa_deg")(_check_interval)
 
 
 class Landing(_Strict):
@@ -271,6 +317,7 @@ class Landing(_Strict):
     theta_deg: Interval = (45.0, 100.0)
     sigma_deg: Interval = (-15.0, 60.0)
     torso_to_ski_deg: Interval = (20.0, 90.0)
+    kappa_deg: Interval = Field((0.0, 60.0), description="five-link jumper: knee at touchdown")
     max_link_rate: Finite = Field(3.0, gt=0, le=MAX_RATE,
         description="|th_i'| at touchdown [rad/s]")
     clearance: Finite = Field(0.05, ge=0, le=1, description="clearance c of every point [m]")
@@ -279,11 +326,14 @@ class Landing(_Strict):
     equivalent_fall_height: Finite | None = Field(
         None, gt=0, le=100, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
 
-    _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg")(_check_interval)
+    _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg",
+                             "kappa_deg")(_check_interval)
 
 
 class JumperObjective(_Strict):
-    kind: Literal["max-distance"] = "max-distance"
+    kind: Literal["max-distance", "max-normal-velocity", "hold-crouch"] = Field(
+        "max-distance", description="max-distance (flights, whole jump); the table phase "
+        "alone (task: table): max-normal-velocity at the edge, or hold-crouch")
     torque_regularisation: Finite = Field(1e-6, ge=0, le=1, description="m per (N m)² s")
 
 
@@ -398,12 +448,15 @@ class JumperProblem(_Strict):
     description: str = ""
     model: Literal["jumper"]
     task: Literal["simulate", "rigid-omega", "optimal", "calibrate", "inverse-dynamics",
-                  "track"] = "optimal"
+                  "track", "jump", "table"] = "optimal"
     jumper: JumperBody = Field(default_factory=JumperBody)
     aerodynamics: Aerodynamics = Field(default_factory=Aerodynamics)
     wind: Wind = Field(default_factory=Wind)
     hill: HillSpec = Field(default_factory=HillSpec)
     takeoff: TakeoffSpec = Field(default_factory=lambda: TakeoffSpec(preset="hubbard1989"))
+    table: TableSpec = Field(default_factory=TableSpec,
+                             description="take-off table (tasks jump and table)")
+    inrun: Inrun = Field(default_factory=Inrun, description="start of the table phase")
     controls: JumperControls = Field(default_factory=JumperControls)
     joint_limits: JointLimits = Field(default_factory=JointLimits)
     landing: Landing = Field(default_factory=Landing)
@@ -422,6 +475,40 @@ class JumperProblem(_Strict):
     def _measured_tasks_need_data(self):
         if self.task in ("inverse-dynamics", "track") and self.measurement is None:
             raise ValueError(f"task '{self.task}' needs a 'measurement' section with a file")
+        return self
+
+    @model_validator(mode="after")
+    def _links_of_the_jumper(self):
+        """A take-off's angles and rates are one per link: four links, or five with knees."""
+        n = 5 if self.jumper.knee else 4
+        what = "the five-link jumper (jumper.knee: true)" if n == 5 else "the four-link jumper"
+        to = self.takeoff
+        if to.angles_deg is not None and len(to.angles_deg) != n:
+            raise _field_error(("takeoff", "angles_deg"), f"{len(to.angles_deg)} angles for "
+                               f"{what}: give th1..th{n}", to.angles_deg)
+        if isinstance(to.omega, tuple) and len(to.omega) != n:
+            raise _field_error(("takeoff", "omega"), f"{len(to.omega)} rates for {what}: give "
+                               f"one number or {n}", to.omega)
+        if self.task in ("jump", "table") and n != 5:
+            raise _field_error(("jumper", "knee"), f"task '{self.task}' needs the five-link "
+                               "jumper (jumper.knee: true)", self.jumper.knee)
+        if self.task in ("inverse-dynamics", "track") and n == 5:
+            raise _field_error(("jumper", "knee"), "measured flights have four links: the "
+                               "five-link jumper is not available for this task",
+                               self.jumper.knee)
+        if self.task in ("jump", "table"):
+            ir, tb = self.inrun, self.table
+            if ir.start_distance > tb.length:
+                raise _field_error(("inrun", "start_distance"),
+                                   f"the ankle starts {ir.start_distance:g} m before the edge, "
+                                   f"beyond the {tb.length:g} m table", ir.start_distance)
+            # the table is the in-run's last part, about 0.25 v_in long (FIS ICR 1992): one
+            # longer than 0.5 v_in [m per m/s] leaves no in-run at that speed
+            if tb.length > 0.5 * ir.speed:
+                raise _field_error(("table", "length"),
+                                   f"a {tb.length:g} m table is longer than the in-run allows "
+                                   f"at {ir.speed:g} m/s (at most 0.5 v_in = "
+                                   f"{0.5 * ir.speed:g} m; FIS: about 0.25 v_in)", tb.length)
         return self
 
 

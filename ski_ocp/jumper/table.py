@@ -1,0 +1,359 @@
+"""The take-off table: the five-link jumper's skis flat on the table (docs/MODELLING.md).
+
+The table is straight, falling at the angle ``gamma`` towards the edge T = (0, 0): its line is
+``y = -x tan(gamma)`` for x <= 0, with the unit tangent ``t = (cos gamma, -sin gamma)`` (down
+the table, towards the edge) and the unit normal ``n = (sin gamma, cos gamma)``. On it the skis
+lie flat, two holonomic constraints on the coordinates ``q = [x, y, th1, ..., th5]``::
+
+    C1 = x sin(gamma) + y cos(gamma) = 0       (the ski tail P0 on the table's line)
+    C2 = th1 + gamma = 0                        (the skis along it)
+
+The equations of motion take the augmented form ``M q'' + Cq^T lam = Q`` (Lagrange multipliers
+``lam``), written in the stabilised index-2 form of Gear, Gupta & Leimkuhler (1985) that
+``ski_ocp.ocp.dae`` uses: ``q' = v + Cq^T gamma_c``, ``M v' + Cq^T lam = Q``, ``C = 0``,
+``Cq v = 0``. The constraint force ``-Cq^T lam`` is the snow's normal force N acting on the ski
+at the centre of pressure c, measured along the ski from the tail: its generalised force is
+``N [sin gamma, cos gamma, c, 0, ...]`` on the constraint, so
+
+    N = -lam1,        N c = -lam2.
+
+Friction ``mu N`` acts along the table against the sliding (at the contact on the ski's line,
+so it has no moment about the tail on the table); the air forces are those of the flight at the
+table posture.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.jumper.model import Jumper, normalised_angles_deg, posture_angles
+from ski_ocp.jumper.statements import (
+    aero_loads,
+    declare_states,
+    joint_constraints,
+    joint_torques,
+    muscle_torques,
+    state_names,
+)
+from ski_ocp.ocp.dae import quadrature
+from ski_ocp.ocp.statement import OCP
+from ski_ocp.problems.schema import JumperProblem
+
+#: Speed below which friction's direction is smoothed [m/s] (the jumper slides at ~23 m/s).
+FRICTION_SMOOTHING = 0.05
+
+
+@dataclass(frozen=True)
+class Table:
+    """A straight take-off table: inclination ``gamma`` [rad], ``length`` [m] along it up to
+    the edge at (0, 0), ski-snow friction coefficient ``mu``."""
+
+    gamma: float
+    length: float
+    mu: float = 0.03
+
+    @property
+    def tangent(self) -> np.ndarray:
+        """Unit vector down the table, towards the edge."""
+        return np.array([math.cos(self.gamma), -math.sin(self.gamma)])
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Unit normal of the table, pointing up out of the snow."""
+        return np.array([math.sin(self.gamma), math.cos(self.gamma)])
+
+    def point(self, distance_before_edge: float) -> np.ndarray:
+        """The point of the table's line ``distance_before_edge`` [m] before the edge."""
+        return -float(distance_before_edge) * self.tangent
+
+    def to_dict(self) -> dict:
+        """The ``table:`` block of a problem (degrees)."""
+        return {"angle_deg": math.degrees(self.gamma), "length": self.length, "mu": self.mu}
+
+
+def table_of(problem: JumperProblem) -> Table:
+    """The problem's ``table:`` section as a :class:`Table`."""
+    spec = problem.table
+    return Table(math.radians(spec.angle_deg), spec.length, spec.mu)
+
+
+def constraints(table: Table, q):
+    """(C1, C2): the ski tail's height above the table's line [m] and the skis' angle to it
+    [rad]; both zero while the skis lie flat on the table."""
+    return ca.vertcat(q[0] * math.sin(table.gamma) + q[1] * math.cos(table.gamma),
+                      q[2] + table.gamma)
+
+
+def start_state(jumper: Jumper, table: Table, speed: float, start_distance: float,
+                crouch_deg) -> tuple:
+    """``(q0, qd0)`` at the start of the table phase: the ankle ``start_distance`` [m] before
+    the edge, skis flat on the table, the crouch's angles [deg], every point moving along the
+    table at ``speed`` [m/s] (zero joint rates)."""
+    th = np.radians(normalised_angles_deg(crouch_deg))
+    ankle = table.point(start_distance)
+    tail = ankle - jumper.links["l1"] * table.tangent
+    q0 = np.concatenate([tail, th])
+    qd0 = np.concatenate([speed * table.tangent, np.zeros(jumper.n_links)])
+    return q0, qd0
+
+
+@dataclass
+class TablePhase:
+    """The table phase's OCP and the symbols its results are read with."""
+
+    ocp: OCP
+    q: ca.SX
+    qd: ca.SX
+    qdd: ca.SX
+    lam: ca.SX
+    torques: ca.SX
+    table: Table
+    normal_force: ca.SX
+    cop_moment: ca.SX             # N c [N m]
+    friction_power: ca.SX         # [W]
+    air_power: ca.SX              # [W]
+    joint_power: ca.SX            # [W], one per joint
+    energy: ca.SX                 # T + V [J]
+
+
+def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | None = None,
+                      duration_guess: float | None = None) -> TablePhase:
+    """The table phase as an OCP (docs/MODELLING.md).
+
+    Parameters
+    ----------
+    problem : JumperProblem
+        Its ``table``, ``inrun``, ``controls`` and ``joint_limits`` sections are used.
+    jumper : Jumper
+        The five-link jumper.
+    objective : str, optional
+        ``"max-normal-velocity"`` (maximise the CM's velocity normal to the table at the edge,
+        v_perp [m/s]), ``"hold-crouch"`` (every joint held: the torques are those that keep
+        the posture), or None (no objective term but the torque regulariser: the whole jump
+        adds its own).
+    duration_guess : float, optional
+        Initial guess of the duration [s] (default: the length over the in-run speed).
+
+    Returns
+    -------
+    TablePhase
+    """
+    table = table_of(problem)
+    ir = problem.inrun
+    ocp = OCP()
+    q, qd = declare_states(ocp, jumper.n_links)
+    hold = objective == "hold-crouch"
+    if hold:
+        torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])
+    else:
+        torques = joint_torques(ocp, problem, jumper)
+    lam = ocp.algebraic("lam", 2, scale=1000.0)
+    slack = ocp.algebraic("gamma_c", 2, scale=1e-3)
+    ch = jumper.chain
+    nq = ch.nq
+    C = constraints(table, q)
+    Cq = ca.jacobian(C, q)
+    F, MB = aero_loads(jumper, q, qd, ocp=ocp)
+    N, Nc = -lam[0], -lam[1]
+    tan = table.tangent
+    v_slide = qd[0] * tan[0] + qd[1] * tan[1]
+    direction = v_slide / ca.sqrt(v_slide ** 2 + FRICTION_SMOOTHING ** 2)
+    friction = -table.mu * N * direction * ca.DM(tan)
+    Q = ch.generalized_forces(q, F + friction, MB, torques)
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    for i in range(nq):
+        ocp.set_der(q[i], qd[i] + ca.mtimes(Cq[:, i].T, slack))
+    qdd = ca.vertcat(*[ocp.der(qd[i]) for i in range(nq)])
+    ocp.set_implicit(ca.mtimes(M, qdd) + ca.mtimes(Cq.T, lam) + b - Q,
+                     scale=(700.0, 700.0, 100.0, 100.0, 100.0, 100.0, 30.0))
+    ocp.set_implicit(C, scale=(0.01, 0.01))
+    ocp.set_implicit(ca.mtimes(Cq, qd), scale=(0.1, 0.1))
+    if hold:
+        ocp.set_implicit(ca.vertcat(*[qdd[i] - qdd[2] for i in range(3, nq)]), scale=1.0)
+    else:
+        joint_constraints(ocp, problem, jumper, q, qd, qdd,
+                          theta_max_deg=problem.joint_limits.table_theta_max_deg)
+
+    # start: the crouch, sliding at the in-run speed
+    q0, qd0 = start_state(jumper, table, ir.speed, ir.start_distance, ir.crouch_deg)
+    q0c = ocp.constant("table_q0", nq, q0)
+    qd0c = ocp.constant("table_qd0", nq, qd0)
+    fixed = range(nq) if not ir.free_crouch else range(3)
+    for i in fixed:
+        ocp.initial_state(q[i], q0c[i])
+    for i in range(nq):
+        ocp.initial_state(qd[i], qd0c[i])
+    if ir.free_crouch:
+        # the crouch free within the table's joint bounds (the path bounds skip t0)
+        lim = problem.joint_limits
+        theta, sigma, phi, kappa = posture_angles(q, jumper.links)
+        ocp.subject_to_initial(ca.vertcat(theta, sigma, phi, kappa),
+                               lb=np.radians([lim.theta_deg[0], lim.sigma_deg[0],
+                                              lim.phi_deg[0], lim.kappa_deg[0]]),
+                               ub=np.radians([lim.table_theta_max_deg, lim.sigma_deg[1],
+                                              lim.phi_deg[1], lim.kappa_deg[1]]),
+                               name="in-run crouch within bounds")
+
+    # the snow pushes, and only where the ski lies on the table: 0 <= c <= min(tip, edge)
+    tail_before_edge = -(q[0] * tan[0] + q[1] * tan[1])
+    ocp.subject_to_path(N, lb=0.0, name="normal force", scale=1000.0)
+    ocp.subject_to_path(ca.vertcat(Nc, N * jumper.ski_length - Nc,
+                                   N * tail_before_edge - Nc),
+                        lb=0.0, name="centre of pressure on the ski", scale=1000.0)
+
+    # end: the ankle at the edge
+    ankle = jumper.functions["points"](q)[:, jumper.point_names.index("ankle")]
+    ocp.subject_to_final(ankle[0], 0.0, 0.0, name="ankle at the edge")
+    T_guess = duration_guess or ir.start_distance / ir.speed
+    ocp.free_time(0.05, 2.0, init=T_guess, scale=0.25)
+
+    v_cm = ch.com_velocity(q, qd)
+    v_normal = v_cm[0] * math.sin(table.gamma) + v_cm[1] * math.cos(table.gamma)
+    reg = problem.objective.torque_regularisation
+    if objective == "max-normal-velocity":
+        ocp.minimize_mayer(-v_normal, name="normal velocity at the edge")
+    if reg > 0:
+        ocp.minimize_lagrange(reg * ca.sumsqr(torques if hold else
+                                              muscle_torques(problem, torques)),
+                              name="regulariser")
+
+    # power of each force on the table (constraint forces do no work: scleronomic)
+    rel_rates = [qd[3 + k] - qd[2 + k] for k in range(ch.n - 1)]
+    joint_power = ca.vertcat(*[torques[k] * rel_rates[k] for k in range(ch.n - 1)])
+    friction_power = ca.dot(friction, qd[:2])
+    air_power = F[0] * qd[0] + F[1] * qd[1] + MB * qd[2]
+    energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    return TablePhase(ocp, q, qd, qdd, lam, torques, table, N, Nc, friction_power, air_power,
+                      joint_power, energy)
+
+
+def table_guess(jumper: Jumper, problem: JumperProblem, n: int = 41) -> dict:
+    """A guess for the table phase: the crouch sliding down the table at the in-run speed,
+    the ankle reaching the edge, the snow carrying the jumper's weight under its CM."""
+    table, ir = table_of(problem), problem.inrun
+    q0, qd0 = start_state(jumper, table, ir.speed, ir.start_distance, ir.crouch_deg)
+    T = ir.start_distance / ir.speed
+    t = np.linspace(0.0, T, n)
+    q = q0[:, None] + np.outer(qd0, t)
+    q_names, qd_names, u_names = state_names(jumper)
+    g = {"t": t, "final_time": T}
+    for i, name in enumerate(q_names):
+        g[name] = q[i]
+        g[qd_names[i]] = np.full(n, qd0[i])
+    weight = jumper.total_mass * jumper.links["g"] * math.cos(table.gamma)
+    r_cm = np.asarray(jumper.chain.com(q0)).ravel()
+    c = float(np.clip((r_cm - q0[:2]) @ table.tangent, 0.1, jumper.ski_length - 0.1))
+    g["lam"] = np.column_stack([np.full(n, -weight), np.full(n, -weight * c)])
+    for name in u_names:
+        g[name] = np.zeros(n)
+    return g
+
+
+# -- results ------------------------------------------------------------------------------------
+def _point_values(sol, tp: TablePhase, exprs: dict) -> dict:
+    """Expressions in the phase's symbols evaluated at every point of the solution (t0 and the
+    collocation points, as ``sol.t``)."""
+    ocp = tp.ocp
+    syms, cols = [], []
+    for name, var in ocp.variables.items():
+        if var.role == "parameter":
+            continue
+        values = {"state": sol.states, "control": sol.controls,
+                  "algebraic": sol.algebraics}[var.role].get(name)
+        if values is None:
+            continue
+        syms.append(var.symbol)
+        cols.append(np.asarray(values, dtype=float).reshape(sol.t.size, -1))
+    for name, var in ocp.variables.items():
+        if var.role == "state" and f"der({name})" in sol.algebraics:
+            syms.append(ocp.der(var.symbol))
+            cols.append(np.asarray(sol.algebraics[f"der({name})"]).reshape(sol.t.size, -1))
+    const_syms = [sym for sym, _ in ocp.constants.values()]
+    const_vals = sol.constant_values if const_syms else []
+    f = ca.Function("values", [ca.vertcat(*syms), ca.vertcat(*const_syms)],
+                    [ca.vertcat(*[ca.vec(e) for e in exprs.values()])])
+    data = np.hstack(cols).T
+    out = np.array(f.map(sol.t.size)(data, ca.DM(const_vals)).full())
+    result, row = {}, 0
+    for name, e in exprs.items():
+        n = ca.vec(e).numel()
+        result[name] = out[row:row + n] if n > 1 else out[row]
+        row += n
+    return result
+
+
+@dataclass
+class TableResult:
+    """The table phase read from a solution: time histories at the solution's points (t0 and
+    the collocation points) and the numbers of docs/MODELLING.md."""
+
+    t: np.ndarray
+    normal_force: np.ndarray        # N [N]
+    centre_of_pressure: np.ndarray  # c [m] along the ski from the tail
+    tail_before_edge: np.ndarray    # [m]
+    drift_position: np.ndarray      # |C| [m, rad], (2, points)
+    drift_velocity: np.ndarray      # |C'| [m/s, rad/s]
+    joint_work: dict                # [J] per joint
+    friction_work: float            # [J]
+    air_work: float                 # [J]
+    energy_change: float            # [J]
+    numbers: dict
+
+    @property
+    def energy_residual(self) -> float:
+        """ΔE - (joint work + friction work + air work) [J]."""
+        return self.energy_change - (sum(self.joint_work.values()) + self.friction_work
+                                     + self.air_work)
+
+
+JOINT_NAMES = ("ankle", "knee", "hip", "shoulder")
+
+
+def table_result(sol, tp: TablePhase, jumper: Jumper) -> TableResult:
+    """N, c, constraint drift, work of every force and the edge's numbers of a table phase."""
+    q, qd = tp.q, tp.qd
+    ch = jumper.chain
+    C = constraints(tp.table, q)
+    tan = tp.table.tangent
+    v_cm = ch.com_velocity(q, qd)
+    exprs = {"N": tp.normal_force, "Nc": tp.cop_moment,
+             "tail": -(q[0] * tan[0] + q[1] * tan[1]),
+             "C": C, "Cdot": ca.mtimes(ca.jacobian(C, q), qd),
+             "joint_power": tp.joint_power, "friction_power": tp.friction_power,
+             "air_power": tp.air_power, "energy": tp.energy, "v_cm": v_cm,
+             "H": ch.angular_momentum_about_com(q, qd)}
+    v = _point_values(sol, tp, exprs)
+    N, Nc = v["N"], v["Nc"]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        c = np.where(N > 1e-6, Nc / N, np.nan)
+    work = {name: quadrature(sol, v["joint_power"][k]) for k, name in enumerate(JOINT_NAMES)}
+    friction = quadrature(sol, v["friction_power"])
+    air = quadrature(sol, v["air_power"])
+    dE = float(v["energy"][-1] - v["energy"][0])
+    g = tp.table.gamma
+    vx, vy = (float(a) for a in v["v_cm"][:, -1])
+    weight = jumper.total_mass * jumper.links["g"] * math.cos(g)
+    interior = slice(1, None)          # t0 is not a collocation point: its N is extrapolated
+    numbers = {
+        "table_time_s": float(sol.final_time),
+        "takeoff_velocity_mps": {"vx": vx, "vy": vy,
+                                 "v_normal": vy * math.cos(g) + vx * math.sin(g)},
+        "takeoff_angular_momentum_kgm2ps": float(v["H"][-1]),
+        "peak_normal_force_bw": float(np.max(N[interior]) / weight),
+        "min_normal_force_N": float(np.min(N[interior])),
+        "cop_range_m": [float(np.nanmin(c[interior])), float(np.nanmax(c[interior]))],
+        "joint_work_table_J": work,
+        "friction_work_table_J": friction,
+        "air_work_table_J": air,
+        "energy_change_table_J": dE,
+        "constraint_drift_table": {"position": float(np.max(np.abs(v["C"][:, interior]))),
+                                   "velocity": float(np.max(np.abs(v["Cdot"][:, interior])))},
+    }
+    res = TableResult(sol.t, N, c, v["tail"], np.abs(v["C"]), np.abs(v["Cdot"]), work,
+                      friction, air, dE, numbers)
+    numbers["energy_balance_residual_table_J"] = res.energy_residual
+    return res
