@@ -16,6 +16,8 @@ TASKS = {
     ("jumper", "calibrate"): jumper_tasks.optimise,
     ("jumper", "inverse-dynamics"): jumper_tasks.inverse_dynamics,
     ("jumper", "track"): jumper_tasks.track,
+    ("jumper", "jump"): jumper_tasks.jump,
+    ("jumper", "table"): jumper_tasks.table,
     ("skier", "replay"): skier_tasks.replay,
     ("skier", "max-distance"): skier_tasks.optimise,
     ("skier", "min-effort"): skier_tasks.optimise,

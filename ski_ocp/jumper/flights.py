@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ski_ocp.jumper import build
-from ski_ocp.jumper.guess import guess_from_flight, perturbed_guess, rigid_guess
+from ski_ocp.jumper.guess import first_guess, guess_from_flight, perturbed_guess, rigid_guess
 from ski_ocp.jumper.model import Takeoff, simulate_flight
 from ski_ocp.jumper.statements import (
     build_optimal,
@@ -37,6 +37,9 @@ class OptimalFlight:
         self.takeoff = build.takeoff(problem)
         self._rigid = (self.takeoff, self._rigid_guess(self.takeoff))
         rigid = self._rigid[1]
+        if np.ptp(np.ravel(np.asarray(self.takeoff.omega, dtype=float))) > 0:
+            rigid = first_guess(self.jumper, self.hill, self.takeoff,
+                                t_max=problem.simulation_t_max)[1]
         tf0 = rigid.flight_time if rigid.success else 3.5
         self.jo = build_optimal(problem, self.jumper, self.hill, self.takeoff, tf0)
         self.nlp = CollocationNLP(self.jo.ocp, transcription_of(problem),
@@ -60,7 +63,10 @@ class OptimalFlight:
             raise ValueError("the built NLP has other wind stations: build another flight")
         n_starts = problem.guess.multistart if multistart is None else multistart
         info = {}
-        if guess is None:
+        if guess is None and np.ptp(np.ravel(np.asarray(takeoff.omega, dtype=float))) > 0:
+            label, fl = first_guess(jumper, hill, takeoff, t_max=problem.simulation_t_max)
+            starts = [(label, guess_from_flight(jumper, fl))]
+        elif guess is None:
             rigid = (self._rigid_guess(takeoff) if jumper is self.jumper else
                      rigid_guess(jumper, hill, takeoff, t_max=problem.simulation_t_max))
             label = ("rigid flight from the take-off (rigid-maintenance torques): touchdown "

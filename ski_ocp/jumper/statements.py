@@ -329,20 +329,24 @@ def table_clearances(jumper: Jumper, q, gamma, points=None):
     return ca.vertcat(*out)
 
 
-def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff,
-                  tf_guess: float) -> JumperOCP:
+def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff | None,
+                  tf_guess: float, table=None) -> JumperOCP:
+    """The optimal flight from ``takeoff`` (None: the initial state is left to a linkage, the
+    flight phase of a whole jump); ``table`` (a ``TableSpec``) keeps every point behind the
+    edge above that table (default: the take-off's own ``table``)."""
     ocp = OCP()
     q, qd = _declare_states(ocp, jumper.n_links)
     torques = joint_torques(ocp, problem, jumper)
     # the take-off's constants first: they keep their places among the NLP's constants
-    _initial_conditions(ocp, jumper, takeoff, q, qd)
+    if takeoff is not None:
+        _initial_conditions(ocp, jumper, takeoff, q, qd)
     F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
     qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
                         explicit=problem.transcription.dynamics == "explicit")
     if knee_locked(problem):
         set_locked_knee_simulation_rhs(ocp, jumper, q, qd, torques, F, MB)
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
-    table = problem.takeoff.table
+    table = problem.takeoff.table if table is None else table
     x_ankle = flight_constraints(ocp, problem, jumper, hill, q, qd, qdd,
                                  table=None if table is None else
                                  (math.radians(table.angle_deg), table.length))

@@ -121,7 +121,8 @@ class TablePhase:
 
 
 def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | None = None,
-                      duration_guess: float | None = None) -> TablePhase:
+                      duration_guess: float | None = None,
+                      flight_posture: bool = False) -> TablePhase:
     """The table phase as an OCP (docs/MODELLING.md).
 
     Parameters
@@ -137,6 +138,9 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
         adds its own).
     duration_guess : float, optional
         Initial guess of the duration [s] (default: the length over the in-run speed).
+    flight_posture : bool
+        Leave the table in a posture the flight's joint limits admit (theta at most its flight
+        bound at the edge): the table phase alone as a first guess of the whole jump.
 
     Returns
     -------
@@ -175,8 +179,14 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     if hold:
         ocp.set_implicit(ca.vertcat(*[qdd[i] - qdd[2] for i in range(3, nq)]), scale=1.0)
     else:
-        joint_constraints(ocp, problem, jumper, q, qd, qdd,
-                          theta_max_deg=problem.joint_limits.table_theta_max_deg)
+        theta = joint_constraints(ocp, problem, jumper, q, qd, qdd,
+                                  theta_max_deg=problem.joint_limits.table_theta_max_deg)[0]
+        if flight_posture:
+            ocp.subject_to_final(theta, -np.inf, math.radians(problem.joint_limits.theta_deg[1]),
+                                 name="flight's theta at the edge")
+            # and the knee nearly straight, as the flight wants it
+            ocp.subject_to_final(q[4] - q[3], -np.inf, math.radians(30.0),
+                                 name="knee nearly straight at the edge")
 
     # start: the crouch, sliding at the in-run speed
     q0, qd0 = start_state(jumper, table, ir.speed, ir.start_distance, ir.crouch_deg)
@@ -214,6 +224,12 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     v_cm = ch.com_velocity(q, qd)
     v_normal = v_cm[0] * math.sin(table.gamma) + v_cm[1] * math.cos(table.gamma)
     reg = problem.objective.torque_regularisation
+    if hold and ir.free_crouch:
+        # the crouch nearest the in-run crouch that can be held to the edge (the posture is
+        # constant, so its value at the end is the crouch's)
+        th_in = np.radians(normalised_angles_deg(ir.crouch_deg))
+        ocp.minimize_mayer(100.0 * ca.sumsqr(ca.diff(q[2:]) - np.diff(th_in)),
+                           name="distance from the in-run crouch")
     if objective == "max-normal-velocity":
         ocp.minimize_mayer(-v_normal, name="normal velocity at the edge")
     if reg > 0:
@@ -254,10 +270,10 @@ def table_guess(jumper: Jumper, problem: JumperProblem, n: int = 41) -> dict:
 
 
 # -- results ------------------------------------------------------------------------------------
-def _point_values(sol, tp: TablePhase, exprs: dict) -> dict:
-    """Expressions in the phase's symbols evaluated at every point of the solution (t0 and the
-    collocation points, as ``sol.t``)."""
-    ocp = tp.ocp
+def point_values(sol, ocp: OCP, exprs: dict) -> dict:
+    """Expressions in the symbols of ``ocp`` (states, controls, algebraics, der(state),
+    constants) evaluated at every point of its solution ``sol`` (t0 and the collocation
+    points, as ``sol.t``); vector expressions give (rows, points) arrays."""
     syms, cols = [], []
     for name, var in ocp.variables.items():
         if var.role == "parameter":
@@ -326,7 +342,7 @@ def table_result(sol, tp: TablePhase, jumper: Jumper) -> TableResult:
              "joint_power": tp.joint_power, "friction_power": tp.friction_power,
              "air_power": tp.air_power, "energy": tp.energy, "v_cm": v_cm,
              "H": ch.angular_momentum_about_com(q, qd)}
-    v = _point_values(sol, tp, exprs)
+    v = point_values(sol, tp.ocp, exprs)
     N, Nc = v["N"], v["Nc"]
     with np.errstate(divide="ignore", invalid="ignore"):
         c = np.where(N > 1e-6, Nc / N, np.nan)

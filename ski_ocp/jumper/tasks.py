@@ -9,6 +9,7 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.flights import refine_optimal, solve_optimal, solve_rigid
+from ski_ocp.jumper.jump import jump_task, table_task
 from ski_ocp.jumper.measured_tasks import inverse_dynamics_task, track_task
 from ski_ocp.jumper.model import simulate_flight
 from ski_ocp.jumper.tables import (
@@ -114,3 +115,6 @@ def simulate(problem: JumperProblem, progress=None) -> RunResult:
 # measured flights (ski_ocp.jumper.measured_tasks)
 inverse_dynamics = inverse_dynamics_task
 track = track_task
+# the take-off on the table (ski_ocp.jumper.jump)
+jump = jump_task
+table = table_task

@@ -234,6 +234,8 @@ class TableSpec(_Strict):
     angle_deg: Finite = Field(10.0, ge=0, le=30, description="inclination γ [deg]")
     length: Finite = Field(6.0, gt=0, le=30, description="length along the table [m]")
     mu: Finite = Field(0.03, ge=0, lt=1, description="ski-snow friction coefficient")
+    intervals: Int = Field(20, ge=2, le=2000,
+                           description="collocation intervals of the table phase")
 
 
 class Inrun(_Strict):
@@ -496,6 +498,11 @@ class JumperProblem(_Strict):
             raise _field_error(("jumper", "knee"), "measured flights have four links: the "
                                "five-link jumper is not available for this task",
                                self.jumper.knee)
+        kind = self.objective.kind
+        if (self.task == "table") != (kind in ("max-normal-velocity", "hold-crouch")):
+            raise _field_error(("objective", "kind"), f"'{kind}' is not an objective of task "
+                               f"'{self.task}' (the table phase alone: max-normal-velocity "
+                               "or hold-crouch; flights and the whole jump: max-distance)", kind)
         if self.task in ("jump", "table"):
             ir, tb = self.inrun, self.table
             if ir.start_distance > tb.length:

@@ -164,9 +164,11 @@ def test_five_link_optimal_flight_bends_no_knee_it_would_pay_for(tmp_path):
 @pytest.mark.parametrize("overrides, field", [
     (["jumper.knee=true", "takeoff.preset=null", "takeoff.vx=23.7", "takeoff.vy=0",
       "takeoff.angles_deg=[30, 50, 30, 225]"], "takeoff.angles_deg"),
-    (["jumper.knee=true", "task=table", "inrun.crouch_deg=[-10, 55, 200, 15, 190]"],
+    (["jumper.knee=true", "task=table", "objective.kind=max-normal-velocity",
+      "inrun.crouch_deg=[-10, 55, 200, 15, 190]"],
      "inrun.crouch_deg"),
-    (["jumper.knee=true", "task=table", "table.length=14"], "table.length"),
+    (["jumper.knee=true", "task=table", "objective.kind=hold-crouch", "table.length=14"],
+     "table.length"),
     (["jumper.knee=true", "takeoff.omega=[-0.34, -0.34, -0.34, -0.34]"], "takeoff.omega"),
 ])
 def test_bad_five_link_input_is_one_line_naming_the_field_and_exit_2(tmp_path, capsys,

@@ -1,0 +1,349 @@
+"""The whole jump: the take-off on the table, then the flight, optimised together
+(docs/MODELLING.md).
+
+Two phases of the multi-phase engine (``ski_ocp.ocp.phases``): ``table`` (the five-link jumper's
+skis flat on the table, from the in-run crouch to the ankle at the edge, free duration) and
+``flight`` (the optimal flight of the jumper, every point above the table's line behind the
+edge and above the hill), the state continuous between them. Objective: the jump distance,
+with the torque regulariser over both phases.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import casadi as ca
+import numpy as np
+
+from ski_ocp.jumper import build
+from ski_ocp.jumper.guess import guess_from_flight, posture_flight
+from ski_ocp.jumper.model import Jumper, Takeoff, posture_angles
+from ski_ocp.jumper.statements import (
+    build_optimal,
+    ipopt_options,
+    posture_rates,
+    state_names,
+    transcription_of,
+)
+from ski_ocp.jumper.table import (
+    JOINT_NAMES,
+    build_table_phase,
+    point_values,
+    start_state,
+    table_guess,
+    table_of,
+    table_result,
+)
+from ski_ocp.jumper.tables import (
+    hill_table,
+    jumper_columns,
+    summary_of,
+    units_of,
+    wind_summary,
+)
+from ski_ocp.ocp.dae import quadrature
+from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.problems.schema import JumperProblem
+from ski_ocp.results.record import RunResult
+
+
+def fo_distance(jumper, hill, sol) -> float:
+    """Jump distance [m] of a flight solution (the ankle's x at its end)."""
+    q, _ = _state_at_end(sol, jumper)
+    return float(hill.jump_distance(jumper.points(q)["ankle"][0]))
+
+
+def takeoff_block(jumper: Jumper, q, qd, table=None) -> dict:
+    """A ``takeoff:`` block of a problem file from a state at the edge: the ankle's position
+    [m], the CM velocity (vx, vy) [m/s], the absolute angles [deg] and each link's angular
+    rate [rad/s], and the table it left (``{angle_deg, length, mu}``) if any."""
+    q, qd = np.asarray(q, dtype=float).ravel(), np.asarray(qd, dtype=float).ravel()
+    v_cm = np.asarray(jumper.chain.com_velocity(q, qd), dtype=float).ravel()
+    ankle = jumper.points(q)["ankle"]
+    block = {"vx": float(v_cm[0]), "vy": float(v_cm[1]),
+             "angles_deg": [float(a) for a in np.degrees(q[2:])],
+             "omega": [float(w) for w in qd[2:]],
+             "position": [float(ankle[0]), float(ankle[1])]}
+    if table is not None:
+        block["table"] = dict(table)
+    return block
+
+
+def takeoff_of_block(block: dict) -> Takeoff:
+    """The :class:`Takeoff` of a ``takeoff:`` block."""
+    return Takeoff(block["vx"], block["vy"], tuple(block["angles_deg"]), tuple(block["omega"]),
+                   tuple(block["position"]))
+
+
+def _state_at_end(sol, jumper):
+    q_names, qd_names, _ = state_names(jumper)
+    q = np.array([np.ravel(sol.states[n])[-1] for n in q_names])
+    qd = np.array([np.ravel(sol.states[n])[-1] for n in qd_names])
+    return q, qd
+
+
+class WholeJump:
+    """The whole-jump problem of one problem file: both phases built once; solved again with
+    other constants (in-run speed, wind) from a neighbour's solution (a sweep)."""
+
+    def __init__(self, problem: JumperProblem):
+        self.problem = problem
+        self.jumper, self.hill = build.jumper(problem), build.hill(problem)
+        build.inrun_crouch(problem)
+        self.table = table_of(problem)
+        spec = problem.table
+        self.tp = build_table_phase(problem, self.jumper, objective=None)
+        self.table_block = {"angle_deg": spec.angle_deg, "length": spec.length, "mu": spec.mu}
+        self._guess, self._tf = None, 3.5
+        self._guess = self._first_guess()
+        flight = build_optimal(problem, self.jumper, self.hill, None, self._tf, table=spec)
+        self.flight = flight
+        tr = transcription_of(problem)
+        self.mp = MultiPhaseOCP()
+        self.mp.add_phase("table", self.tp.ocp, transcription=tr, intervals=spec.intervals)
+        self.mp.add_phase("flight", flight.ocp, transcription=tr,
+                          intervals=problem.transcription.intervals)
+        self.mp.link("table", "flight")
+        self.nlp = MultiPhaseNLP(self.mp)
+
+    def _first_guess(self) -> dict:
+        """The table phase alone, maximising the velocity normal to the table at the edge
+        (leaving in a posture the flight admits), then the optimal flight from there."""
+        problem, jumper = self.problem, self.jumper
+        tr = transcription_of(problem)
+        tp = build_table_phase(problem, jumper, objective="max-normal-velocity",
+                               flight_posture=True)
+        nlp = CollocationNLP(tp.ocp, tr, intervals=problem.table.intervals)
+        sol_t = nlp.solve(guess=table_guess(jumper, problem), solver_options=ipopt_options(problem))
+        q, qd = _state_at_end(sol_t, jumper)
+        takeoff = takeoff_of_block(takeoff_block(jumper, q, qd))
+        rigid = posture_flight(jumper, self.hill, takeoff, problem.simulation_t_max)
+        tf = rigid.flight_time if rigid.success else 3.5
+        fo = build_optimal(problem, jumper, self.hill, takeoff, tf, table=problem.table)
+        nlp_f = CollocationNLP(fo.ocp, tr, intervals=problem.transcription.intervals)
+        sol_f = nlp_f.solve(guess=guess_from_flight(jumper, rigid),
+                            solver_options=ipopt_options(problem))
+        self._tf = sol_f.final_time if sol_f.success else tf
+        self.guess_label = (
+            "table phase alone maximising the take-off's normal velocity "
+            f"({sol_t.status}), then the optimal flight from its edge state (from a flight "
+            f"steered to Table 3's posture; {sol_f.status}, "
+            f"{fo_distance(jumper, self.hill, sol_f):.2f} m)")
+        return {"table": sol_t, "flight": sol_f}
+
+    def constants(self, speed: float | None = None, wind=None) -> dict:
+        """NLP constants for another in-run speed [m/s] or wind (a ``WindField`` with the built
+        one's stations)."""
+        ir = self.problem.inrun
+        q0, qd0 = start_state(self.jumper, self.table, ir.speed if speed is None else speed,
+                              ir.start_distance, ir.crouch_deg)
+        out = {"table_q0": q0, "table_qd0": qd0}
+        if wind is not None:
+            out["wind"] = wind.values
+        return out
+
+    def solve(self, guess=None, constants=None, progress=None):
+        """Solve; ``guess`` None starts from the first guess (table alone, rigid flight)."""
+        problem = self.problem
+        return self.nlp.solve(guess=self._guess if guess is None else guess,
+                              solver_options=ipopt_options(problem), jit=problem.solver.jit,
+                              callback=progress, constants=constants)
+
+
+# -- results ------------------------------------------------------------------------------------
+def _energy_balance_flight(sol, flight, jumper) -> dict:
+    """Joint work and air work of the flight against its change of energy [J]."""
+    ocp, q, qd, torques = flight.ocp, flight.q, flight.qd, flight.torques
+    ch = jumper.chain
+    F_MB = jumper.aero_expressions(q, qd)
+    rel = [qd[3 + k] - qd[2 + k] for k in range(ch.n - 1)]
+    exprs = {"joint": ca.vertcat(*[torques[k] * rel[k] for k in range(ch.n - 1)]),
+             "air": F_MB["Fx"] * qd[0] + F_MB["Fy"] * qd[1] + F_MB["MB"] * qd[2],
+             "energy": ch.kinetic_energy(q, qd) + ch.potential_energy(q)}
+    v = point_values(sol, ocp, exprs)
+    work = {name: quadrature(sol, v["joint"][k]) for k, name in enumerate(JOINT_NAMES)}
+    air = quadrature(sol, v["air"])
+    dE = float(v["energy"][-1] - v["energy"][0])
+    return {"joint_work_flight_J": work, "air_work_flight_J": air, "energy_change_flight_J": dE,
+            "residual": dE - sum(work.values()) - air}
+
+
+def table_clearance_between_points(sol, jumper, gamma, n: int = 2001) -> float:
+    """Smallest height of any point behind the edge above the table's line [m] on a fine
+    time grid of the flight's first second (between the collocation points too)."""
+    t = np.linspace(0.0, min(1.0, sol.final_time), n)
+    q_names = state_names(jumper)[0]
+    Q = np.vstack([np.ravel(sol.sample(name, t)) for name in q_names])
+    P = np.array(jumper.functions["points"].map(n)(Q).full())     # 2 x (points n)
+    x, y = P[0], P[1]
+    behind = x <= 0
+    if not behind.any():
+        return float("nan")
+    normal = x * math.sin(gamma) + y * math.cos(gamma)
+    return float(normal[behind].min())
+
+
+def active_bounds(sol, problem: JumperProblem, jumper: Jumper, q, qd, torques, ocp,
+                  on_table: bool) -> list:
+    """The bounds that bind in a phase: torques at their bounds, joint angles and rates at
+    their limits (within 1e-4 of the range) at any of the phase's points."""
+    c, lim = problem.controls, problem.joint_limits
+    names = state_names(jumper)[2]
+    bounds = {"Ta": c.ankle_torque, "Tk": c.knee_torque, "Th": c.hip_torque,
+              "Ts": c.shoulder_torque}
+    out = []
+    for k, name in enumerate(names):
+        b = bounds[name]
+        values = np.ravel(sol.controls.get(name, sol.algebraics.get(name, np.zeros(1))))
+        tol = 1e-4 * (b.ub - b.lb)
+        if np.any(values >= b.ub - tol) or np.any(values <= b.lb + tol):
+            out.append(f"{name} torque")
+    theta, sigma, phi, kappa = posture_angles(q, jumper.links)
+    rates = posture_rates(jumper, q, qd)
+    theta_hi = lim.table_theta_max_deg if on_table else lim.theta_deg[1]
+    limits = {"theta": (theta, (lim.theta_deg[0], theta_hi)), "sigma": (sigma, lim.sigma_deg),
+              "phi": (phi, lim.phi_deg), "kappa": (kappa, lim.kappa_deg)}
+    exprs = {name: e for name, (e, _) in limits.items()}
+    exprs["rates"] = rates
+    v = point_values(sol, ocp, exprs)
+    for name, (_, (lo, hi)) in limits.items():
+        vals = np.degrees(v[name][1:])
+        if np.any(vals >= hi - 1e-4 * (hi - lo)) or np.any(vals <= lo + 1e-4 * (hi - lo)):
+            out.append(f"{name} limit")
+    rate_lim = [lim.rate_limit] * 3 + [lim.knee_rate_limit]
+    for k, name in enumerate(("theta", "sigma", "phi", "kappa")):
+        if np.any(np.abs(v["rates"][k][1:]) >= rate_lim[k] * (1 - 1e-4)):
+            out.append(f"{name} rate")
+    return out
+
+
+def jump_numbers(wj: WholeJump, sol) -> dict:
+    """The whole jump's numbers (docs/MODELLING.md) from its solution."""
+    jumper, problem = wj.jumper, wj.problem
+    sol_t, sol_f = sol.phase("table"), sol.phase("flight")
+    res_t = table_result(sol_t, wj.tp, jumper)
+    ef = _energy_balance_flight(sol_f, wj.flight, jumper)
+    q_t, qd_t = _state_at_end(sol_t, jumper)
+    q_f, qd_f = _state_at_end(sol_f, jumper)
+    x_ankle = float(jumper.points(q_f)["ankle"][0])
+    n = dict(res_t.numbers)
+    n.update({
+        "distance_m": float(wj.hill.jump_distance(x_ankle)),
+        "flight_time_s": float(sol_f.final_time),
+        "ski_angle_to_slope_deg": float(np.degrees(q_f[2] - math.atan(wj.hill.slope(x_ankle)))),
+        "energy_balance_residual_J": {"table": res_t.energy_residual, "flight": ef["residual"]},
+        "joint_work_flight_J": ef["joint_work_flight_J"],
+        "air_work_flight_J": ef["air_work_flight_J"],
+        "energy_change_flight_J": ef["energy_change_flight_J"],
+        "takeoff_state": takeoff_block(jumper, q_t, qd_t, wj.table_block),
+        "table_clearance_min_m": table_clearance_between_points(sol_f, jumper, wj.table.gamma),
+        "active_bounds": {
+            "table": active_bounds(sol_t, problem, jumper, wj.tp.q, wj.tp.qd, wj.tp.torques,
+                                   wj.tp.ocp, True),
+            "flight": active_bounds(sol_f, problem, jumper, wj.flight.q, wj.flight.qd,
+                                    wj.flight.torques, wj.flight.ocp, False)},
+    })
+    return n
+
+
+def jump_columns(wj: WholeJump, sol, n_table: int = 101, n_flight: int = 401) -> dict:
+    """Trajectory columns over both phases (absolute time; ``on_table`` 1 on the table), with
+    the snow's normal force N [N] and centre of pressure c [m] (NaN in the air)."""
+    jumper = wj.jumper
+    q_names, qd_names, u_names = state_names(jumper)
+    parts = []
+    for name, n in (("table", n_table), ("flight", n_flight)):
+        ph = sol.phase(name)
+        info = sol.phase_info(name)
+        t = np.linspace(0.0, ph.final_time, n)
+        if name == "flight":
+            t = t[1:]        # the edge is the table's last row
+        q = np.vstack([np.ravel(ph.sample(k, t)) for k in q_names])
+        qd = np.vstack([np.ravel(ph.sample(k, t)) for k in qd_names])
+        T = np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
+        cols = jumper_columns(jumper, info.start + t, q, qd, T)
+        cols["on_table"] = np.full(t.size, 1.0 if name == "table" else 0.0)
+        if name == "table":
+            lam = np.asarray(ph.sample("lam", t)).reshape(t.size, -1)
+            N, Nc = -lam[:, 0], -lam[:, 1]
+            cols["N"] = N
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cols["c"] = np.where(N > 1e-6, Nc / N, np.nan)
+        else:
+            cols["N"] = np.full(t.size, np.nan)
+            cols["c"] = np.full(t.size, np.nan)
+        parts.append(cols)
+    return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def solve_jump(problem: JumperProblem, progress=None):
+    """Build and solve the whole jump; returns (WholeJump, solution, numbers)."""
+    t0 = time.perf_counter()
+    wj = WholeJump(problem)
+    sol = wj.solve(progress=progress)
+    numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+               "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+               "constraint_violation": sol.constraint_violation,
+               "guess_used": wj.guess_label}
+    numbers.update(jump_numbers(wj, sol))
+    numbers["wall_time_s"] = time.perf_counter() - t0
+    return wj, sol, numbers
+
+
+# -- tasks --------------------------------------------------------------------------------------
+def jump_task(problem: JumperProblem, progress=None):
+    """``task: jump``: the whole jump (table, then flight) optimised together."""
+    wj, sol, numbers = solve_jump(problem, progress)
+    summary = summary_of(problem, **numbers)
+    if not sol.success:
+        summary["status_message"] = f"the solver stopped: {sol.status}"
+    cols = jump_columns(wj, sol)
+    summary.update(wind_summary(problem, wj.hill, cols))
+    return RunResult("jumper", problem.task, bool(sol.success), summary, cols,
+                     {**units_of(wj.jumper), **PHASE_UNITS},
+                     tables={"hill.csv": hill_table(wj.hill)}, solution=sol)
+
+
+PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",
+               "c": "m (centre of pressure along the ski from the tail)"}
+
+
+def table_task(problem: JumperProblem, progress=None):
+    """``task: table``: the table phase alone, maximising the velocity normal to the table at
+    the edge (``objective.kind: max-normal-velocity``) or holding the crouch
+    (``hold-crouch``)."""
+    t0 = time.perf_counter()
+    jumper = build.jumper(problem)
+    build.inrun_crouch(problem)
+    tp = build_table_phase(problem, jumper, objective=problem.objective.kind)
+    nlp = CollocationNLP(tp.ocp, transcription_of(problem), intervals=problem.table.intervals)
+    sol = nlp.solve(guess=table_guess(jumper, problem), solver_options=ipopt_options(problem),
+                    callback=progress)
+    res = table_result(sol, tp, jumper)
+    q, qd = _state_at_end(sol, jumper)
+    spec = problem.table
+    numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
+               "objective_terms": sol.objective_terms, "iterations": sol.iterations,
+               "constraint_violation": sol.constraint_violation, **res.numbers,
+               "energy_balance_residual_J": {"table": res.energy_residual},
+               "takeoff_state": takeoff_block(jumper, q, qd, {"angle_deg": spec.angle_deg,
+                                                              "length": spec.length,
+                                                              "mu": spec.mu}),
+               "wall_time_s": time.perf_counter() - t0}
+    if problem.objective.kind != "hold-crouch":
+        numbers["active_bounds"] = {"table": active_bounds(sol, problem, jumper, tp.q, tp.qd,
+                                                           tp.torques, tp.ocp, True)}
+    t = np.linspace(0.0, sol.final_time, 201)
+    q_names, qd_names, u_names = state_names(jumper)
+    cols = jumper_columns(jumper, t, np.vstack([np.ravel(sol.sample(k, t)) for k in q_names]),
+                          np.vstack([np.ravel(sol.sample(k, t)) for k in qd_names]),
+                          np.vstack([np.ravel(sol.sample(k, t)) for k in u_names]))
+    lam = np.asarray(sol.sample("lam", t)).reshape(t.size, -1)
+    cols["on_table"] = np.ones(t.size)
+    cols["N"] = -lam[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cols["c"] = np.where(cols["N"] > 1e-6, -lam[:, 1] / cols["N"], np.nan)
+    return RunResult("jumper", problem.task, bool(sol.success), summary_of(problem, **numbers),
+                     cols, {**units_of(jumper), **PHASE_UNITS}, solution=sol)
