@@ -6,6 +6,7 @@ import json
 import sys
 from pathlib import Path
 
+from ski_ocp.jumper.jump_plots import jump_figures
 from ski_ocp.jumper.measured_plots import measured_figures
 from ski_ocp.jumper.plots import jumper_figures
 from ski_ocp.results.tables import dumps, read_csv, write_atomic
@@ -26,6 +27,8 @@ def plot_result_dir(result_dir, formats=None) -> list[Path]:
         paths = jumper_figures(result_dir, summary, tr, formats=formats)
         if summary.get("task") in ("inverse-dynamics", "track"):
             paths = list(paths) + measured_figures(result_dir, summary, tr, formats=formats)
+        if summary.get("task") in ("jump", "table"):
+            paths = list(paths) + jump_figures(result_dir, summary, tr, formats=formats)
     return sorted(paths)
 
 

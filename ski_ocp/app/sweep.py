@@ -64,6 +64,7 @@ from ski_ocp.app.run import run
 from ski_ocp.app.sweep_plots import plot_sweep
 from ski_ocp.app.sweep_points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError, Interrupted
+from ski_ocp.jumper.jump import JumpChain
 from ski_ocp.jumper.sweep import JumperChain, sweep_sensitivity
 from ski_ocp.jumper.wind_study import readme_lines as wind_readme_lines
 from ski_ocp.jumper.wind_study import varies_wind, wind_study
@@ -239,6 +240,8 @@ class SweepPlan:
         p = self.problem
         if p.model == "jumper" and p.task == "optimal":
             return "jumper-optimal"
+        if p.model == "jumper" and p.task == "jump":
+            return "jumper-jump"
         if p.model == "skier" and p.task in SKIER_PUSH_TASKS:
             return "skier-push"
         return "generic"
@@ -348,7 +351,7 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
     for a parent that does not share the folder)."""
     out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
     chains = {"jumper-optimal": JumperChain(task.get("predictor", "auto")),
-              "skier-push": SkierChain()}
+              "jumper-jump": JumpChain(), "skier-push": SkierChain()}
     records = []
     last = None  # ('solution', Solution) | ('saved', key) of the last converged point
     pending = None  # a failed point waiting for its other neighbour: (entry, record)
@@ -369,6 +372,8 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
         d = entry["data"]
         if d["model"] == "jumper" and d.get("task") == "optimal":
             return "jumper-optimal"
+        if d["model"] == "jumper" and d.get("task") == "jump":
+            return "jumper-jump"
         if d["model"] == "skier" and d.get("task") in SKIER_PUSH_TASKS:
             return "skier-push"
         return "generic"

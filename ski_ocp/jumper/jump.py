@@ -10,6 +10,7 @@ with the torque regulariser over both phases.
 
 from __future__ import annotations
 
+import json
 import math
 import time
 
@@ -47,6 +48,7 @@ from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.problems.schema import JumperProblem
 from ski_ocp.results.record import RunResult
+from ski_ocp.results.tables import csv_text
 
 
 def fo_distance(jumper, hill, sol) -> float:
@@ -347,3 +349,65 @@ def table_task(problem: JumperProblem, progress=None):
         cols["c"] = np.where(cols["N"] > 1e-6, -lam[:, 1] / cols["N"], np.nan)
     return RunResult("jumper", problem.task, bool(sol.success), summary_of(problem, **numbers),
                      cols, {**units_of(jumper), **PHASE_UNITS}, solution=sol)
+
+
+# -- sweeps -------------------------------------------------------------------------------------
+JUMP_POINT_FIELDS = ("distance_m", "flight_time_s", "table_time_s", "objective",
+                     "objective_terms", "constraint_violation", "takeoff_velocity_mps",
+                     "takeoff_angular_momentum_kgm2ps", "peak_normal_force_bw",
+                     "min_normal_force_N", "cop_range_m", "joint_work_table_J",
+                     "energy_balance_residual_J", "table_clearance_min_m", "active_bounds",
+                     "takeoff_state")
+
+
+def _jump_signature(data: dict) -> str:
+    """What the whole jump's NLP depends on: all but the in-run speed and the wind's values
+    (its NLP constants); the wind's station positions are part of the NLP."""
+    rest = {k: v for k, v in data.items() if k not in ("name", "description", "sweep", "wind")}
+    rest["inrun"] = {k: v for k, v in (data.get("inrun") or {}).items() if k != "speed"}
+    stations = (data.get("wind") or {}).get("stations")
+    rest["wind_stations_x"] = None if stations is None else [s["x"] for s in stations]
+    return json.dumps(rest, sort_keys=True)
+
+
+class JumpChain:
+    """Solves whole jumps along a sweep's chain: one built WholeJump while only the in-run
+    speed or the wind's values vary, each point warm-started from its converged neighbour."""
+
+    def __init__(self):
+        self.wj, self.signature = None, None
+
+    def guess_from_csv(self, path):
+        """No warm start from a saved trajectory: a resumed chain starts cold."""
+        del path
+        return None
+
+    def attempt(self, problem, data, guess, label):
+        """One solve; returns (solution, attempt record, numbers)."""
+        t0 = time.perf_counter()
+        sig = _jump_signature(data)
+        if guess is None or sig != self.signature or self.wj is None:
+            self.wj, self.signature = WholeJump(problem), sig
+            guess, label = None, "cold"
+        wj = self.wj
+        wind = build.wind(problem)
+        constants = wj.constants(speed=problem.inrun.speed, wind=wind)
+        sol = wj.solve(guess=guess, constants=constants)
+        wj.problem = problem
+        rec = {"start": label, "status": sol.status, "success": bool(sol.success),
+               "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
+               "guess_used": wj.guess_label if label == "cold" else
+               "warm start from the neighbouring whole jump",
+               "method": "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"}
+        if not sol.success:
+            rec["reason"] = f"the solver stopped: {sol.status}"
+        return sol, rec, None
+
+    def finish(self, problem, sol, nums):
+        """The point's numbers and trajectory text."""
+        del nums
+        numbers = jump_numbers(self.wj, sol)
+        out = {k: numbers[k] for k in JUMP_POINT_FIELDS if k in numbers}
+        cols = jump_columns(self.wj, sol)
+        out.update(wind_summary(problem, self.wj.hill, cols))
+        return out, csv_text(cols)

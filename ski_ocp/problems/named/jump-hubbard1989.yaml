@@ -1,0 +1,7 @@
+description: The whole jump at an in-run speed of 23.5 m/s - the five-link jumper's take-off on the 10 deg table from the in-run crouch, then the flight, optimised together (maximise jump distance)
+model: jumper
+task: jump
+jumper:
+  knee: true
+inrun:
+  speed: 23.5

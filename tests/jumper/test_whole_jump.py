@@ -1,0 +1,90 @@
+"""The whole jump (table, then flight): the principle of optimality at the edge, and what the
+take-off's extension is worth against a held crouch (five-link jumper, docs/MODELLING.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from ski_ocp.app.run import run
+from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.tables import distance_of
+from ski_ocp.problems.loading import load
+
+COARSE = ["transcription.intervals=20", "table.intervals=10"]
+
+
+def _flight_from(takeoff_state, *extra):
+    return run(_flight_problem(takeoff_state, *extra)).summary
+
+
+@pytest.fixture(scope="module")
+def whole_jump_result():
+    res = run(load("jump-hubbard1989", COARSE)[0])
+    assert res.success, res.summary["status"]
+    return res
+
+
+@pytest.fixture(scope="module")
+def whole_jump(whole_jump_result):
+    return whole_jump_result.summary
+
+
+def _flight_problem(takeoff_state, *extra):
+    sets = ["jumper.knee=true", "takeoff.preset=null", *COARSE[:1], *extra]
+    sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in takeoff_state.items()]
+    return load("hubbard1989-optimal", sets)[0]
+
+
+@pytest.mark.slow
+def test_flight_from_the_whole_jumps_takeoff_state_reaches_its_distance(whole_jump_result):
+    """Principle of optimality: the flight part of the optimal whole jump is the optimal
+    flight from the state it leaves the edge in (the flight keeps above the table it left).
+    Started from the whole jump's flight, the flight-only problem stays at that distance; from
+    its own first guess it finds no longer flight (local optima: docs/MODELLING.md)."""
+    whole = whole_jump_result.summary
+    state = whole["takeoff_state"]
+    assert state["table"] == {"angle_deg": 10.0, "length": 6.0, "mu": 0.03}
+    assert state["position"] == pytest.approx([0.0, 0.0], abs=1e-7)
+    problem = _flight_problem(state)
+    flight = OptimalFlight(problem)
+    sol, _ = flight.solve(guess=whole_jump_result.solution.phase("flight"))
+    assert sol.success
+    assert distance_of(flight.jumper, flight.hill, sol) == pytest.approx(whole["distance_m"],
+                                                                          abs=1e-3)
+    assert sol.final_time == pytest.approx(whole["flight_time_s"], abs=1e-3)
+    cold = run(problem).summary
+    assert cold["success"]
+    assert cold["distance_m"] <= whole["distance_m"] + 1e-3
+
+
+@pytest.mark.slow
+def test_whole_jump_closes_its_energy_balances_and_keeps_above_the_table(whole_jump):
+    res = whole_jump["energy_balance_residual_J"]
+    work = whole_jump["joint_work_table_J"]
+    assert abs(res["table"]) < 1e-3 * sum(abs(w) for w in work.values()) + 0.1
+    assert whole_jump["min_normal_force_N"] >= -1e-6
+    lo, hi = whole_jump["cop_range_m"]
+    assert 0.0 - 1e-6 <= lo <= hi <= 2.57 + 1e-6
+    # between the collocation points the skis dip below the table's line by less than a mm
+    assert whole_jump["table_clearance_min_m"] > -1e-3
+    assert 0.15 < whole_jump["table_time_s"] < 0.35
+    v = whole_jump["takeoff_velocity_mps"]
+    g = math.radians(10.0)
+    assert v["v_normal"] == pytest.approx(v["vy"] * math.cos(g) + v["vx"] * math.sin(g))
+    assert v["v_normal"] > 1.0
+
+
+@pytest.mark.slow
+def test_a_held_crouch_flies_shorter_than_the_whole_jumps_extension(whole_jump):
+    held = run(load("jump-hubbard1989", COARSE + [
+        "task=table", "objective.kind=hold-crouch", "inrun.free_crouch=true"])[0]).summary
+    assert held["success"]
+    assert abs(held["takeoff_velocity_mps"]["v_normal"]) < 1e-6
+    # leaving crouched (theta above the flight's bound), the flight takes the table's bound
+    theta_max = held["resolved_problem"]["joint_limits"]["table_theta_max_deg"]
+    flight = _flight_from(held["takeoff_state"], f"joint_limits.theta_deg=[5, {theta_max}]")
+    assert flight["success"]
+    assert flight["distance_m"] < whole_jump["distance_m"] - 1.0
