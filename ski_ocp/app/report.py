@@ -22,12 +22,14 @@ from ski_ocp.app.report_measured import SWEEPS as MEASURED_SWEEPS
 from ski_ocp.app.report_wind import wind_section
 from ski_ocp.app.run import run
 from ski_ocp.errors import InputError
+from ski_ocp.jumper.jump_report import INRUN_SWEEP, JUMP_PROBLEMS, jump_section
 from ski_ocp.jumper.tables import SEED_REFERENCE
 from ski_ocp.results.store import check_output
 from ski_ocp.results.tables import read_csv, write_atomic
 
 # Order of the report; sweeps are run by `ski-ocp sweep` and linked when present.
-NAMED_SWEEPS = ["sweep-takeoff-vx", "sweep-skate-v0", "sweep-wind-uniform", "sweep-wind-phase"]
+NAMED_SWEEPS = ["sweep-takeoff-vx", "sweep-skate-v0", "sweep-wind-uniform", "sweep-wind-phase",
+                INRUN_SWEEP]
 JUMPER_PROBLEMS = ["hubbard1989-rigid", "hubbard1989-rigid-omega", "calibrate-hubbard1989",
                    "hubbard1989-optimal", "nykanen1988-optimal", "ulaga1988-optimal",
                    "edwards1988-optimal"]
@@ -434,8 +436,9 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
     jumper = [n for n in JUMPER_PROBLEMS if names is None or n in names]
     skier = [n for n in SKIER_PROBLEMS if names is None or n in names]
     measured = [n for n in MEASURED_PROBLEMS if names is None or n in names]
+    jumps = [n for n in JUMP_PROBLEMS if names is None or n in names]
     if resolve:
-        _solve_all(results_dir, jumper + skier + measured, quiet, formats)
+        _solve_all(results_dir, jumper + skier + measured + jumps, quiet, formats)
     if animate:
         _animate(results_dir, jumper + skier, quiet)
     lines = ["# ski_ocp — results and reproduction report", "",
@@ -462,6 +465,7 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
         lines.append("")
     lines += _sensitivity(results_dir)
     lines += wind_section(results_dir)
+    lines += jump_section(results_dir)
     lines += _bench(results_dir)
     lines += discussion(results_dir)
     path = results_dir / "REPORT.md"

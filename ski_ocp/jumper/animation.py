@@ -22,7 +22,7 @@ POINTS = ("ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist", "cm")
 def resample(tr, times):
     """The trajectory columns the animation needs, linearly interpolated at ``times`` [s]."""
     out = {"t": np.asarray(times, dtype=float)}
-    for p in POINTS:
+    for p in POINTS + (("knee",) if "x_knee" in tr else ()):
         for c in ("x", "y"):
             out[f"{c}_{p}"] = np.interp(out["t"], tr["t"], tr[f"{c}_{p}"])
     for c in ("vx_cm", "vy_cm"):
@@ -53,8 +53,19 @@ def animate_flight(summary, tr, hill, path, *, frames: int = 80, dpi: int = 80,
     """
     t = tr["t"]
     duration = float(t[-1] - t[0])
+    times = np.linspace(t[0], t[-1], frames)
+    table = None
+    if "on_table" in tr and np.any(tr["on_table"] > 0.5):
+        # the take-off on the table (a quarter of a second) gets frames of its own
+        edge = float(t[tr["on_table"] > 0.5][-1])
+        times = np.concatenate([np.linspace(t[0], edge, 20),
+                                np.linspace(edge, t[-1], frames)[1:]])
+        spec = (summary.get("resolved_problem") or {}).get("table") or {}
+        g, length = np.radians(spec.get("angle_deg", 10.0)), spec.get("length", 6.0)
+        table = (np.array([-length * np.cos(g), 0.0]), np.array([length * np.sin(g), 0.0]))
+    frames = times.size
     fps, slow = playback_fps(duration, frames)
-    s = resample(tr, np.linspace(t[0], t[-1], frames))
+    s = resample(tr, times)
     fig, ac = subplots(figsize=(8, 5))
     # the whole hill as an inset: at true scale a 100 m hill leaves the jumper a few pixels
     ax = ac.inset_axes([0.6, 0.5, 0.39, 0.44])
@@ -65,8 +76,11 @@ def animate_flight(summary, tr, hill, path, *, frames: int = 80, dpi: int = 80,
             a.plot(hill["x"], hill["y"], color="0.35", lw=1.0)
         a.set_aspect("equal")
         a.grid(alpha=0.3)
+    if table is not None:
+        for a in (ax, ac):
+            a.plot(*table, color="0.35", lw=2.0)
     ax.plot(tr["x_cm"], tr["y_cm"], color="tab:blue", lw=0.6, ls=":", alpha=0.6)
-    ax.set_xlim(-5, xmax)
+    ax.set_xlim(min(-5.0, float(np.min(tr["x_ski_tail"])) - 2), xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
         ax.set_ylim(float(np.min(hill["y"][sel])) - 3, float(np.max(tr["y_ski_tip"])) + 4)

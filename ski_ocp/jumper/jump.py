@@ -51,6 +51,16 @@ from ski_ocp.results.record import RunResult
 from ski_ocp.results.tables import csv_text
 
 
+def sampled_guess(sol, n: int = 2001) -> dict:
+    """A solution as time samples of its states and controls (a guess for another NLP: a
+    Solution of the same mesh would be taken as its raw scaled unknowns, and NLPs built for
+    other guesses scale the duration differently)."""
+    t = np.linspace(0.0, sol.final_time, n)
+    names = [k for k in (*sol.states, *sol.controls, *sol.algebraics) if not k.startswith("der(")]
+    return {"t": t, "final_time": sol.final_time,
+            **{k: np.asarray(sol.sample(k, t)).reshape(n, -1) for k in names}}
+
+
 def fo_distance(jumper, hill, sol) -> float:
     """Jump distance [m] of a flight solution (the ankle's x at its end)."""
     q, _ = _state_at_end(sol, jumper)
@@ -96,7 +106,9 @@ class WholeJump:
         build.inrun_crouch(problem)
         self.table = table_of(problem)
         spec = problem.table
-        self.tp = build_table_phase(problem, self.jumper, objective=None)
+        self.hold = problem.inrun.hold_crouch
+        self.tp = build_table_phase(problem, self.jumper,
+                                    objective="hold-crouch" if self.hold else None)
         self.table_block = {"angle_deg": spec.angle_deg, "length": spec.length, "mu": spec.mu}
         self._guess, self._tf = None, 3.5
         self._guess = self._first_guess()
@@ -115,8 +127,11 @@ class WholeJump:
         (leaving in a posture the flight admits), then the optimal flight from there."""
         problem, jumper = self.problem, self.jumper
         tr = transcription_of(problem)
-        tp = build_table_phase(problem, jumper, objective="max-normal-velocity",
-                               flight_posture=True)
+        if problem.inrun.hold_crouch:
+            tp = build_table_phase(problem, jumper, objective="hold-crouch")
+        else:
+            tp = build_table_phase(problem, jumper, objective="max-normal-velocity",
+                                   flight_posture=True)
         nlp = CollocationNLP(tp.ocp, tr, intervals=problem.table.intervals)
         sol_t = nlp.solve(guess=table_guess(jumper, problem), solver_options=ipopt_options(problem))
         q, qd = _state_at_end(sol_t, jumper)
@@ -128,12 +143,14 @@ class WholeJump:
         sol_f = nlp_f.solve(guess=guess_from_flight(jumper, rigid),
                             solver_options=ipopt_options(problem))
         self._tf = sol_f.final_time if sol_f.success else tf
+        table_label = ("table phase alone holding the crouch" if problem.inrun.hold_crouch
+                       else "table phase alone maximising the take-off's normal velocity")
         self.guess_label = (
-            "table phase alone maximising the take-off's normal velocity "
+            f"{table_label} "
             f"({sol_t.status}), then the optimal flight from its edge state (from a flight "
             f"steered to Table 3's posture; {sol_f.status}, "
             f"{fo_distance(jumper, self.hill, sol_f):.2f} m)")
-        return {"table": sol_t, "flight": sol_f}
+        return {"table": sampled_guess(sol_t), "flight": sampled_guess(sol_f)}
 
     def constants(self, speed: float | None = None, wind=None) -> dict:
         """NLP constants for another in-run speed [m/s] or wind (a ``WindField`` with the built
@@ -242,8 +259,8 @@ def jump_numbers(wj: WholeJump, sol) -> dict:
         "takeoff_state": takeoff_block(jumper, q_t, qd_t, wj.table_block),
         "table_clearance_min_m": table_clearance_between_points(sol_f, jumper, wj.table.gamma),
         "active_bounds": {
-            "table": active_bounds(sol_t, problem, jumper, wj.tp.q, wj.tp.qd, wj.tp.torques,
-                                   wj.tp.ocp, True),
+            "table": [] if wj.hold else active_bounds(sol_t, problem, jumper, wj.tp.q, wj.tp.qd,
+                                                      wj.tp.torques, wj.tp.ocp, True),
             "flight": active_bounds(sol_f, problem, jumper, wj.flight.q, wj.flight.qd,
                                     wj.flight.torques, wj.flight.ocp, False)},
     })

@@ -68,7 +68,9 @@ def stick_points(tr, k, magnify=1.0, lift=0.0):
         x = np.array([cx + magnify * (tr[f"x_{n}"][k] - cx) for n in names])
         y = np.array([cy + lift + magnify * (tr[f"y_{n}"][k] - cy) for n in names])
         return x, y
-    return {"skis": pts("ski_tail", "ski_tip"), "legs + torso": pts("ankle", "hip", "shoulder"),
+    # the five-link jumper's legs bend at the knee
+    legs = ("ankle", "knee", "hip", "shoulder") if "x_knee" in tr else ("ankle", "hip", "shoulder")
+    return {"skis": pts("ski_tail", "ski_tip"), "legs + torso": pts(*legs),
             "arms": pts("shoulder", "wrist")}
 
 

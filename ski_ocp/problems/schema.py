@@ -248,6 +248,8 @@ class Inrun(_Strict):
         description="in-run crouch: absolute angles th1..th5 [deg] (th1 = -γ on the table)")
     free_crouch: bool = Field(False, description="leave the crouch free within the joint "
                               "bounds (zero joint rates) instead of prescribing it")
+    hold_crouch: bool = Field(False, description="task jump: hold the posture on the table "
+                              "(no extension; the torques keep it), the flight optimised")
 
 
 class TakeoffSpec(_Strict):

@@ -3,13 +3,18 @@ constraint multipliers, the work of every force (five-link jumper, docs/MODELLIN
 
 from __future__ import annotations
 
+import json
 import math
 
 import casadi as ca
 import numpy as np
 import pytest
 
+from ski_ocp.app.figures import save_result
+from ski_ocp.app.run import check, run
 from ski_ocp.jumper import build
+from ski_ocp.jumper import model as jm
+from ski_ocp.jumper.jump import takeoff_of_block
 from ski_ocp.jumper.statements import ipopt_options, transcription_of
 from ski_ocp.jumper.table import (
     build_table_phase,
@@ -136,3 +141,26 @@ def test_a_held_crouch_leaves_the_table_along_it_and_does_no_joint_work(held, pu
     # the extension's take-off leaves with a normal velocity the held crouch does not have
     pushed_res = table_result(pushed[3], pushed[2], pushed[1])
     assert pushed_res.numbers["takeoff_velocity_mps"]["v_normal"] > 1.5
+
+
+def test_table_task_writes_its_figures_and_a_takeoff_block_a_flight_accepts(tmp_path):
+    problem = load("jump-hubbard1989", ["task=table", "objective.kind=max-normal-velocity",
+                                        "table.intervals=10"])[0]
+    res = run(problem)
+    assert res.success
+    where = save_result(res, tmp_path / "table")
+    for png in ("table_sticks.png", "table_forces.png"):
+        assert (where / png).stat().st_size > 10_000
+    summary = json.loads((where / "solution.json").read_text())
+    state = summary["takeoff_state"]
+    assert len(state["angles_deg"]) == len(state["omega"]) == 5
+    sets = ["jumper.knee=true", "takeoff.preset=null"]
+    sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in state.items()]
+    flight = load("hubbard1989-optimal", sets)[0]
+    check(flight)
+    assert flight.takeoff.table.angle_deg == 10.0
+    # the take-off block reproduces the state at the edge
+    q0, qd0 = jm.initial_state(build.jumper(flight), takeoff_of_block(state))
+    assert q0[2:] == pytest.approx(np.radians(state["angles_deg"]), abs=1e-12)
+    assert np.asarray(build.jumper(flight).chain.com_velocity(q0, qd0)).ravel() == \
+        pytest.approx([state["vx"], state["vy"]], abs=1e-10)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import math
 
+import numpy as np
 import pytest
 
 from ski_ocp.app.run import run
@@ -50,7 +51,13 @@ def test_flight_from_the_whole_jumps_takeoff_state_reaches_its_distance(whole_ju
     assert state["position"] == pytest.approx([0.0, 0.0], abs=1e-7)
     problem = _flight_problem(state)
     flight = OptimalFlight(problem)
-    sol, _ = flight.solve(guess=whole_jump_result.solution.phase("flight"))
+    # the whole jump's flight, sampled (a Solution of another NLP would be taken as its raw
+    # scaled unknowns when the meshes agree, and the two NLPs scale t_f differently)
+    ph = whole_jump_result.solution.phase("flight")
+    t = np.linspace(0.0, ph.final_time, 2001)
+    names = [n for n in (*ph.states, *ph.controls) if not n.startswith("der(")]
+    guess = {"t": t, "final_time": ph.final_time, **{n: np.ravel(ph.sample(n, t)) for n in names}}
+    sol, _ = flight.solve(guess=guess)
     assert sol.success
     assert distance_of(flight.jumper, flight.hill, sol) == pytest.approx(whole["distance_m"],
                                                                           abs=1e-3)

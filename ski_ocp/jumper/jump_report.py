@@ -1,0 +1,133 @@
+"""The report's whole-jump section, from saved result folders only (docs/MODELLING.md).
+
+Reads ``jump-hubbard1989`` (the whole jump), ``jump-hubbard1989-held`` (the same in-run with
+the posture held on the table), ``jump-hubbard1989-headwind``, ``hubbard1989-optimal`` (the
+flight-only optimum from Table 3's take-off of Hubbard et al. 1989) and the sweep
+``sweeps/sweep-inrun-speed/summary.csv``; every number below comes from there.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+JUMP_PROBLEMS = ["jump-hubbard1989", "jump-hubbard1989-held", "jump-hubbard1989-headwind"]
+INRUN_SWEEP = "sweep-inrun-speed"
+#: Table 2 of Hubbard et al. (1989), measured take-offs read on a 10 deg table,
+#: v_perp = vy cos(gamma) + vx sin(gamma) [m/s]
+TABLE2_NORMAL = {"M.N. (nykanen1988)": (23.8, -1.8), "P.U. (ulaga1988)": (23.8, -2.6),
+                 "M.E. (edwards1988)": (24.0, -2.9)}
+
+
+def _load(results_dir: Path, name: str) -> dict | None:
+    p = results_dir / name / "solution.json"
+    if not p.exists():
+        return None
+    data = json.loads(p.read_text())
+    return data if data.get("success") else None
+
+
+def _f(v, spec=".2f", unit=""):
+    return "—" if v is None else f"{format(v, spec)}{unit}"
+
+
+def inrun_rows(results_dir: Path) -> list[tuple[float, float]]:
+    """(v_in [m/s], distance [m]) of the converged points of the in-run speed sweep."""
+    p = results_dir / "sweeps" / INRUN_SWEEP / "summary.csv"
+    if not p.exists():
+        return []
+    rows = []
+    with p.open(newline="") as fh:
+        for r in csv.DictReader(fh):
+            if str(r.get("success")).lower() in ("true", "1") and r.get("distance_m"):
+                rows.append((float(r["inrun.speed"]), float(r["distance_m"])))
+    return sorted(rows)
+
+
+def distance_per_inrun_speed(rows) -> float | None:
+    """Least-squares slope d(distance)/d(v_in) [m per m/s] over the sweep's points."""
+    if len(rows) < 2:
+        return None
+    v, d = np.array(rows).T
+    return float(np.polyfit(v, d, 1)[0])
+
+
+def jump_section(results_dir: Path) -> list[str]:
+    """Markdown lines of the whole-jump section (empty when its results are missing)."""
+    results_dir = Path(results_dir)
+    jump = _load(results_dir, "jump-hubbard1989")
+    if jump is None:
+        return []
+    gamma = math.radians(((jump.get("resolved_problem") or {}).get("table") or {})
+                         .get("angle_deg", 10.0))
+    v = jump["takeoff_velocity_mps"]
+    out = ["## The whole jump: take-off on the table, then the flight", "",
+           "The five-link jumper (knees) extends from the in-run crouch on the 10° table and "
+           "flies, both optimised together (docs/MODELLING.md). [jump-hubbard1989]"
+           "(jump-hubbard1989/):", "",
+           "| quantity | value |", "|---|---|",
+           f"| jump distance | {_f(jump['distance_m'])} m |",
+           f"| flight time | {_f(jump['flight_time_s'])} s |",
+           f"| time on the table | {_f(jump['table_time_s'], '.3f')} s |",
+           f"| CM velocity at the edge vx, vy | {_f(v['vx'])}, {_f(v['vy'], '+.2f')} m/s |",
+           f"| normal to the table v⊥ | {_f(v['v_normal'])} m/s |",
+           f"| angular momentum about the CM at the edge | "
+           f"{_f(jump['takeoff_angular_momentum_kgm2ps'], '+.2f')} kg m²/s |",
+           f"| peak normal force | {_f(jump['peak_normal_force_bw'])} body weights |",
+           f"| centre of pressure range | {_f(jump['cop_range_m'][0])} … "
+           f"{_f(jump['cop_range_m'][1])} m from the ski tail |",
+           "| joint work on the table (ankle, knee, hip, shoulder) | " + ", ".join(
+               _f(w, ".0f") for w in jump["joint_work_table_J"].values()) + " J |",
+           "| energy balance residual (table, flight) | " + ", ".join(
+               _f(r, ".2g") for r in jump["energy_balance_residual_J"].values()) + " J |",
+           f"| lowest height above the table's line in the air (fine grid) | "
+           f"{_f(jump.get('table_clearance_min_m'), '.1e')} m |",
+           "| bounds that bind on the table | "
+           f"{', '.join(jump['active_bounds']['table']) or 'none'} |",
+           "| bounds that bind in the air | "
+           f"{', '.join(jump['active_bounds']['flight']) or 'none'} |", ""]
+    out += ["Take-off velocity normal to the table against the measured take-offs of Table 2 "
+            "(Hubbard et al. 1989), read on a 10° table (v⊥ = vy cos γ + vx sin γ):", "",
+            "| take-off | vx [m/s] | vy [m/s] | v⊥ [m/s] |", "|---|---|---|---|",
+            f"| whole jump (ours) | {_f(v['vx'])} | {_f(v['vy'], '+.2f')} | "
+            f"{_f(v['v_normal'])} |"]
+    for label, (vx, vy) in TABLE2_NORMAL.items():
+        out.append(f"| {label} | {vx:.1f} | {vy:+.1f} | "
+                   f"{vy * math.cos(gamma) + vx * math.sin(gamma):.2f} |")
+    out.append("")
+    flight = _load(results_dir, "hubbard1989-optimal")
+    held = _load(results_dir, "jump-hubbard1989-held")
+    out += ["| comparison | distance [m] | note |", "|---|---|---|",
+            f"| whole jump | {_f(jump['distance_m'])} | take-off made on the table |"]
+    if flight is not None:
+        out.append(f"| flight-only optimum from Table 3's take-off | "
+                   f"{_f(flight['distance_m'])} | four-link, vx 23.7, vy 0 m/s given "
+                   "(v⊥ on a 10° table 4.12 m/s), skis 30° nose-up at the edge |")
+    if held is not None:
+        hv = held["takeoff_velocity_mps"]["v_normal"]
+        out.append(f"| the same in-run, posture held on the table | {_f(held['distance_m'])} | "
+                   f"no extension (v⊥ {hv:.2f} m/s); the flight optimised |")
+        out.append(f"| the extension's worth | {_f(jump['distance_m'] - held['distance_m'])} "
+                   "| whole jump minus posture held |")
+    wind = _load(results_dir, "jump-hubbard1989-headwind")
+    if wind is not None:
+        fis = wind.get("fis_wind_compensation_m")
+        error = None if fis is None else wind["distance_m"] + fis - jump["distance_m"]
+        out.append(f"| 2 m/s headwind, take-off re-optimised | {_f(wind['distance_m'])} | "
+                   f"FIS compensation {_f(fis, '+.2f')} m; (distance + compensation) − calm = "
+                   f"{_f(error, '+.2f')} m |")
+    out.append("")
+    rows = inrun_rows(results_dir)
+    slope = distance_per_inrun_speed(rows)
+    if rows:
+        out += [f"In-run speed ([sweeps/{INRUN_SWEEP}](sweeps/{INRUN_SWEEP}/)): " + ", ".join(
+            f"{s:g} m/s → {d:.2f} m" for s, d in rows)
+            + f"; least-squares slope {_f(slope)} m per m/s of in-run speed.", ""]
+    out += ["Every whole jump here is a local optimum of its first guess (the table phase "
+            "alone, then the flight from where it leaves): other meshes and guesses find "
+            "others; the guess used is in each `solution.json`.", ""]
+    return out
