@@ -104,9 +104,14 @@ def jump_section(results_dir: Path) -> list[str]:
     out += ["| comparison | distance [m] | note |", "|---|---|---|",
             f"| whole jump | {_f(jump['distance_m'])} | take-off made on the table |"]
     if flight is not None:
+        to = flight.get("takeoff") or {}
+        vx3, vy3 = to.get("vx"), to.get("vy")
+        v3 = None if vx3 is None else vy3 * math.cos(gamma) + vx3 * math.sin(gamma)
+        th1 = (to.get("th_deg") or [None])[0]
         out.append(f"| flight-only optimum from Table 3's take-off | "
-                   f"{_f(flight['distance_m'])} | four-link, vx 23.7, vy 0 m/s given "
-                   "(v⊥ on a 10° table 4.12 m/s), skis 30° nose-up at the edge |")
+                   f"{_f(flight['distance_m'])} | four-link, vx {_f(vx3, '.1f')}, vy "
+                   f"{_f(vy3, '.1f')} m/s given (v⊥ on a 10° table {_f(v3)} m/s), skis "
+                   f"{_f(th1, '.0f')}° from the horizontal at the edge (on the table −10°) |")
     if held is not None:
         hv = held["takeoff_velocity_mps"]["v_normal"]
         out.append(f"| the same in-run, posture held on the table | {_f(held['distance_m'])} | "

@@ -233,7 +233,7 @@ def _bounds(summary):
         return {}, {}
     torques = {k: (v.get("lb"), v.get("ub")) for k, v in (rp.get("controls") or {}).items()}
     limits = {k: tuple(v) for k, v in (rp.get("joint_limits") or {}).items()
-              if k.endswith("_deg")}
+              if k.endswith("_deg") and isinstance(v, (list, tuple))}
     return torques, limits
 
 

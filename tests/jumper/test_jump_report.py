@@ -1,0 +1,45 @@
+"""The report's whole-jump section reads its numbers from result folders."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ski_ocp.jumper.jump_report import distance_per_inrun_speed, inrun_rows, jump_section
+
+
+def _write(folder, **summary):
+    folder.mkdir(parents=True)
+    (folder / "solution.json").write_text(json.dumps({"success": True, **summary}))
+
+
+def test_jump_section_compares_with_table_2_on_a_10_degree_table_and_fits_the_speed(tmp_path):
+    jump = {"distance_m": 90.0, "flight_time_s": 3.6, "table_time_s": 0.26,
+            "takeoff_velocity_mps": {"vx": 23.6, "vy": -0.3, "v_normal": 3.8},
+            "takeoff_angular_momentum_kgm2ps": -11.0, "peak_normal_force_bw": 4.5,
+            "cop_range_m": [0.9, 2.57],
+            "joint_work_table_J": {"ankle": 1, "knee": 2, "hip": 3, "shoulder": 4},
+            "energy_balance_residual_J": {"table": 1e-3, "flight": 1.0},
+            "active_bounds": {"table": [], "flight": ["theta limit"]},
+            "resolved_problem": {"table": {"angle_deg": 10.0}}}
+    _write(tmp_path / "jump-hubbard1989", **jump)
+    _write(tmp_path / "jump-hubbard1989-held", distance_m=30.0,
+           takeoff_velocity_mps={"v_normal": 0.0})
+    sweep = tmp_path / "sweeps" / "sweep-inrun-speed"
+    sweep.mkdir(parents=True)
+    rows = ["key,inrun.speed,success,distance_m"]
+    rows += [f"p{v},{v},True,{50 + 10 * (v - 22)}" for v in (22, 23, 24)]
+    rows += ["p25,25,False,"]
+    (sweep / "summary.csv").write_text("\n".join(rows) + "\n")
+    text = "\n".join(jump_section(tmp_path))
+    for measured in ("| 2.36 |", "| 1.57 |", "| 1.31 |"):        # Hubbard et al. Table 2
+        assert measured in text
+    assert "| the extension's worth | 60.00 |" in text
+    assert inrun_rows(tmp_path) == [(22.0, 50.0), (23.0, 60.0), (24.0, 70.0)]
+    assert distance_per_inrun_speed(inrun_rows(tmp_path)) == pytest.approx(10.0)
+    assert "10.00 m per m/s" in text
+
+
+def test_jump_section_is_empty_without_a_whole_jump(tmp_path):
+    assert jump_section(tmp_path) == []
