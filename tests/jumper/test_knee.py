@@ -191,3 +191,12 @@ def test_five_link_takeoff_from_a_four_angle_preset_has_a_straight_knee():
     v_cm = build.jumper(problem).chain.com_velocity(q0, qd0)
     assert v_cm == pytest.approx([23.7, 0.0], abs=1e-12)
     assert ca.DM(qd0[2:]).full().ravel() == pytest.approx([-0.34] * 5)
+
+
+def test_straight_five_link_jumper_chooses_the_four_link_take_off_omega():
+    five = run(load("hubbard1989-rigid-omega", ["jumper.knee=true"])[0]).summary
+    same_legs = run(load("hubbard1989-rigid-omega", _legs_overrides())[0]).summary
+    assert five["success"] and same_legs["success"]
+    assert five["parameters"]["omega"] == pytest.approx(same_legs["parameters"]["omega"],
+                                                        abs=1e-6)
+    assert five["distance_m"] == pytest.approx(same_legs["distance_m"], abs=1e-6)
