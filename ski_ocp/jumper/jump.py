@@ -301,14 +301,42 @@ def solve_jump(problem: JumperProblem, progress=None):
     """Build and solve the whole jump; returns (WholeJump, solution, numbers)."""
     t0 = time.perf_counter()
     wj = WholeJump(problem)
-    sol = wj.solve(progress=progress)
+    sol, label, starts = best_start(wj, problem, progress)
     numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
                "objective_terms": sol.objective_terms, "iterations": sol.iterations,
                "constraint_violation": sol.constraint_violation,
-               "guess_used": wj.guess_label}
+               "guess_used": label, "starts": starts}
     numbers.update(jump_numbers(wj, sol))
     numbers["wall_time_s"] = time.perf_counter() - t0
     return wj, sol, numbers
+
+
+def best_start(wj: WholeJump, problem: JumperProblem, progress=None, constants=None):
+    """Solve from the first guess and, with ``guess.multistart`` > 1, also from the optimum
+    of the same jump on a coarser mesh; returns (the better solution, its guess's label, every
+    start's outcome)."""
+    sol = wj.solve(progress=progress, constants=constants)
+    label = wj.guess_label
+    starts = [{"guess": label, "status": sol.status,
+               "objective": sol.objective if sol.success else None}]
+    if problem.guess.multistart > 1:
+        # a second start: the optimum of the same jump on a mesh a third as fine
+        coarse = problem.model_copy(deep=True)
+        coarse.transcription.intervals = max(10, problem.transcription.intervals // 3)
+        coarse.table.intervals = max(5, problem.table.intervals // 2)
+        wc = WholeJump(coarse)
+        sol_c = wc.solve(constants=constants)
+        label_c = (f"the optimum on {coarse.transcription.intervals} + "
+                   f"{coarse.table.intervals} intervals ({sol_c.status})")
+        if sol_c.success:
+            guess = {name: sampled_guess(sol_c.phase(name)) for name in ("table", "flight")}
+            sol2 = wj.solve(guess=guess, progress=progress, constants=constants)
+            starts.append({"guess": label_c, "status": sol2.status,
+                           "objective": sol2.objective if sol2.success else None})
+            if sol2.success and (not sol.success or sol2.objective
+                                 < sol.objective - 1e-7 * abs(sol.objective)):
+                sol, label = sol2, label_c
+    return sol, label, starts
 
 
 # -- tasks --------------------------------------------------------------------------------------
@@ -409,11 +437,14 @@ class JumpChain:
         wj = self.wj
         wind = build.wind(problem)
         constants = wj.constants(speed=problem.inrun.speed, wind=wind)
-        sol = wj.solve(guess=guess, constants=constants)
+        if label == "cold":
+            sol, cold_label, _ = best_start(wj, problem, constants=constants)
+        else:
+            sol = wj.solve(guess=guess, constants=constants)
         wj.problem = problem
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
-               "guess_used": wj.guess_label if label == "cold" else
+               "guess_used": cold_label if label == "cold" else
                "warm start from the neighbouring whole jump",
                "method": "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"}
         if not sol.success:

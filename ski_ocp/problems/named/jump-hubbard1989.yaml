@@ -5,3 +5,7 @@ jumper:
   knee: true
 inrun:
   speed: 23.5
+guess:
+  # the table phase alone then the flight from its edge, and the optimum of a coarser mesh:
+  # the whole jump has several local optima (docs/MODELLING.md)
+  multistart: 2
