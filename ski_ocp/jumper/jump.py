@@ -30,6 +30,7 @@ from ski_ocp.jumper.statements import (
 from ski_ocp.jumper.table import (
     JOINT_NAMES,
     build_table_phase,
+    centre_of_pressure,
     point_values,
     start_state,
     table_guess,
@@ -105,6 +106,8 @@ class WholeJump:
         self.jumper, self.hill = build.jumper(problem), build.hill(problem)
         build.inrun_crouch(problem)
         self.table = table_of(problem)
+        self.weight_on_table = (self.jumper.total_mass * self.jumper.links["g"]
+                                * math.cos(self.table.gamma))
         spec = problem.table
         self.hold = problem.inrun.hold_crouch
         self.tp = build_table_phase(problem, self.jumper,
@@ -286,10 +289,8 @@ def jump_columns(wj: WholeJump, sol, n_table: int = 101, n_flight: int = 401) ->
         cols["on_table"] = np.full(t.size, 1.0 if name == "table" else 0.0)
         if name == "table":
             lam = np.asarray(ph.sample("lam", t)).reshape(t.size, -1)
-            N, Nc = -lam[:, 0], -lam[:, 1]
-            cols["N"] = N
-            with np.errstate(divide="ignore", invalid="ignore"):
-                cols["c"] = np.where(N > 1e-6, Nc / N, np.nan)
+            cols["N"] = -lam[:, 0]
+            cols["c"] = centre_of_pressure(-lam[:, 0], -lam[:, 1], wj.weight_on_table)
         else:
             cols["N"] = np.full(t.size, np.nan)
             cols["c"] = np.full(t.size, np.nan)
@@ -390,8 +391,8 @@ def table_task(problem: JumperProblem, progress=None):
     lam = np.asarray(sol.sample("lam", t)).reshape(t.size, -1)
     cols["on_table"] = np.ones(t.size)
     cols["N"] = -lam[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        cols["c"] = np.where(cols["N"] > 1e-6, -lam[:, 1] / cols["N"], np.nan)
+    weight = jumper.total_mass * jumper.links["g"] * math.cos(tp.table.gamma)
+    cols["c"] = centre_of_pressure(cols["N"], -lam[:, 1], weight)
     return RunResult("jumper", problem.task, bool(sol.success), summary_of(problem, **numbers),
                      cols, {**units_of(jumper), **PHASE_UNITS}, solution=sol)
 

@@ -45,6 +45,16 @@ from ski_ocp.problems.schema import JumperProblem
 
 #: Speed below which friction's direction is smoothed [m/s] (the jumper slides at ~23 m/s).
 FRICTION_SMOOTHING = 0.05
+#: The centre of pressure is reported where the snow carries at least this share of the body
+#: weight: N c and N hold to the solver's tolerance, so c = N c / N is undefined as N -> 0.
+COP_MIN_LOAD = 0.01
+
+
+def centre_of_pressure(N, Nc, weight):
+    """c = N c / N [m] where N >= COP_MIN_LOAD x ``weight`` [N], NaN elsewhere."""
+    N, Nc = np.asarray(N, dtype=float), np.asarray(Nc, dtype=float)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(N >= COP_MIN_LOAD * weight, Nc / N, np.nan)
 
 
 @dataclass(frozen=True)
@@ -344,15 +354,14 @@ def table_result(sol, tp: TablePhase, jumper: Jumper) -> TableResult:
              "H": ch.angular_momentum_about_com(q, qd)}
     v = point_values(sol, tp.ocp, exprs)
     N, Nc = v["N"], v["Nc"]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        c = np.where(N > 1e-6, Nc / N, np.nan)
+    weight = jumper.total_mass * jumper.links["g"] * math.cos(tp.table.gamma)
+    c = centre_of_pressure(N, Nc, weight)
     work = {name: quadrature(sol, v["joint_power"][k]) for k, name in enumerate(JOINT_NAMES)}
     friction = quadrature(sol, v["friction_power"])
     air = quadrature(sol, v["air_power"])
     dE = float(v["energy"][-1] - v["energy"][0])
     g = tp.table.gamma
     vx, vy = (float(a) for a in v["v_cm"][:, -1])
-    weight = jumper.total_mass * jumper.links["g"] * math.cos(g)
     interior = slice(1, None)          # t0 is not a collocation point: its N is extrapolated
     numbers = {
         "table_time_s": float(sol.final_time),
