@@ -132,7 +132,13 @@ def jump_section(results_dir: Path) -> list[str]:
         out += [f"In-run speed ([sweeps/{INRUN_SWEEP}](sweeps/{INRUN_SWEEP}/)): " + ", ".join(
             f"{s:g} m/s → {d:.2f} m" for s, d in rows)
             + f"; least-squares slope {_f(slope)} m per m/s of in-run speed.", ""]
-    out += ["Every whole jump here is a local optimum of its first guess (the table phase "
-            "alone, then the flight from where it leaves): other meshes and guesses find "
-            "others; the guess used is in each `solution.json`.", ""]
+    speed = ((jump.get("resolved_problem") or {}).get("inrun") or {}).get("speed")
+    same = [d for s, d in rows if speed is not None and abs(s - speed) < 1e-9]
+    note = ""
+    if same and abs(same[0] - jump["distance_m"]) > 1e-3:
+        note = (f" The sweep's point at {speed:g} m/s ({same[0]:.2f} m) lies on another branch "
+                f"than jump-hubbard1989 ({jump['distance_m']:.2f} m): the sweep follows the one "
+                "its first point starts on.")
+    out += ["Every whole jump here is a local optimum (the starts tried and the guess used are "
+            "in each `solution.json`): other meshes and guesses find others." + note, ""]
     return out
