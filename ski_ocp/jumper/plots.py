@@ -70,7 +70,9 @@ def stick_points(tr, k, magnify=1.0, lift=0.0):
         x = np.array([cx + magnify * (tr[f"x_{n}"][k] - cx) for n in names])
         y = np.array([cy + lift + magnify * (tr[f"y_{n}"][k] - cy) for n in names])
         return x, y
-    return {"skis": pts("ski_tail", "ski_tip"), "legs + torso": pts("ankle", "hip", "shoulder"),
+    # the five-link jumper's legs bend at the knee
+    legs = ("ankle", "knee", "hip", "shoulder") if "x_knee" in tr else ("ankle", "hip", "shoulder")
+    return {"skis": pts("ski_tail", "ski_tip"), "legs + torso": pts(*legs),
             "arms": pts("shoulder", "wrist")}
 
 
@@ -234,7 +236,7 @@ def _bounds(summary):
         return {}, {}
     torques = {k: (v.get("lb"), v.get("ub")) for k, v in (rp.get("controls") or {}).items()}
     limits = {k: tuple(v) for k, v in (rp.get("joint_limits") or {}).items()
-              if k.endswith("_deg")}
+              if k.endswith("_deg") and isinstance(v, (list, tuple))}
     return torques, limits
 
 
