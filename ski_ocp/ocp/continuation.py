@@ -24,6 +24,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
+from ski_ocp.ocp import assembly as _asm
 from ski_ocp.ocp.solution import Solution
 
 __all__ = ["PrimalDual", "ActiveSet", "Continuation", "StepRecord", "kkt_tangent",
@@ -93,130 +94,123 @@ def active_set_of(nlp, lam_x, lam_g, tol: float = 1e-6) -> ActiveSet:
     return ActiveSet(rows, var)
 
 
-def _to_scipy(M) -> sp.csc_matrix:
-    M = ca.DM(M)
-    r, c = M.sparsity().get_triplet()
-    return sp.csc_matrix((np.array(M.nonzeros()), (r, c)), shape=M.shape)
-
-
-class _KKT:
-    """The NLP's KKT functions evaluated numerically (one instance per CollocationNLP)."""
-
-    def __init__(self, nlp, funs):
-        self.nlp = nlp
-        self.funs = funs
-        W, C, g = nlp.symbolic["x"], nlp.symbolic["p"], nlp.symbolic["g"]
-        f = nlp.symbolic["f"]
-        lam = type(W).sym("lam", nlp.ng)
-        dc = type(W).sym("dc", C.numel())
-        symbolic = nlp.derivative_functions   # compiled functions have no derivatives
-        if symbolic:
-            grad = symbolic["grad_f"](W, C)[1]
-            jac = symbolic["jac_g"](W, C)[1]
-            grad_l = grad + ca.mtimes(jac.T, lam)
-        else:
-            grad_l = ca.gradient(f + ca.dot(lam, g), W)
-        # forward derivative along the constants: the right-hand side of the tangent system
-        self.dir_c = ca.Function("kkt_dir_c", [W, C, lam, dc],
-                                 [ca.jtimes(grad_l, C, dc), ca.jtimes(g, C, dc)])
-        if not funs:
-            self._plain = ca.Function("kkt_plain", [W, C, lam],
-                                      [ca.gradient(f, W), g, ca.jacobian(g, W),
-                                       ca.triu(ca.hessian(f + ca.dot(lam, g), W)[0])])
-
-    def evaluate(self, w, c, lam_g):
-        """(grad f, g, J, H full symmetric) at (w, c, lam_g)."""
-        if self.funs:
-            grad = np.array(self.funs["grad_f"](w, c)[1]).ravel()
-            g, J = self.funs["jac_g"](w, c)
-            H = _to_scipy(self.funs["hess_lag"](w, c, 1.0, lam_g))
-        else:
-            grad, g, J, H = self._plain(w, c, lam_g)
-            grad = np.array(grad).ravel()
-            H = _to_scipy(H)
-        H = H + sp.triu(H, 1).T
-        return grad, np.array(g).ravel(), _to_scipy(J).tocsr(), H.tocsr()
-
-
-_KKT_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
-def _kkt_of(nlp, funs) -> _KKT:
-    k = _KKT_CACHE.get(nlp)
-    if k is None or k.funs is not funs:
-        k = _KKT(nlp, funs)
-        _KKT_CACHE[nlp] = k
-    return k
-
-
-class _ReducedSystem:
+class _TangentSystem:
     """The KKT matrix of an active set over all unknowns and rows,
         [ H + δ_H I   Jᵀ    ]
         [ J           −δ_λ I ]
     with every inactive row i replaced by λ_i = 0 and every variable j held at a bound by
-    dw_j = 0 (its row and column zeroed, 1 on the diagonal), so the sparsity is the same for
-    every active set and the pattern is built once per NLP (the ordering is redone with every
-    factorisation). The small
-    regularisations return least-norm multipliers where collocation repeats a path-constraint
-    row at a shared point (a rank-deficient J), without changing the primal step. Factorised by
-    MUMPS through casadi's Linsol in its general (LU) mode: its symmetric mode returned wrong
-    solutions on this matrix, and scipy's SuperLU took 3-4 s on the 60-interval jumper against
-    0.3-1 s (measured on a loaded machine)."""
+    dw_j = 0 (its row and column zeroed, 1 or −1 on the diagonal), so the sparsity is the same
+    for every active set: the matrix is one casadi Function of (w, c, λ_g)
+    (``assembly.KKTLinearisation``) and its fill-reducing (AMD) ordering is computed once
+    per NLP. The small regularisations return least-norm multipliers where collocation repeats
+    a path-constraint row at a shared point (a rank-deficient J), without changing the primal
+    step.
 
-    _symbolic: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()   # pattern per NLP
+    Solved by an LU without pivoting in that fixed symmetric order (SuperLU, one numeric
+    factorisation) and iterative refinement against the matrix itself: the factorisation of
+    this indefinite matrix without pivoting is only accurate to ~1e-3, but each refinement
+    step (a pair of triangular solves) gains about an order of magnitude, and the result is
+    the pivoted LU's to ~1e-8. Where the refinement does not converge, MUMPS' pivoted LU
+    (through casadi's Linsol) solves the same matrix. Measured on hubbard1989-optimal at 60
+    intervals (docs/CONTINUATION.md): 0.03-0.06 s per tangent against 0.2-0.4 s with MUMPS
+    on a loaded machine (casadi's MUMPS interface redoes its analysis, with MC64 scaling, at
+    every factorisation; its symmetric mode returned wrong solutions on this matrix)."""
 
-    def __init__(self, nlp, H, J, active: ActiveSet):
+    max_refinements = 30
+    backward_error = 1e-12
+
+    def __init__(self, nlp, funs):
+        self.funs = funs
         nw, ng = nlp.nw, nlp.ng
-        self.nw = nw
-        self.F = np.where(active.vars_side == 0)[0]
-        self.A = np.where(active.rows_side != 0)[0]
-        free_v = (active.vars_side == 0).astype(float)
-        act_r = (active.rows_side != 0).astype(float)
-        Hm = sp.diags(free_v) @ H @ sp.diags(free_v) + sp.diags(1e-10 * free_v + (1 - free_v))
-        Jm = sp.diags(act_r) @ J @ sp.diags(free_v)
-        D = sp.diags(-1e-9 * act_r - (1 - act_r))
-        K = sp.bmat([[Hm, Jm.T], [Jm, D]]).tocsr()
-        self.n = nw + ng
-        cache = self._symbolic.get(nlp)
-        if cache is None:
-            # the union pattern of H, J and the diagonal, from their structural entries
-            Hc, Jc = H.tocoo(), J.tocoo()
-            d = np.arange(nw + ng)
-            r = np.concatenate([Hc.row, Jc.row + nw, Jc.col, d])
-            c = np.concatenate([Hc.col, Jc.col, Jc.row + nw, d])
-            pat = sp.csc_matrix((np.ones(r.size), (r, c)), shape=(nw + ng, nw + ng))
-            pat.sum_duplicates()
-            pat.sort_indices()
-            pr = np.repeat(np.arange(pat.shape[1]), np.diff(pat.indptr))   # column of each
-            spK = ca.Sparsity(pat.shape[0], pat.shape[1], pat.indptr.tolist(),
-                              pat.indices.tolist())
-            try:
-                lin = ca.Linsol("kkt", "mumps", spK)
-            except RuntimeError:      # casadi built without MUMPS
-                lin = None
-            cache = {"rows": pat.indices.copy(), "cols": pr, "sparsity": spK, "linsol": lin}
-            self._symbolic[nlp] = cache
-        self.lu, self._scipy = cache["linsol"], None
-        if self.lu is None:
-            self._scipy = spla.splu(K.tocsc())
-            return
-        values = np.asarray(K[cache["rows"], cache["cols"]]).ravel()
-        self.K = ca.DM(cache["sparsity"], values.tolist())
-        # the ordering is redone for every factorisation: MUMPS' analysis of one active set's
-        # values on the union pattern made the factorisation of another take minutes (measured
-        # on sweep-wind-phase at 60 intervals, where each step changes many constraints)
-        self.lu.sfact(self.K)
-        self.lu.nfact(self.K)
+        self.nw, self.n = nw, nw + ng
+        self.linearisation = _asm.KKTLinearisation(nlp.symbolic, funs, nlp.derivative_functions,
+                                                   ng)
+        self.indptr, self.indices = self.linearisation.indptr, self.linearisation.indices
+        n = self.n
+        self.rows = self.indices
+        self.cols = np.repeat(np.arange(n), np.diff(self.indptr))
+        self.diag = np.flatnonzero(self.rows == self.cols)      # one per column, in order
+        spK = self.sparsity = self.linearisation.sparsity
+        _, order = spK.ldl(True)
+        self.order = np.asarray(order, dtype=int)
+        self.inverse_order = np.empty(n, dtype=int)
+        self.inverse_order[self.order] = np.arange(n)
+        tag = sp.csc_matrix((np.arange(1.0, self.rows.size + 1), self.indices, self.indptr),
+                            shape=(n, n))[self.order][:, self.order].tocsc()
+        tag.sort_indices()
+        self.p_indptr, self.p_indices = tag.indptr, tag.indices
+        self.p_values = tag.data.astype(int) - 1     # nonzero of K at each permuted nonzero
+        self.fallbacks = 0
 
-    def solve(self, rhs_F, rhs_A):
-        rhs = np.zeros(self.n)
-        rhs[self.F] = rhs_F
-        rhs[self.nw + self.A] = rhs_A
-        if self._scipy is not None:
-            x = self._scipy.solve(rhs)
-        else:
-            x = np.array(self.lu.solve(self.K, ca.DM(rhs))).ravel()
-        return x[self.F], x[self.nw + self.A]
+    def reduced(self, K_full, active: ActiveSet) -> np.ndarray:
+        """The nonzeros of the active set's regularised matrix (the class docstring)."""
+        free_v = active.vars_side == 0
+        act_r = active.rows_side != 0
+        keep = np.concatenate([free_v, act_r])
+        vals = np.where(keep[self.rows] & keep[self.cols], K_full, 0.0)
+        vals[self.diag] = np.concatenate([np.where(free_v, K_full[self.diag[:self.nw]] + 1e-10,
+                                                   1.0), np.where(act_r, -1e-9, -1.0)])
+        return vals
+
+    def solve(self, vals, rhs) -> np.ndarray:
+        """K x = rhs for the nonzeros ``vals`` of K."""
+        K = sp.csc_matrix((vals, self.indices, self.indptr), shape=(self.n, self.n))
+        x = self._refined(K, vals, rhs)
+        if x is None:
+            self.fallbacks += 1
+            x = self._pivoted(K, vals, rhs)
+        return x
+
+    def _refined(self, K, vals, rhs):
+        """LU without pivoting in the fixed order, refined until the componentwise backward
+        error max |r| / (|K| |x| + |rhs|) stops falling by half a step; the best iterate, or
+        None where even that stays above ``backward_error``."""
+        Kp = sp.csc_matrix((vals[self.p_values], self.p_indices, self.p_indptr),
+                           shape=(self.n, self.n))
+        try:
+            lu = spla.splu(Kp, permc_spec="NATURAL", diag_pivot_thresh=0.0, relax=1,
+                           panel_size=1, options={"SymmetricMode": True, "Equil": False})
+        except RuntimeError:           # an exactly zero pivot
+            return None
+        order, inverse = self.order, self.inverse_order
+        K_abs, b_abs = abs(K), np.abs(rhs)
+        x = lu.solve(rhs[order])[inverse]
+        best, best_x, previous = np.inf, None, np.inf
+        for step in range(self.max_refinements + 1):
+            r = rhs - K @ x
+            omega = float(np.max(np.abs(r) / (K_abs @ np.abs(x) + b_abs + 1e-300)))
+            if not np.isfinite(omega):
+                break
+            if omega < best:
+                best, best_x = omega, x
+            if omega <= 4 * np.finfo(float).eps or omega > 0.5 * previous:
+                break
+            previous = omega
+            if step < self.max_refinements:
+                x = x + lu.solve(r[order])[inverse]
+        return best_x if best <= self.backward_error else None
+
+    def _pivoted(self, K, vals, rhs):
+        """MUMPS' LU with pivoting (scipy's SuperLU where casadi has no MUMPS)."""
+        try:
+            lin = ca.Linsol("kkt", "mumps", self.sparsity)
+        except RuntimeError:
+            return spla.splu(K).solve(rhs)
+        Kdm = ca.DM(self.sparsity, vals)
+        lin.sfact(Kdm)
+        lin.nfact(Kdm)
+        return np.array(lin.solve(Kdm, ca.DM(rhs))).ravel()
+
+
+_TANGENT_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _tangent_system(nlp, funs) -> _TangentSystem:
+    k = _TANGENT_CACHE.get(nlp)
+    if k is None or k.funs is not funs:
+        k = _TangentSystem(nlp, funs)
+        _TANGENT_CACHE[nlp] = k
+    return k
 
 
 def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6):
@@ -225,21 +219,25 @@ def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6)
     (:func:`active_set_of`). Same system as ``sensitivity.parametric_sensitivity``, along one
     direction and with the multipliers' derivatives too. Returns (dw, dlam_x, dlam_g)."""
     funs = nlp.derivative_functions if funs is None else funs
-    kkt = _kkt_of(nlp, funs)
+    kkt = _tangent_system(nlp, funs)
     act = active_set_of(nlp, point.lam_x, point.lam_g, active_tol)
-    grad, g, J, H = kkt.evaluate(point.w, point.c, point.lam_g)
-    B, Gc = (np.array(x).ravel() for x in kkt.dir_c(point.w, point.c, point.lam_g, dc))
-    red = _ReducedSystem(nlp, H, J, act)
-    dwF, dlA = red.solve(-B[red.F], -Gc[red.A])
-    dw = np.zeros(nlp.nw)
-    dw[red.F] = dwF
-    dlg = np.zeros(nlp.ng)
-    dlg[red.A] = dlA
+    K_full, B, Gc = kkt.linearisation(point.w, point.c, point.lam_g, dc)
+    free_v, act_r = act.vars_side == 0, act.rows_side != 0
+    rhs = -np.concatenate([np.where(free_v, B, 0.0), np.where(act_r, Gc, 0.0)])
+    x = kkt.solve(kkt.reduced(K_full, act), rhs)
+    if not np.all(np.isfinite(x)):
+        raise ValueError("the KKT matrix of the active set is singular")
+    nw = nlp.nw
+    x[:nw][~free_v] = 0.0
+    x[nw:][~act_r] = 0.0
+    dw, dlg = x[:nw], x[nw:]
     # bound multipliers from stationarity: d(grad f + Jᵀ lam_g + lam_x) = 0 on fixed variables
-    dlx = np.zeros(nlp.nw)
-    X = np.where(act.vars_side != 0)[0]
-    dlx[X] = -(H[X] @ dw + J[:, X].T @ dlg + B[X])
-    return dw, dlx, dlg
+    # (rows X of [H Jᵀ] are columns X of the symmetric full matrix)
+    dlx = np.zeros(nw)
+    X = np.flatnonzero(~free_v)
+    K = sp.csc_matrix((K_full, kkt.indices, kkt.indptr), shape=(kkt.n, kkt.n))
+    dlx[X] = -(K[:, X].T @ x + B[X])
+    return dw.copy(), dlx, dlg.copy()
 
 
 @dataclass

@@ -27,25 +27,10 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
+from ski_ocp.ocp import assembly as _asm
 from ski_ocp.ocp import jit as _jit
 
 __all__ = ["FatropLayout", "FatropSolver"]
-
-
-def _scatter(n_rows, n_cols, rows, cols, local):
-    """Sparsity of a global matrix and the 0/1 matrix taking local nonzeros to it (duplicate
-    entries summed)."""
-    sp = ca.Sparsity.triplet(n_rows, n_cols, rows.tolist(), cols.tolist())
-    gr, gc = (np.array(x, dtype=int) for x in sp.get_triplet())
-    keys = gc * n_rows + gr
-    pos = np.searchsorted(keys, cols * n_rows + rows)
-    n_local = int(local.max()) + 1 if local.size else 0
-    A = ca.DM.triplet(pos.tolist(), local.tolist(), [1.0] * pos.size, sp.nnz(), n_local)
-    return sp, ca.sparsify(A)
-
-
-def _triplets(sp):
-    return (np.array(x, dtype=int) for x in sp.get_triplet())
 
 
 class FatropLayout:
@@ -124,7 +109,6 @@ class FatropLayout:
         boundary SX functions with their derivatives) mapped over the mesh."""
         nlp, N, nx, s = self.nlp, self.N, self.nx, self.s
         nX, ngk = self.nX, self.ngk
-        nv = self.idx.shape[0]
         gap_start, G_start = np.zeros(N, int), np.zeros(N, int)
         r = 0
         init_start = 0
@@ -150,53 +134,32 @@ class FatropLayout:
                          (self.off_u[k] + nx * (s - 1) + i) if i < nx else (self.off_x[k] + nx)]
                 gval += [1.0, -1.0]
         gr, gcol, gval = np.array(gr), np.array(gcol), np.array(gval)
-        r_, c_ = _triplets(funs["interval_jac"].sparsity_out(0))
-        rb, cb = _triplets(funs["boundary_jac"].sparsity_out(0))
-        kk = np.repeat(np.arange(N), r_.size)
-        J_rows = np.concatenate([G_start[kk] + np.tile(r_, N), rows_b[rb], gr])
-        J_cols = np.concatenate([self.idx[np.tile(c_, N), kk], idx_b[cb], gcol])
-        spJ, AJ = _scatter(self.ng, self.nw, J_rows, J_cols, np.arange(J_rows.size))
+        place = _asm.IntervalPlacement(self.idx, idx_b, G_start, rows_b)
+        J_rows, J_cols = place.jacobian_entries(funs)
+        spJ, AJ = _asm.scatter(self.ng, self.nw, np.concatenate([J_rows, gr]),
+                               np.concatenate([J_cols, gcol]))
         # Fatrop wants the full symmetric Hessian: off-diagonal entries go to both halves
-        r_, c_ = _triplets(funs["interval_hess"].sparsity_out(0))
-        rb, cb = _triplets(funs["boundary_hess"].sparsity_out(0))
-        kk = np.repeat(np.arange(N), r_.size)
-        R = np.concatenate([self.idx[np.tile(r_, N), kk], idx_b[rb]])
-        Cc = np.concatenate([self.idx[np.tile(c_, N), kk], idx_b[cb]])
+        R, Cc = place.hessian_entries(funs)
         loc = np.arange(R.size)
         off = R != Cc
-        spH, AH = _scatter(self.nw, self.nw, np.concatenate([R, Cc[off]]),
-                           np.concatenate([Cc, R[off]]), np.concatenate([loc, loc[off]]))
-        gq = np.concatenate([self.idx.ravel(order="F"), idx_b])
-        Agrad = ca.sparsify(ca.DM.triplet(gq.tolist(), list(range(gq.size)), [1.0] * gq.size,
-                                          self.nw, gq.size))
-        tff = nlp.ocp.final_time_bounds[0]
-        xi0, dxi = ca.DM(nlp.mesh.starts).T, ca.DM(nlp.mesh.lengths).T
-        W = ca.MX.sym("x", self.nw)
-        C = ca.MX.sym("p", nlp.canon.c.numel())
-        LAM = ca.MX.sym("lam_g", self.ng)
-        SIG = ca.MX.sym("lam_f")
-        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], nv, N)
-        Vb = W[idx_b.tolist()]
-        G, quad = funs["interval"].map(N)(V, xi0, dxi, tff, C)
-        gb, mayer = funs["boundary"](Vb, tff, C)
+        spH, AH = _asm.scatter(self.nw, self.nw, np.concatenate([R, Cc[off]]),
+                               np.concatenate([Cc, R[off]]), np.concatenate([loc, loc[off]]))
+        Agrad = _asm.gather(self.nw, place.gradient_entries())
+        W, C, LAM, SIG = _asm.symbols(self.nw, nlp.canon.c.numel(), self.ng)
+        LAMk = ca.reshape(LAM[(G_start[:, None] + np.arange(ngk)[None, :]).ravel().tolist()],
+                          ngk, N)
+        m = _asm.mapped_calls(funs, place, W, C, LAMk, LAM[rows_b.tolist()], SIG, nlp.mesh,
+                              nlp.ocp.final_time_bounds[0])
         ggap = W[gcol[gval > 0].tolist()] - W[gcol[gval < 0].tolist()]
         src = np.concatenate([(G_start[:, None] + np.arange(ngk)[None, :]).ravel(), rows_b,
                               gap_start.repeat(nX) + np.tile(np.arange(nX), N)])
         perm = np.argsort(src)
-        g = ca.vertcat(ca.vec(G), gb, ggap)[perm.tolist()]
-        lagrange = ca.sum2(quad) if quad.numel() else 0
-        f = lagrange + (ca.sum1(mayer) if mayer.numel() else 0)
-        LAMk = ca.reshape(LAM[(G_start[:, None] + np.arange(ngk)[None, :]).ravel().tolist()],
-                          ngk, N)
-        Jm = funs["interval_jac"].map(N)(V, xi0, dxi, tff, C)
-        Gm = funs["interval_grad"].map(N)(V, xi0, dxi, tff, C)
-        Hm = funs["interval_hess"].map(N)(V, xi0, dxi, tff, C, LAMk, SIG)
-        Jb = funs["boundary_jac"](Vb, tff, C)
-        Gb = funs["boundary_grad"](Vb, tff, C)
-        Hb = funs["boundary_hess"](Vb, tff, C, LAM[rows_b.tolist()], SIG)
-        jac = ca.MX(spJ, ca.mtimes(AJ, ca.vertcat(Jm.nz[:], Jb.nz[:], ca.DM(gval))))
-        grad = ca.mtimes(Agrad, ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
-        hess = ca.MX(spH, ca.mtimes(AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
+        g = ca.vertcat(ca.vec(m.G), m.gb, ggap)[perm.tolist()]
+        lagrange = ca.sum2(m.quad) if m.quad.numel() else 0
+        f = lagrange + (ca.sum1(m.mayer) if m.mayer.numel() else 0)
+        jac = ca.MX(spJ, ca.mtimes(AJ, ca.vertcat(m.jac_nz, ca.DM(gval))))
+        grad = ca.mtimes(Agrad, m.grad_nz)
+        hess = ca.MX(spH, ca.mtimes(AH, m.hess_nz))
         grad_lag = SIG * grad + ca.mtimes(jac.T, LAM)
         return {
             "nlp": ca.Function("nlp", [W, C], [f, g], ["x", "p"], ["f", "g"]),

@@ -26,6 +26,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError, Interrupted, check_interrupt
+from ski_ocp.ocp import assembly as _asm
 from ski_ocp.ocp import fatrop as _fatrop
 from ski_ocp.ocp import jit as _jit
 from ski_ocp.ocp.collocation import (
@@ -310,69 +311,27 @@ class CollocationNLP:
         (computed once from the sparsity patterns; they do not depend on how the interval
         functions are evaluated, interpreted or compiled)."""
         N, nw, ngk = self.sizes["N"], self.nw, self.ngk
-
-        def triplets(sp):
-            return (np.array(x, dtype=int) for x in sp.get_triplet())
-
-        def scatter(n_rows, n_cols, g_rows, g_cols, symmetric=False):
-            if symmetric:   # keep the upper triangle of the global matrix
-                g_rows, g_cols = np.minimum(g_rows, g_cols), np.maximum(g_rows, g_cols)
-            sp = ca.Sparsity.triplet(n_rows, n_cols, g_rows.tolist(), g_cols.tolist())
-            gr, gc = triplets(sp)
-            keys = gc * n_rows + gr
-            pos = np.searchsorted(keys, g_cols * n_rows + g_rows)
-            A = ca.DM.triplet(pos.tolist(), list(range(pos.size)), [1.0] * pos.size,
-                              sp.nnz(), pos.size)
-            return sp, ca.sparsify(A)
-
-        # mapped local nonzeros are stored interval after interval, each in the local order
-        r, c = triplets(funs["interval_jac"].sparsity_out(0))
-        rb, cb = triplets(funs["boundary_jac"].sparsity_out(0))
-        k = np.repeat(np.arange(N), r.size)
-        r, c = np.tile(r, N), np.tile(c, N)
-        J_rows = np.concatenate([k * ngk + r, ngk * N + rb])
-        J_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
-        self._spJ, self._AJ = scatter(self.ng, nw, J_rows, J_cols)
-        gq_rows = np.concatenate([self.idx.ravel(order="F"), self.idx_b])
-        self._Agrad = ca.sparsify(ca.DM.triplet(gq_rows.tolist(), list(range(gq_rows.size)),
-                                                [1.0] * gq_rows.size, nw, gq_rows.size))
-        r, c = triplets(funs["interval_hess"].sparsity_out(0))
-        rb, cb = triplets(funs["boundary_hess"].sparsity_out(0))
-        k = np.repeat(np.arange(N), r.size)
-        r, c = np.tile(r, N), np.tile(c, N)
-        H_rows = np.concatenate([self.idx[r, k], self.idx_b[rb]])
-        H_cols = np.concatenate([self.idx[c, k], self.idx_b[cb]])
-        self._spH, self._AH = scatter(nw, nw, H_rows, H_cols, symmetric=True)
+        self.placement = place = _asm.IntervalPlacement(
+            self.idx, self.idx_b, ngk * np.arange(N), ngk * N + np.arange(self.ng - ngk * N))
+        self._spJ, self._AJ = _asm.scatter(self.ng, nw, *place.jacobian_entries(funs))
+        self._Agrad = _asm.gather(nw, place.gradient_entries())
+        self._spH, self._AH = _asm.scatter(nw, nw, *place.hessian_entries(funs), upper=True)
 
     def _assemble(self, funs, parallel="serial") -> tuple[dict, dict]:
         """The NLP (f, g) and nlpsol's ``grad_f``/``jac_g``/``hess_lag`` as MX graphs calling
         the interval and boundary functions ``funs`` mapped over the mesh."""
-        N = self.sizes["N"]
-        tff = self.ocp.final_time_bounds[0]
-        xi0, dxi = ca.DM(self.mesh.starts).T, ca.DM(self.mesh.lengths).T
-        W = ca.MX.sym("w", self.nw)
-        C = ca.MX.sym("c", self.canon.c.numel())
-        LAM = ca.MX.sym("lam_g", self.ng)
-        SIG = ca.MX.sym("lam_f")
-        V = ca.reshape(W[self.idx.ravel(order="F").tolist()], self.idx.shape[0], N)
-        Vb = W[self.idx_b.tolist()]
-        G, quad = funs["interval"].map(N, parallel)(V, xi0, dxi, tff, C)
-        gb, mayer = funs["boundary"](Vb, tff, C)
-        lagrange = ca.sum2(quad) if self.canon.lagrange else ca.MX(0, 1)
-        terms = ca.vertcat(lagrange, mayer)
-        g = ca.vertcat(ca.vec(G), gb)
+        N, ngk = self.sizes["N"], self.ngk
+        W, C, LAM, SIG = _asm.symbols(self.nw, self.canon.c.numel(), self.ng)
+        m = _asm.mapped_calls(funs, self.placement, W, C, ca.reshape(LAM[:ngk * N], ngk, N),
+                              LAM[ngk * N:], SIG, self.mesh, self.ocp.final_time_bounds[0],
+                              parallel)
+        lagrange = ca.sum2(m.quad) if self.canon.lagrange else ca.MX(0, 1)
+        terms = ca.vertcat(lagrange, m.mayer)
+        g = ca.vertcat(ca.vec(m.G), m.gb)
         f = ca.sum1(terms) if terms.numel() else ca.MX(0)
-        ngk = self.ngk
-        Jm = funs["interval_jac"].map(N, parallel)(V, xi0, dxi, tff, C)
-        Gm = funs["interval_grad"].map(N, parallel)(V, xi0, dxi, tff, C)
-        Hm = funs["interval_hess"].map(N, parallel)(V, xi0, dxi, tff, C,
-                                                    ca.reshape(LAM[:ngk * N], ngk, N), SIG)
-        Jb = funs["boundary_jac"](Vb, tff, C)
-        Gb = funs["boundary_grad"](Vb, tff, C)
-        Hb = funs["boundary_hess"](Vb, tff, C, LAM[ngk * N:], SIG)
-        jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(Jm.nz[:], Jb.nz[:])))
-        grad = ca.mtimes(self._Agrad, ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)))
-        hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(Hm.nz[:], Hb.nz[:])))
+        jac = ca.MX(self._spJ, ca.mtimes(self._AJ, m.jac_nz))
+        grad = ca.mtimes(self._Agrad, m.grad_nz)
+        hess = ca.MX(self._spH, ca.mtimes(self._AH, m.hess_nz))
         nlp = {"x": W, "p": C, "f": f, "g": g}
         derivs = {"grad_f": ca.Function("nlp_grad_f", [W, C], [f, grad], ["x", "p"],
                                         ["f", "grad"]),
@@ -516,17 +475,10 @@ class CollocationNLP:
         return solver
 
     def _lagrangian_gradient(self, nlp, derivs) -> ca.Function:
-        """grad f + J^T lam_g, for the progress display (only built when one is shown): from
-        the derivative functions already there, not by differentiating the mapped graph."""
-        x, p = nlp["x"], nlp["p"]
-        lam_g = type(x).sym("lam_g", self.ng)
-        if derivs:
-            grad = derivs["grad_f"](x, p)[1]
-            jac = derivs["jac_g"](x, p)[1]
-            resid = grad + ca.mtimes(jac.T, lam_g)
-        else:
-            resid = ca.gradient(nlp["f"] + ca.dot(lam_g, nlp["g"]), x)
-        return ca.Function("grad_lag", [x, lam_g, p], [resid])
+        """grad f + J^T lam_g, for the progress display (only built when one is shown)."""
+        lam_g = type(nlp["x"]).sym("lam_g", self.ng)
+        return ca.Function("grad_lag", [nlp["x"], lam_g, nlp["p"]],
+                           [_asm.lagrangian_gradient(nlp, derivs, lam_g)])
 
     def _compiled_plain_solver(self, opts, jit, jit_cache, jit_flags):
         """The plain (whole-SX) NLP compiled as one library (cross-checks only)."""

@@ -8,11 +8,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-
-def _to_scipy(M):
-    M = ca.DM(M)
-    r, c = M.sparsity().get_triplet()
-    return sp.csc_matrix((np.array(M.nonzeros()), (r, c)), shape=M.shape)
+from ski_ocp.ocp import assembly as _asm
 
 
 def parametric_sensitivity(sol, active_tol: float = 1e-6) -> dict:
@@ -44,11 +40,11 @@ def parametric_sensitivity(sol, active_tol: float = 1e-6) -> dict:
     L = f + ca.dot(lam, g)
     deriv = nlp.derivative_functions or {}
     if "hess_lag" in deriv and "jac_g" in deriv:
-        H = _to_scipy(deriv["hess_lag"](w, c, 1.0, lam_g))
-        J = _to_scipy(deriv["jac_g"](w, c)[1])
+        H = _asm.to_scipy(deriv["hess_lag"](w, c, 1.0, lam_g))
+        J = _asm.to_scipy(deriv["jac_g"](w, c)[1])
     else:
-        H = _to_scipy(ca.Function("H", [W, C, lam], [ca.hessian(L, W)[0]])(w, c, lam_g))
-        J = _to_scipy(ca.Function("J", [W, C], [ca.jacobian(g, W)])(w, c))
+        H = _asm.to_scipy(ca.Function("H", [W, C, lam], [ca.hessian(L, W)[0]])(w, c, lam_g))
+        J = _asm.to_scipy(ca.Function("J", [W, C], [ca.jacobian(g, W)])(w, c))
     if sp.tril(H, -1).nnz == 0 and sp.triu(H, 1).nnz:   # upper triangle only
         H = H + sp.triu(H, 1).T
     terms = nlp.terms_fun(W, C)

@@ -17,7 +17,7 @@ from ski_ocp import problems
 from ski_ocp.jumper.flights import OptimalFlight
 from ski_ocp.jumper.statements import ipopt_options, takeoff_constants
 from ski_ocp.jumper.tables import distance_of
-from ski_ocp.ocp.continuation import Continuation, PrimalDual
+from ski_ocp.ocp.continuation import Continuation, PrimalDual, _tangent_system, kkt_tangent
 
 COARSE = ["transcription.intervals=20"]
 
@@ -59,6 +59,29 @@ def test_tangent_prediction_is_five_times_closer_than_the_neighbour_on_a_small_s
     pred, how = cont.predict(start, c1)
     assert how == "tangent"
     assert target.distance(pred) * 5 <= target.distance(start)
+
+
+def test_the_refined_unpivoted_tangent_solves_the_kkt_system_as_the_pivoted_lu_does(flight):
+    # the tangent's LU without pivoting (then refined) against MUMPS' pivoted LU of the same
+    # matrix (what the solver falls back to when the refinement does not converge)
+    fl, sol0 = flight
+    cont = _continuation(fl)
+    start = PrimalDual.of(sol0)
+    dc = _constants(fl, cont, fl.takeoff.vx + 0.25) - start.c
+    system = _tangent_system(fl.nlp, cont._funs())
+    refined = kkt_tangent(fl.nlp, start, dc, cont._funs())
+    assert system.fallbacks == 0
+    system.max_refinements = 0     # the bare factorisation is ~1e-3 accurate: falls back
+    try:
+        pivoted = kkt_tangent(fl.nlp, start, dc, cont._funs())
+    finally:
+        system.max_refinements = type(system).max_refinements
+    assert system.fallbacks == 1
+    dw_r, dw_p = refined[0], pivoted[0]
+    assert np.max(np.abs(dw_r)) > 1e-3        # a step that moves the optimum
+    assert np.max(np.abs(dw_r - dw_p)) <= 1e-7 * np.max(np.abs(dw_p))
+    # the bound multipliers' derivatives follow from stationarity, from either solve
+    assert np.max(np.abs(refined[1] - pivoted[1])) <= 1e-6 * (1 + np.max(np.abs(pivoted[1])))
 
 
 def test_every_continued_point_of_a_sweep_is_the_cold_optimum(flight):

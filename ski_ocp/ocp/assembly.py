@@ -1,0 +1,260 @@
+"""The mapped assembly of a collocation NLP's exact derivatives, shared by every layout of it.
+
+The SX functions of ONE interval and of the boundary, with their exact derivatives (sparse
+Jacobian, gradient of the quadrature, upper-triangular Hessian of the Lagrangian), are
+``map``-ped over the mesh and called once from an MX graph (:func:`mapped_calls`); their local
+nonzeros go to the global sparse matrices through constant 0/1 matrices computed once from the
+sparsity patterns (:func:`scatter`, :func:`gather`). ``CollocationNLP`` (``ocp/nlp.py``) lays
+the unknowns and rows out block by block, ``FatropLayout`` (``ocp/fatrop.py``) stage by stage;
+both describe their layout by where each interval's unknowns and rows stand
+(:class:`IntervalPlacement`). The continuation's KKT tangent (``ocp/continuation.py``) takes
+the Lagrangian gradient (:func:`lagrangian_gradient`) and the KKT system
+(:class:`KKTLinearisation`) from here too.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+__all__ = ["triplets", "scatter", "gather", "IntervalPlacement", "symbols", "mapped_calls",
+           "lagrangian_gradient", "KKTLinearisation", "to_scipy"]
+
+
+def triplets(sp: ca.Sparsity) -> tuple[np.ndarray, np.ndarray]:
+    """(rows, columns) of the structural nonzeros of ``sp``, in casadi's (column-major)
+    order."""
+    r, c = sp.get_triplet()
+    return np.array(r, dtype=int), np.array(c, dtype=int)
+
+
+def scatter(n_rows: int, n_cols: int, rows, cols, local=None, upper: bool = False):
+    """Sparsity of a global ``n_rows`` × ``n_cols`` matrix and the constant 0/1 matrix taking a
+    vector of local nonzeros to its nonzeros.
+
+    Parameters
+    ----------
+    rows, cols : array of int
+        Global position of each entry.
+    local : array of int, optional
+        Which local nonzero each entry takes (default: entry i takes nonzero i); one local
+        nonzero may go to several entries (both halves of a symmetric matrix).
+    upper : bool
+        Fold every entry into the upper triangle (a triangular Hessian's global form).
+
+    Entries landing on the same global position are summed.
+    """
+    rows, cols = np.asarray(rows, dtype=int), np.asarray(cols, dtype=int)
+    if upper:
+        rows, cols = np.minimum(rows, cols), np.maximum(rows, cols)
+    local = np.arange(rows.size) if local is None else np.asarray(local, dtype=int)
+    sp = ca.Sparsity.triplet(n_rows, n_cols, rows.tolist(), cols.tolist())
+    gr, gc = triplets(sp)
+    pos = np.searchsorted(gc * n_rows + gr, cols * n_rows + rows)
+    n_local = int(local.max()) + 1 if local.size else 0
+    A = ca.DM.triplet(pos.tolist(), local.tolist(), [1.0] * pos.size, sp.nnz(), n_local)
+    return sp, ca.sparsify(A)
+
+
+def gather(n: int, rows) -> ca.DM:
+    """The 0/1 matrix (n × len(rows)) adding local entry i into global entry ``rows[i]``."""
+    rows = np.asarray(rows, dtype=int)
+    return ca.sparsify(ca.DM.triplet(rows.tolist(), list(range(rows.size)), [1.0] * rows.size,
+                                     n, rows.size))
+
+
+@dataclass
+class IntervalPlacement:
+    """Where a layout puts the interval and boundary functions' unknowns and rows.
+
+    Attributes
+    ----------
+    idx : (nv, N) array of int
+        Global index of each of interval k's unknowns (column k).
+    idx_b : array of int
+        Global index of each boundary unknown [x(0), x(t_f), p, t_f].
+    row_start : (N,) array of int
+        Global row of interval k's first row (its rows are consecutive).
+    rows_b : array of int
+        Global row of each boundary row (initial, then final constraints).
+    """
+    idx: np.ndarray
+    idx_b: np.ndarray
+    row_start: np.ndarray
+    rows_b: np.ndarray
+
+    @property
+    def intervals(self) -> int:
+        return self.idx.shape[1]
+
+    def jacobian_entries(self, funs) -> tuple[np.ndarray, np.ndarray]:
+        """Global (rows, columns) of the mapped Jacobian nonzeros, interval after interval (each
+        in its local order), then the boundary's: the order :func:`mapped_calls` returns."""
+        N = self.intervals
+        r, c = triplets(funs["interval_jac"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_jac"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        return (np.concatenate([self.row_start[k] + np.tile(r, N), self.rows_b[rb]]),
+                np.concatenate([self.idx[np.tile(c, N), k], self.idx_b[cb]]))
+
+    def hessian_entries(self, funs) -> tuple[np.ndarray, np.ndarray]:
+        """Global (rows, columns) of the mapped upper-triangular Hessian nonzeros."""
+        N = self.intervals
+        r, c = triplets(funs["interval_hess"].sparsity_out(0))
+        rb, cb = triplets(funs["boundary_hess"].sparsity_out(0))
+        k = np.repeat(np.arange(N), r.size)
+        return (np.concatenate([self.idx[np.tile(r, N), k], self.idx_b[rb]]),
+                np.concatenate([self.idx[np.tile(c, N), k], self.idx_b[cb]]))
+
+    def gradient_entries(self) -> np.ndarray:
+        """Global index of each mapped (dense) gradient entry."""
+        return np.concatenate([self.idx.ravel(order="F"), self.idx_b])
+
+
+@dataclass
+class MappedCalls:
+    """The MX results of the interval and boundary functions mapped over the mesh: constraint
+    rows ``G`` (one column per interval) and ``gb``, quadratures ``quad``, Mayer terms
+    ``mayer``, and the derivatives' local nonzeros as column vectors in the order of
+    :class:`IntervalPlacement` (``jac_nz``, ``grad_nz``, ``hess_nz``)."""
+    G: ca.MX
+    quad: ca.MX
+    gb: ca.MX
+    mayer: ca.MX
+    jac_nz: ca.MX
+    grad_nz: ca.MX
+    hess_nz: ca.MX
+
+
+def symbols(nw: int, nc: int, ng: int) -> tuple[ca.MX, ca.MX, ca.MX, ca.MX]:
+    """MX symbols of a layout's unknowns (``nw``), the constants (``nc``), the row multipliers
+    (``ng``) and the objective's factor σ."""
+    return (ca.MX.sym("w", nw), ca.MX.sym("c", nc), ca.MX.sym("lam_g", ng),
+            ca.MX.sym("lam_f"))
+
+
+def mapped_calls(funs, place: IntervalPlacement, W, C, lam_k, lam_b, sigma, mesh, tff,
+                 parallel: str = "serial") -> MappedCalls:
+    """Call ``funs`` (the interval and boundary functions with their derivatives, see
+    ``CollocationNLP.symbolic_interval_functions``) on the unknowns ``W`` as ``place`` lays
+    them out.
+
+    Parameters
+    ----------
+    W, C : MX
+        The layout's unknowns and the NLP constants.
+    lam_k : MX (ngk × N)
+        Each interval's row multipliers (column k); ``lam_b`` the boundary rows'.
+    sigma : MX
+        The objective's factor in the Lagrangian.
+    mesh : Mesh
+        The intervals on [0, 1]; ``tff`` the final time when it is fixed [s].
+    """
+    N = place.intervals
+    xi0, dxi = ca.DM(mesh.starts).T, ca.DM(mesh.lengths).T
+    V = ca.reshape(W[place.idx.ravel(order="F").tolist()], place.idx.shape[0], N)
+    Vb = W[place.idx_b.tolist()]
+    G, quad = funs["interval"].map(N, parallel)(V, xi0, dxi, tff, C)
+    gb, mayer = funs["boundary"](Vb, tff, C)
+    Jm = funs["interval_jac"].map(N, parallel)(V, xi0, dxi, tff, C)
+    Gm = funs["interval_grad"].map(N, parallel)(V, xi0, dxi, tff, C)
+    Hm = funs["interval_hess"].map(N, parallel)(V, xi0, dxi, tff, C, lam_k, sigma)
+    Jb = funs["boundary_jac"](Vb, tff, C)
+    Gb = funs["boundary_grad"](Vb, tff, C)
+    Hb = funs["boundary_hess"](Vb, tff, C, lam_b, sigma)
+    return MappedCalls(G, quad, gb, mayer, ca.vertcat(Jm.nz[:], Jb.nz[:]),
+                       ca.vertcat(ca.vec(ca.densify(Gm)), ca.densify(Gb)),
+                       ca.vertcat(Hm.nz[:], Hb.nz[:]))
+
+
+def lagrangian_gradient(nlp: dict, derivs: dict, lam_g, sigma=1.0):
+    """∇_w (σ f + λᵀ g) of the NLP expressions ``nlp`` (``x``, ``p``, ``f``, ``g``): from the
+    derivative functions ``derivs`` (``grad_f``, ``jac_g``) where there are some, without
+    differentiating the mapped graph, else by casadi's AD of the expressions."""
+    x, p = nlp["x"], nlp["p"]
+    if derivs:
+        return sigma * derivs["grad_f"](x, p)[1] + ca.mtimes(derivs["jac_g"](x, p)[1].T, lam_g)
+    return ca.gradient(sigma * nlp["f"] + ca.dot(lam_g, nlp["g"]), x)
+
+
+class KKTLinearisation:
+    """The KKT equations of an NLP linearised at (w, c, λ_g), as one casadi Function: the KKT
+    matrix on a fixed sparsity
+
+        K = [ H   Jᵀ ]      H = ∇²_ww (f + λ_gᵀ g) (both triangles),  J = ∂g/∂w,
+            [ J   0  ]
+
+    (the whole diagonal structural; CSC arrays ``indptr``, ``indices`` of n × n,
+    n = n_w + n_g) and the derivatives of ∇_w L and g along a direction dc of the constants.
+
+    Parameters
+    ----------
+    nlp : dict
+        The NLP expressions (``x``, ``p``, ``f``, ``g``).
+    derivs : dict
+        The derivative functions the solver calls (``jac_g``, upper-triangular ``hess_lag``;
+        possibly compiled), or empty: the expressions are differentiated.
+    symbolic : dict
+        The same functions as casadi expressions (``CollocationNLP.derivative_functions``):
+        compiled functions have no derivatives along c.
+    """
+
+    def __init__(self, nlp: dict, derivs: dict, symbolic: dict, ng: int):
+        W, C = nlp["x"], nlp["p"]
+        lam = type(W).sym("lam_g", ng)
+        dc = type(W).sym("dc", C.numel())
+        if derivs:
+            Hu = derivs["hess_lag"](W, C, 1.0, lam)
+            J = derivs["jac_g"](W, C)[1]
+        else:
+            Hu = ca.triu(ca.hessian(nlp["f"] + ca.dot(lam, nlp["g"]), W)[0])
+            J = ca.jacobian(nlp["g"], W)
+        nw = W.numel()
+        H = Hu + ca.triu(Hu, False).T          # the strict upper triangle mirrored
+        K = ca.blockcat([[H, J.T], [J, type(W)(ng, ng)]])
+        # one forward sweep along dc for both (they share the interval functions' derivatives)
+        d_grad_g = ca.jtimes(ca.vertcat(lagrangian_gradient(nlp, symbolic, lam), nlp["g"]), C,
+                             dc)
+        self.function = ca.Function(
+            "kkt_linearisation", [W, C, lam, dc],
+            [K.nz[:] if K.nnz() else type(W)(0, 1), d_grad_g[:nw], d_grad_g[nw:]],
+            ["w", "c", "lam_g", "dc"], ["K", "dgrad_l", "dg"])
+        # called through casadi's buffer interface: numpy arrays in and out without copies
+        # (converting 10^5 nonzeros to and from DM costs tens of milliseconds)
+        self._buffer, self._evaluate = self.function.buffer()
+        self._out = [np.zeros(K.nnz()), np.zeros(nw), np.zeros(ng)]
+        for i, o in enumerate(self._out):
+            self._buffer.set_res(i, memoryview(o))
+        self.n = n = nw + ng
+        r, c = triplets(K.sparsity())
+        d = np.arange(n)
+        sp = ca.Sparsity.triplet(n, n, np.concatenate([r, d]).tolist(),
+                                 np.concatenate([c, d]).tolist())
+        self.sparsity = sp
+        self.indptr = np.array(sp.colind(), dtype=np.int64)
+        self.indices = np.array(sp.row(), dtype=np.int64)
+        cols = np.repeat(np.arange(n), np.diff(self.indptr))
+        self._where = np.searchsorted(cols * n + self.indices, c * n + r)
+
+    def __call__(self, w, c, lam_g, dc):
+        """(nonzeros of K in the order of ``indptr``/``indices``, ∂(∇_w L)/∂c · dc,
+        ∂g/∂c · dc) at (w, c, λ_g)."""
+        args = [np.ascontiguousarray(a, dtype=float) for a in (w, c, lam_g, dc)]
+        for i, a in enumerate(args):
+            self._buffer.set_arg(i, memoryview(a))
+        self._evaluate()
+        k, dgrad, dg = self._out
+        out = np.zeros(self.indices.size)
+        out[self._where] = k
+        return out, dgrad.copy(), dg.copy()
+
+
+def to_scipy(M):
+    """A casadi matrix as a scipy CSC matrix (its structural nonzeros kept)."""
+    import scipy.sparse as sp
+    M = ca.DM(M)
+    spM = M.sparsity()
+    return sp.csc_matrix((np.array(M.nonzeros()), np.array(spM.row()),
+                          np.array(spM.colind())), shape=M.shape)
