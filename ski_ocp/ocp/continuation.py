@@ -112,9 +112,10 @@ class _TangentSystem:
     step (a pair of triangular solves) gains about an order of magnitude, and the result is
     the pivoted LU's to ~1e-8. Where the refinement does not converge, MUMPS' pivoted LU
     (through casadi's Linsol) solves the same matrix. Measured on hubbard1989-optimal at 60
-    intervals (docs/CONTINUATION.md): 0.03-0.06 s per tangent against 0.2-0.4 s with MUMPS
-    on a loaded machine (casadi's MUMPS interface redoes its analysis, with MC64 scaling, at
-    every factorisation; its symmetric mode returned wrong solutions on this matrix)."""
+    intervals (docs/CONTINUATION.md): 0.05 s of CPU per tangent against 0.21-0.23 s with the
+    matrix rebuilt in scipy and MUMPS' LU (casadi's MUMPS interface redoes its analysis, with
+    MC64 scaling, at every factorisation; its symmetric mode returned wrong solutions on this
+    matrix)."""
 
     max_refinements = 30
     backward_error = 1e-12
