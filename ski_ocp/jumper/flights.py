@@ -19,12 +19,15 @@ from ski_ocp.jumper.statements import (
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.refine import refine
+from ski_ocp.ocp.solution import Solution
 from ski_ocp.problems.schema import JumperProblem
 
 
-def _solver_call(problem, nlp: CollocationNLP, guess, progress, constants=None):
-    return nlp.solve(guess=guess, solver_options=ipopt_options(problem), jit=problem.solver.jit,
-                     callback=progress, constants=constants, solver=problem.solver.name)
+def _solver_call(problem, nlp: CollocationNLP, guess, progress, constants=None,
+                 cold_start=False):
+    return nlp.solve(guess=guess, solver_options=ipopt_options(problem, cold_start),
+                     jit=problem.solver.jit, callback=progress, constants=constants,
+                     solver=problem.solver.name)
 
 
 class OptimalFlight:
@@ -73,7 +76,8 @@ class OptimalFlight:
         constants = {**takeoff_constants(jumper, takeoff), **wind_constants(jumper)}
         best, tried = None, []
         for label, g in starts:
-            sol = _solver_call(problem, self.nlp, g, progress, constants)
+            sol = _solver_call(problem, self.nlp, g, progress, constants,
+                               cold_start=not isinstance(g, Solution))
             tried.append({"guess": label, "status": sol.status, "iterations": sol.iterations,
                           "distance_m": distance_of(jumper, hill, sol) if sol.success
                           else None})

@@ -22,6 +22,7 @@ from ski_ocp.jumper.inverse_dynamics import InverseDynamics
 from ski_ocp.jumper.measurement import ANGLE_COLUMNS, MeasuredFlight
 from ski_ocp.jumper.model import Jumper
 from ski_ocp.jumper.statements import (
+    COLD_START_IPOPT,
     DEG,
     Q_NAMES,
     QD_NAMES,
@@ -171,7 +172,7 @@ def track(problem, jumper: Jumper, flight: MeasuredFlight, guess: dict | None = 
     nlp = build_tracking(problem, jumper, times, meas.estimate)
     fit = NodeLeastSquares(nlp, names, times, data, sigma,
                            weight=1.0 / np.isfinite(data).sum())
-    opts = ipopt_options(problem.solver)
+    opts = ipopt_options(problem.solver, **COLD_START_IPOPT)
     sol = fit.solve(guess, opts)
     r = fit.residuals(sol)
     factors = {k: float(np.ravel(v)[0]) for k, v in sol.parameters.items()}
