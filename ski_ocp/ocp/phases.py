@@ -36,6 +36,7 @@ import numpy as np
 
 from ski_ocp.errors import InputError, Interrupted, check_interrupt
 from ski_ocp.ocp.accuracy import IntervalDefects, interval_defects
+from ski_ocp.ocp.assembly import gather, scatter, triplets
 from ski_ocp.ocp.collocation import LGR, Transcription
 from ski_ocp.ocp.mesh import Mesh
 from ski_ocp.ocp.nlp import DEFAULT_IPOPT, CollocationNLP, IterationCallback
@@ -224,24 +225,6 @@ def _names(states):
 # --------------------------------------------------------------------------------------------
 # The NLP
 # --------------------------------------------------------------------------------------------
-def _scatter(n_rows, n_cols, rows, cols, symmetric=False):
-    """(global sparsity, 0/1 matrix) taking local nonzeros, listed in order, to the nonzeros
-    of the global matrix; entries that land on the same place add up (shared parameters)."""
-    rows, cols = np.asarray(rows, dtype=int), np.asarray(cols, dtype=int)
-    if symmetric:   # the upper triangle of a symmetric matrix
-        rows, cols = np.minimum(rows, cols), np.maximum(rows, cols)
-    sp = ca.Sparsity.triplet(n_rows, n_cols, rows.tolist(), cols.tolist())
-    gr, gc = (np.array(x, dtype=int) for x in sp.get_triplet())
-    keys = gc * n_rows + gr
-    pos = np.searchsorted(keys, cols * n_rows + rows)
-    A = ca.DM.triplet(pos.tolist(), list(range(pos.size)), [1.0] * pos.size, sp.nnz(), pos.size)
-    return sp, ca.sparsify(A)
-
-
-def _triplets(sp):
-    return (np.array(x, dtype=int) for x in sp.get_triplet())
-
-
 class _Constants:
     """The NLP's constants as continuation and sensitivity read them (``c`` and ``c_value``)."""
 
@@ -496,26 +479,24 @@ class MultiPhaseNLP:
         J_rows, J_cols, H_rows, H_cols, grad_rows = [], [], [], [], []
         for name, (_, derivs) in parts.items():
             ix, r0 = self.idx[name], self.row_slices[name].start
-            r, c = _triplets(derivs["jac_g"].sparsity_out(1))
+            r, c = triplets(derivs["jac_g"].sparsity_out(1))
             J_rows.append(r0 + r)
             J_cols.append(ix[c])
-            r, c = _triplets(derivs["hess_lag"].sparsity_out(0))
+            r, c = triplets(derivs["hess_lag"].sparsity_out(0))
             H_rows.append(ix[r])
             H_cols.append(ix[c])
             grad_rows.append(ix)
-        r, c = _triplets(self._link_funs["jac"].sparsity_out(0))
+        r, c = triplets(self._link_funs["jac"].sparsity_out(0))
         J_rows.append(self.n_phase_rows + r)
         J_cols.append(self.idx_link[c])
-        r, c = _triplets(self._link_funs["hess"].sparsity_out(0))
+        r, c = triplets(self._link_funs["hess"].sparsity_out(0))
         H_rows.append(self.idx_link[r])
         H_cols.append(self.idx_link[c])
-        self._spJ, self._AJ = _scatter(self.ng, self.nw, np.concatenate(J_rows),
-                                       np.concatenate(J_cols))
-        self._spH, self._AH = _scatter(self.nw, self.nw, np.concatenate(H_rows),
-                                       np.concatenate(H_cols), symmetric=True)
-        g = np.concatenate(grad_rows)
-        self._Agrad = ca.sparsify(ca.DM.triplet(g.tolist(), list(range(g.size)),
-                                                [1.0] * g.size, self.nw, g.size))
+        self._spJ, self._AJ = scatter(self.ng, self.nw, np.concatenate(J_rows),
+                                      np.concatenate(J_cols))
+        self._spH, self._AH = scatter(self.nw, self.nw, np.concatenate(H_rows),
+                                      np.concatenate(H_cols), upper=True)
+        self._Agrad = gather(self.nw, np.concatenate(grad_rows))
 
     def _assemble(self, parts):
         """(nlp, derivative options, terms function) calling the phases' functions ``parts``
@@ -552,6 +533,8 @@ class MultiPhaseNLP:
             return nlp, {}, terms_fun
         jac_nz.append(self._link_funs["jac"](Wl, C).nz[:])
         hess_nz.append(self._link_funs["hess"](Wl, C, LAM[self.n_phase_rows:], SIG).nz[:])
+        # nonzeros as columns: .nz[:] of a one-row matrix is a row (casadi keeps its shape)
+        jac_nz, hess_nz = [ca.vec(v) for v in jac_nz], [ca.vec(v) for v in hess_nz]
         jac = ca.MX(self._spJ, ca.mtimes(self._AJ, ca.vertcat(*jac_nz)))
         grad = ca.mtimes(self._Agrad, ca.vertcat(*grads))
         hess = ca.MX(self._spH, ca.mtimes(self._AH, ca.vertcat(*hess_nz)))
