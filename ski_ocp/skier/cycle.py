@@ -96,7 +96,7 @@ def settings(problem: SkierProblem) -> CycleSettings:
         raise InputError(f"the cycle solves {TASK!r}, not {problem.task!r}", field="task")
     if problem.stroke.track != "incline":
         raise InputError("the cycle glides on the inclined track (track: incline); the time "
-                         "law of the seed's replay has no steady state", field="stroke.track")
+                         "law of the dissertation's replay has no steady state", field="stroke.track")
     opts = skier_options(problem)
     opts["duration"] = problem.stroke.duration
     mu = problem.snow.mu
@@ -267,7 +267,7 @@ def _output_function(skier, F_m, mu_m, cda_m, psi_m, slope_m, lam, f_fric, f_dra
 # initial guess: the stroke with the leg held at l(0), no push
 
 def reference_stroke(st: CycleSettings, yaw: float | None = None, v0: float | None = None):
-    """The stroke with the leg held at l(0) by the seed's extension driver, no push, from a
+    """The stroke with the leg held at l(0) by the dissertation's extension driver, no push, from a
     glide at ``v0`` along ski A (``st.v0_guess``) at yaw ``yaw`` (``st.yaw``)."""
     yaw = st.yaw if yaw is None else yaw
     v0 = st.v0_guess if v0 is None else v0

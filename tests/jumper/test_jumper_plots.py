@@ -41,10 +41,14 @@ def test_optimal_flight_draws_torque_bounds_and_joint_limits_dashed_at_resolved_
     rp = summary["resolved_problem"]
     fig = jumper_torques(summary, tr)
     torque_ax, angle_ax = fig.axes
-    expected = sorted(b for c in rp["controls"].values() for b in (c["lb"], c["ub"]))
+    # the four-link jumper's torques (the knee's bounds belong to the five-link one)
+    expected = sorted(b for k, c in rp["controls"].items() if k != "knee_torque"
+                      for b in (c["lb"], c["ub"]))
+    assert not rp["jumper"]["knee"]
     assert _dashed_levels(torque_ax) == expected
-    limits = sorted(v for k, lim in rp["joint_limits"].items() if k.endswith("_deg")
-                    for v in lim)
+    # the four-link jumper's joint-angle intervals (not the knee's nor the table's limits)
+    limits = sorted(v for k in ("theta_deg", "sigma_deg", "phi_deg")
+                    for v in rp["joint_limits"][k])
     assert _dashed_levels(angle_ax) == limits
 
 
