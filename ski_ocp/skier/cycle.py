@@ -96,7 +96,8 @@ def settings(problem: SkierProblem) -> CycleSettings:
         raise InputError(f"the cycle solves {TASK!r}, not {problem.task!r}", field="task")
     if problem.stroke.track != "incline":
         raise InputError("the cycle glides on the inclined track (track: incline); the time "
-                         "law of the dissertation's replay has no steady state", field="stroke.track")
+                         "law of the dissertation's replay has no steady state",
+                         field="stroke.track")
     opts = skier_options(problem)
     opts["duration"] = problem.stroke.duration
     mu = problem.snow.mu
