@@ -29,7 +29,7 @@ from ski_ocp.version import __version__
 if TYPE_CHECKING:   # for editors and type checkers; at run time see __getattr__
     from ski_ocp.app.api import Problem, Result, load, open_result, solve
     from ski_ocp.app.api_sweep import sweep
-    from ski_ocp.app.sweep import SweepResult
+    from ski_ocp.app.sweep.folder import SweepResult
     from ski_ocp.ocp.solution import Solution
 
 # public name -> the module that defines it, imported on first use
@@ -40,7 +40,7 @@ _LAZY = {
     "Result": "ski_ocp.app.api",
     "Problem": "ski_ocp.app.api",
     "sweep": "ski_ocp.app.api_sweep",
-    "SweepResult": "ski_ocp.app.sweep",
+    "SweepResult": "ski_ocp.app.sweep.folder",
     "Solution": "ski_ocp.ocp.solution",
 }
 

@@ -1,5 +1,5 @@
 """``ski_ocp.sweep``: the public sweep, a module of its own so that ``ski_ocp.solve`` does not
-load the sweep machinery (``app/sweep.py``)."""
+load the sweep machinery (``app/sweep/``)."""
 
 from __future__ import annotations
 
@@ -12,8 +12,11 @@ from pathlib import Path
 import yaml
 
 from ski_ocp.app.api import Overrides, ProblemRef, _merged
-from ski_ocp.app.sweep import SweepResult, plan_sweep, run_sweep
-from ski_ocp.problems.schema import JumperProblem, SkierProblem
+from ski_ocp.app.sweep.folder import SweepResult
+from ski_ocp.app.sweep.plan import plan_sweep
+from ski_ocp.app.sweep.run import run_sweep
+from ski_ocp.problems.schema_jumper import JumperProblem
+from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.results.tables import write_atomic
 
 # the in-memory problem a sweep ran, written into its folder

@@ -40,12 +40,14 @@ from ski_ocp.app import bench_startup
 from ski_ocp.app.run import run
 from ski_ocp.environment.hill import Hill
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.flights import OptimalFlight
-from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff, simulate_flight
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.optimal_flight import OptimalFlight
+from ski_ocp.jumper.simulation import simulate_flight
 from ski_ocp.jumper.tables import distance_of
+from ski_ocp.jumper.takeoffs import TAKEOFFS, Takeoff
 from ski_ocp.results.sections import update_sections
 from ski_ocp.results.tables import write_atomic
-from ski_ocp.skier import model as skier_model
+from ski_ocp.skier import simulation as skier_simulation
 
 WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
 SCALING_INTERVALS = (30, 60, 120, 240)
@@ -161,7 +163,7 @@ def forward_simulations(repeat: int = 1) -> dict:
             times.append(time.perf_counter() - t0)
         flights[name] = {"wall_s": statistics.median(times), "flight_time_s": f.flight_time,
                          "distance_m": f.distance, "success": bool(f.success)}
-    strokes = [skier_model.simulate(5.0) for _ in range(repeat)]
+    strokes = [skier_simulation.simulate(5.0) for _ in range(repeat)]
     return {"rigid_flights": flights,
             "skier_stroke": {"wall_s": statistics.median(s.wall_time for s in strokes),
                              "duration_s": float(strokes[0].t[-1]),

@@ -26,9 +26,10 @@ import time
 from pathlib import Path
 
 from ski_ocp import problems
-from ski_ocp.app.sweep import plan_sweep, run_sweep, split_chains
-from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.app.sweep.plan import plan_sweep, split_chains
+from ski_ocp.app.sweep.run import run_sweep
 from ski_ocp.jumper.guess import guess_from_flight, rigid_guess
+from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.statements import ipopt_options
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.results.tables import dumps, write_atomic

@@ -8,7 +8,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from ski_ocp.app.sweep import bench_sweep
+from ski_ocp.app.sweep.run import bench_sweep
 
 
 def main(argv=None):

@@ -36,10 +36,10 @@ COMMANDS = {
     "schema": "ski_ocp.app.cli_problems:cmd_schema",
     "simulate": "ski_ocp.app.cli_results:cmd_run",
     "solve": "ski_ocp.app.cli_results:cmd_run",
-    "plot": "ski_ocp.app.sweep_replot:run_plot_cli",
+    "plot": "ski_ocp.app.sweep.replot:run_plot_cli",
     "animate": "ski_ocp.app.cli_results:cmd_animate",
     "report": "ski_ocp.app.report:run_report_cli",
-    "sweep": "ski_ocp.app.sweep:run_sweep_cli",
+    "sweep": "ski_ocp.app.sweep.run:run_sweep_cli",
     "bench": "ski_ocp.app.bench:run_bench_cli",
 }
 # the module whose background JIT compilers ``main`` waits for (only if a command loaded it)

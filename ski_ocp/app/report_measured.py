@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp.environment.aero import Hubbard1989Aero
-from ski_ocp.jumper import measurement as me
+from ski_ocp.jumper.measured import measurement as me
 from ski_ocp.results.store import read_summary
 from ski_ocp.results.tables import read_csv
 
@@ -80,7 +80,7 @@ def measured_section(results_dir: Path) -> list[str]:
     true = _truth_scales()
     lines = ["## Measured flights: inverse dynamics and tracking of the synthetic film", "",
              "The film is SYNTHETIC (`problems/data/synthetic_film_hubbard1989.csv`, regenerated "
-             "by `python -m ski_ocp.jumper.write_synthetic PATH`): the project's "
+             "by `python -m ski_ocp.jumper.measured.write_synthetic PATH`): the project's "
              "own forward model with lift and drag scales × 1.1 and × 0.95 of the defaults, "
              "PD-stabilised torques, 50 Hz, Gaussian noise 0.01 rad / 0.02 m. The truth "
              "columns below come from that generator.", ""]

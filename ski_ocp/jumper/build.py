@@ -12,8 +12,10 @@ from ski_ocp.environment.hill import Hill
 from ski_ocp.environment.wind import DEFAULT_MEASURE_AT, WindField
 from ski_ocp.errors import InputError
 from ski_ocp.jumper import model as jm
-from ski_ocp.jumper.model import TAKEOFFS, Jumper, Takeoff
-from ski_ocp.problems.schema import JumperProblem
+from ski_ocp.jumper import takeoffs
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.takeoffs import TAKEOFFS, Takeoff
+from ski_ocp.problems.schema_jumper import JumperProblem
 
 
 def jumper_links(problem: JumperProblem) -> dict:
@@ -197,7 +199,7 @@ def inrun_crouch(problem: JumperProblem) -> np.ndarray:
     the joint bounds of the table phase (docs/MODELLING.md): skis flat on the table
     (th1 = -γ), theta up to ``joint_limits.table_theta_max_deg``, sigma and phi as in flight,
     the knee within ``joint_limits.kappa_deg``."""
-    th = jm.normalised_angles_deg(problem.inrun.crouch_deg)
+    th = takeoffs.normalised_angles_deg(problem.inrun.crouch_deg)
     gamma = problem.table.angle_deg
     field = "inrun.crouch_deg"
     if abs(th[0] + gamma) > 1e-9:

@@ -5,8 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ski_ocp.jumper.model import Flight, Takeoff, simulate_flight
+from ski_ocp.jumper.simulation import Flight, simulate_flight
 from ski_ocp.jumper.statements import state_names
+from ski_ocp.jumper.takeoffs import Takeoff
 
 
 def rigid_guess(jumper, hill, takeoff, t_max: float = 10.0) -> Flight:

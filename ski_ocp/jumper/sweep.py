@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp.jumper import build
-from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.statements import (
     Q_NAMES,
     QD_NAMES,

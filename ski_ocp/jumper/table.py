@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
-from ski_ocp.jumper.model import Jumper, normalised_angles_deg, posture_angles
+from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.statements import (
     aero_loads,
     declare_states,
@@ -39,9 +39,10 @@ from ski_ocp.jumper.statements import (
     muscle_torques,
     state_names,
 )
+from ski_ocp.jumper.takeoffs import normalised_angles_deg
 from ski_ocp.ocp.dae import quadrature
 from ski_ocp.ocp.statement import OCP
-from ski_ocp.problems.schema import JumperProblem
+from ski_ocp.problems.schema_jumper import JumperProblem
 
 #: Speed below which friction's direction is smoothed [m/s] (the jumper slides at ~23 m/s).
 FRICTION_SMOOTHING = 0.05

@@ -8,8 +8,8 @@ import time
 import numpy as np
 
 from ski_ocp.jumper import build
-from ski_ocp.jumper.flights import refine_optimal, solve_optimal, solve_rigid
-from ski_ocp.jumper.model import simulate_flight
+from ski_ocp.jumper.optimal_flight import refine_optimal, solve_optimal, solve_rigid
+from ski_ocp.jumper.simulation import simulate_flight
 from ski_ocp.jumper.tables import (
     accuracy_numbers,
     hill_table,
@@ -23,7 +23,7 @@ from ski_ocp.jumper.tables import (
     units_of,
     wind_summary,
 )
-from ski_ocp.problems.schema import Calibration, JumperProblem
+from ski_ocp.problems.schema_jumper import Calibration, JumperProblem
 from ski_ocp.results.record import RunResult
 
 

@@ -21,7 +21,8 @@ from ski_ocp.problems.files import (
     named_problems,
     parse_assignment,
 )
-from ski_ocp.problems.schema import JumperProblem, SkierProblem
+from ski_ocp.problems.schema_jumper import JumperProblem
+from ski_ocp.problems.schema_skier import SkierProblem
 
 __all__ = ["PROBLEMS_DIR", "apply_overrides", "load_raw", "locate", "named_problems",
            "parse_assignment", "validate", "load", "check_files", "located"]

@@ -22,7 +22,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, create_model, model_validator
 
-from ski_ocp.problems.schema import MAX_DURATION, Finite, Int
+from ski_ocp.problems.schema_common import MAX_DURATION, Finite, Int
 
 __all__ = ["PhaseSettings", "phases_section"]
 

@@ -45,10 +45,11 @@ from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.statement import OCP
-from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.skier.build import skier_options
-from ski_ocp.skier.model import SkaterParameters, Skier, simulate
+from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.push import SKIER_MUMPS, _forces, _model_symbols, single_threaded_blas
+from ski_ocp.skier.simulation import simulate
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
 
 TASK = "cycle-max-speed"

@@ -46,9 +46,10 @@ from ski_ocp.ocp.dae import (
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.options import ipopt_options, transcription_of
 from ski_ocp.ocp.statement import OCP
-from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.skier.build import PUSH_TASKS, push_extension, skier_options
-from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier, simulate
+from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier
+from ski_ocp.skier.simulation import simulate
 
 TASKS = PUSH_TASKS
 SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}

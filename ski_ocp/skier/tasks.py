@@ -8,14 +8,13 @@ import time
 import numpy as np
 
 from ski_ocp.ocp.dae import cumulative_quadrature, quadrature
-from ski_ocp.problems.schema import SkierProblem
+from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.results.record import RunResult
 from ski_ocp.skier import forcedata
 from ski_ocp.skier.build import skier_options
 from ski_ocp.skier.cycle import evaluate as evaluate_cycle
 from ski_ocp.skier.cycle import settings as cycle_settings
 from ski_ocp.skier.cycle import solve_cycle, two_strokes
-from ski_ocp.skier.model import ReplayConfig, replay_stroke
 from ski_ocp.skier.push import (
     evaluate,
     point_numbers,
@@ -24,6 +23,7 @@ from ski_ocp.skier.push import (
     settings,
     solve_push,
 )
+from ski_ocp.skier.replay import ReplayConfig, replay_stroke
 from ski_ocp.skier.tables import SKIER_UNITS, simulation_columns
 
 

@@ -10,7 +10,7 @@ import os
 import pytest
 
 from ski_ocp.app import bench, bench_startup, cli
-from ski_ocp.jumper.model import TAKEOFFS
+from ski_ocp.jumper.takeoffs import TAKEOFFS
 
 
 @pytest.fixture(scope="module")

@@ -183,7 +183,7 @@ def test_a_damaged_sweep_point_record_counts_as_unfinished_and_is_never_waited_o
                                                                                 damage):
     import threading
 
-    from ski_ocp.app.sweep_points import points_dir, read_point
+    from ski_ocp.app.sweep.points import points_dir, read_point
     pdir = points_dir(tmp_path)
     pdir.mkdir()
     path = pdir / "takeoff.vx=23.json"

@@ -14,8 +14,9 @@ from pathlib import Path
 
 import pytest
 
-from ski_ocp.app.sweep import plan_sweep, points_dir, run_sweep
-from ski_ocp.app.sweep_points import read_point
+from ski_ocp.app.sweep.plan import plan_sweep
+from ski_ocp.app.sweep.points import points_dir, read_point
+from ski_ocp.app.sweep.run import run_sweep
 
 VX = "takeoff.vx=22.5,23.5,24.5,25.5"
 STOP_WITHIN_S = 20.0

@@ -8,7 +8,7 @@ import pytest
 
 import ski_ocp
 from ski_ocp.app.cli import main
-from ski_ocp.jumper import measurement as me
+from ski_ocp.jumper.measured import measurement as me
 
 TRUE = {"lift_scale": 1.2 * me.SYNTHETIC_LIFT_FACTOR, "drag_scale": 0.85 * me.SYNTHETIC_DRAG_FACTOR}
 

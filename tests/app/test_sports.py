@@ -13,7 +13,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from ski_ocp.app import animate, figures, run, sports, sweep
+from ski_ocp.app import animate, figures, run, sports
+from ski_ocp.app.sweep import folder as sweep
 from ski_ocp.results.record import RunResult
 
 TOY = textwrap.dedent('''
@@ -97,7 +98,8 @@ def test_an_unregistered_model_or_task_is_refused_naming_what_is_known(toy):
 def test_the_shipped_sports_name_every_task_of_their_problem_schema():
     from typing import get_args
 
-    from ski_ocp.problems.schema import JumperProblem, SkierProblem
+    from ski_ocp.problems.schema_jumper import JumperProblem
+    from ski_ocp.problems.schema_skier import SkierProblem
     for model, cls in (("jumper", JumperProblem), ("skier", SkierProblem)):
         tasks = set(get_args(cls.model_fields["task"].annotation))
         assert tasks == set(sports.SPORTS[model].tasks), model

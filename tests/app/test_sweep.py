@@ -20,17 +20,10 @@ import numpy as np
 import pytest
 
 from ski_ocp.app import cli
-from ski_ocp.app.sweep import (
-    Axis,
-    collect,
-    continuation_order,
-    parse_values,
-    plan_sweep,
-    points_dir,
-    read_summary,
-    run_sweep,
-    split_chains,
-)
+from ski_ocp.app.sweep.folder import collect, read_summary
+from ski_ocp.app.sweep.plan import Axis, continuation_order, parse_values, plan_sweep, split_chains
+from ski_ocp.app.sweep.points import points_dir
+from ski_ocp.app.sweep.run import run_sweep
 from ski_ocp.errors import InputError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -162,7 +155,7 @@ def test_unreachable_scheduler_is_an_input_error(tmp_path, coarse):
 # whatever the machine's speed (the pause wraps the point writer here, not in the package)
 _SLOW_SWEEP = """
 import sys, time
-import ski_ocp.app.sweep as sweep
+import ski_ocp.app.sweep.chain as sweep
 write = sweep.write_point
 def slow_write(*args, **kwargs):
     write(*args, **kwargs)
@@ -277,7 +270,7 @@ def test_an_infeasible_point_fails_with_its_reason_and_the_rest_complete(tmp_pat
 def test_parametric_sensitivity_matches_finite_differences_and_the_envelope(coarse):
     from ski_ocp import problems
     from ski_ocp.jumper import build
-    from ski_ocp.jumper.flights import OptimalFlight
+    from ski_ocp.jumper.optimal_flight import OptimalFlight
     from ski_ocp.ocp.sensitivity import parametric_sensitivity
     problem, _ = problems.load("hubbard1989-optimal", coarse("jumper"))
     flight = OptimalFlight(problem)
@@ -313,7 +306,7 @@ def test_sweep_sensitivity_file_and_figures(reference, tmp_path):
     assert sweep_fd == pytest.approx(dvx["parametric_ift"], rel=0.25)   # 1 m/s steps: coarse
     assert "not swept" in sens["d_distance_d_vy"]["finite_difference_sweep"]["note"]
     assert sens["vy_plus_1_1"]["seed_m"] == 7.0 and sens["vy_plus_1_1"]["resolved_m"] > 0
-    from ski_ocp.app.sweep_plots import plot_sweep
+    from ski_ocp.app.sweep.plots import plot_sweep
     plan = replace(plan, out=tmp_path)
     paths = plot_sweep(plan, reference.rows, sens)
     assert {p.name for p in paths} == {"distance-vs-vx.png", "flight-time-vs-vx.png"}

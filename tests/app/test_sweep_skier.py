@@ -17,8 +17,9 @@ import shutil
 import numpy as np
 import pytest
 
-from ski_ocp.app.sweep import plan_sweep, run_sweep
-from ski_ocp.app.sweep_points import points_dir
+from ski_ocp.app.sweep.plan import plan_sweep
+from ski_ocp.app.sweep.points import points_dir
+from ski_ocp.app.sweep.run import run_sweep
 from ski_ocp.results.tables import read_csv
 from ski_ocp.skier.sweep import SKIER_POINT_FIELDS
 

@@ -10,7 +10,8 @@ import pytest
 
 from ski_ocp.environment.aero import Hubbard1989Aero, TableAero, write_table
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.model import TAKEOFFS, Jumper, initial_state
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.takeoffs import TAKEOFFS, initial_state
 
 REPO = Path(__file__).resolve().parents[2]
 r = np.radians

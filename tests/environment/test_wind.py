@@ -13,7 +13,9 @@ from scipy.integrate import quad
 from ski_ocp.environment.aero import Hubbard1989Aero
 from ski_ocp.environment.hill import Hill
 from ski_ocp.environment.wind import WindField, fis_numbers, tangential_wind
-from ski_ocp.jumper.model import TAKEOFFS, Jumper, initial_state, simulate_flight
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.simulation import simulate_flight
+from ski_ocp.jumper.takeoffs import TAKEOFFS, initial_state
 
 FIELD = WindField((10.0, 40.0, 70.0), (0.0, -3.0, 1.5), (0.5, 0.0, -1.0))
 

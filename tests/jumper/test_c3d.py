@@ -10,13 +10,13 @@ import pytest
 
 from ski_ocp.app.cli import main
 from ski_ocp.errors import InputError
-from ski_ocp.jumper import c3d
-from ski_ocp.jumper import measurement as me
-from ski_ocp.jumper.inverse_dynamics import inverse_dynamics
+from ski_ocp.jumper.measured import c3d
+from ski_ocp.jumper.measured import measurement as me
+from ski_ocp.jumper.measured.inverse_dynamics import inverse_dynamics
+from ski_ocp.jumper.measured.tracking import guess_from_inverse_dynamics, track
+from ski_ocp.jumper.measured.write_synthetic import main as write_synthetic
 from ski_ocp.jumper.model import Jumper
-from ski_ocp.jumper.tracking import guess_from_inverse_dynamics, track
-from ski_ocp.jumper.write_synthetic import main as write_synthetic
-from ski_ocp.problems.schema import JumperProblem
+from ski_ocp.problems.schema_jumper import JumperProblem
 
 pytest.importorskip("ezc3d")
 
@@ -223,9 +223,9 @@ def _set(data, changes):
     ("frames.c3d", _set(SHIPPED, [(8, 0xe8), (9, 0xfd)]), "truncated"),
     ("processor.c3d", _set(SHIPPED, [(512 + 3, 0)]), "processor type"),
     # one byte of the parameter section: measured to crash ezc3d (SIGSEGV) in its process
-    ("crash.c3d", _set(SHIPPED, [(1144, 241)]), "crashed (SIGSEGV)"),
+    ("crash.c3d", _set(SHIPPED, [(1198, 241)]), "crashed (SIGSEGV)"),
     # another: a parameter of absurd size (ezc3d ran out of memory, or did not return)
-    ("huge.c3d", _set(SHIPPED, [(1601, 254)]), "damaged C3D file"),
+    ("huge.c3d", _set(SHIPPED, [(1655, 254)]), "damaged C3D file"),
 ])
 def test_damaged_c3d_is_one_line_naming_the_file(tmp_path, name, data, words):
     path = _mutated(tmp_path, name, data)
@@ -236,7 +236,7 @@ def test_damaged_c3d_is_one_line_naming_the_file(tmp_path, name, data, words):
 
 
 def test_damaged_c3d_from_the_command_line_exits_2_and_writes_nothing(tmp_path, capsys):
-    path = _mutated(tmp_path, "crash.c3d", _set(SHIPPED, [(1144, 241)]))
+    path = _mutated(tmp_path, "crash.c3d", _set(SHIPPED, [(1198, 241)]))
     out = tmp_path / "out"
     code = main(["solve", "track-synthetic", "--set", f"measurement.file={path}", "--out",
                  str(out)])

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
-from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.statements import ipopt_options, takeoff_constants
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.continuation import Continuation, PrimalDual, _tangent_system, kkt_tangent

@@ -11,7 +11,7 @@ import pytest
 
 from ski_ocp import problems
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.flights import OptimalFlight, solve_rigid
+from ski_ocp.jumper.optimal_flight import OptimalFlight, solve_rigid
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.ocp.jit import jit_available
 

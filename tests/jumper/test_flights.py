@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
-from ski_ocp.jumper import build, flights, guess, statements, tasks
-from ski_ocp.jumper.model import POINT_NAMES, Takeoff, simulate_flight
+from ski_ocp.jumper import build, guess, optimal_flight, statements, tasks
+from ski_ocp.jumper.model import POINT_NAMES
+from ski_ocp.jumper.simulation import simulate_flight
+from ski_ocp.jumper.takeoffs import Takeoff
 
 DEG = math.pi / 180
 
@@ -18,7 +20,7 @@ DEG = math.pi / 180
 @pytest.fixture(scope="module")
 def optimal():
     problem, _ = problems.load("hubbard1989-optimal")
-    sol, jo, jumper, hill, info, nlp = flights.solve_optimal(problem)
+    sol, jo, jumper, hill, info, nlp = optimal_flight.solve_optimal(problem)
     assert sol.success, sol.status
     return problem, sol, jumper, hill, info, nlp
 
@@ -26,7 +28,7 @@ def optimal():
 @pytest.fixture(scope="module")
 def rigid_best():
     problem, _ = problems.load("hubbard1989-rigid-omega")
-    sol, jo, jumper, hill, check, history = flights.solve_rigid(problem, ("omega",))
+    sol, jo, jumper, hill, check, history = optimal_flight.solve_rigid(problem, ("omega",))
     assert sol.success and check is not None
     return problem, sol, check
 
@@ -149,7 +151,7 @@ def test_calibration_recovers_the_scale_factors_that_made_a_flight():
     truth = (1.1, 0.93)
     made = simulate_flight(jumper.with_aero_factors(*truth), build.hill(problem),
                            build.takeoff(problem))
-    sol, *_ , check, _ = flights.solve_rigid(problem, ("lift_scale", "drag_scale"),
+    sol, *_ , check, _ = optimal_flight.solve_rigid(problem, ("lift_scale", "drag_scale"),
                                                 (made.distance, made.flight_time))
     assert sol.success
     assert abs(sol.parameters["lift_factor"] - truth[0]) < 2e-3

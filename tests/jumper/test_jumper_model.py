@@ -11,16 +11,13 @@ from ski_ocp.environment.hill import Hill
 from ski_ocp.jumper.model import (
     DEFAULT_LINKS,
     POINT_NAMES,
-    TAKEOFFS,
     Jumper,
-    Takeoff,
     forward_dynamics,
-    initial_state,
     links_from_anthropometry,
-    normalised_angles_deg,
     rigid_torques,
-    simulate_flight,
 )
+from ski_ocp.jumper.simulation import simulate_flight
+from ski_ocp.jumper.takeoffs import TAKEOFFS, Takeoff, initial_state, normalised_angles_deg
 
 
 @pytest.fixture(scope="module")

@@ -11,7 +11,7 @@ import pytest
 from ski_ocp.app.cli import main
 from ski_ocp.app.run import run
 from ski_ocp.environment.aero import Hubbard1989Aero
-from ski_ocp.jumper import build
+from ski_ocp.jumper import build, takeoffs
 from ski_ocp.jumper import model as jm
 from ski_ocp.problems.loading import load
 
@@ -86,7 +86,7 @@ def test_winter_fractions_give_the_default_shanks_and_thighs_and_their_sum_is_th
 
 def test_posture_angles_of_the_five_link_jumper_use_the_ankle_to_hip_line():
     jumper = jm.Jumper(jm.DEFAULT_KNEE_LINKS)
-    th = np.radians(jm.normalised_angles_deg((-10, 55, 165, 15, 190)))
+    th = np.radians(takeoffs.normalised_angles_deg((-10, 55, 165, 15, 190)))
     q = np.r_[0.3, -0.2, th]
     P = jumper.points(q)
     line = P["hip"] - P["ankle"]
@@ -186,7 +186,7 @@ def test_five_link_takeoff_from_a_four_angle_preset_has_a_straight_knee():
     problem = load("hubbard1989-rigid", ["jumper.knee=true"])[0]
     to = build.takeoff(problem)
     assert to.th_deg == (30.0, 50.0, 50.0, 30.0, 225.0)
-    q0, qd0 = jm.initial_state(build.jumper(problem), to)
+    q0, qd0 = takeoffs.initial_state(build.jumper(problem), to)
     assert q0[4] == q0[3] and qd0[4] == qd0[3]
     v_cm = build.jumper(problem).chain.com_velocity(q0, qd0)
     assert v_cm == pytest.approx([23.7, 0.0], abs=1e-12)

@@ -9,7 +9,9 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ski_ocp.environment.hill import Hill
-from ski_ocp.jumper.model import DEFAULT_LINKS, TAKEOFFS, Jumper, simulate_flight
+from ski_ocp.jumper.model import DEFAULT_LINKS, Jumper
+from ski_ocp.jumper.simulation import simulate_flight
+from ski_ocp.jumper.takeoffs import TAKEOFFS
 
 DEG = np.pi / 180
 NAMES = ["ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist"]

@@ -13,7 +13,7 @@ import pytest
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import check, run
 from ski_ocp.jumper import build
-from ski_ocp.jumper import model as jm
+from ski_ocp.jumper import takeoffs as jm
 from ski_ocp.jumper.jump import takeoff_of_block
 from ski_ocp.jumper.statements import ipopt_options, transcription_of
 from ski_ocp.jumper.table import (

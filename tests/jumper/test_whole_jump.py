@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from ski_ocp.app.run import run
-from ski_ocp.jumper.flights import OptimalFlight
+from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.problems.loading import load
 

@@ -7,12 +7,14 @@ import numpy as np
 import pytest
 
 from ski_ocp import problems
-from ski_ocp.app.sweep import plan_sweep, run_sweep
+from ski_ocp.app.sweep.plan import plan_sweep
+from ski_ocp.app.sweep.run import run_sweep
 from ski_ocp.jumper import build
-from ski_ocp.jumper.flights import OptimalFlight
-from ski_ocp.jumper.model import TAKEOFFS, Jumper, initial_state
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.sweep import _nlp_signature
 from ski_ocp.jumper.tables import distance_of
+from ski_ocp.jumper.takeoffs import TAKEOFFS, initial_state
 
 
 def test_prescribed_posture_with_zero_joint_acceleration_is_the_rigid_flight():
@@ -86,7 +88,7 @@ def test_headwind_flies_farther_and_tailwind_shorter_optimal_and_with_the_calm_p
 @pytest.mark.parametrize("name", ["sweep-wind-uniform", "sweep-wind-phase"])
 def test_every_wind_sweep_point_solves(tmp_path, monkeypatch, name, coarse):
     # the points only: the wind study's forward simulations are tested above
-    monkeypatch.setattr("ski_ocp.app.sweep.wind_study", lambda *a, **k: None)
+    monkeypatch.setattr("ski_ocp.app.sweep.run.wind_study", lambda *a, **k: None)
     plan = plan_sweep(name, overrides=coarse("jumper"), out=tmp_path / name)
     res = run_sweep(plan, figures=False, sensitivity=False)
     assert not res.failed, [r["key"] for r in res.failed]

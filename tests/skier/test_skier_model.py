@@ -7,14 +7,16 @@ import numpy as np
 import pytest
 
 from ski_ocp.errors import InputError
-from ski_ocp.skier import model as sk
+from ski_ocp.skier import model as sk_model
+from ski_ocp.skier import replay
+from ski_ocp.skier import simulation as sk
 
 V0 = 5.0
 
 
 @pytest.fixture(scope="module")
 def model():
-    return sk.Skier()
+    return sk_model.Skier()
 
 
 @pytest.fixture(scope="module")
@@ -142,7 +144,7 @@ def test_energy_balance_driver_work_equals_energy_change(model, rise):
     assert abs(dE) > 10.0  # the drivers exchange real energy with the body
     assert driver_work == pytest.approx(dE, rel=1e-5, abs=1e-4)
     # independent route to the same power: lam_k Ct_k summed over the drivers
-    s = sk.Skier(sim.params).system
+    s = sk_model.Skier(sim.params).system
     fCt = ca.Function("Ct", [s.q, s.t], [s.Ct()])
     P = np.array([float(np.array(fCt(sim.q[:, j], sim.t[j])).ravel() @ sim.lam[:, j])
                   for j in range(len(sim.t))])
@@ -222,7 +224,7 @@ def test_normal_force_from_the_multiplier_closes_the_vertical_momentum_balance(m
     rhs = (sim.normal_force - p.body_weight + sim.forces["push"][2] + sim.forces["friction"][2]
            + sim.forces["drag"][2])
     np.testing.assert_allclose(vertical, rhs, atol=1e-6)
-    np.testing.assert_allclose(sim.normal_force, -sim.lam[sk.TRACK_HEIGHT], rtol=1e-12)
+    np.testing.assert_allclose(sim.normal_force, -sim.lam[sk_model.TRACK_HEIGHT], rtol=1e-12)
     friction = np.linalg.norm(sim.forces["friction"], axis=0)
     np.testing.assert_allclose(friction, p.mu * sim.normal_force, rtol=1e-6)
     # the 600 N upward push unloads the ski: less friction than with N = body weight
@@ -262,7 +264,7 @@ def test_bad_options_are_named():
 
 
 def test_replay_of_the_synthetic_stroke(tmp_path):
-    rep = sk.replay_stroke({"v0": V0, "drag": False})
+    rep = replay.replay_stroke({"v0": V0, "drag": False})
     summary = rep.summary()
     for key in ("max_constraint_drift", "final_speed_mps", "distance_m"):
         assert np.isfinite(summary[key])
@@ -276,9 +278,9 @@ def test_replay_of_the_synthetic_stroke(tmp_path):
     assert impulse > 5.0
     assert gain == pytest.approx(impulse, rel=1e-2)
     with pytest.raises(InputError, match="stroke"):
-        sk.replay_stroke({"stroke": 99})
+        replay.replay_stroke({"stroke": 99})
     with pytest.raises(InputError, match="not found"):
-        sk.replay_stroke({"force_file": str(tmp_path / "missing.csv")})
+        replay.replay_stroke({"force_file": str(tmp_path / "missing.csv")})
 
 
 def test_symbolic_residual_vanishes_on_the_simulated_motion(model, seed_stroke):
@@ -293,7 +295,7 @@ def test_symbolic_residual_vanishes_on_the_simulated_motion(model, seed_stroke):
 
 
 def test_symbolic_residual_with_normal_force_from_lam_matches_the_coupled_solve():
-    m = sk.Skier(sk.SkaterParameters(normal_force="constraint"))
+    m = sk_model.Skier(sk_model.SkaterParameters(normal_force="constraint"))
     sim = sk.simulate(V0, push=_push, skier=m, t_eval=np.linspace(0, 1, 11))
     eq = m.equations()
     assert ca.depends_on(eq["Qe"], eq["lam"])

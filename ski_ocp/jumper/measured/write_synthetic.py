@@ -1,6 +1,6 @@
-"""``python -m ski_ocp.jumper.write_synthetic PATH [--noise-free]``: write the shipped synthetic
-film data (see ``docs/MEASURED_FLIGHTS.md``), byte for byte the same on every run: a CSV, or
-with a PATH ending in ``.c3d`` the same film as a C3D file of markers (needs ezc3d)."""
+"""``python -m ski_ocp.jumper.measured.write_synthetic PATH [--noise-free]``: write the shipped
+synthetic film data (see ``docs/MEASURED_FLIGHTS.md``), byte for byte the same on every run: a
+CSV, or with a PATH ending in ``.c3d`` the same film as a C3D file of markers (needs ezc3d)."""
 
 from __future__ import annotations
 
@@ -9,11 +9,11 @@ import sys
 from pathlib import Path
 
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.measurement import write_synthetic, write_synthetic_c3d
+from ski_ocp.jumper.measured.measurement import write_synthetic, write_synthetic_c3d
 
 
 def main(argv=None):
-    parser = argparse.ArgumentParser(prog="python -m ski_ocp.jumper.write_synthetic",
+    parser = argparse.ArgumentParser(prog="python -m ski_ocp.jumper.measured.write_synthetic",
                                      description="Write the synthetic film data (a CSV, or "
                                      "a C3D file of markers for a PATH ending in .c3d).")
     parser.add_argument("path", metavar="PATH")

@@ -22,8 +22,8 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.inverse_dynamics import InverseDynamics
-from ski_ocp.jumper.measurement import ANGLE_COLUMNS, MeasuredFlight
+from ski_ocp.jumper.measured.inverse_dynamics import InverseDynamics
+from ski_ocp.jumper.measured.measurement import ANGLE_COLUMNS, MeasuredFlight
 from ski_ocp.jumper.model import Jumper
 from ski_ocp.jumper.statements import (
     COLD_START_IPOPT,

@@ -13,8 +13,9 @@ from pathlib import Path
 
 from ski_ocp.app.cli_help import EXIT_OK, say
 from ski_ocp.app.figures import plot_result_dir
-from ski_ocp.app.sweep import collect, plan_sweep
-from ski_ocp.app.sweep_plots import plot_sweep
+from ski_ocp.app.sweep.folder import collect
+from ski_ocp.app.sweep.plan import plan_sweep
+from ski_ocp.app.sweep.plots import plot_sweep
 from ski_ocp.errors import InputError
 
 

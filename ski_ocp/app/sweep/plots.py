@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ski_ocp.app.sweep_points import points_dir
+from ski_ocp.app.sweep.points import points_dir
 from ski_ocp.results.figures import flat_if_constant, save_figure, subplots
 from ski_ocp.results.tables import read_csv
 from ski_ocp.skier.cycle_plots import speed_curve

@@ -15,8 +15,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.measurement import ANGLE_COLUMNS, MeasuredFlight, smooth_column
-from ski_ocp.jumper.model import Jumper, Takeoff
+from ski_ocp.jumper.measured.measurement import ANGLE_COLUMNS, MeasuredFlight, smooth_column
+from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.takeoffs import Takeoff
 
 LOAD_KEYS = ("Fx", "Fy", "L", "D")
 

@@ -8,17 +8,17 @@ import time
 import numpy as np
 
 from ski_ocp.jumper import build
-from ski_ocp.jumper.inverse_dynamics import inverse_dynamics, scale_factors
-from ski_ocp.jumper.measurement import read_measured_flight, with_noise
-from ski_ocp.jumper.statements import Q_NAMES
-from ski_ocp.jumper.tables import JUMPER_UNITS, hill_table, jumper_columns, summary_of
-from ski_ocp.jumper.tracking import (
+from ski_ocp.jumper.measured.inverse_dynamics import inverse_dynamics, scale_factors
+from ski_ocp.jumper.measured.measurement import read_measured_flight, with_noise
+from ski_ocp.jumper.measured.tracking import (
     SCALE_PARAMETERS,
     STD_ERROR_METHOD,
     fitted_jumper,
     guess_from_inverse_dynamics,
     track,
 )
+from ski_ocp.jumper.statements import Q_NAMES
+from ski_ocp.jumper.tables import JUMPER_UNITS, hill_table, jumper_columns, summary_of
 from ski_ocp.results.record import RunResult
 
 MEASURED_UNITS = dict(JUMPER_UNITS, **{

@@ -1,0 +1,267 @@
+"""Running a sweep (``ski-ocp sweep``): the chains of a plan on an executor, then the summary,
+figures, sensitivity and README of the folder; the command line; the sweep benchmark (``python -m
+ski_ocp.app.bench_sweep``). See the package docstring."""
+
+from __future__ import annotations
+
+import json
+import os
+import platform
+import signal
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ski_ocp.app.sweep.executors import _DaskExecutor, _PoolExecutor, _Progress, _SerialExecutor
+from ski_ocp.app.sweep.folder import (
+    SWEEP_MARK,
+    SweepResult,
+    _clean_point_staging,
+    _fmt,
+    collect,
+    is_sweep_folder,
+    sensitivity_lines,
+    write_readme,
+    write_summary,
+)
+from ski_ocp.app.sweep.plan import Point, SweepPlan, plan_sweep, split_chains
+from ski_ocp.app.sweep.plots import plot_sweep
+from ski_ocp.app.sweep.points import points_dir, read_point, write_point
+from ski_ocp.errors import InputError, Interrupted
+from ski_ocp.jumper.sweep import sweep_sensitivity
+from ski_ocp.jumper.wind_study import varies_wind, wind_study
+from ski_ocp.results.store import WRITTEN_BY, check_target
+from ski_ocp.results.tables import dumps, jsonable, write_atomic
+
+
+def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
+    return [{"out": str(plan.out), "skip": sorted(skip & {p.key for p in ch}),
+             "points": [{"key": p.key, "values": list(p.values), "data": plan.point_data[p.key],
+                         "hash": plan.point_hash[p.key]} for p in ch]}
+            for ch in chains]
+
+
+def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
+              resume: bool = False, figures: bool = True, sensitivity: bool = True,
+              show_progress: bool = False, continuation: bool = True,
+              connect_timeout: float = 20.0, formats=None,
+              predictor: str = "auto") -> SweepResult:
+    """Solve every point of the plan (skipping finished ones with ``resume``), then write
+    summary.csv, figures, sensitivity.json and README.md into ``plan.out``.
+    ``continuation=False`` solves every point cold (for benchmarks); ``predictor``: how a
+    jumper point is predicted from its neighbour: 'auto' (the default: the secant on a line of
+    points, else the KKT tangent), 'tangent', 'secant', 'zeroth-order', or 'none' (Ipopt from
+    the neighbour's primal point); see ``ocp/continuation.py``."""
+    if workers < 1:
+        raise InputError("must be at least 1", field="--workers")
+    out = plan.out = check_target(plan.out, owned=is_sweep_folder)
+    pdir = points_dir(out)
+    try:
+        pdir.mkdir(parents=True, exist_ok=True)
+        write_atomic(out / SWEEP_MARK, dumps({"written_by": WRITTEN_BY, "sweep": plan.name})
+                     + "\n")
+    except OSError as exc:
+        raise InputError(f"cannot write the sweep folder: {exc.strerror or exc}",
+                         file=out, field="--out") from None
+    _clean_point_staging(pdir)
+    keys = {p.key for p in plan.points}
+    if resume:
+        skip = {k for k in keys if read_point(out, k, plan.point_hash[k]) is not None}
+    else:
+        skip = set()
+        for k in keys:  # a fresh sweep: this sweep's old point files go
+            for ext in (".json", ".csv"):
+                (pdir / f"{k}{ext}").unlink(missing_ok=True)
+    t0 = time.perf_counter()
+    executor = None
+    if scheduler:
+        executor = _DaskExecutor(scheduler, connect_timeout)
+        n_chains = workers if workers > 1 else executor.threads()
+    elif workers > 1:
+        n_chains = workers
+    else:
+        n_chains = 1
+    todo = [p for p in plan.points if p.key not in skip]
+    chains = split_chains(plan.points, n_chains)
+    chains = [ch for ch in chains if any(p.key not in skip for p in ch)]
+    progress = _Progress(len(plan.points), len(skip), show_progress and bool(todo))
+    seen_fail = {"n": 0, "done": len(skip)}
+
+    def on_point(rec):
+        seen_fail["done"] += 1
+        seen_fail["n"] += 0 if rec.get("success") else 1
+        progress.update(seen_fail["done"], seen_fail["n"])
+
+    finished, failed_keys = set(skip), set()
+
+    def poll():  # pool/Dask workers write the point files; count them (each read once)
+        for k in keys - finished:
+            rec = read_point(out, k, plan.point_hash[k])
+            if rec is not None:
+                finished.add(k)
+                if not rec.get("success"):
+                    failed_keys.add(k)
+        progress.update(len(finished), len(failed_keys))
+
+    if executor is None:
+        executor = _SerialExecutor(on_point) if workers == 1 else _PoolExecutor(workers)
+    results, killed = [], True
+    try:
+        if chains:
+            tasks = _tasks(plan, chains, skip)
+            for t in tasks:
+                t["continuation"] = continuation
+                t["predictor"] = predictor
+            results = executor.run(tasks, poll)
+        killed = False
+    finally:
+        progress.close()
+        if isinstance(executor, _SerialExecutor):
+            executor.close()
+        else:
+            executor.close(kill=killed)
+    # a worker that did not share the folder: write what it returned
+    for chain_records in results:
+        for item in chain_records:
+            rec = item["record"]
+            if read_point(out, rec["key"], rec["problem_hash"]) is None:
+                write_point(out, rec, item["csv"])
+    wall = time.perf_counter() - t0
+    rows = collect(plan)
+    result = SweepResult(plan, rows, wall, getattr(executor, "name", "serial"), len(chains),
+                         len(skip))
+    write_summary(plan, rows)
+    if sensitivity and plan.kind == "jumper-optimal":
+        result.sensitivity = sweep_sensitivity(plan, rows)
+        write_atomic(out / "sensitivity.json", dumps(result.sensitivity) + "\n")
+    if figures:
+        result.figures = plot_sweep(plan, rows, result.sensitivity, formats=formats)
+    if plan.kind == "jumper-optimal" and varies_wind(a.path for a in plan.axes):
+        result.wind_study = wind_study(
+            [{"key": p.key, "data": plan.point_data[p.key],
+              "record": read_point(out, p.key, plan.point_hash[p.key]),
+              "trajectory": points_dir(out) / f"{p.key}.csv"} for p in plan.points],
+            out, figures=figures)
+    write_readme(result)
+    return result
+
+
+def run_sweep_cli(args) -> int:
+    """``ski-ocp sweep``: 0 every point solved, 1 some failed, 2 bad input."""
+    plan = plan_sweep(args.problem, vary=args.vary, overrides=args.set, out=args.out)
+    quiet = getattr(args, "quiet", False) or getattr(args, "json", False)
+    show = not quiet and sys.stderr.isatty()
+    previous = signal.getsignal(signal.SIGTERM)
+
+    def on_term(signum, frame):  # SIGTERM like Ctrl-C: stop workers, keep finished points
+        raise Interrupted(signum)
+    try:
+        signal.signal(signal.SIGTERM, on_term)
+    except ValueError:  # not the main thread
+        previous = None
+    try:
+        result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
+                           resume=args.resume, figures=not args.no_figures,
+                           show_progress=show, formats=getattr(args, "format", None),
+                           predictor=getattr(args, "predictor", None) or "auto")
+    except OSError as exc:   # a full disk, a folder made read-only meanwhile: finished points stay
+        raise InputError(f"cannot write the sweep: {exc.strerror or exc}", file=plan.out,
+                         field="--out") from None
+    finally:
+        if previous is not None:
+            signal.signal(signal.SIGTERM, previous)
+    failed = result.failed
+    if getattr(args, "json", False):
+        print(json.dumps(jsonable({
+            "sweep": plan.name, "output": str(plan.out), "points": len(result.rows),
+            "solved": len(result.rows) - len(failed), "failed": [r["key"] for r in failed],
+            "resumed": result.skipped, "wall_time_s": result.wall_time_s,
+            "summary": str(plan.out / "summary.csv"),
+            "sensitivity": {k: result.sensitivity[k] for k in
+                            ("nominal", "d_distance_d_vx", "d_distance_d_vy", "vy_plus_1_1")
+                            if k in (result.sensitivity or {})}})))
+    elif not quiet:
+        print(f"sweep {plan.name}: {len(result.rows) - len(failed)}/{len(result.rows)} points "
+              f"solved in {result.wall_time_s:.1f} s ({result.executor}, {result.chains} "
+              f"chain(s), {result.skipped} resumed)")
+        # columns as wide as their longest entry: keys of grids outgrow any fixed width
+        wk, ws, wst = (max((len(str(f(r))) for r in result.rows), default=0) for f in (
+            lambda r: r["key"], lambda r: r.get("status"), lambda r: r.get("start") or ""))
+        for r in result.rows:
+            print(f"  {r['key']:<{wk}}  {str(r.get('status')):<{ws}}  "
+                  f"{r.get('start') or '':<{wst}}  "
+                  f"distance {_fmt(r.get('distance_m'))} m  iterations {r.get('iterations')}")
+        for line in sensitivity_lines(result.sensitivity):
+            print(line)
+        print(f"written to {plan.out}")
+    for r in failed:
+        print(f"ski-ocp: point {r['key']} failed: {r.get('reason')}", file=sys.stderr)
+    return 1 if failed else 0
+
+
+# --------------------------------------------------------------------------- benchmark
+def bench_sweep(problem="hubbard1989-optimal", vary="takeoff.vx=22:26:0.25", overrides=None,
+                out="results/sweeps/bench", report="results/sweeps/BENCH_SWEEP.md") -> dict:
+    """Time one sweep three ways: serial with continuation, 2 workers with continuation,
+    serial with every point cold; write the numbers as Markdown into ``report``."""
+    runs = {}
+    for label, workers, cont in (("serial, warm-started chain", 1, True),
+                                 ("2 workers, warm-started chains", 2, True),
+                                 ("serial, every point cold", 1, False)):
+        plan = plan_sweep(problem, vary=[vary], overrides=overrides,
+                          out=Path(out) / label.split(",")[0].replace(" ", "-") / str(cont))
+        res = run_sweep(plan, workers=workers, figures=False, sensitivity=False,
+                        continuation=cont)
+        runs[label] = res
+    ser, par, cold = runs.values()
+
+    def its(rows, start):
+        v = [r["iterations"] for r in rows if r.get("success") and r.get("start") == start]
+        return (float(np.mean(v)) if v else float("nan")), len(v)
+    warm_it, n_warm = its(ser.rows, "warm")
+    cold_it, n_cold = its(cold.rows, "cold")
+    first_it, _ = its(ser.rows, "cold")
+    solve_warm = [r["solve_time_s"] for r in ser.rows if r.get("start") == "warm"]
+    solve_cold = [r["solve_time_s"] for r in cold.rows if r.get("success")]
+    same = max(abs(a["distance_m"] - b["distance_m"]) for a, b in zip(ser.rows, cold.rows)
+               if a.get("success") and b.get("success"))
+    same_par = max(abs(a["distance_m"] - b["distance_m"]) for a, b in zip(ser.rows, par.rows)
+                   if a.get("success") and b.get("success"))
+    nums = {"points": len(ser.rows), "vary": vary, "problem": problem,
+            "overrides": list(overrides or []),
+            "wall_s": {k: v.wall_time_s for k, v in runs.items()},
+            "failed": {k: len(v.failed) for k, v in runs.items()},
+            "mean_iterations_warm": warm_it, "warm_points": n_warm,
+            "mean_iterations_cold": cold_it, "cold_points": n_cold,
+            "mean_solve_s_warm": float(np.mean(solve_warm)) if solve_warm else None,
+            "mean_solve_s_cold": float(np.mean(solve_cold)) if solve_cold else None,
+            "speedup_2_workers": ser.wall_time_s / par.wall_time_s,
+            "speedup_continuation": cold.wall_time_s / ser.wall_time_s,
+            "max_distance_difference_warm_vs_cold_m": same,
+            "max_distance_difference_1_vs_2_workers_m": same_par,
+            "cpus": os.cpu_count(), "python": platform.python_version()}
+    lines = [
+        "# Sweep benchmark", "",
+        f"`python -m ski_ocp.app.bench_sweep` — {problem} over {vary} ({len(ser.rows)} points"
+        + (f", {' '.join(overrides)}" if overrides else ", default mesh") + f"), "
+        f"{os.cpu_count()} CPU(s), Python {platform.python_version()}. Wall times include "
+        "building the NLP (once per chain) and starting worker processes; no figures, no "
+        "sensitivity.", "",
+        "| run | wall time [s] | failed points |", "|---|---|---|"]
+    for k, v in runs.items():
+        lines.append(f"| {k} | {v.wall_time_s:.1f} | {len(v.failed)} |")
+    lines += [
+        "",
+        f"- mean Ipopt iterations: warm-started {warm_it:.1f} ({n_warm} points), cold "
+        f"{cold_it:.1f} ({n_cold} points; the chain's own cold first point: {first_it:.0f})",
+        f"- mean solve time per point: warm {_fmt(nums['mean_solve_s_warm'], '.2f')} s, cold "
+        f"{_fmt(nums['mean_solve_s_cold'], '.2f')} s",
+        f"- speed-up of 2 workers over 1: {nums['speedup_2_workers']:.2f}x; of continuation "
+        f"over cold starts: {nums['speedup_continuation']:.2f}x",
+        f"- same optima: largest distance difference warm vs cold {same:.1e} m, 1 vs 2 workers "
+        f"{same_par:.1e} m", ""]
+    write_atomic(Path(report), "\n".join(lines))
+    write_atomic(Path(report).with_suffix(".json"), dumps(nums) + "\n")
+    return nums

@@ -1,0 +1,442 @@
+"""The jumper's problem-file sections (pydantic; Hubbard et al. 1989, docs/PROBLEMS.md): links,
+aerodynamics, wind, hill, take-off, controls, landing, calibration, measured flights, and
+``JumperProblem``."""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+from pydantic import Field, field_validator, model_validator
+
+from ski_ocp.problems.schema_common import (
+    MAX_DENSITY,
+    MAX_DURATION,
+    MAX_INERTIA,
+    MAX_LENGTH,
+    MAX_MASS,
+    MAX_RATE,
+    MAX_SPEED,
+    Angle,
+    Bound,
+    Coordinate,
+    Finite,
+    Guess,
+    Int,
+    Interval,
+    ProblemName,
+    Rate,
+    Solver,
+    SweepSpec,
+    Transcription,
+    _check_interval,
+    _field_error,
+    _Strict,
+)
+
+
+class LinkTable(_Strict):
+    """Explicit link parameters (defaults: docs/MODELLING.md); an omitted one keeps its default."""
+    l1: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="ski rear tip → ankle [m]")
+    l2: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="legs: ankle → hip [m]")
+    l3: Finite | None = Field(None, gt=0, le=MAX_LENGTH,
+        description="torso+head: hip → shoulder [m]")
+    l4: Finite | None = Field(None, gt=0, le=MAX_LENGTH, description="arms: shoulder → wrist [m]")
+    b1: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH, description=(
+        "CM distance of link 1 from its proximal end [m]; within [-0.5 l, 1.5 l] of its link"))
+    b2: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    b3: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    b4: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    m1: Finite | None = Field(None, gt=0, le=MAX_MASS, description="mass [kg]")
+    m2: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    m3: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    m4: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    I1: Finite | None = Field(None, gt=0, le=MAX_INERTIA, description="centroidal inertia [kg m²]")
+    I2: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    I3: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    I4: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+    # the jumper with knees (jumper.knee: true) numbers its links 1 skis, 2 shanks, 3 thighs,
+    # 4 torso+head, 5 arms
+    l5: Finite | None = Field(None, gt=0, le=MAX_LENGTH,
+        description="five-link jumper: arms, shoulder → wrist [m]")
+    b5: Finite | None = Field(None, ge=-MAX_LENGTH, le=MAX_LENGTH)
+    m5: Finite | None = Field(None, gt=0, le=MAX_MASS)
+    I5: Finite | None = Field(None, gt=0, le=MAX_INERTIA)
+
+
+class Anthropometry(_Strict):
+    """Links built from the athlete (Winter/Dempster fractions, docs/MODELLING.md)."""
+    height: Finite = Field(1.77, gt=0.5, lt=2.5, description="body height [m]")
+    mass: Finite = Field(60.0, gt=0, le=MAX_MASS, description="body mass [kg]")
+    equipment_mass: Finite = Field(12.5, ge=7.0, le=100,
+        description="skis, boots, bindings, suit [kg]; at least the 7 kg pair of skis")
+    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH, description="ski length [m]")
+
+
+class JumperBody(_Strict):
+    knee: bool = Field(False, description="five-link jumper: the legs split at the knee into "
+                       "shanks and thighs (docs/MODELLING.md); take-off angles th1..th5")
+    anthropometry: Anthropometry | None = None
+    links: LinkTable = Field(default_factory=LinkTable)
+    ski_length: Finite = Field(2.57, gt=0, le=MAX_LENGTH,
+        description="ski length for the ski tip point [m]")
+    g: Finite = Field(9.81, gt=0, le=30, description="gravity [m/s²]")
+
+
+class Aerodynamics(_Strict):
+    kind: Literal["hubbard1989", "table", "none"] = "hubbard1989"
+    rho: Finite = Field(1.1, gt=0, le=MAX_DENSITY,
+        description="air density [kg/m³] (Calgary altitude)")
+    lift_scale: Finite | None = Field(None, gt=0, le=10,
+        description="default 1.2 (hubbard1989), 1 (table)")
+    drag_scale: Finite | None = Field(None, gt=0, le=10,
+        description="default 0.85 (hubbard1989), 1 (table)")
+    coefficients: dict[str, Annotated[Finite, Field(ge=-1e4, le=1e4)]] = Field(
+        default_factory=dict, description="other surrogate coefficients by name")
+    table: str | None = Field(None, description="CSV grid of L/q, D/q, PM/q (kind: table)")
+
+    @model_validator(mode="after")
+    def _table_needs_file(self):
+        if self.kind == "table" and not self.table:
+            raise ValueError("kind 'table' needs a 'table' CSV file")
+        return self
+
+
+class WindStation(_Strict):
+    """One station of a wind field (docs/WIND.md): its position and the wind there."""
+    x: Finite = Field(ge=-2000, le=2000, description="position along the hill: the CM's x [m]")
+    wx: Finite = Field(ge=-MAX_SPEED, le=MAX_SPEED,
+                       description="horizontal wind, + towards the landing [m/s]")
+    wy: Finite = Field(ge=-MAX_SPEED, le=MAX_SPEED, description="vertical wind, + up [m/s]")
+
+
+class Wind(_Strict):
+    """A constant wind ``{x, y}`` or a field of stations ``{stations: [{x, wx, wy}, ...]}``,
+    piecewise linear in the CM's x between stations and constant outside; stations are
+    numbered from 0 in error messages and field paths (``wind.stations.0.wx``)."""
+    x: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED,
+                      description="constant horizontal wind, + towards the landing "
+                      "(tailwind) [m/s]")
+    y: Finite = Field(0.0, ge=-MAX_SPEED, le=MAX_SPEED,
+                      description="constant vertical wind, + up [m/s]")
+    stations: list[WindStation] | None = Field(
+        None, description="wind field: stations with x strictly increasing (replaces x, y)")
+    measure_at: list[Finite] | None = Field(
+        None, description="FIS measuring positions along x [m] (default 15, 30, 45, 60, 75)")
+
+    @field_validator("stations")
+    @classmethod
+    def _stations_ordered(cls, v):
+        if v is None:
+            return v
+        if not v:
+            raise ValueError("a wind field needs at least one station")
+        for k in range(1, len(v)):
+            if not v[k].x > v[k - 1].x:
+                raise _field_error((k, "x"), f"station x must increase strictly ({v[k].x:g} "
+                                   f"after station {k - 1} at {v[k - 1].x:g})", v[k].x)
+        return v
+
+    @field_validator("measure_at")
+    @classmethod
+    def _positions_ordered(cls, v):
+        if v is None:
+            return v
+        if not v:
+            raise ValueError("give at least one measuring position or leave it out")
+        for k in range(1, len(v)):
+            if not v[k] > v[k - 1]:
+                raise _field_error((k,), f"measuring positions must increase strictly ({v[k]:g} "
+                                   f"after {v[k - 1]:g})", v[k])
+        return v
+
+    @model_validator(mode="after")
+    def _one_form(self):
+        # x = y = 0 with stations is what a dumped problem holds: not a second wind
+        if self.stations is not None and (self.x or self.y):
+            raise ValueError("give either x, y (a constant wind) or stations, not both")
+        return self
+
+
+class HillSpec(_Strict):
+    kind: Literal["icr1992", "profile"] = "icr1992"
+    name: str = "k89"
+    w: Finite = Field(89.0, gt=0, le=300, description="chord T→K [m]")
+    h_over_n: Finite = Field(0.54, gt=0, le=1, description="height/length ratio of T→K")
+    s: Finite = Field(3.2, ge=0, le=20,
+        description="take-off edge height above the knoll base F [m]")
+    beta_p_deg: Finite = Field(37.0, gt=0, lt=60, description="landing-slope angle at P and K")
+    beta0_deg: Finite | None = Field(None, ge=0, lt=60, description="knoll angle at F (βP/6)")
+    l1: Finite = Field(12.0, ge=0, le=100, description="P = K − l1 along the slope [m]")
+    l2: Finite = Field(15.0, ge=0, le=100, description="L = K + l2 along the slope [m]")
+    r2: Finite = Field(95.0, gt=0, le=1000, description="transition radius [m]")
+    x_end: Finite = Field(250.0, gt=0, le=1000, description="end of the outrun [m]")
+    profile: str | None = Field(None, description="CSV of x, y (kind: profile)")
+    hill_size: float | None = Field(None, gt=0, description="hill size HS [m] for the FIS wind "
+                                    "compensation (default: arc length F to L of icr1992; "
+                                    "a profile has none unless given)")
+
+    @model_validator(mode="after")
+    def _profile_needs_file(self):
+        if self.kind == "profile" and not self.profile:
+            raise ValueError("kind 'profile' needs a 'profile' CSV file")
+        return self
+
+
+class TableSpec(_Strict):
+    """The take-off table (docs/MODELLING.md): straight, falling towards the edge at (0, 0)."""
+    angle_deg: Finite = Field(10.0, ge=0, le=30, description="inclination γ [deg]")
+    length: Finite = Field(6.0, gt=0, le=30, description="length along the table [m]")
+    mu: Finite = Field(0.03, ge=0, lt=1, description="ski-snow friction coefficient")
+    intervals: Int = Field(20, ge=2, le=2000,
+                           description="collocation intervals of the table phase")
+
+
+class Inrun(_Strict):
+    """The start of the table phase: the in-run crouch sliding at the in-run speed."""
+    speed: Finite = Field(23.5, gt=0, le=MAX_SPEED, description="in-run speed v_in [m/s]")
+    start_distance: Finite = Field(6.0, gt=0, le=30,
+        description="the ankle's distance before the edge along the table at the start [m]")
+    crouch_deg: tuple[Angle, Angle, Angle, Angle, Angle] = Field(
+        (-10.0, 55.0, 165.0, 15.0, 190.0),
+        description="in-run crouch: absolute angles th1..th5 [deg] (th1 = -γ on the table)")
+    free_crouch: bool = Field(False, description="leave the crouch free within the joint "
+                              "bounds (zero joint rates) instead of prescribing it")
+    hold_crouch: bool = Field(False, description="task jump: hold the posture on the table "
+                              "(no extension; the torques keep it), the flight optimised")
+
+
+class TakeoffSpec(_Strict):
+    preset: Literal["hubbard1989", "nykanen1988", "ulaga1988", "edwards1988"] | None = None
+    vx: Finite | None = Field(None, gt=0, le=MAX_SPEED, description="CM horizontal velocity [m/s]")
+    vy: Finite | None = Field(None, ge=-MAX_SPEED, le=MAX_SPEED,
+        description="CM vertical velocity [m/s]")
+    angles_deg: tuple[Angle, ...] | None = Field(
+        None, description="absolute link angles th1..th4 [deg] (th1..th5 for the jumper with "
+        "knees)")
+    omega: Rate | tuple[Rate, ...] | None = Field(
+        None, description="link angular velocity [rad/s], one for all or one per link")
+    position: tuple[Coordinate, Coordinate] = Field((0.0, 0.0),
+        description="ankle position at t=0 [m]")
+    table: TableSpec | None = Field(
+        None, description="the table this take-off left (a whole jump's takeoff_state): the "
+        "flight keeps above its line")
+
+    @field_validator("angles_deg", "omega")
+    @classmethod
+    def _one_per_link(cls, v):
+        if isinstance(v, tuple) and len(v) not in (4, 5):
+            raise ValueError(f"{len(v)} values: give one per link (4, or 5 with knees)")
+        return v
+
+    @model_validator(mode="after")
+    def _complete(self):
+        if self.preset is None and (self.vx is None or self.vy is None
+                                    or self.angles_deg is None):
+            raise ValueError("give a preset or all of vx, vy and angles_deg")
+        return self
+
+
+class JumperControls(_Strict):
+    ankle_torque: Bound = Field(default_factory=lambda: Bound(lb=-300, ub=300))
+    knee_torque: Bound = Field(default_factory=lambda: Bound(lb=-600, ub=600),
+                               description="five-link jumper, both legs [N m]")
+    hip_torque: Bound = Field(default_factory=lambda: Bound(lb=-400, ub=400))
+    shoulder_torque: Bound = Field(default_factory=lambda: Bound(lb=-150, ub=150))
+
+
+class JointLimits(_Strict):
+    theta_deg: Interval = (5.0, 100.0)
+    sigma_deg: Interval = (-15.0, 120.0)
+    phi_deg: Interval = (30.0, 240.0)
+    rate_limit: Finite = Field(10.0, gt=0, le=MAX_RATE,
+        description="|theta'|,|sigma'|,|phi'| bound [rad/s]")
+    kappa_deg: Interval = Field((0.0, 130.0), description="five-link jumper: knee flexion "
+                                "[deg]; equal bounds lock the knee at that angle")
+    knee_rate_limit: Finite = Field(15.0, gt=0, le=MAX_RATE, description="|kappa'| [rad/s]")
+    table_theta_max_deg: Finite = Field(150.0, ge=0, le=180,
+        description="upper bound of theta on the table (the in-run crouch) [deg]")
+
+    _order = field_validator("theta_deg", "sigma_deg", "phi_deg", "kappa_deg")(_check_interval)
+
+
+class Landing(_Strict):
+    posture: bool = True
+    theta_deg: Interval = (45.0, 100.0)
+    sigma_deg: Interval = (-15.0, 60.0)
+    torso_to_ski_deg: Interval = (20.0, 90.0)
+    kappa_deg: Interval = Field((0.0, 60.0), description="five-link jumper: knee at touchdown")
+    max_link_rate: Finite = Field(3.0, gt=0, le=MAX_RATE,
+        description="|th_i'| at touchdown [rad/s]")
+    clearance: Finite = Field(0.05, ge=0, le=1, description="clearance c of every point [m]")
+    clearance_time: Finite = Field(0.05, gt=0, le=MAX_DURATION,
+        description="time constant of c(t) [s]")
+    equivalent_fall_height: Finite | None = Field(
+        None, gt=0, le=100, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
+
+    _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg",
+                             "kappa_deg")(_check_interval)
+
+
+class JumperObjective(_Strict):
+    kind: Literal["max-distance", "max-normal-velocity", "hold-crouch"] = Field(
+        "max-distance", description="max-distance (flights, whole jump); the table phase "
+        "alone (task: table): max-normal-velocity at the edge, or hold-crouch")
+    torque_regularisation: Finite = Field(1e-6, ge=0, le=1, description="m per (N m)² s")
+
+
+class Calibration(_Strict):
+    target_distance: Finite = Field(91.86, gt=0, le=1000,
+                                    description="m (Hubbard et al. 1989, Fig. 6)")
+    target_flight_time: Finite = Field(3.62, gt=0, le=MAX_DURATION,
+                                       description="s (Hubbard et al. 1989)")
+    parameters: list[Literal["lift_scale", "drag_scale"]] = ["lift_scale", "drag_scale"]
+
+
+class FreeParameter(_Strict):
+    lb: Rate
+    ub: Rate
+    init: Rate | None = None
+
+    @model_validator(mode="after")
+    def _ordered(self):
+        _check_interval((self.lb, self.ub))
+        if self.init is not None and not self.lb <= self.init <= self.ub:
+            raise ValueError(f"init {self.init} is outside [{self.lb}, {self.ub}]")
+        return self
+
+
+_C3D_AXES = ("X", "Y", "Z", "-X", "-Y", "-Z")
+_MarkerLabel = Annotated[str, Field(min_length=1, max_length=200)]
+
+
+class C3DMarkers(_Strict):
+    """Labels of the markers in a C3D file, by role (each defaults to its role's name)."""
+    ski_tail: _MarkerLabel = Field("ski_tail", description="rear end of the skis (x, y)")
+    ski_tip: _MarkerLabel = Field("ski_tip", description="front end of the skis (th1)")
+    ankle: _MarkerLabel = Field("ankle", description="ankle joint (th2 with the hip)")
+    hip: _MarkerLabel = Field("hip", description="hip joint")
+    shoulder: _MarkerLabel = Field("shoulder", description="shoulder joint")
+    wrist: _MarkerLabel = Field("wrist", description="wrist (th4 with the shoulder)")
+
+
+class C3DOptions(_Strict):
+    """How a C3D file's markers become the film (see docs/MEASURED_FLIGHTS.md)."""
+    axes: tuple[Literal[_C3D_AXES], Literal[_C3D_AXES]] = Field(
+        ("X", "Z"), description="the lab axes pointing forward and up (X, Y, Z, or -X ...)")
+    markers: C3DMarkers = Field(default_factory=C3DMarkers)
+
+    @field_validator("axes")
+    @classmethod
+    def _two_axes(cls, v):
+        if v[0].lstrip("-") == v[1].lstrip("-"):
+            raise ValueError(f"forward and up are the same lab axis ({v[0]}, {v[1]})")
+        return v
+
+
+class Measurement(_Strict):
+    """A measured flight (CSV: t, th1..th4, optionally x, y and/or x_cm, y_cm; or a C3D file
+    of markers)."""
+    file: str = Field(description="measured-flight CSV or C3D file (.c3d), relative to the "
+                      "problem file")
+    sigma_angle: float = Field(0.01, gt=0, description="angle standard deviation [rad]")
+    sigma_position: float = Field(0.02, gt=0, description="position standard deviation [m]")
+    estimate: list[Literal["lift_scale", "drag_scale", "pm_scale"]] = Field(
+        default_factory=list, description="track: aerodynamic scales fitted as parameters")
+    torque_regularisation: float = Field(
+        0.0, ge=0, description="track: weight of the torque-size integral ∫(Ta²+Th²+Ts²) dt "
+        "[(N m)^-2 s^-1]; the first version's objective (1e-6 with "
+        "torque_rate_regularisation 0), an option: its torques follow the noise")
+    torque_rate_regularisation: float = Field(
+        1e-6, ge=0, description="track: > 0 (the default) makes the torques states and adds "
+        "this weight times ∫(Ta'²+Th'²+Ts'²) dt [(N m/s)^-2 s^-1]; 0: the torques are "
+        "controls")
+    ignore_unknown_columns: bool = Field(
+        False, description="skip columns other than t, th1..th4, x, y, x_cm, y_cm")
+    edge_time: float = Field(0.1, ge=0, description="inverse dynamics: samples this close to "
+                             "either end are left out of the scale fit [s]")
+    add_noise_seed: int | None = Field(
+        None, ge=0, description="add Gaussian noise of sigma_angle and sigma_position to the "
+        "file's values, from numpy default_rng(seed): noise-level studies on a noise-free film")
+    c3d: C3DOptions = Field(default_factory=C3DOptions,
+                            description="C3D files: lab axes and marker labels")
+
+    @field_validator("estimate")
+    @classmethod
+    def _once(cls, v):
+        if len(set(v)) != len(v):
+            raise ValueError("a scale is named twice")
+        return v
+
+
+class JumperProblem(_Strict):
+    name: ProblemName
+    description: str = ""
+    model: Literal["jumper"]
+    task: Literal["simulate", "rigid-omega", "optimal", "calibrate", "inverse-dynamics",
+                  "track", "jump", "table"] = "optimal"
+    jumper: JumperBody = Field(default_factory=JumperBody)
+    aerodynamics: Aerodynamics = Field(default_factory=Aerodynamics)
+    wind: Wind = Field(default_factory=Wind)
+    hill: HillSpec = Field(default_factory=HillSpec)
+    takeoff: TakeoffSpec = Field(default_factory=lambda: TakeoffSpec(preset="hubbard1989"))
+    table: TableSpec = Field(default_factory=TableSpec,
+                             description="take-off table (tasks jump and table)")
+    inrun: Inrun = Field(default_factory=Inrun, description="start of the table phase")
+    controls: JumperControls = Field(default_factory=JumperControls)
+    joint_limits: JointLimits = Field(default_factory=JointLimits)
+    landing: Landing = Field(default_factory=Landing)
+    objective: JumperObjective = Field(default_factory=JumperObjective)
+    free_parameters: dict[Literal["omega"], FreeParameter] = Field(default_factory=dict)
+    calibration: Calibration | None = None
+    measurement: Measurement | None = None
+    transcription: Transcription = Field(default_factory=Transcription)
+    solver: Solver = Field(default_factory=Solver)
+    guess: Guess = Field(default_factory=Guess)
+    simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION,
+        description="forward-simulation horizon [s]")
+    sweep: SweepSpec | None = None
+
+    @model_validator(mode="after")
+    def _measured_tasks_need_data(self):
+        if self.task in ("inverse-dynamics", "track") and self.measurement is None:
+            raise ValueError(f"task '{self.task}' needs a 'measurement' section with a file")
+        return self
+
+    @model_validator(mode="after")
+    def _links_of_the_jumper(self):
+        """A take-off's angles and rates are one per link: four links, or five with knees."""
+        n = 5 if self.jumper.knee else 4
+        what = "the five-link jumper (jumper.knee: true)" if n == 5 else "the four-link jumper"
+        to = self.takeoff
+        if to.angles_deg is not None and len(to.angles_deg) != n:
+            raise _field_error(("takeoff", "angles_deg"), f"{len(to.angles_deg)} angles for "
+                               f"{what}: give th1..th{n}", to.angles_deg)
+        if isinstance(to.omega, tuple) and len(to.omega) != n:
+            raise _field_error(("takeoff", "omega"), f"{len(to.omega)} rates for {what}: give "
+                               f"one number or {n}", to.omega)
+        if self.task in ("jump", "table") and n != 5:
+            raise _field_error(("jumper", "knee"), f"task '{self.task}' needs the five-link "
+                               "jumper (jumper.knee: true)", self.jumper.knee)
+        if self.task in ("inverse-dynamics", "track") and n == 5:
+            raise _field_error(("jumper", "knee"), "measured flights have four links: the "
+                               "five-link jumper is not available for this task",
+                               self.jumper.knee)
+        kind = self.objective.kind
+        if (self.task == "table") != (kind in ("max-normal-velocity", "hold-crouch")):
+            raise _field_error(("objective", "kind"), f"'{kind}' is not an objective of task "
+                               f"'{self.task}' (the table phase alone: max-normal-velocity "
+                               "or hold-crouch; flights and the whole jump: max-distance)", kind)
+        if self.task in ("jump", "table"):
+            ir, tb = self.inrun, self.table
+            if ir.start_distance > tb.length:
+                raise _field_error(("inrun", "start_distance"),
+                                   f"the ankle starts {ir.start_distance:g} m before the edge, "
+                                   f"beyond the {tb.length:g} m table", ir.start_distance)
+            # the table is the in-run's last part, about 0.25 v_in long (FIS ICR 1992): one
+            # longer than 0.5 v_in [m per m/s] leaves no in-run at that speed
+            if tb.length > 0.5 * ir.speed:
+                raise _field_error(("table", "length"),
+                                   f"a {tb.length:g} m table is longer than the in-run allows "
+                                   f"at {ir.speed:g} m/s (at most 0.5 v_in = "
+                                   f"{0.5 * ir.speed:g} m; FIS: about 0.25 v_in)", tb.length)
+        return self
