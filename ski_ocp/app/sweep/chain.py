@@ -44,57 +44,144 @@ def _generic_point(problem):
     return att, out, csv_text(res.columns)
 
 
-def run_chain(task: dict, on_point=None) -> list[dict]:
-    """Solve one chain of neighbouring points in order (worker side). ``task``: the out folder,
-    the points (key, values, problem data, hash) and the keys to skip (already finished).
-    Each finished point is written at once; returns the records (with the trajectory text,
-    for a parent that does not share the folder)."""
-    out, entries, skip = Path(task["out"]), task["points"], set(task.get("skip", ()))
-    options = {"predictor": task.get("predictor", "auto")}
-    chains = {}   # kind -> chain object, built on first use
-    records = []
-    last = None  # ('solution', Solution) | ('saved', key) of the last converged point
-    pending = None  # a failed point waiting for its other neighbour: (entry, record)
+def _kind_of(entry) -> str:
+    """The chain a point belongs to (a sweep chain's ``kind`` in ``app/sports.py``), or
+    'generic' (each point solved cold)."""
+    d = entry["data"]
+    chain = _chain_of(d["model"], d.get("task"))
+    return chain.kind if chain is not None else "generic"
 
-    def problem_of(entry):
-        d = entry["data"]
-        return (JumperProblem if d["model"] == "jumper" else SkierProblem).model_validate(d), d
 
-    def emit(entry, rec, csv):
+def _problem_of(entry):
+    """The point's validated problem and its data."""
+    d = entry["data"]
+    return (JumperProblem if d["model"] == "jumper" else SkierProblem).model_validate(d), d
+
+
+def _exception_attempt(label: str, exc: Exception) -> dict:
+    return {"start": label, "status": "exception", "success": False,
+            "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
+
+
+class ChainRun:
+    """One chain of neighbouring points solved in order (the worker side).
+
+    ``task``: the out folder, the points (key, values, problem data, hash), the keys to skip
+    (already finished), ``continuation`` (default True) and the jumper's ``predictor``. A
+    point starts from the last converged point (``last``); a point that fails from there and
+    cold waits (``pending``) for its other neighbour and is retried from it once, or is given
+    up when that one fails too. Every finished point is written at once (``emit``).
+    """
+
+    def __init__(self, task: dict, on_point=None):
+        self.out = Path(task["out"])
+        self.entries = task["points"]
+        self.skip = set(task.get("skip", ()))
+        self.continuation = task.get("continuation", True)
+        self.options = {"predictor": task.get("predictor", "auto")}
+        self.chains = {}     # kind -> chain object, built on first use (app/sports.py)
+        self.on_point = on_point
+        self.records: list[dict] = []
+        self.last = None     # ('solution', Solution) | ('saved', key) of the last converged point
+        self.pending = None  # a failed point waiting for its other neighbour: (entry, record)
+
+    def run(self) -> list[dict]:
+        """Solve every point not skipped; returns the records (with the trajectory text, for
+        a parent that does not share the folder)."""
+        for entry in self.entries:
+            if entry["key"] in self.skip:
+                done = read_point(self.out, entry["key"], entry["hash"])
+                if done and done.get("success"):
+                    self.last = ("saved", entry["key"])
+            elif _kind_of(entry) == "generic":
+                self._generic(entry)
+            else:
+                self._chained(entry)
+        if self.pending is not None:
+            self.emit(*self.pending)
+        jit.finish_background()   # a pool worker's compilers end with its chain
+        return self.records
+
+    def emit(self, entry, rec, csv):
+        """Write a finished point (its trajectory, then its record) and keep its record."""
         rec.update(key=entry["key"], values=dict(entry["values"]),
                    problem_hash=entry["hash"], worker_pid=os.getpid())
-        write_point(out, rec, csv)
-        records.append({"record": rec, "csv": csv})
-        if on_point is not None:
-            on_point(rec)
+        write_point(self.out, rec, csv)
+        self.records.append({"record": rec, "csv": csv})
+        if self.on_point is not None:
+            self.on_point(rec)
 
-    def kind_of(entry):
+    def _chain(self, entry):
+        """The chain object of the point's kind, built on first use."""
         d = entry["data"]
         chain = _chain_of(d["model"], d.get("task"))
-        if chain is None:
-            return "generic"
-        if chain.kind not in chains:
-            chains[chain.kind] = chain.build(**options)
-        return chain.kind
+        if chain.kind not in self.chains:
+            self.chains[chain.kind] = chain.build(**self.options)
+        return self.chains[chain.kind]
 
-    def solve_chained(entry, guesses):
-        problem, data = problem_of(entry)
-        chain = chains[kind_of(entry)]
+    def _generic(self, entry):
+        """Any other problem: one cold run through the run dispatch."""
+        problem, _ = _problem_of(entry)
+        try:
+            att, numbers, csv = _generic_point(problem)
+        except Exception as exc:
+            att, numbers, csv = _exception_attempt("cold", exc), {}, None
+        rec = {"attempts": [att], "success": att["success"], "status": att["status"],
+               "start": "cold", "iterations": att.get("iterations"),
+               "solve_time_s": att.get("solve_time_s"), **numbers}
+        if not att["success"]:
+            rec["reason"] = att.get("reason")
+        self.emit(entry, rec, csv if att["success"] else None)
+
+    def _chained(self, entry):
+        """A point of a continued chain: warm from the last converged point, then cold; a
+        converged point releases the pending one for its retry."""
+        kind = _kind_of(entry)
+        self._chain(entry)   # built before a saved neighbour's trajectory is read through it
+        guesses = []
+        if self.last is not None and self.continuation:
+            g = self._guess_of(self.last, kind)
+            if g is not None:
+                guesses.append(("warm" if self.last[0] == "solution"
+                                else "warm (saved neighbour)", g))
+        guesses.append(("cold", None))
+        problem, attempts, best = self._solve(entry, guesses)
+        rec, csv, sol = self._record_of(attempts, best, problem, kind)
+        if sol is None:
+            if not self.continuation:
+                self.emit(entry, rec, None)
+                return
+            if self.pending is not None:     # its other neighbour never converged either
+                self.emit(*self.pending)
+            self.pending = (entry, rec, None)
+            return
+        self.last = ("solution", sol)
+        self.emit(entry, rec, csv)
+        if self.pending is not None:         # retry the failed point from this neighbour
+            p_entry, p_rec, _ = self.pending
+            self.pending = None
+            p_problem, more, p_best = self._solve(p_entry, [("warm (other neighbour)", sol)])
+            rec2, csv2, _ = self._record_of(p_rec["attempts"] + more, p_best, p_problem, kind)
+            self.emit(p_entry, rec2, csv2)
+
+    def _solve(self, entry, guesses):
+        """Try the guesses in order until one converges: (problem, attempts, best)."""
+        problem, data = _problem_of(entry)
+        chain = self._chain(entry)
         attempts, best = [], None
         for label, guess in guesses:
             try:
                 sol, att, nums = chain.attempt(problem, data, guess, label)
             except Exception as exc:  # a point's failure never stops the sweep
-                att = {"start": label, "status": "exception", "success": False,
-                       "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
-                sol, nums = None, None
+                att, sol, nums = _exception_attempt(label, exc), None, None
             attempts.append(att)
             if att["success"]:
                 best = (sol, att, nums)
                 break
         return problem, attempts, best
 
-    def record_of(attempts, best, problem, kind):
+    def _record_of(self, attempts, best, problem, kind):
+        """The point's record from its attempts: (record, trajectory CSV, solution)."""
         rec = {"attempts": attempts, "total_iterations": sum(a.get("iterations") or 0
                                                             for a in attempts),
                "total_solve_time_s": sum(a.get("solve_time_s") or 0.0 for a in attempts)}
@@ -106,69 +193,26 @@ def run_chain(task: dict, on_point=None) -> list[dict]:
                                         for x in attempts))
             return rec, None, None
         sol, att, nums = best
-        numbers, csv = chains[kind].finish(problem, sol, nums)
+        numbers, csv = self.chains[kind].finish(problem, sol, nums)
         rec.update(success=True, status=att["status"], start=att["start"],
                    iterations=att["iterations"], solve_time_s=att["solve_time_s"],
                    guess_used=att.get("guess_used"), **numbers)
         rec.update({k: att[k] for k in STEP_FIELDS if k in att})
         return rec, csv, sol
 
-    def guess_of(src, kind):
-        if src is None:
-            return None
+    def _guess_of(self, src, kind):
+        """The warm start from the last converged point: its solution, or the saved
+        trajectory of a point finished before a resume."""
         how, val = src
         if how == "solution":
             return val
-        return chains[kind].guess_from_csv(points_dir(out) / f"{val}.csv")
+        return self.chains[kind].guess_from_csv(points_dir(self.out) / f"{val}.csv")
 
-    for entry in entries:
-        key = entry["key"]
-        if key in skip:
-            done = read_point(out, key, entry["hash"])
-            last = ("saved", key) if done and done.get("success") else last
-            continue
-        kind = kind_of(entry)
-        if kind == "generic":
-            problem, _ = problem_of(entry)
-            try:
-                att, numbers, csv = _generic_point(problem)
-            except Exception as exc:
-                att = {"start": "cold", "status": "exception", "success": False,
-                       "reason": f"{type(exc).__name__}: {exc}".splitlines()[0]}
-                numbers, csv = {}, None
-            rec = {"attempts": [att], "success": att["success"], "status": att["status"],
-                   "start": "cold", "iterations": att.get("iterations"),
-                   "solve_time_s": att.get("solve_time_s"), **numbers}
-            if not att["success"]:
-                rec["reason"] = att.get("reason")
-            emit(entry, rec, csv if att["success"] else None)
-            continue
-        guesses = []
-        if last is not None and task.get("continuation", True):
-            g = guess_of(last, kind)
-            if g is not None:
-                guesses.append(("warm" if last[0] == "solution" else "warm (saved neighbour)", g))
-        guesses.append(("cold", None))
-        problem, attempts, best = solve_chained(entry, guesses)
-        rec, csv, sol = record_of(attempts, best, problem, kind)
-        if sol is None:
-            if not task.get("continuation", True):
-                emit(entry, rec, None)
-                continue
-            if pending is not None:          # its other neighbour never converged either
-                emit(*pending)
-            pending = (entry, rec, None)
-            continue
-        last = ("solution", sol)
-        emit(entry, rec, csv)
-        if pending is not None:              # retry the failed point from this neighbour
-            p_entry, p_rec, _ = pending
-            pending = None
-            p_problem, more, p_best = solve_chained(
-                p_entry, [("warm (other neighbour)", sol)])
-            rec2, csv2, sol2 = record_of(p_rec["attempts"] + more, p_best, p_problem, kind)
-            emit(p_entry, rec2, csv2)
-    if pending is not None:
-        emit(*pending)
-    jit.finish_background()   # a pool worker's compilers end with its chain
-    return records
+
+def run_chain(task: dict, on_point=None) -> list[dict]:
+    """Solve one chain of neighbouring points in order (worker side; a module-level function
+    so that process pools and Dask can pickle it). ``task``: the out folder, the points (key,
+    values, problem data, hash) and the keys to skip (already finished). Each finished point
+    is written at once; returns the records (with the trajectory text, for a parent that does
+    not share the folder). See :class:`ChainRun`."""
+    return ChainRun(task, on_point).run()
