@@ -120,10 +120,17 @@ def speed_curve(rows: list[dict], axis: str, xlabel: str, title: str):
     ax.plot(x, [r["mean_speed_mps"] for r in rows], "s--", label="mean forward speed v̄")
     yaw = np.array([r.get("ski_yaw_deg", np.nan) for r in rows], dtype=float)
     finite = yaw[np.isfinite(yaw)]
+    handles, labels = [], []
     if finite.size and np.ptp(finite) > 1e-3:
         ax2 = ax.twinx()
         ax2.plot(x, yaw, "^:", color="tab:red", label="ski yaw psi")
         ax2.set_ylabel("ski yaw psi [deg]", color="tab:red")
-        ax2.legend(fontsize=8, loc="lower right")
+        handles, labels = ax2.get_legend_handles_labels()
     label_axes(ax, xlabel, "speed [m/s]", title, fontsize=8)
+    # one legend below the axes, so that it hides none of the curves
+    h, lab = ax.get_legend_handles_labels()
+    if ax.get_legend() is not None:
+        ax.get_legend().remove()
+    ax.legend(h + handles, lab + labels, fontsize=8, loc="upper center", ncol=3,
+              bbox_to_anchor=(0.5, -0.14), frameon=False)
     return fig

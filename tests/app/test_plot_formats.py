@@ -56,3 +56,15 @@ def test_plot_redraws_a_sweep_folder_from_its_point_files(tmp_path, coarse):
     assert main(["plot", str(d), "--problem", str(problem), "-q"]) == 0
     assert {"gain-vs-v0.png", "distance-vs-v0.png", "peak-force-vs-v0.png",
             "push-profiles-vs-v0.png"} <= {p.name for p in d.glob("*.png")}
+
+
+def test_plot_redraws_a_vary_sweep_from_what_its_folder_records(tmp_path):
+    # a --vary sweep of a named problem, in a folder named otherwise: its sweep.json records
+    # the problem and the axes, so no --problem is needed (before, the folder's name was
+    # taken for the problem: "unknown problem")
+    d = tmp_path / "my-vx-study"
+    assert main(["sweep", "hubbard1989-rigid", "--vary", "takeoff.vx=23,24", "--out", str(d),
+                 "--no-figures", "-q"]) == 0
+    assert not list(d.glob("*.png"))
+    assert main(["plot", str(d), "-q"]) == 0
+    assert list(d.glob("*.png"))

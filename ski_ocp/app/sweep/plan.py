@@ -167,6 +167,7 @@ class SweepPlan:
     point_hash: dict                # key -> hash of the resolved problem
     out: Path
     overrides: list = field(default_factory=list)
+    vary: list = field(default_factory=list)   # the --vary specs (empty: the file's sweep block)
 
     @property
     def kind(self) -> str:
@@ -254,4 +255,4 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
     name = nominal.name
     out = Path(out) if out else Path("runs") / "sweeps" / name
     return SweepPlan(name, str(path), nominal, axes, points, point_data, point_hash, out,
-                     list(overrides or []))
+                     list(overrides or []), list(vary or []))

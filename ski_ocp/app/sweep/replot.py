@@ -2,7 +2,8 @@
 
 The points are taken as they are in the folder, whichever problem file version wrote them
 (the sweep command itself re-solves points whose problem changed); the axes and the
-nominal problem come from the sweep's problem, by default the one named like the folder.
+nominal problem come from the sweep's problem: the named problem and the ``--vary``/``--set``
+flags its ``sweep.json`` records, else the one named like the folder.
 """
 
 from __future__ import annotations
@@ -13,16 +14,35 @@ from pathlib import Path
 
 from ski_ocp.app.cli_help import EXIT_OK, say
 from ski_ocp.app.figures import plot_result_dir
-from ski_ocp.app.sweep.folder import collect
+from ski_ocp.app.sweep.folder import SWEEP_MARK, collect
 from ski_ocp.app.sweep.plan import plan_sweep
 from ski_ocp.app.sweep.plots import plot_sweep
 from ski_ocp.errors import InputError
+from ski_ocp.problems.files import named_problems
+from ski_ocp.results.store import read_summary
 
 
 def is_sweep_dir(folder) -> bool:
     """A sweep folder: a ``summary.csv`` and a ``points/`` folder."""
     folder = Path(folder)
     return (folder / "summary.csv").is_file() and (folder / "points").is_dir()
+
+
+def _recorded(folder: Path):
+    """(named problem, --vary specs, --set overrides) that the folder's ``sweep.json`` records;
+    a problem that is not a named one (a path, or something else) is not taken from the file."""
+    try:
+        mark = read_summary(folder / SWEEP_MARK, what="sweep mark")
+    except InputError:
+        return None, [], []
+    name = mark.get("sweep")
+    vary, overrides = mark.get("vary") or [], mark.get("overrides") or []
+    if not (isinstance(vary, list) and all(isinstance(v, str) for v in vary)
+            and isinstance(overrides, list) and all(isinstance(o, str) for o in overrides)):
+        return None, [], []
+    if not isinstance(name, str) or name not in named_problems():
+        name = None
+    return name, vary, overrides
 
 
 def replot_sweep(folder, problem_ref=None, formats=None) -> list[Path]:
@@ -40,7 +60,10 @@ def replot_sweep(folder, problem_ref=None, formats=None) -> list[Path]:
     folder = Path(folder)
     if not is_sweep_dir(folder):
         raise InputError("not a sweep folder (no summary.csv and points/)", file=folder)
-    plan = plan_sweep(problem_ref or folder.name, out=folder)
+    ref, vary, overrides = _recorded(folder)
+    if problem_ref is not None or ref is None:
+        ref = problem_ref or folder.name
+    plan = plan_sweep(ref, vary=vary or None, overrides=overrides or None, out=folder)
     # any finished record of a point counts: its problem hash is not checked here
     plan = dataclasses.replace(plan, point_hash={k: None for k in plan.point_hash})
     rows = collect(plan)

@@ -60,7 +60,9 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
     pdir = points_dir(out)
     try:
         pdir.mkdir(parents=True, exist_ok=True)
-        write_atomic(out / SWEEP_MARK, dumps({"written_by": WRITTEN_BY, "sweep": plan.name})
+        # the axes and overrides, so that `ski-ocp plot` can redraw a --vary sweep
+        write_atomic(out / SWEEP_MARK, dumps({"written_by": WRITTEN_BY, "sweep": plan.name,
+                                              "vary": plan.vary, "overrides": plan.overrides})
                      + "\n")
     except OSError as exc:
         raise InputError(f"cannot write the sweep folder: {exc.strerror or exc}",
