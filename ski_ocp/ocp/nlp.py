@@ -540,45 +540,9 @@ class CollocationNLP:
                                       constants, initial_point)
         if solver != "ipopt":
             raise InputError("must be 'ipopt' or 'fatrop'", field="solver.name")
-        t0 = time.perf_counter()
-        ipopt = dict(DEFAULT_IPOPT)
-        ipopt.update(solver_options or {})
-        cval = self._constant_vector(constants)
-        if initial_point is not None:
-            w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw)
-            lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
-        else:
-            w0, lam = self.initial_guess(guess)
-        lbw, ubw, lbg, ubg = bounds if bounds is not None else (self.lbw, self.ubw, self.lbg,
-                                                                self.ubg)
-        args = {"x0": w0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg, "p": cval}
-        if lam is not None and warm_start:
-            args["lam_x0"], args["lam_g0"] = lam
-            ipopt.setdefault("warm_start_init_point", "yes")
-            ipopt.setdefault("mu_init", 1e-6)
-            ipopt.setdefault("warm_start_bound_push", 1e-9)
-            ipopt.setdefault("warm_start_mult_bound_push", 1e-9)
-            ipopt.setdefault("warm_start_slack_bound_push", 1e-9)
-        self._bounds_for_callback = (self.lbw, self.ubw, self.lbg, self.ubg, cval)
-        solver = self._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
-        build_extra = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        error = None
-        try:
-            res = solver(**args)
-            stats = solver.stats()
-        except RuntimeError as exc:   # keep the failure inside the Solution, never lose it
-            error = str(exc).splitlines()[0] if str(exc) else repr(exc)
-            res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(self.nw), "lam_g": ca.DM.zeros(self.ng),
-                   "g": ca.DM.zeros(self.ng), "f": ca.DM(np.nan)}
-            stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
-        # Ctrl-C inside Ipopt comes back as a stopped or raising solve: it is an interrupt of
-        # the command, never a failed solve (our iteration callback never asks Ipopt to stop)
-        check_interrupt()
-        if (stats.get("return_status") in _INTERRUPT_STATUSES
-                or "KeyboardInterrupt" in (error or "")):
-            raise Interrupted()
-        solve_s = time.perf_counter() - t1
+        res, stats, cval, build_extra, solve_s = run_ipopt(
+            self, self._constant_vector(constants), guess, solver_options, jit, jit_cache,
+            jit_flags, callback, warm_start, initial_point, bounds)
         return Solution.from_nlp(self, res, stats, cval, build_s=self.build_s + build_extra,
                                   solve_s=solve_s)
 
@@ -695,6 +659,52 @@ class CollocationNLP:
             if cn.parameters else np.zeros(0)
         w0 = self.pack(tf, p, X[0], Xc, Z, U)
         return np.clip(w0, self.lbw, self.ubw), lam
+
+
+def run_ipopt(nlp, cval, guess, solver_options, jit, jit_cache, jit_flags, callback,
+              warm_start, initial_point, bounds):
+    """The Ipopt call of a transcribed NLP (``CollocationNLP`` or ``phases.MultiPhaseNLP``):
+    start point (``initial_point`` or the NLP's ``initial_guess(guess)``), warm-start options
+    when multipliers are given, the solve, and a failure kept as a status, never lost.
+    Ctrl-C inside Ipopt comes back as a stopped or raising solve: it is an interrupt of the
+    command (:class:`~ski_ocp.errors.Interrupted`), never a failed solve (the iteration
+    callback never asks Ipopt to stop). Returns (res, stats, cval, build time [s], solve time
+    [s])."""
+    t0 = time.perf_counter()
+    ipopt = dict(DEFAULT_IPOPT)
+    ipopt.update(solver_options or {})
+    if initial_point is not None:
+        w0 = np.clip(np.asarray(initial_point[0], dtype=float), nlp.lbw, nlp.ubw)
+        lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
+    else:
+        w0, lam = nlp.initial_guess(guess)
+    lbw, ubw, lbg, ubg = bounds if bounds is not None else (nlp.lbw, nlp.ubw, nlp.lbg, nlp.ubg)
+    args = {"x0": w0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg, "p": cval}
+    if lam is not None and warm_start:
+        args["lam_x0"], args["lam_g0"] = lam
+        ipopt.setdefault("warm_start_init_point", "yes")
+        ipopt.setdefault("mu_init", 1e-6)
+        ipopt.setdefault("warm_start_bound_push", 1e-9)
+        ipopt.setdefault("warm_start_mult_bound_push", 1e-9)
+        ipopt.setdefault("warm_start_slack_bound_push", 1e-9)
+    nlp._bounds_for_callback = (nlp.lbw, nlp.ubw, nlp.lbg, nlp.ubg, cval)
+    solver = nlp._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
+    build_extra = time.perf_counter() - t0
+    t1 = time.perf_counter()
+    error = None
+    try:
+        res = solver(**args)
+        stats = solver.stats()
+    except RuntimeError as exc:   # keep the failure inside the solution, never lose it
+        error = str(exc).splitlines()[0] if str(exc) else repr(exc)
+        res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(nlp.nw), "lam_g": ca.DM.zeros(nlp.ng),
+               "g": ca.DM.zeros(nlp.ng), "f": ca.DM(np.nan)}
+        stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
+    check_interrupt()
+    if (stats.get("return_status") in _INTERRUPT_STATUSES
+            or "KeyboardInterrupt" in (error or "")):
+        raise Interrupted()
+    return res, stats, cval, build_extra, time.perf_counter() - t1
 
 
 def transcribe(ocp, transcription: Transcription | None = None, intervals=60,

@@ -34,19 +34,18 @@ from dataclasses import dataclass, field
 import casadi as ca
 import numpy as np
 
-from ski_ocp.errors import InputError, Interrupted, check_interrupt
+from ski_ocp.errors import InputError
 from ski_ocp.ocp.accuracy import IntervalDefects, interval_defects
 from ski_ocp.ocp.assembly import gather, scatter, triplets
 from ski_ocp.ocp.collocation import LGR, Transcription
 from ski_ocp.ocp.mesh import Mesh
-from ski_ocp.ocp.nlp import DEFAULT_IPOPT, CollocationNLP, IterationCallback
+from ski_ocp.ocp.nlp import CollocationNLP, IterationCallback, run_ipopt
 from ski_ocp.ocp.solution import Solution
 from ski_ocp.ocp.statement import OCP
 
 __all__ = ["MultiPhaseOCP", "MultiPhaseNLP", "MultiPhaseSolution", "Phase", "PhaseInfo",
            "Linkage"]
 
-_INTERRUPT_STATUSES = ("User_Requested_Stop", "Interrupted")
 
 
 # --------------------------------------------------------------------------------------------
@@ -714,43 +713,9 @@ class MultiPhaseNLP:
         """
         if solver != "ipopt":
             raise InputError("multi-phase problems are solved by ipopt", field="solver.name")
-        t0 = time.perf_counter()
-        ipopt = dict(DEFAULT_IPOPT)
-        ipopt.update(solver_options or {})
-        cval = self.constant_vector(constants)
-        if initial_point is not None:
-            w0 = np.clip(np.asarray(initial_point[0], dtype=float), self.lbw, self.ubw)
-            lam = (np.asarray(initial_point[1]), np.asarray(initial_point[2]))
-        else:
-            w0, lam = self.initial_guess(guess)
-        lbw, ubw, lbg, ubg = bounds if bounds is not None else (self.lbw, self.ubw, self.lbg,
-                                                                self.ubg)
-        args = {"x0": w0, "lbx": lbw, "ubx": ubw, "lbg": lbg, "ubg": ubg, "p": cval}
-        if lam is not None and warm_start:
-            args["lam_x0"], args["lam_g0"] = lam
-            ipopt.setdefault("warm_start_init_point", "yes")
-            ipopt.setdefault("mu_init", 1e-6)
-            ipopt.setdefault("warm_start_bound_push", 1e-9)
-            ipopt.setdefault("warm_start_mult_bound_push", 1e-9)
-            ipopt.setdefault("warm_start_slack_bound_push", 1e-9)
-        self._bounds_for_callback = (self.lbw, self.ubw, self.lbg, self.ubg, cval)
-        nlpsol = self._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
-        build_extra = time.perf_counter() - t0
-        t1 = time.perf_counter()
-        error = None
-        try:
-            res = nlpsol(**args)
-            stats = nlpsol.stats()
-        except RuntimeError as exc:   # keep the failure inside the solution
-            error = str(exc).splitlines()[0] if str(exc) else repr(exc)
-            res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(self.nw), "lam_g": ca.DM.zeros(self.ng),
-                   "g": ca.DM.zeros(self.ng), "f": ca.DM(np.nan)}
-            stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
-        check_interrupt()
-        if (stats.get("return_status") in _INTERRUPT_STATUSES
-                or "KeyboardInterrupt" in (error or "")):
-            raise Interrupted()
-        solve_s = time.perf_counter() - t1
+        res, stats, cval, build_extra, solve_s = run_ipopt(
+            self, self.constant_vector(constants), guess, solver_options, jit, jit_cache,
+            jit_flags, callback, warm_start, initial_point, bounds)
         return MultiPhaseSolution.from_nlp(self, res, stats, cval,
                                            build_s=self.build_s + build_extra, solve_s=solve_s)
 
