@@ -171,6 +171,11 @@ def forward_simulations(repeat: int = 1) -> dict:
 
 
 # --------------------------------------------------------------------------- statistics
+def _seconds(value) -> str:
+    """A time for the progress lines; a task that does not report it is '—', not a crash."""
+    return f"{value:.3f} s" if isinstance(value, (int, float)) else "—"
+
+
 def _summary(values) -> dict | None:
     vals = [float(v) for v in values if isinstance(v, (int, float))]
     if not vals:
@@ -219,8 +224,8 @@ def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
     for i in range(repeat):
         r = _worker_rss({"problem": name, "set": list(sets)})
         runs.append(r)
-        say(f"{name}: run {i + 1}/{repeat}: build {r.get('build_s', float('nan')):.3f} s, "
-            f"solve {r.get('solve_s', float('nan')):.3f} s, {r.get('iterations')} iterations")
+        say(f"{name}: run {i + 1}/{repeat}: build {_seconds(r.get('build_s'))}, "
+            f"solve {_seconds(r.get('solve_s'))}, {r.get('iterations')} iterations")
     e2e = []
     for i in range(repeat):
         e = _end_to_end(name, sets)

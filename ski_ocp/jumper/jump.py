@@ -307,6 +307,8 @@ def solve_jump(problem: JumperProblem, progress=None):
     numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
                "objective_terms": sol.objective_terms, "iterations": sol.iterations,
                "constraint_violation": sol.constraint_violation,
+               "solve_time_s": sol.timings.get("solve_s"),
+               "build_time_s": sol.timings.get("build_s"),
                "guess_used": label, "starts": starts}
     numbers.update(jump_numbers(wj, sol))
     numbers["wall_time_s"] = time.perf_counter() - t0
@@ -375,7 +377,9 @@ def table_task(problem: JumperProblem, progress=None):
     spec = problem.table
     numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
                "objective_terms": sol.objective_terms, "iterations": sol.iterations,
-               "constraint_violation": sol.constraint_violation, **res.numbers,
+               "constraint_violation": sol.constraint_violation,
+               "solve_time_s": sol.timings.get("solve_s"),
+               "build_time_s": sol.timings.get("build_s"), **res.numbers,
                "energy_balance_residual_J": {"table": res.energy_residual},
                "takeoff_state": takeoff_block(jumper, q, qd, {"angle_deg": spec.angle_deg,
                                                               "length": spec.length,
