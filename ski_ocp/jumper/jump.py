@@ -63,12 +63,6 @@ def sampled_guess(sol, n: int = 2001) -> dict:
             **{k: np.asarray(sol.sample(k, t)).reshape(n, -1) for k in names}}
 
 
-def fo_distance(jumper, hill, sol) -> float:
-    """Jump distance [m] of a flight solution (the ankle's x at its end)."""
-    q, _ = _state_at_end(sol, jumper)
-    return float(hill.jump_distance(jumper.points(q)["ankle"][0]))
-
-
 def takeoff_block(jumper: Jumper, q, qd, table=None) -> dict:
     """A ``takeoff:`` block of a problem file from a state at the edge: the ankle's position
     [m], the CM velocity (vx, vy) [m/s], the absolute angles [deg] and each link's angular
@@ -115,6 +109,9 @@ class WholeJump:
                                     objective="hold-crouch" if self.hold else None)
         self.table_block = {"angle_deg": spec.angle_deg, "length": spec.length, "mu": spec.mu}
         self._guess, self._tf = None, 3.5
+        #: Ipopt's wall time [s] of every solve so far (the first guess's table phase, then
+        #: each whole-jump solve)
+        self.solve_seconds: list[float] = []
         self._guess = self._first_guess()
         flight = build_optimal(problem, self.jumper, self.hill, None, self._tf, table=spec)
         self.flight = flight
@@ -128,7 +125,14 @@ class WholeJump:
 
     def _first_guess(self) -> dict:
         """The table phase alone, maximising the velocity normal to the table at the edge
-        (leaving in a posture the flight admits), then the optimal flight from there."""
+        (leaving in a posture the flight admits), then the flight from its edge state steered
+        to Table 3's posture (a forward simulation, no NLP).
+
+        The flight's optimum from that edge state was the flight's guess before: it took 744
+        Ipopt iterations (65 of the command's 90 s, measured on jump-hubbard1989) to reach a
+        60.7 m local optimum, and the whole jump from it ended in 88.57 m, against 87.29 m from
+        the steered flight; the second start (the coarse mesh's optimum, ``best_start``) reaches
+        89.39 m from either, the whole command in 13 s."""
         problem, jumper = self.problem, self.jumper
         tr = transcription_of(problem)
         if problem.inrun.hold_crouch:
@@ -138,23 +142,18 @@ class WholeJump:
                                    flight_posture=True)
         nlp = CollocationNLP(tp.ocp, tr, intervals=problem.table.intervals)
         sol_t = nlp.solve(guess=table_guess(jumper, problem), solver_options=ipopt_options(problem))
+        self.solve_seconds.append(sol_t.timings["solve_s"])
         q, qd = _state_at_end(sol_t, jumper)
         takeoff = takeoff_of_block(takeoff_block(jumper, q, qd))
         rigid = posture_flight(jumper, self.hill, takeoff, problem.simulation_t_max)
-        tf = rigid.flight_time if rigid.success else 3.5
-        fo = build_optimal(problem, jumper, self.hill, takeoff, tf, table=problem.table)
-        nlp_f = CollocationNLP(fo.ocp, tr, intervals=problem.transcription.intervals)
-        sol_f = nlp_f.solve(guess=guess_from_flight(jumper, rigid),
-                            solver_options=ipopt_options(problem))
-        self._tf = sol_f.final_time if sol_f.success else tf
+        self._tf = rigid.flight_time if rigid.success else 3.5
         table_label = ("table phase alone holding the crouch" if problem.inrun.hold_crouch
                        else "table phase alone maximising the take-off's normal velocity")
-        self.guess_label = (
-            f"{table_label} "
-            f"({sol_t.status}), then the optimal flight from its edge state (from a flight "
-            f"steered to Table 3's posture; {sol_f.status}, "
-            f"{fo_distance(jumper, self.hill, sol_f):.2f} m)")
-        return {"table": sampled_guess(sol_t), "flight": sampled_guess(sol_f)}
+        flight_label = (f"{rigid.flight_time:.2f} s" if rigid.success
+                        else "not landed: 3.5 s assumed")
+        self.guess_label = (f"{table_label} ({sol_t.status}), then the flight from its edge "
+                            f"state steered to Table 3's posture ({flight_label})")
+        return {"table": sampled_guess(sol_t), "flight": guess_from_flight(jumper, rigid)}
 
     def constants(self, speed: float | None = None, wind=None) -> dict:
         """NLP constants for another in-run speed [m/s] or wind (a ``WindField`` with the built
@@ -170,9 +169,11 @@ class WholeJump:
     def solve(self, guess=None, constants=None, progress=None):
         """Solve; ``guess`` None starts from the first guess (table alone, rigid flight)."""
         problem = self.problem
-        return self.nlp.solve(guess=self._guess if guess is None else guess,
-                              solver_options=ipopt_options(problem), jit=problem.solver.jit,
-                              callback=progress, constants=constants)
+        sol = self.nlp.solve(guess=self._guess if guess is None else guess,
+                             solver_options=ipopt_options(problem), jit=problem.solver.jit,
+                             callback=progress, constants=constants)
+        self.solve_seconds.append(sol.timings["solve_s"])
+        return sol
 
 
 # -- results ------------------------------------------------------------------------------------
@@ -307,7 +308,9 @@ def solve_jump(problem: JumperProblem, progress=None):
     numbers = {"status": sol.status, "success": bool(sol.success), "objective": sol.objective,
                "objective_terms": sol.objective_terms, "iterations": sol.iterations,
                "constraint_violation": sol.constraint_violation,
-               "solve_time_s": sol.timings.get("solve_s"),
+               # every Ipopt solve of the command: the guesses' and each start's
+               "solve_time_s": float(sum(wj.solve_seconds)),
+               "solve_time_final_s": sol.timings.get("solve_s"),
                "build_time_s": sol.timings.get("build_s"),
                "guess_used": label, "starts": starts}
     numbers.update(jump_numbers(wj, sol))
@@ -330,6 +333,7 @@ def best_start(wj: WholeJump, problem: JumperProblem, progress=None, constants=N
         coarse.table.intervals = max(5, problem.table.intervals // 2)
         wc = WholeJump(coarse)
         sol_c = wc.solve(constants=constants)
+        wj.solve_seconds += wc.solve_seconds
         label_c = (f"the optimum on {coarse.transcription.intervals} + "
                    f"{coarse.table.intervals} intervals ({sol_c.status})")
         if sol_c.success:

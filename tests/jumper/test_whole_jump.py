@@ -14,7 +14,9 @@ from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.tables import distance_of
 from ski_ocp.problems.loading import load
 
-COARSE = ["transcription.intervals=20", "table.intervals=10"]
+# The whole jump is solved on the named mesh (flight 60 intervals, table 20): on the tests'
+# coarse mesh the skis dip 2.4 mm below the table's line between collocation points (0.18 s
+# intervals), on the named mesh 0.07 mm. The held crouch's table phase alone takes the coarse.
 
 
 def _flight_from(takeoff_state, *extra):
@@ -23,7 +25,7 @@ def _flight_from(takeoff_state, *extra):
 
 @pytest.fixture(scope="module")
 def whole_jump_result():
-    res = run(load("jump-hubbard1989", COARSE)[0])
+    res = run(load("jump-hubbard1989")[0])
     assert res.success, res.summary["status"]
     return res
 
@@ -34,7 +36,7 @@ def whole_jump(whole_jump_result):
 
 
 def _flight_problem(takeoff_state, *extra):
-    sets = ["jumper.knee=true", "takeoff.preset=null", *COARSE[:1], *extra]
+    sets = ["jumper.knee=true", "takeoff.preset=null", *extra]
     sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in takeoff_state.items()]
     return load("hubbard1989-optimal", sets)[0]
 
@@ -75,8 +77,8 @@ def test_whole_jump_closes_its_energy_balances_and_keeps_above_the_table(whole_j
     assert whole_jump["min_normal_force_N"] >= -1e-6
     lo, hi = whole_jump["cop_range_m"]
     assert 0.0 - 1e-6 <= lo <= hi <= 2.57 + 1e-6
-    # between the collocation points the skis dip below the table's line by less than a mm
-    assert whole_jump["table_clearance_min_m"] > -1e-3
+    # between the collocation points the skis dip below the table's line by less than 0.1 mm
+    assert whole_jump["table_clearance_min_m"] > -1e-4
     assert 0.15 < whole_jump["table_time_s"] < 0.35
     v = whole_jump["takeoff_velocity_mps"]
     g = math.radians(10.0)
@@ -85,9 +87,10 @@ def test_whole_jump_closes_its_energy_balances_and_keeps_above_the_table(whole_j
 
 
 @pytest.mark.slow
-def test_a_held_crouch_flies_shorter_than_the_whole_jumps_extension(whole_jump):
-    held = run(load("jump-hubbard1989", COARSE + [
-        "task=table", "objective.kind=hold-crouch", "inrun.free_crouch=true"])[0]).summary
+def test_a_held_crouch_flies_shorter_than_the_whole_jumps_extension(whole_jump, coarse):
+    held = run(load("jump-hubbard1989", coarse("jumper") + [
+        "table.intervals=10", "task=table", "objective.kind=hold-crouch",
+        "inrun.free_crouch=true"])[0]).summary
     assert held["success"]
     assert abs(held["takeoff_velocity_mps"]["v_normal"]) < 1e-6
     # leaving crouched (theta above the flight's bound), the flight takes the table's bound
