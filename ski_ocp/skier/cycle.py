@@ -48,7 +48,13 @@ from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.skier.build import skier_options
 from ski_ocp.skier.model import SkaterParameters, Skier
-from ski_ocp.skier.push import SKIER_MUMPS, _forces, _model_symbols, single_threaded_blas
+from ski_ocp.skier.push import (
+    SKIER_MUMPS,
+    Resistances,
+    _forces,
+    _model_symbols,
+    single_threaded_blas,
+)
 from ski_ocp.skier.simulation import simulate
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
 
@@ -58,7 +64,7 @@ FORMULATIONS = ("cyclic", "single-phase")
 
 
 @dataclass
-class CycleSettings:
+class CycleSettings(Resistances):
     """Everything the cycle reads from a validated SkierProblem (angles in rad)."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     yaw: float                        # the fixed yaw, or the initial guess of a free one
@@ -81,14 +87,6 @@ class CycleSettings:
     @property
     def duration(self) -> float:
         return self.params.duration
-
-    @property
-    def mu(self) -> float:
-        return self.params.mu if self.friction else 0.0
-
-    @property
-    def CdA(self) -> float:
-        return self.params.CdA if self.drag else 0.0
 
 
 def settings(problem: SkierProblem) -> CycleSettings:

@@ -77,8 +77,21 @@ def single_threaded_blas() -> bool:
 # --------------------------------------------------------------------------------------------
 # settings from the problem file
 
+class Resistances:
+    """The friction coefficient and drag area in force for a settings dataclass with
+    ``params``, ``friction`` and ``drag`` (0 where switched off): the push's and the cycle's."""
+
+    @property
+    def mu(self) -> float:
+        return self.params.mu if self.friction else 0.0
+
+    @property
+    def CdA(self) -> float:
+        return self.params.CdA if self.drag else 0.0
+
+
 @dataclass
-class PushSettings:
+class PushSettings(Resistances):
     """Everything the push problems read from a validated SkierProblem."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     task: str
@@ -95,14 +108,6 @@ class PushSettings:
     transcription: object
     intervals: int
     ipopt: dict
-
-    @property
-    def mu(self) -> float:
-        return self.params.mu if self.friction else 0.0
-
-    @property
-    def CdA(self) -> float:
-        return self.params.CdA if self.drag else 0.0
 
 
 def settings(problem: SkierProblem) -> PushSettings:

@@ -71,6 +71,14 @@ def _push_guess_from_csv(path: Path, labels):
     return g
 
 
+def attempt_record(label: str, sol, stages: list, reused: bool, t0: float) -> dict:
+    """A skier chain's attempt: its start, outcome and every Ipopt iteration of its stages
+    (a cold start's coarse stage too), timed from ``t0`` (``time.perf_counter``)."""
+    return {"start": label, "status": sol.status, "success": bool(sol.success),
+            "iterations": int(sum(x["iterations"] for x in stages)),
+            "final_mesh_iterations": int(sol.iterations), "stages": stages,
+            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+
 class SkierChain:
     """Solves skier push points (skate-push-max-distance / -min-effort), reusing one built NLP
     while only OCP constants vary (``PUSH_CONSTANT_FIELDS``: a v0 sweep), rebuilding it when
@@ -116,12 +124,7 @@ class SkierChain:
             po.stages.append({"intervals": nlp.sizes["N"], "status": sol.status,
                               "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
         stages = po.stages[n_before:]
-        self.last_attempt = rec = {
-            "start": label, "status": sol.status, "success": bool(sol.success),
-            # every Ipopt iteration of this attempt (a cold start's coarse stage too)
-            "iterations": int(sum(x["iterations"] for x in stages)),
-            "final_mesh_iterations": int(sol.iterations), "stages": stages,
-            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        self.last_attempt = rec = attempt_record(label, sol, stages, reused, t0)
         nums = None
         if sol.success:
             nums = point_numbers(po, sol, c, ref)
@@ -235,11 +238,7 @@ class CycleChain:
         sol = cs.solution
         sol._cycle_nlp = nlp
         stages = co.stages[n_before:]
-        self.last_attempt = rec = {
-            "start": label, "status": sol.status, "success": bool(sol.success),
-            "iterations": int(sum(x["iterations"] for x in stages)),
-            "final_mesh_iterations": int(sol.iterations), "stages": stages,
-            "nlp_reused": bool(reused), "solve_time_s": time.perf_counter() - t0}
+        self.last_attempt = rec = attempt_record(label, sol, stages, reused, t0)
         nums = None
         if sol.success:
             nums = cycle.evaluate(cs, c)
