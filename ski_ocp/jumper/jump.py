@@ -256,6 +256,9 @@ def jump_numbers(wj: WholeJump, sol) -> dict:
     n.update({
         "distance_m": float(wj.hill.jump_distance(x_ankle)),
         "flight_time_s": float(sol_f.final_time),
+        # the landing of the optimal flight (the ankle on the snow, skis flat)
+        "touch_point": ("ankle (skis flat)" if wj.flight.kind == "optimal"
+                        else wj.flight.touch_point),
         "ski_angle_to_slope_deg": float(np.degrees(q_f[2] - math.atan(wj.hill.slope(x_ankle)))),
         "energy_balance_residual_J": {"table": res_t.energy_residual, "flight": ef["residual"]},
         "joint_work_flight_J": ef["joint_work_flight_J"],

@@ -100,8 +100,47 @@ def _segment_legend():
     return [Line2D([], [], color=c, lw=1.8, label=s) for s, c in SEGMENT_COLOURS.items()]
 
 
+def table_of_summary(summary):
+    """The take-off table a result flew from, ``{angle_deg, length, ...}``, or None: the whole
+    jump's own table, or the one a flight's take-off state names."""
+    rp = summary.get("resolved_problem") or {}
+    if summary.get("takeoff_state") and isinstance(rp.get("table"), dict):
+        return rp["table"]
+    to = rp.get("takeoff") or summary.get("takeoff") or {}
+    return to.get("table") if isinstance(to.get("table"), dict) else None
+
+
+def draw_table(ax, table, thickness: float = 1.0):
+    """The table's surface ending at the edge (0, 0), drawn as a deck ``thickness`` [m]."""
+    g = math.radians(float(table["angle_deg"]))
+    L = float(table["length"])
+    x = np.array([-L * math.cos(g), 0.0])
+    y = np.array([L * math.sin(g), 0.0])
+    ax.fill_between(x, y, y - thickness, color="0.8")
+    ax.plot(x, y, color="0.2", lw=1.6, label=f"take-off table ({table['angle_deg']:g}°)")
+
+
+def edge_rows(summary):
+    """(quantity, value) rows of a whole jump's state at the table's edge."""
+    st = summary.get("takeoff_state") or {}
+    rows = [("time on the table [s]", f"{summary['table_time_s']:.3f}")] \
+        if summary.get("table_time_s") is not None else []
+    v = summary.get("takeoff_velocity_mps") or {}
+    for key, label, fmt in (("vx", "CM velocity vx [m/s]", "{:.2f}"),
+                            ("vy", "CM velocity vy [m/s]", "{:+.2f}"),
+                            ("v_normal", "normal to the table v⊥ [m/s]", "{:.2f}")):
+        if v.get(key) is not None:
+            rows.append((label, fmt.format(v[key])))
+    segs = ("skis", "shanks", "thighs", "torso", "arms")
+    for i, th in enumerate(st.get("angles_deg") or []):
+        rows.append((f"th{i + 1} {segs[i] if i < len(segs) else ''} [deg]", f"{th:.1f}"))
+    return rows
+
+
 def takeoff_rows(summary):
     """(quantity, value) rows of the take-off conditions stored in solution.json."""
+    if summary.get("takeoff_state"):
+        return edge_rows(summary)
     to = summary.get("takeoff") or {}
     rows = []
     for key, label, fmt in (("vx", "CM velocity vx [m/s]", "{:.2f}"),
@@ -132,10 +171,17 @@ def jumper_trajectory(summary, tr, hill, n_figures=11, magnify=3.0):
     idx = np.unique(np.round(np.linspace(0, len(t) - 1, n_figures)).astype(int))
     lift = lift_above_hill(tr, hill, idx, magnify)
     xmax = max(np.max(tr["x_ski_tip"]), np.max(tr["x_cm"])) + 10
+    table = table_of_summary(summary)
+    xmin = -5.0
+    if table is not None:    # the whole table and the skis on it
+        xmin = min(xmin, float(np.min(tr["x_ski_tail"])) - 2,
+                   -float(table["length"]) * math.cos(math.radians(table["angle_deg"])) - 1)
     for a in (ax, az):
         if hill is not None:
             a.fill_between(hill["x"], hill["y"], hill["y"].min() - 5, color="0.9")
             a.plot(hill["x"], hill["y"], color="0.35", lw=1.2, label="hill profile")
+        if table is not None:
+            draw_table(a, table)
         a.plot(tr["x_cm"], tr["y_cm"], color="tab:blue", lw=1, ls="--", label="centre of mass")
         a.set_aspect("equal")
         a.set_xlabel("x, forward from the take-off edge [m]")
@@ -149,7 +195,7 @@ def jumper_trajectory(summary, tr, hill, n_figures=11, magnify=3.0):
     ax.plot(tr["x_cm"][idx], tr["y_cm"][idx], "o", ms=3, color="tab:blue",
             label="CM at the drawn instants")
     wind_arrows(ax, summary, tr)
-    ax.set_xlim(-5, xmax)
+    ax.set_xlim(xmin, xmax)
     if hill is not None:
         sel = hill["x"] <= xmax
         ax.set_ylim(hill["y"][sel].min() - 5, max(np.max(tr["y_ski_tip"]), 0) + lift + 6)
@@ -179,7 +225,8 @@ def jumper_trajectory(summary, tr, hill, n_figures=11, magnify=3.0):
                          colLabels=["value"], cellLoc="right", bbox=[0.55, 0.05, 0.4, 0.85])
         table.auto_set_font_size(False)
         table.set_fontsize(8.5)
-        at.set_title("Take-off conditions (t = 0)", fontsize=10)
+        at.set_title("At the table's edge" if summary.get("takeoff_state")
+                     else "Take-off conditions (t = 0)", fontsize=10)
     return fig
 
 

@@ -89,6 +89,32 @@ def test_trajectory_figure_draws_the_takeoff_table_from_solution_json(load):
     assert any("vy [m/s]" in c for c in cells)
 
 
+def _table_lines(fig):
+    return [ln for ln in fig.axes[0].get_lines() if ln.get_label().startswith("take-off table")]
+
+
+def test_a_whole_jumps_trajectory_draws_the_table_it_left_and_its_edge_state(load):
+    """A result that left a table (a whole jump's solution.json) draws the table's surface,
+    ending at the edge, and lists the state at the edge; a flight from Table 3 draws none."""
+    summary, tr, hill = load("hubbard1989-optimal")
+    assert _table_lines(jumper_trajectory(summary, tr, hill)) == []
+    jump = copy.deepcopy(summary)
+    jump["resolved_problem"]["table"] = {"angle_deg": 10.0, "length": 6.0, "mu": 0.03}
+    jump["takeoff_state"] = {"vx": 23.6, "vy": -0.23, "angles_deg": [-10, 40, 130, 49, -170],
+                             "table": jump["resolved_problem"]["table"]}
+    jump["takeoff_velocity_mps"] = {"vx": 23.6, "vy": -0.23, "v_normal": 3.87}
+    jump["table_time_s"] = 0.259
+    fig = jumper_trajectory(jump, tr, hill)
+    (line,) = _table_lines(fig)
+    g = np.radians(10.0)
+    assert np.allclose(line.get_xydata(), [[-6 * np.cos(g), 6 * np.sin(g)], [0.0, 0.0]])
+    assert fig.axes[0].get_xlim()[0] <= -6 * np.cos(g)
+    tables = [c for ax in fig.axes for c in ax.get_children() if isinstance(c, Table)]
+    cells = [c.get_text().get_text() for c in tables[0].get_celld().values()]
+    assert "3.87" in cells and "0.259" in cells
+    assert any("th5 arms" in c for c in cells)
+
+
 def test_seed_figure_is_named_only_for_the_flight_it_shows(load):
     rigid, tr_r, hill = load("hubbard1989-rigid")
     optimal, tr_o, _ = load("hubbard1989-optimal")
