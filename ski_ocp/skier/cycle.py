@@ -49,6 +49,7 @@ from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.skier.build import skier_options
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.push import (
+    SKIER_IPOPT,
     SKIER_MUMPS,
     Resistances,
     _forces,
@@ -120,7 +121,7 @@ def settings(problem: SkierProblem) -> CycleSettings:
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
     # the push problems' MUMPS settings (see push.settings)
-    ipopt = ipopt_options(s, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
+    ipopt = ipopt_options(s, **SKIER_IPOPT, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
     single_threaded_blas()
     return CycleSettings(params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
                          yaw_bounds=(float(yaw_lo), float(yaw_hi)),

@@ -53,6 +53,17 @@ from ski_ocp.skier.simulation import simulate
 
 TASKS = PUSH_TASKS
 SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}
+# Ipopt options for the skier DAE whatever the linear solver, measured on skate-push-max-distance
+# (10 + 40 intervals, one BLAS thread, median of 3 interleaved runs on a shared 2-core machine):
+# 3.97 s -> 3.52 s of Ipopt time, the same 21 + 27 iterations, optimum within 1e-14 m and m/s.
+# constr_mult_init_max 0: the least-squares estimate of the constraint multipliers (one extra
+# KKT factorisation per stage, ~0.2 s at 40 intervals) exceeded Ipopt's default 1000 and was
+# thrown away (y0 = 0) anyway: bit-identical iterates without it. min_refinement_steps 0:
+# iterative refinement only where the residual ratio asks for it (Ipopt still checks every
+# solve), instead of one forced refinement per right-hand side.
+SKIER_IPOPT = {"constr_mult_init_max": 0, "min_refinement_steps": 0}
+# the coarse stage of a cold solve_push by task (see solve_push)
+COARSE_INTERVALS = {"max-distance": 0, "min-effort": 10}
 
 
 def single_threaded_blas() -> bool:
@@ -126,7 +137,7 @@ def settings(problem: SkierProblem) -> PushSettings:
     # the tolerance and re-factorise again and again); min-effort 3.2 s instead of 3.6 s; optima
     # unchanged (1.5e-11 m). mumps_mem_percent: the delayed pivots need ~4x MUMPS' estimate;
     # from the jumper's 20 % the first factorisation failed four times (-9) and was redone.
-    ipopt = ipopt_options(s, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
+    ipopt = ipopt_options(s, **SKIER_IPOPT, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
     single_threaded_blas()
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
@@ -441,14 +452,23 @@ def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, at
 
 def solve_push(st: PushSettings, reference=None, dae: str | None = None, progress=None,
                intervals: int | None = None, guess=None, nlp=None, po=None, constants=None,
-               coarse_intervals: int = 10):
+               coarse_intervals: int | None = None):
     """Build (unless given) and solve; returns (PushOCP, CollocationNLP, Solution, reference).
 
-    Without a ``guess`` the problem is first solved on ``coarse_intervals`` from the no-push
-    stroke and that optimum interpolated onto the requested mesh: measured on
-    skate-push-max-distance at 40 intervals, 22 + 33 iterations (11 s) instead of 106-165
-    (90-100 s) from the reference stroke directly, to the same optimum (|delta| ~ 1e-7 m).
+    Without a ``guess`` the problem is first solved on ``coarse_intervals`` (default: the
+    task's ``COARSE_INTERVALS``; 0 for none) from the no-push stroke and that optimum
+    interpolated onto the requested mesh. Under the old solver options (AMD ordering, threaded
+    BLAS) that stage was needed: skate-push-max-distance at 40 intervals took 22 + 33
+    iterations (11 s) instead of 106-165 (90-100 s) from the reference stroke directly. Under
+    the current ones (SKIER_MUMPS, SKIER_IPOPT, one BLAS thread) max-distance goes straight to
+    the same optimum (|delta| < 3e-13 m and m/s) in fewer iterations and less time: 28 instead
+    of 21 + 27 (2.8 s instead of 3.2 s of Ipopt time, median of 3) at 40 intervals, the same
+    at v0 = 4 ... 6 m/s, at 20 and 80 intervals and with max_work 40 J. Min-effort keeps the
+    coarse stage: directly it is 0.1 s faster at 40 intervals but 0.5 s slower at 80, and its
+    optimum moves by 7e-9 m.
     """
+    if coarse_intervals is None:
+        coarse_intervals = COARSE_INTERVALS.get(st.task, 10)
     if reference is None:
         reference = reference_stroke(st)
     if po is None:
