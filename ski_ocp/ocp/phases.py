@@ -41,7 +41,7 @@ from ski_ocp.ocp.collocation import LGR, Transcription
 from ski_ocp.ocp.mesh import Mesh
 from ski_ocp.ocp.nlp import CollocationNLP, IterationCallback, run_ipopt
 from ski_ocp.ocp.solution import Solution
-from ski_ocp.ocp.statement import OCP
+from ski_ocp.ocp.statement import OCP, values_vector
 
 __all__ = ["MultiPhaseOCP", "MultiPhaseNLP", "MultiPhaseSolution", "Phase", "PhaseInfo",
            "Linkage"]
@@ -463,8 +463,8 @@ class MultiPhaseNLP:
         else:
             raise InputError("a linkage is a casadi Function or a callable", field=where)
         n = rows.numel()
-        lb, ub = _vector(link.lb, n, where), _vector(link.ub, n, where)
-        sc = _vector(link.scale, n, where)
+        lb, ub = values_vector(link.lb, n, where), values_vector(link.ub, n, where)
+        sc = values_vector(link.scale, n, where)
         if np.any(lb > ub):
             raise InputError("lower bound above upper bound", field=where)
         if np.any(sc <= 0):
@@ -744,15 +744,6 @@ def _call(fun: ca.Function, args: list, where: str):
         raise InputError(f"cannot evaluate the function symbolically ({exc})",
                          field=where) from None
     return ca.vec(out)
-
-
-def _vector(value, n, where) -> np.ndarray:
-    arr = np.asarray(value, dtype=float).ravel()
-    if arr.size == 1:
-        arr = np.full(n, float(arr[0]))
-    if arr.size != n:
-        raise InputError(f"expected {n} values, got {arr.size}", field=where)
-    return arr
 
 
 # --------------------------------------------------------------------------------------------

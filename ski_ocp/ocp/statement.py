@@ -75,7 +75,9 @@ class ObjectiveTerm:
     kind: str        # 'mayer' or 'lagrange'
 
 
-def _vector(value, size: int, what: str) -> np.ndarray:
+def values_vector(value, size: int, what: str) -> np.ndarray:
+    """``value`` as ``size`` floats: a scalar repeated, else exactly ``size`` values
+    (InputError naming ``what`` otherwise)."""
     arr = np.asarray(value, dtype=float).ravel()
     if arr.size == 1:
         arr = np.full(size, float(arr[0]))
@@ -120,15 +122,15 @@ class OCP:
             raise InputError("size must be at least 1", field=name)
         size = int(size)
         sym = ca.SX.sym(name, size)
-        lb, ub = _vector(lb, size, name + ".lb"), _vector(ub, size, name + ".ub")
-        scale = _vector(scale, size, name + ".scale")
+        lb, ub = values_vector(lb, size, name + ".lb"), values_vector(ub, size, name + ".ub")
+        scale = values_vector(scale, size, name + ".scale")
         if np.any(lb > ub):
             raise InputError(f"lower bound above upper bound ({lb} > {ub})", field=name)
         if np.any(scale <= 0) or not np.all(np.isfinite(scale)):
             raise InputError("scale must be positive and finite", field=name)
         if init is None:
             init = np.clip(np.zeros(size), lb, ub)
-        init = _vector(init, size, name + ".init")
+        init = values_vector(init, size, name + ".init")
         self.variables[name] = Variable(name, role, sym, lb, ub, scale, init, kind)
         return sym
 
@@ -151,7 +153,7 @@ class OCP:
         if name in self.variables or name in self.constants:
             raise InputError(f"'{name}' is declared twice", field=name)
         sym = ca.SX.sym(name, int(size))
-        self.constants[name] = (sym, _vector(value, int(size), name))
+        self.constants[name] = (sym, values_vector(value, int(size), name))
         return sym
 
     def _by_role(self, role) -> list[Variable]:
@@ -229,7 +231,7 @@ class OCP:
     def set_implicit(self, residual, scale=1.0):
         """Add residual rows F(x', x, z, u, p, t, tf) = 0 (scaled by ``scale`` in the NLP)."""
         residual = ca.vec(_as_sx(residual))
-        self._implicit.append((residual, _vector(scale, residual.numel(), "implicit.scale")))
+        self._implicit.append((residual, values_vector(scale, residual.numel(), "implicit.scale")))
 
     def set_simulation_rhs(self, rhs: dict | ca.SX):
         """Explicit x' = f(x, u, p, t, tf) used only to re-integrate implicit problems."""
@@ -241,10 +243,11 @@ class OCP:
     def _constraint(self, expr, lb, ub, scale, name, where) -> Constraint:
         expr = ca.vec(_as_sx(expr))
         n = expr.numel()
-        lb, ub = _vector(lb, n, f"{where}.lb"), _vector(ub, n, f"{where}.ub")
+        lb, ub = values_vector(lb, n, f"{where}.lb"), values_vector(ub, n, f"{where}.ub")
         if np.any(lb > ub):
             raise InputError("lower bound above upper bound", field=name or where)
-        return Constraint(name or f"{where}{n}", expr, lb, ub, _vector(scale, n, f"{where}.scale"))
+        return Constraint(name or f"{where}{n}", expr, lb, ub,
+                          values_vector(scale, n, f"{where}.scale"))
 
     def subject_to_path(self, expr, lb=-INF, ub=INF, scale=1.0, name=None, at_final=True):
         """lb <= expr(x, z, u, p, t, tf) <= ub at every collocation point after t0
