@@ -223,21 +223,28 @@ class NodeLeastSquares:
         base = nlp.symbolic
         derivs = nlp.derivative_functions
         if derivs:
-            jac = derivs["jac_g"](w, cval)[1]
+            g, jac = derivs["jac_g"](w, cval)
             hess = derivs["hess_lag"](w, cval, 1.0, np.zeros(nlp.ng))
         else:
             W, C = base["x"], base["p"]
-            jac = ca.Function("j", [W, C], [ca.jacobian(base["g"], W)])(w, cval)
+            g, jac = ca.Function("j", [W, C], [base["g"], ca.jacobian(base["g"], W)])(w, cval)
             hess = ca.Function("h", [W, C], [ca.triu(ca.hessian(base["f"], W)[0])])(w, cval)
+        g, wv = np.asarray(g).ravel(), np.asarray(w).ravel()
         Jg = sp.csc_matrix(jac.sparse())
         Hf = sp.csc_matrix(hess.sparse())
         Hf = Hf + sp.triu(Hf, 1).T
         nw = nlp.nw
         names = _UnknownNames(nlp, solution.final_time)
         fixed = np.isclose(nlp.lbw, nlp.ubw)
-        at_bound = (np.abs(lam_x) > active_tol) & ~fixed
+        # active: a multiplier above active_tol and the (scaled) slack below the multiplier.
+        # At an interior-point optimum lam * slack = mu for every inequality, so an inactive
+        # one far from its bound keeps a multiplier of mu / slack, which can exceed an absolute
+        # tolerance (measured: 1.5e-8 on a knee angle 9 deg from its bound).
+        at_bound = ((np.abs(lam_x) > active_tol) & ~fixed
+                    & (_slack(wv, nlp.lbw, nlp.ubw, lam_x) < np.abs(lam_x)))
         rows_eq = np.isclose(nlp.lbg, nlp.ubg)
-        rows_active = (np.abs(lam_g) > active_tol) & ~rows_eq
+        rows_active = ((np.abs(lam_g) > active_tol) & ~rows_eq
+                       & (_slack(g, nlp.lbg, nlp.ubg, lam_g) < np.abs(lam_g)))
         report = StdErrorReport(
             active_bounds=names.summarise_unknowns(np.flatnonzero(at_bound), lam_x, nlp),
             active_constraints=names.summarise_rows(np.flatnonzero(rows_active), lam_g))
@@ -378,6 +385,12 @@ class StdErrorReport:
     notes: list = field(default_factory=list)
     regularised: bool = False
     dependent_rows: int = 0
+
+
+def _slack(value, lb, ub, lam):
+    """Distance of values to the bound their multipliers' signs point at (upper for lam > 0)."""
+    with np.errstate(invalid="ignore"):
+        return np.where(lam > 0, ub - value, value - lb)
 
 
 class _UnknownNames:
