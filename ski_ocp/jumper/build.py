@@ -178,8 +178,31 @@ def takeoff(problem: JumperProblem):
     if problem.jumper.knee and len(th) == 4:
         th = (th[0], th[1], th[1], th[2], th[3])
     omega = spec.omega if spec.omega is not None else (base.omega if base else -0.34)
-    return Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
-                   ankle_position=tuple(spec.position))
+    out = Takeoff(vx=vx, vy=vy, th_deg=tuple(th), omega=omega,
+                  ankle_position=tuple(spec.position))
+    if problem.task == "optimal":
+        _check_locked_knee(problem, out)
+    return out
+
+
+def _check_locked_knee(problem: JumperProblem, takeoff: Takeoff) -> None:
+    """A knee locked by equal ``joint_limits.kappa_deg`` bounds keeps kappa'' = 0 from the
+    take-off: the take-off must have the knee at that angle and not turning, or the lock
+    would hold another angle (or let it drift) without saying so."""
+    lo, hi = problem.joint_limits.kappa_deg
+    if not (problem.jumper.knee and lo == hi):
+        return
+    th = takeoffs.normalised_angles_deg(takeoff.th_deg)
+    kappa = th[2] - th[1]
+    if abs(kappa - lo) > 1e-9:
+        raise InputError(f"the knee is locked at {lo:g} deg but the take-off's angles bend it "
+                         f"{kappa:g} deg (th3 - th2): give angles with th3 - th2 = {lo:g}, or "
+                         "free the knee", field="joint_limits.kappa_deg")
+    omega = np.broadcast_to(np.asarray(takeoff.omega, dtype=float), (5,))
+    if omega[2] != omega[1]:
+        raise InputError(f"the knee is locked but the take-off turns it at "
+                         f"{omega[2] - omega[1]:g} rad/s (omega of thighs - shanks): give "
+                         "them one rate, or free the knee", field="takeoff.omega")
 
 
 def check_inputs(problem: JumperProblem) -> None:

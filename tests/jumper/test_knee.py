@@ -170,6 +170,11 @@ def test_five_link_optimal_flight_bends_no_knee_it_would_pay_for(tmp_path):
     (["jumper.knee=true", "task=table", "objective.kind=hold-crouch", "table.length=14"],
      "table.length"),
     (["jumper.knee=true", "takeoff.omega=[-0.34, -0.34, -0.34, -0.34]"], "takeoff.omega"),
+    # a locked knee (equal kappa bounds) keeps kappa'' = 0 from the take-off: the take-off
+    # must hold the knee at the locked angle and not turn it
+    (["jumper.knee=true", "joint_limits.kappa_deg=[10, 10]"], "joint_limits.kappa_deg"),
+    (["jumper.knee=true", "joint_limits.kappa_deg=[0, 0]",
+      "takeoff.omega=[-0.34, -0.34, 0.5, -0.34, -0.34]"], "takeoff.omega"),
 ])
 def test_bad_five_link_input_is_one_line_naming_the_field_and_exit_2(tmp_path, capsys,
                                                                       overrides, field):
