@@ -35,6 +35,24 @@ JOINTS = (("Ta", "ankle Ta", "ankle_torque", "theta", "theta (ankle)", "theta_de
           ("Th", "hip Th", "hip_torque", "sigma", "sigma (hip)", "sigma_deg"),
           ("Ts", "shoulder Ts", "shoulder_torque", "phi", "phi (shoulder)", "phi_deg"))
 JOINT_COLOURS = ("tab:blue", "tab:orange", "tab:green")
+#: the five-link jumper's (with knees) knee, drawn after the ankle
+KNEE_JOINT = ("Tk", "knee Tk", "knee_torque", "kappa", "kappa (knee)", "kappa_deg")
+KNEE_COLOUR = "tab:purple"
+SEGMENTS = (("th1", "AS (skis)"), ("th2", "AL (legs)"), ("th3", "AT (torso)"),
+            ("th4", "AU (arms)"))
+KNEE_SEGMENTS = (("th1", "AS (skis)"), ("th2", "shanks"), ("th3", "thighs"), ("th4", "torso"),
+                 ("th5", "arms"))
+#: what the torques of a task are, for the torque figure's title
+TORQUE_NOTES = {"inverse-dynamics": "inverse dynamics of the film", "track": "tracking fit",
+                "optimal": None}
+
+
+def joints_of(tr) -> list:
+    """(joint row, colour) of the joints a trajectory has: ankle, (knee), hip, shoulder."""
+    rows = list(zip(JOINTS, JOINT_COLOURS))
+    if "Tk" in tr:
+        rows.insert(1, (KNEE_JOINT, KNEE_COLOUR))
+    return rows
 
 
 def _title(summary):
@@ -261,8 +279,7 @@ def wind_arrows(ax, summary, tr, metres_per_mps=3.0):
 def jumper_angles(summary, tr):
     t = tr["t"]
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.6))
-    for name, label in (("th1", "AS (skis)"), ("th2", "AL (legs)"), ("th3", "AT (torso)"),
-                        ("th4", "AU (arms)")):
+    for name, label in KNEE_SEGMENTS if "th5" in tr else SEGMENTS:
         a1.plot(t, tr[name] * DEG, label=label)
     label_axes(a1, "t [s]", "segment angle from +x [deg]",
                _with_seed("Segment angles", summary, "segments"))
@@ -279,7 +296,7 @@ def _bounds(summary):
     """Torque bounds {control: (lb, ub)} [N m] and joint limits {field: (lo, hi)} [deg] of an
     optimal flight (rigid flights have unbounded maintenance torques: none)."""
     rp = summary.get("resolved_problem") or {}
-    if summary.get("task") != "optimal":
+    if summary.get("task") not in ("optimal", "track"):
         return {}, {}
     torques = {k: (v.get("lb"), v.get("ub")) for k, v in (rp.get("controls") or {}).items()}
     limits = {k: tuple(v) for k, v in (rp.get("joint_limits") or {}).items()
@@ -291,7 +308,7 @@ def jumper_torques(summary, tr):
     t = tr["t"]
     torques, limits = _bounds(summary)
     fig, (a1, a2) = subplots(1, 2, figsize=(12, 4.6))
-    for (col, label, ctrl, ang, alabel, lim), c in zip(JOINTS, JOINT_COLOURS):
+    for (col, label, ctrl, ang, alabel, lim), c in joints_of(tr):
         a1.step(t, tr[col], where="post", color=c, label=label)
         bound_lines(a1, torques.get(ctrl, ()), color=c, lw=0.9,
                     label=f"{label.split()[0]} bounds ±{max(map(abs, torques[ctrl])):g} N m"
@@ -300,7 +317,9 @@ def jumper_torques(summary, tr):
         bound_lines(a2, limits.get(lim, ()), color=c, lw=0.9,
                     label=f"{ang} limits {limits[lim][0]:g}…{limits[lim][1]:g}°"
                     if lim in limits else None)
-    note = " (bounds dashed)" if torques else " (rigid-body maintenance torques)"
+    parts = [TORQUE_NOTES.get(summary.get("task"), "rigid-body maintenance torques")]
+    parts = [p for p in parts + (["bounds dashed"] if torques else []) if p]
+    note = f" ({'; '.join(parts)})" if parts else ""
     label_axes(a1, "t [s]", "joint torque [N m]", "Joint torques" + note, fontsize=8)
     label_axes(a2, "t [s]", "relative joint angle [deg]",
                "Joint angles" + (" (limits dashed)" if limits else ""), fontsize=8)

@@ -153,3 +153,23 @@ def test_a_figure_that_cannot_be_drawn_does_not_stop_the_others(tmp_path, result
     assert note is not None and "trajectory.png" in note
     assert sorted(p.name for p in folder.glob("*.png")) == ["aerodynamics.png", "angles.png",
                                                              "torques.png"]
+
+
+def test_a_five_link_tracking_fit_draws_the_knee_and_five_segments(load):
+    # the knee's torque and angle between the ankle's and the hip's, its bounds dashed (the
+    # fit keeps the optimal flight's bounds), the five segments by name, the task in the title
+    from ski_ocp.jumper.plots import jumper_angles
+
+    summary, tr, _ = load("track-synthetic-knee")
+    rp = summary["resolved_problem"]
+    fig = jumper_torques(summary, tr)
+    torque_ax, angle_ax = fig.axes
+    torques = ["ankle Ta", "knee Tk", "hip Th", "shoulder Ts"]
+    assert [ln.get_label() for ln in torque_ax.get_lines()
+            if ln.get_label() in torques] == torques
+    expected = sorted(b for c in rp["controls"].values() for b in (c["lb"], c["ub"]))
+    assert _dashed_levels(torque_ax) == expected
+    assert "tracking fit" in torque_ax.get_title()
+    assert "kappa (knee)" in [ln.get_label() for ln in angle_ax.get_lines()]
+    segments = [ln.get_label() for ln in jumper_angles(summary, tr).axes[0].get_lines()]
+    assert segments == ["AS (skis)", "shanks", "thighs", "torso", "arms"]
