@@ -314,9 +314,12 @@ class C3DMarkers(_Strict):
     ski_tail: _MarkerLabel = Field("ski_tail", description="rear end of the skis (x, y)")
     ski_tip: _MarkerLabel = Field("ski_tip", description="front end of the skis (th1)")
     ankle: _MarkerLabel = Field("ankle", description="ankle joint (th2 with the hip)")
+    knee: _MarkerLabel = Field("knee", description="knee joint (the five-link jumper only: th2 "
+                               "with the ankle, th3 with the hip)")
     hip: _MarkerLabel = Field("hip", description="hip joint")
     shoulder: _MarkerLabel = Field("shoulder", description="shoulder joint")
-    wrist: _MarkerLabel = Field("wrist", description="wrist (th4 with the shoulder)")
+    wrist: _MarkerLabel = Field("wrist",
+                                description="wrist (th4 with the shoulder; th5 with knees)")
 
 
 class C3DOptions(_Strict):
@@ -417,10 +420,6 @@ class JumperProblem(_Strict):
         if self.task in ("jump", "table") and n != 5:
             raise _field_error(("jumper", "knee"), f"task '{self.task}' needs the five-link "
                                "jumper (jumper.knee: true)", self.jumper.knee)
-        if self.task in ("inverse-dynamics", "track") and n == 5:
-            raise _field_error(("jumper", "knee"), "measured flights have four links: the "
-                               "five-link jumper is not available for this task",
-                               self.jumper.knee)
         kind = self.objective.kind
         if (self.task == "table") != (kind in ("max-normal-velocity", "hold-crouch")):
             raise _field_error(("objective", "kind"), f"'{kind}' is not an objective of task "

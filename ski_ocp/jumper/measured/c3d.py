@@ -11,7 +11,9 @@ into a precise message.
 
 Markers (defaults: the labels ``ski_tail, ski_tip, ankle, hip, shoulder, wrist``) give the link
 angles from the pairs tail→tip (th1), ankle→hip (th2), hip→shoulder (th3), shoulder→wrist
-(th4) and x, y from the ski tail, in the plane of two lab axes (default X forward, Z up).
+(th4) and x, y from the ski tail; for the five-link jumper (with knees) a ``knee`` marker too,
+and the pairs ankle→knee (th2), knee→hip (th3), hip→shoulder (th4), shoulder→wrist (th5); in
+the plane of two lab axes (default X forward, Z up).
 Positions are converted from ``POINT:UNITS`` to m. A frame where a needed marker is missing
 (NaN, a negative residual, or all three coordinates exactly zero, the old C3D convention) is
 dropped and counted.
@@ -35,6 +37,11 @@ from ski_ocp.errors import InputError
 MARKER_ROLES = ("ski_tail", "ski_tip", "ankle", "hip", "shoulder", "wrist")
 LINK_MARKERS = {"th1": ("ski_tail", "ski_tip"), "th2": ("ankle", "hip"),
                 "th3": ("hip", "shoulder"), "th4": ("shoulder", "wrist")}
+#: The five-link jumper's (with knees): the knee marker splits the legs into shanks and thighs.
+KNEE_MARKER_ROLES = ("ski_tail", "ski_tip", "ankle", "knee", "hip", "shoulder", "wrist")
+KNEE_LINK_MARKERS = {"th1": ("ski_tail", "ski_tip"), "th2": ("ankle", "knee"),
+                     "th3": ("knee", "hip"), "th4": ("hip", "shoulder"),
+                     "th5": ("shoulder", "wrist")}
 UNITS_TO_M = {"mm": 1e-3, "cm": 1e-2, "dm": 0.1, "m": 1.0}
 MAX_C3D_BYTES = 200_000_000
 READ_TIMEOUT_S = 60.0
@@ -240,7 +247,7 @@ def _wrap(a, centre=0.0):
 
 
 def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
-                  axes=("X", "Z")) -> tuple[np.ndarray, dict, dict]:
+                  axes=("X", "Z"), knee: bool = False) -> tuple[np.ndarray, dict, dict]:
     """The film columns of the jumper model from marker trajectories.
 
     Parameters
@@ -251,6 +258,9 @@ def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
     axes : (str, str)
         The lab axes (``X``, ``Y``, ``Z``, optionally with ``-``) pointing forward (the model's
         x) and up (its y).
+    knee : bool
+        The five-link jumper: the ``knee`` marker is needed too (``KNEE_MARKER_ROLES``) and
+        the columns are ``th1..th5``.
 
     Returns
     -------
@@ -258,17 +268,20 @@ def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
         Times of the usable frames, the first frame at 0.
     columns : dict
         ``th1..th4`` [rad] (absolute link angles, continuous in time; relative angles
-        theta and sigma in [-180, 180) deg, phi in [-45, 315) deg) and ``x, y`` [m] (ski tail).
+        theta and sigma in [-180, 180) deg, phi in [-45, 315) deg; with the knee ``th1..th5``,
+        the ankle th2 - th1, knee th3 - th2 and hip th3 - th4 in [-180, 180) deg, phi =
+        th4 - th5 in [-45, 315) deg) and ``x, y`` [m] (ski tail).
     gaps : dict
         ``frames`` in the file, ``samples_dropped``, and ``by_marker``: frames each needed
         marker is missing.
     """
-    labels = {r: r for r in MARKER_ROLES}
-    labels.update(mapping or {})
+    roles = KNEE_MARKER_ROLES if knee else MARKER_ROLES
+    labels = {r: r for r in roles}
+    labels.update({r: v for r, v in (mapping or {}).items() if r in roles})
     (ix, sx), (iy, sy) = _axis(axes[0]), _axis(axes[1])
-    idx = {role: _marker_index(markers, labels[role], role) for role in MARKER_ROLES}
-    for a in MARKER_ROLES:
-        others = [r for r in MARKER_ROLES if r != a and idx[r] == idx[a]]
+    idx = {role: _marker_index(markers, labels[role], role) for role in roles}
+    for a in roles:
+        others = [r for r in roles if r != a and idx[r] == idx[a]]
         if others:
             raise InputError(f"the {a} and the {others[0]} are the same marker "
                              f"({markers.labels[idx[a]]!r})", file=markers.path,
@@ -276,7 +289,7 @@ def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
     frames = markers.points.shape[2]
     ok = np.ones(frames, dtype=bool)
     by_marker = {}
-    for role in MARKER_ROLES:
+    for role in roles:
         v = markers.valid[idx[role]]
         by_marker[labels[role]] = int(np.sum(~v))
         ok &= v
@@ -287,16 +300,19 @@ def sagittal_film(markers: C3DMarkers, mapping: dict | None = None,
         p = markers.points[:, idx[role], keep]
         return sx * p[ix], sy * p[iy]
 
-    xy = {role: plane(role) for role in MARKER_ROLES}
+    xy = {role: plane(role) for role in roles}
     absolute = {}
-    for name, (a, b) in LINK_MARKERS.items():
+    for name, (a, b) in (KNEE_LINK_MARKERS if knee else LINK_MARKERS).items():
         dx, dy = xy[b][0] - xy[a][0], xy[b][1] - xy[a][1]
         absolute[name] = np.arctan2(dy, dx)
     cols = {"th1": np.unwrap(absolute["th1"])}
-    centres = {"th2": 0.0, "th3": 0.0, "th4": 3 * math.pi / 4}  # phi = th3 - th4 near 135 deg
+    arms = "th5" if knee else "th4"
+    # phi = (torso) - (arms) near 135 deg; the other joints within half a turn
+    centres = {name: 0.0 for name in absolute}
+    centres[arms] = 3 * math.pi / 4
     previous = "th1"
-    for name in ("th2", "th3", "th4"):
-        if name == "th4":   # the shoulder angle phi = th3 - th4, in [-45, 315) deg
+    for name in list(absolute)[1:]:
+        if name == arms:    # the shoulder angle phi = torso - arms, in [-45, 315) deg
             rel = _wrap(cols[previous] - absolute[name], centres[name])
             rel = np.unwrap(rel) if rel.size else rel
             cols[name] = cols[previous] - rel

@@ -3,9 +3,11 @@ segment angles (see ``docs/MEASURED_FLIGHTS.md``).
 
 Each column is smoothed and differentiated (``measurement.smooth_column``); the six equations of
 motion ``M(q) q'' + bias = Q``, ``Q = [Fx, Fy, MB - Ta, Ta - Th, Th - Ts, Ts]``, are then six
-linear equations in ``Fx, Fy, MB, Ta, Th, Ts`` at every sample. Lift is the component of
-F = (Fx, Fy) perpendicular to the air velocity u of the CM (u rotated +90 deg), drag the
-component along -u, and ``PM = MB - ((r_cm - P0) x F)_z``.
+linear equations in ``Fx, Fy, MB, Ta, Th, Ts`` at every sample. The five-link jumper (with
+knees) has seven: ``Q = [Fx, Fy, MB - Ta, Ta - Tk, Tk - Th, Th - Ts, Ts]`` in ``Fx, Fy, MB,
+Ta, Tk, Th, Ts``. Lift is the component of F = (Fx, Fy) perpendicular to the air velocity u
+of the CM (u rotated +90 deg), drag the component along -u, and
+``PM = MB - ((r_cm - P0) x F)_z``.
 """
 
 from __future__ import annotations
@@ -15,8 +17,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.jumper.measured.measurement import ANGLE_COLUMNS, MeasuredFlight, smooth_column
-from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.measured.measurement import MeasuredFlight, angle_columns, smooth_column
+from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.takeoffs import Takeoff
 
 LOAD_KEYS = ("Fx", "Fy", "L", "D")
@@ -26,9 +28,10 @@ LOAD_KEYS = ("Fx", "Fy", "L", "D")
 class InverseDynamics:
     """Smoothed states and estimated loads at the sample times.
 
-    ``q``, ``qd``, ``qdd`` are (6, n) [m, rad, /s, /s²]; ``values`` holds ``MB, Ta, Th, Ts``
-    [N m], ``PM`` [N m], ``alpha, theta, sigma, phi`` [rad], ``speed`` [m/s], ``qdyn`` [Pa] and,
-    when the file has positions, ``Fx, Fy, L, D`` [N]. Without positions the aerodynamic force
+    ``q``, ``qd``, ``qdd`` are (nq, n) [m, rad, /s, /s²] (nq 6, or 7 with knees); ``values``
+    holds ``MB`` and the joint torques ``Ta, Th, Ts`` (``Ta, Tk, Th, Ts``) [N m], ``PM``
+    [N m], ``alpha, theta, sigma, phi`` (and ``kappa``) [rad], ``speed`` [m/s], ``qdyn`` [Pa]
+    and, when the file has positions, ``Fx, Fy, L, D`` [N]. Without positions the aerodynamic force
     is not estimated (``forces_estimated`` False): the torques then use the model's force with
     the CM velocity integrated from the take-off, and ``note`` says so.
     """
@@ -54,11 +57,15 @@ def _smooth(t, y, sigma):
     return s, s(t), s(t, 1), s(t, 2)
 
 
+def _torque_names(jumper: Jumper) -> tuple:
+    return ("Ta", "Tk", "Th", "Ts") if jumper.knee else ("Ta", "Th", "Ts")
+
+
 def _solve_loads(jumper: Jumper, q, qd, qdd):
-    """z = [Fx, Fy, MB, Ta, Th, Ts] (6, n) from M q'' + bias = A z at every sample."""
+    """z = [Fx, Fy, MB, torques] (nq, n) from M q'' + bias = A z at every sample."""
     f = jumper.chain.functions
-    n = q.shape[1]
-    M = np.asarray(f["M"].map(n)(q).full()).reshape(6, n, 6)
+    n, nq = q.shape[1], jumper.nq
+    M = np.asarray(f["M"].map(n)(q).full()).reshape(nq, n, nq)
     b = np.asarray(f["bias"].map(n)(q, qd).full())
     A = _load_map(jumper)
     rhs = np.einsum("inj,jn->in", M, qdd) + b
@@ -66,10 +73,15 @@ def _solve_loads(jumper: Jumper, q, qd, qdd):
 
 
 def _load_map(jumper):
-    A = np.zeros((6, 6))
+    A = np.zeros((jumper.nq, jumper.nq))
     A[0, 0] = A[1, 1] = A[2, 2] = 1.0
     A[:, 3:] = jumper.chain.torque_map
     return A
+
+
+def _loads(jumper, z) -> dict:
+    """The rows of z by name: Fx, Fy, MB and the joint torques."""
+    return dict(zip(("Fx", "Fy", "MB") + _torque_names(jumper), z))
 
 
 def _aero_split(jumper, q, qd, Fx, Fy, MB):
@@ -81,9 +93,12 @@ def _aero_split(jumper, q, qd, Fx, Fy, MB):
     speed = np.hypot(u[0], u[1])
     e = u / speed
     d = rcm - q[:2]
+    theta, sigma, phi, kappa = posture_angles(q, jumper.links)
     out = dict(speed=speed, qdyn=0.5 * jumper.aero.rho * speed ** 2,
-               alpha=q[2] - np.arctan2(u[1], u[0]), theta=q[3] - q[2], sigma=q[3] - q[4],
-               phi=q[4] - q[5], PM=MB - (d[0] * Fy - d[1] * Fx))
+               alpha=q[2] - np.arctan2(u[1], u[0]), theta=theta, sigma=sigma,
+               phi=phi, PM=MB - (d[0] * Fy - d[1] * Fx))
+    if kappa is not None:
+        out["kappa"] = kappa
     out["L"] = -Fx * e[1] + Fy * e[0]
     out["D"] = -(Fx * e[0] + Fy * e[1])
     return out
@@ -96,7 +111,8 @@ def inverse_dynamics(jumper: Jumper, flight: MeasuredFlight, sigma_angle: float,
     Parameters
     ----------
     jumper : Jumper
-        Links and wind (the aerodynamic model is only used when the file has no positions).
+        Links and wind (the aerodynamic model is only used when the file has no positions);
+        four links, or five (with knees) for a film with ``th1..th5``.
     flight : MeasuredFlight
     sigma_angle, sigma_position : float
         Measurement standard deviations [rad], [m] (the smoothing's residual targets).
@@ -107,11 +123,16 @@ def inverse_dynamics(jumper: Jumper, flight: MeasuredFlight, sigma_angle: float,
     -------
     InverseDynamics
     """
+    if flight.n_links != jumper.n_links:
+        raise InputError(f"a film of the {flight.n_links}-link jumper for the "
+                         f"{jumper.n_links}-link model: set jumper.knee: "
+                         f"{'true' if flight.n_links == 5 else 'false'}", file=flight.path,
+                         field="jumper.knee")
     t = flight.t
-    n = t.size
-    q, qd, qdd = np.zeros((6, n)), np.zeros((6, n)), np.zeros((6, n))
+    n, nq = t.size, jumper.nq
+    q, qd, qdd = np.zeros((nq, n)), np.zeros((nq, n)), np.zeros((nq, n))
     smoothing, splines = {}, {}
-    for i, name in enumerate(ANGLE_COLUMNS):
+    for i, name in enumerate(angle_columns(jumper.n_links)):
         s, q[2 + i], qd[2 + i], qdd[2 + i] = _smooth(t, flight.columns[name], sigma_angle)
         smoothing[name], splines[name] = s.lam, s
     cols = flight.columns
@@ -128,7 +149,7 @@ def inverse_dynamics(jumper: Jumper, flight: MeasuredFlight, sigma_angle: float,
         s, q[i], qd[i], qdd[i] = _smooth(t, y, sigma_position)
         smoothing["xy"[i]] = s.lam
     z = _solve_loads(jumper, q, qd, qdd)
-    values = dict(Fx=z[0], Fy=z[1], MB=z[2], Ta=z[3], Th=z[4], Ts=z[5])
+    values = _loads(jumper, z)
     values.update(_aero_split(jumper, q, qd, z[0], z[1], z[2]))
     return InverseDynamics(t, q, qd, qdd, values, True, "", smoothing)
 
@@ -143,10 +164,11 @@ def _angles_only(jumper, flight, q, qd, qdd, smoothing, splines, takeoff):
                          field="takeoff")
     f, m = jumper.chain.functions, jumper.total_mass
     t = flight.t
+    angles = angle_columns(jumper.n_links)
 
     def state(ti, v_cm):
-        qa = np.concatenate([[0.0, 0.0], [splines[a](ti) for a in ANGLE_COLUMNS]])
-        qda = np.concatenate([[0.0, 0.0], [splines[a](ti, 1) for a in ANGLE_COLUMNS]])
+        qa = np.concatenate([[0.0, 0.0], [splines[a](ti) for a in angles]])
+        qda = np.concatenate([[0.0, 0.0], [splines[a](ti, 1) for a in angles]])
         qda[:2] = v_cm - np.asarray(f["com_velocity"](qa, qda).full()).ravel()
         return qa, qda
 
@@ -163,17 +185,18 @@ def _angles_only(jumper, flight, q, qd, qdd, smoothing, splines, takeoff):
         qd[:2, k] = qda[:2]
     aero = np.asarray(jumper.functions["aero"].map(n)(q, qd).full())
     Fx, Fy = aero[11], aero[12]
-    # unknowns [xdd, ydd, MB, Ta, Th, Ts]: the P0 accelerations replace the unknown force
-    M = np.asarray(f["M"].map(n)(q).full()).reshape(6, n, 6)
+    # unknowns [xdd, ydd, MB, torques]: the P0 accelerations replace the unknown force
+    nq = jumper.nq
+    M = np.asarray(f["M"].map(n)(q).full()).reshape(nq, n, nq)
     b = np.asarray(f["bias"].map(n)(q, qd).full())
     A = _load_map(jumper)
-    z = np.zeros((6, n))
+    z = np.zeros((nq, n))
     for k in range(n):
         K = np.column_stack([M[:, k, :2], -A[:, 2:]])
         r = A[:, :2] @ np.array([Fx[k], Fy[k]]) - M[:, k, 2:] @ qdd[2:, k] - b[:, k]
         z[:, k] = np.linalg.solve(K, r)
     qdd[:2] = z[:2]
-    values = dict(MB=z[2], Ta=z[3], Th=z[4], Ts=z[5])
+    values = {k: v for k, v in _loads(jumper, z).items() if k not in ("Fx", "Fy")}
     split = _aero_split(jumper, q, qd, Fx, Fy, z[2])
     values.update({k: v for k, v in split.items() if k not in LOAD_KEYS})
     note = ("Fx, Fy not estimated: the file has angles only; the torques use the model's "
@@ -194,7 +217,7 @@ def scale_factors(result: InverseDynamics, aero, edge_time: float = 0.1) -> dict
     if mask.sum() < 3:
         raise InputError(f"fewer than 3 samples more than {edge_time} s from the ends",
                          field="measurement.edge_time")
-    Lq, Dq, PMq = aero.areas(v["alpha"], v["theta"], v["sigma"], v["phi"])
+    Lq, Dq, PMq = aero.areas(v["alpha"], v["theta"], v["sigma"], v["phi"], v.get("kappa"))
     pairs = [("pm", v["PM"], PMq)]
     if result.forces_estimated:
         pairs = [("lift", v["L"], Lq), ("drag", v["D"], Dq)] + pairs

@@ -14,6 +14,14 @@ from ski_ocp.results.tables import read_csv
 
 DEG = 180.0 / np.pi
 _ANGLES = (("th1", "skis"), ("th2", "legs"), ("th3", "torso"), ("th4", "arms"))
+#: the five-link jumper's (with knees)
+_KNEE_ANGLES = (("th1", "skis"), ("th2", "shanks"), ("th3", "thighs"), ("th4", "torso"),
+                ("th5", "arms"))
+_TORQUES = (("Ta", "ankle Ta"), ("Tk", "knee Tk"), ("Th", "hip Th"), ("Ts", "shoulder Ts"))
+
+
+def _angles(meas) -> tuple:
+    return _KNEE_ANGLES if "th5" in meas else _ANGLES
 
 
 def measured_angles(summary, tr, meas, path, formats=None):
@@ -23,7 +31,7 @@ def measured_angles(summary, tr, meas, path, formats=None):
     fig, axes = subplots(2 if fitted else 1, 1, figsize=(11, 8 if fitted else 4.8),
                          squeeze=False)
     ax = axes[0, 0]
-    for name, label in _ANGLES:
+    for name, label in _angles(meas):
         line, = ax.plot(tr["t"], tr[name] * DEG, lw=1.4,
                         label=f"{name} ({label}) {'fit' if fitted else 'smoothed'}")
         ax.plot(meas["t"], meas[name] * DEG, ".", ms=3, color=line.get_color(), alpha=0.6)
@@ -32,7 +40,7 @@ def measured_angles(summary, tr, meas, path, formats=None):
                % ("fitted" if fitted else "smoothed", summary.get("problem", "")), fontsize=8)
     if fitted:
         ar = axes[1, 0]
-        for name in ("x", "y") + tuple(n for n, _ in _ANGLES):
+        for name in ("x", "y") + tuple(n for n, _ in _angles(meas)):
             key = f"{name}_residual_sigma"
             if key in meas:
                 rms = summary.get("residual_rms_sigma", {}).get(name)
@@ -59,8 +67,9 @@ def measured_torques(summary, tr, path, formats=None):
     """Estimated (inverse dynamics) or fitted (track) joint torques."""
     fig, ax = subplots(1, 1, figsize=(11, 4.4))
     how = "fitted" if summary.get("task") == "track" else "inverse dynamics"
-    for name, label in (("Ta", "ankle Ta"), ("Th", "hip Th"), ("Ts", "shoulder Ts")):
-        ax.plot(tr["t"], tr[name], lw=1.2, label=label)
+    for name, label in _TORQUES:
+        if name in tr:
+            ax.plot(tr["t"], tr[name], lw=1.2, label=label)
     label_axes(ax, "t [s]", "joint torque [N m]", f"Joint torques ({how})")
     return save_figure(fig, path, formats=formats)
 

@@ -17,7 +17,7 @@ from ski_ocp.jumper.measured.tracking import (
     guess_from_inverse_dynamics,
     track,
 )
-from ski_ocp.jumper.statements import Q_NAMES
+from ski_ocp.jumper.statements import state_names
 from ski_ocp.jumper.tables import JUMPER_UNITS, hill_table, jumper_columns, summary_of
 from ski_ocp.results.record import RunResult
 
@@ -37,7 +37,8 @@ def _read(problem):
     meas = problem.measurement
     flight = read_measured_flight(meas.file, ignore_unknown=meas.ignore_unknown_columns,
                                   c3d_markers=meas.c3d.markers.model_dump(),
-                                  c3d_axes=meas.c3d.axes)
+                                  c3d_axes=meas.c3d.axes,
+                                  n_links=5 if problem.jumper.knee else 4)
     if meas.add_noise_seed is not None:
         flight = with_noise(flight, meas.sigma_angle, meas.sigma_position, meas.add_noise_seed)
     return flight
@@ -55,12 +56,13 @@ def inverse_dynamics_task(problem, progress=None) -> RunResult:
     factors = scale_factors(ident, jumper.aero, meas.edge_time)
     v = ident.values
     cols = jumper_columns(jumper, ident.t, ident.q, ident.qd,
-                          np.vstack([v["Ta"], v["Th"], v["Ts"]]))
-    for k in ("PM", "MB", "alpha", "theta", "sigma", "phi"):
-        cols[k] = v[k]
+                          np.vstack([v[n] for n in state_names(jumper)[2]]))
+    for k in ("PM", "MB", "alpha", "theta", "sigma", "phi", "kappa"):
+        if k in v:
+            cols[k] = v[k]
     for k in ("L", "D", "Fx", "Fy"):
         cols[k] = v[k] if ident.forces_estimated else np.full(ident.t.size, np.nan)
-    model = jumper.aero.areas(v["alpha"], v["theta"], v["sigma"], v["phi"])
+    model = jumper.aero.areas(v["alpha"], v["theta"], v["sigma"], v["phi"], v.get("kappa"))
     cols["Lq"], cols["Dq"] = cols["L"] / v["qdyn"], cols["D"] / v["qdyn"]
     cols["PMq"] = v["PM"] / v["qdyn"]
     cols["Lq_model"], cols["Dq_model"], cols["PMq_model"] = (np.asarray(m) for m in model)
@@ -118,9 +120,10 @@ def track_task(problem, progress=None) -> RunResult:
     sol = fit.solution
     fj = fitted_jumper(jumper, fit.factors)
     t = np.linspace(0.0, sol.final_time, max(401, 2 * flight.t.size))
-    q = np.vstack([sol.sample(n, t) for n in Q_NAMES])
-    qd = np.vstack([sol.sample(n + "d", t) for n in Q_NAMES])
-    T = np.vstack([sol.sample(n, t) for n in ("Ta", "Th", "Ts")])
+    q_names, qd_names, t_names = state_names(jumper)
+    q = np.vstack([sol.sample(n, t) for n in q_names])
+    qd = np.vstack([sol.sample(n, t) for n in qd_names])
+    T = np.vstack([sol.sample(n, t) for n in t_names])
     cols = jumper_columns(fj, t + fit.t0, q, qd, T)
     base = _model_scales(jumper.aero)
     by_param = {v: k for k, v in SCALE_PARAMETERS.items()}

@@ -4,7 +4,7 @@ the aerodynamic scales as free parameters (see ``docs/MEASURED_FLIGHTS.md``).
 Over the measured time span (t_f fixed at the last sample, the initial state free) minimise the
 mean of the squared residuals between model and measured columns, each divided by its standard
 deviation, plus a smoothness term on the torques: by default the torques are states whose rates
-are the controls, with ``w_r ∫ (Ta'² + Th'² + Ts'²) dt`` (``measurement.
+are the controls, with ``w_r ∫ (Ta'² + Th'² + Ts'²) dt`` (with knees ``Tk'²`` too; ``measurement.
 torque_rate_regularisation``, 1e-6); the first version's size penalty ``w ∫ (Ta² + Th² + Ts²)
 dt`` (``measurement.torque_regularisation``, 0 by default; with ``w_r = 0`` the torques are
 controls) is an option, whose torques follow the noise. Torques free within their bounds,
@@ -23,16 +23,16 @@ import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.measured.inverse_dynamics import InverseDynamics
-from ski_ocp.jumper.measured.measurement import ANGLE_COLUMNS, MeasuredFlight
+from ski_ocp.jumper.measured.measurement import MeasuredFlight
 from ski_ocp.jumper.model import Jumper
 from ski_ocp.jumper.statements import (
     COLD_START_IPOPT,
-    DEG,
-    Q_NAMES,
-    QD_NAMES,
-    U_NAMES,
     declare_states,
+    joint_constraints,
+    knee_locked,
     set_dynamics,
+    set_locked_knee_simulation_rhs,
+    state_names,
 )
 from ski_ocp.ocp.least_squares import NodeLeastSquares
 from ski_ocp.ocp.nlp import CollocationNLP
@@ -47,8 +47,9 @@ STD_ERROR_METHOD = ("Gauss-Newton (J^T J of the normalised residuals plus the re
                     "rank-revealing inverse; sigmas as given")
 #: the components of the joint-limit path constraints, by relative angle
 _PATH_NAMES = {"joint angles[0]": "theta (ankle angle)", "joint angles[1]": "sigma (hip angle)",
-               "joint angles[2]": "phi (shoulder angle)", "joint rates[0]": "theta rate",
-               "joint rates[1]": "sigma rate", "joint rates[2]": "phi rate"}
+               "joint angles[2]": "phi (shoulder angle)", "joint angles[3]": "kappa (knee flexion)",
+               "joint rates[0]": "theta rate", "joint rates[1]": "sigma rate",
+               "joint rates[2]": "phi rate", "joint rates[3]": "kappa rate"}
 
 
 @dataclass
@@ -84,13 +85,19 @@ class TrackingFit:
 
 def _tail_columns(flight: MeasuredFlight, jumper: Jumper):
     """Measured columns in the names of the OCP states (x, y = P0)."""
-    cols = dict((a, flight.columns[a]) for a in ANGLE_COLUMNS)
+    angles = state_names(jumper)[0][2:]
+    if flight.n_links != jumper.n_links:
+        raise InputError(f"a film of the {flight.n_links}-link jumper for the "
+                         f"{jumper.n_links}-link model: set jumper.knee: "
+                         f"{'true' if flight.n_links == 5 else 'false'}", file=flight.path,
+                         field="jumper.knee")
+    cols = dict((a, flight.columns[a]) for a in angles)
     if flight.has_tail_position:
         cols["x"], cols["y"] = flight.columns["x"], flight.columns["y"]
     elif flight.has_com_position:
         # P0 = r_cm - (r_cm - P0)(measured angles): the offset's noise is that of the angles
         n = flight.t.size
-        q = np.vstack([np.zeros((2, n))] + [flight.columns[a][None, :] for a in ANGLE_COLUMNS])
+        q = np.vstack([np.zeros((2, n))] + [flight.columns[a][None, :] for a in angles])
         off = np.asarray(jumper.chain.functions["com"].map(n)(q).full())
         cols["x"] = flight.columns["x_cm"] - off[0]
         cols["y"] = flight.columns["y_cm"] - off[1]
@@ -108,6 +115,8 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
     problem : JumperProblem
         Torque bounds, joint limits, transcription (degree, controls), regulariser weight.
     jumper : Jumper
+        Four links, or five (with knees: the knee torque too, and the knee's limits; a locked
+        knee's torque is the reaction that holds it).
     times : array
         Sample times [s] from the first sample (``times[0] == 0``).
     estimate : sequence of str
@@ -119,22 +128,30 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
     CollocationNLP
     """
     ocp = OCP()
-    q, qd = declare_states(ocp)
+    q, qd = declare_states(ocp, jumper.n_links)
     c = problem.controls
-    bounds = (c.ankle_torque, c.hip_torque, c.shoulder_torque)
+    names = state_names(jumper)[2]
+    bounds = dict(Ta=c.ankle_torque, Tk=c.knee_torque, Th=c.hip_torque, Ts=c.shoulder_torque)
+    locked = knee_locked(problem)
     rate_reg = problem.measurement.torque_rate_regularisation
+    T = []
+    for n in names:
+        b = bounds[n]
+        if n == "Tk" and locked:
+            T.append(ocp.algebraic(n, scale=100.0))
+        elif rate_reg > 0:
+            # torques as states driven by their rates: a penalty on the rates smooths them
+            # without pulling their level (the maintenance torques) towards zero
+            T.append(ocp.state(n, lb=b.lb, ub=b.ub, scale=100.0))
+        else:
+            T.append(ocp.control(n, lb=b.lb, ub=b.ub, scale=100.0))
     if rate_reg > 0:
-        # torques as states driven by their rates: a penalty on the rates smooths them
-        # without pulling their level (the maintenance torques) towards zero
-        T = ca.vertcat(*[ocp.state(n, lb=b.lb, ub=b.ub, scale=100.0)
-                         for n, b in zip(U_NAMES, bounds)])
-        rate = ca.vertcat(*[ocp.control(n + "_rate", scale=1000.0) for n in U_NAMES])
-        for i in range(3):
-            ocp.set_der(T[i], rate[i])
+        driven = [(n, Ti) for n, Ti in zip(names, T) if not (n == "Tk" and locked)]
+        rate = ca.vertcat(*[ocp.control(n + "_rate", scale=1000.0) for n, _ in driven])
+        for i, (_, Ti) in enumerate(driven):
+            ocp.set_der(Ti, rate[i])
         ocp.minimize_lagrange(rate_reg * ca.sumsqr(rate), name="torque rate regulariser")
-    else:
-        T = ca.vertcat(*[ocp.control(n, lb=b.lb, ub=b.ub, scale=100.0)
-                         for n, b in zip(U_NAMES, bounds)])
+    T = ca.vertcat(*T)
     k = {}
     for name in estimate:
         lb = -5.0 if name == "pm_scale" else 0.05
@@ -143,18 +160,20 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
                                  drag_factor=k.get("drag_scale", 1.0))
     F = ca.vertcat(st["Fx"], st["Fy"])
     MB = st["MB"] + (k["pm_scale"] - 1.0) * st["PM"] if "pm_scale" in k else st["MB"]
-    set_dynamics(ocp, jumper, q, qd, T, F, MB)
+    qdd = set_dynamics(ocp, jumper, q, qd, T, F, MB)
+    if locked:
+        set_locked_knee_simulation_rhs(ocp, jumper, q, qd, T, F, MB)
+        # kappa'' = 0 holds the knee at its initial angle and rate, which are free here
+        ocp.subject_to_initial(ca.vertcat(q[4] - q[3], qd[4] - qd[3]),
+                               lb=[np.radians(problem.joint_limits.kappa_deg[0]), 0.0],
+                               ub=[np.radians(problem.joint_limits.kappa_deg[0]), 0.0],
+                               name="locked knee")
     ocp.fixed_time(float(times[-1]))
-    jl = problem.joint_limits
-    ocp.subject_to_path(ca.vertcat(q[3] - q[2], q[3] - q[4], q[4] - q[5]),
-                        lb=np.array([jl.theta_deg[0], jl.sigma_deg[0], jl.phi_deg[0]]) * DEG,
-                        ub=np.array([jl.theta_deg[1], jl.sigma_deg[1], jl.phi_deg[1]]) * DEG,
-                        name="joint angles")
-    ocp.subject_to_path(ca.vertcat(qd[3] - qd[2], qd[3] - qd[4], qd[4] - qd[5]),
-                        lb=-jl.rate_limit, ub=jl.rate_limit, name="joint rates")
+    joint_constraints(ocp, problem, jumper, q, qd, qdd)
     reg = problem.measurement.torque_regularisation
     if reg > 0:
-        ocp.minimize_lagrange(reg * ca.sumsqr(T), name="regulariser")
+        muscles = ca.vertcat(T[0], T[2], T[3]) if locked else T
+        ocp.minimize_lagrange(reg * ca.sumsqr(muscles), name="regulariser")
     tr = transcription_of(problem.transcription)
     return CollocationNLP(ocp, tr, intervals=np.asarray(times) / times[-1])
 
@@ -163,12 +182,13 @@ def guess_from_inverse_dynamics(ident: InverseDynamics) -> dict:
     """A sampled guess (states, accelerations, torques) from an inverse-dynamics result."""
     t = ident.t - ident.t[0]
     g = {"t": t}
-    for i, n in enumerate(Q_NAMES):
+    nq = ident.q.shape[0]
+    q_names = ("x", "y") + tuple(f"th{i}" for i in range(1, nq - 1))
+    for i, n in enumerate(q_names):
         g[n] = ident.q[i]
-    for i, n in enumerate(QD_NAMES):
-        g[n] = ident.qd[i]
-        g[f"der({n})"] = ident.qdd[i]
-    for n in U_NAMES:
+        g[f"{n}d"] = ident.qd[i]
+        g[f"der({n}d)"] = ident.qdd[i]
+    for n in ("Ta", "Tk", "Th", "Ts") if nq == 7 else ("Ta", "Th", "Ts"):
         g[n] = ident.values[n]
         g[n + "_rate"] = np.gradient(ident.values[n], t)
     return g
@@ -193,9 +213,9 @@ def track(problem, jumper: Jumper, flight: MeasuredFlight, guess: dict | None = 
     meas = problem.measurement
     cols = _tail_columns(flight, jumper)
     times = flight.t - flight.t[0]
-    names = tuple(Q_NAMES)
+    names = state_names(jumper)[0]
     data = np.column_stack([cols[n] for n in names])
-    sigma = np.array([meas.sigma_position] * 2 + [meas.sigma_angle] * 4)
+    sigma = np.array([meas.sigma_position] * 2 + [meas.sigma_angle] * jumper.n_links)
     nlp = build_tracking(problem, jumper, times, meas.estimate)
     fit = NodeLeastSquares(nlp, names, times, data, sigma,
                            weight=1.0 / np.isfinite(data).sum())
