@@ -125,6 +125,18 @@ def test_noise_free_knee_inverse_dynamics_scale_factors_match_the_truth(truth):
     assert abs(k["pm"][0] / me.SYNTHETIC_PM_SCALE - 1) < 1e-3
 
 
+def test_knee_angles_only_give_the_four_torques_from_the_take_off_velocity(truth):
+    # no positions: the CM integrated from the take-off's velocity with the model's force
+    cols = {f"th{i}": truth["q"][1 + i] for i in range(1, 6)}
+    ident = inverse_dynamics(me.synthetic_jumper(knee=True),
+                             me.MeasuredFlight("a", truth["t"], cols), 0.0, 0.0,
+                             me.SYNTHETIC_KNEE_TAKEOFF)
+    m = _interior(truth["t"])
+    assert not ident.forces_estimated
+    for i, name in enumerate(TORQUES):
+        assert np.max(np.abs(ident.values[name] - truth["torques"][i])[m]) < 0.2, name
+
+
 def test_a_straight_knee_gives_the_four_link_inverse_dynamics(truth4):
     # the four-link film read by the five-link jumper with th3 = th2 (shanks and thighs along
     # the legs), against the four-link jumper with the same legs (straight_legs): every load
