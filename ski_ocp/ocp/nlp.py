@@ -392,13 +392,18 @@ class CollocationNLP:
         """(nlp, derivative options) calling the compiled interval and boundary functions, or
         None (with a message) when they are not available. ``jit=True`` compiles now (seconds,
         once per problem structure) and warns if it cannot; ``jit='auto'`` uses a cached
-        library, otherwise starts compiling it in the background and solves interpreted."""
+        library, otherwise starts compiling it in the background and solves interpreted;
+        ``jit='cached'`` uses a cached library, otherwise solves interpreted (no compiling)."""
         if self._compiled is not None:
             return self._compiled
         cache = Path(jit_cache) if jit_cache else _jit.default_cache()
         flags = list(jit_flags)
-        if jit == "auto":
+        if jit in ("auto", "cached"):
             target = _jit.library_path(self._sx_funs, cache, flags)
+            if not target.exists() and jit == "cached":
+                self._jit_fallback("JIT: no compiled library in the cache (solver.jit: true "
+                                   "compiles one); using the interpreted NLP", jit)
+                return None
             if not target.exists():
                 ok, info = _jit.jit_available()
                 if not ok:
@@ -527,7 +532,8 @@ class CollocationNLP:
         the values of ``ocp.constant`` symbols; ``callback(iteration, objective, inf_pr, inf_du)``.
         ``jit``: True compiles the interval and boundary functions and their derivatives with
         the system C compiler (cached on disk, see ``_jit.compile_functions``) and warns if that
-        is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``;
+        is impossible; ``'auto'`` does the same but only notes a fallback in ``messages``
+        (``'cached'``: only a library already in the cache, never a compile);
         False evaluates them in casadi's SX virtual machine. ``initial_point``: a primal-dual
         point (scaled w, lam_x, lam_g) to start from instead of ``guess`` (a predictor's);
         ``bounds``: (lbw, ubw, lbg, ubg) of the scaled NLP in place of its own (a corrector that

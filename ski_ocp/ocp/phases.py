@@ -688,9 +688,10 @@ class MultiPhaseNLP:
             previous solution (a warm start where the NLP is the same).
         solver_options : dict, optional
             Ipopt options on top of ``nlp.DEFAULT_IPOPT``.
-        jit : bool or 'auto'
+        jit : bool, 'auto' or 'cached'
             Compile each phase's interval functions (one cached library per phase structure,
-            ``ocp/jit.py``): True now, 'auto' from the cache or in the background.
+            ``ocp/jit.py``): True now, 'auto' from the cache or in the background, 'cached'
+            from the cache only.
         jit_cache, jit_flags
             The library folder and the compiler flags.
         constants : dict, optional

@@ -113,7 +113,8 @@ class Solver(_Strict):
     jit: Literal["auto"] | bool = Field(
         "auto", description="compile the NLP functions with the system C compiler (cached "
         "on disk): true compiles before the first solve, auto uses the cache and otherwise "
-        "compiles in the background for later solves, false never")
+        "compiles in the background for later solves (the skier: uses the cache only), false "
+        "never")
     print_level: Int = Field(0, ge=0, le=12)
     options: dict[str, Any] = Field(default_factory=dict, description="extra Ipopt options")
 

@@ -55,6 +55,7 @@ from ski_ocp.skier.push import (
     _forces,
     _model_symbols,
     single_threaded_blas,
+    skier_jit,
 )
 from ski_ocp.skier.simulation import simulate
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
@@ -84,6 +85,7 @@ class CycleSettings(Resistances):
     transcription: object
     intervals: int
     ipopt: dict
+    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
 
     @property
     def duration(self) -> float:
@@ -131,7 +133,7 @@ def settings(problem: SkierProblem) -> CycleSettings:
                          v0_guess=cy.v0_guess, formulation=cy.formulation, dae=c.dae,
                          friction=problem.snow.friction, drag=problem.air.drag,
                          transcription=tr, intervals=problem.transcription.intervals,
-                         ipopt=ipopt)
+                         ipopt=ipopt, jit=skier_jit(s.jit))
 
 
 # --------------------------------------------------------------------------------------------
@@ -344,7 +346,7 @@ def solve_cycle(st: CycleSettings, formulation: str | None = None, co: CycleOCP 
         if coarse_intervals and st.intervals > coarse_intervals:
             coarse = make_nlp(co, coarse_intervals)
             sc = coarse.solve(guess=g, solver_options=opts, callback=progress,
-                              constants=constants)
+                              constants=constants, jit=st.jit)
             co.stages.append({"intervals": coarse_intervals, "status": sc.status,
                               "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
             if sc.success:
@@ -352,7 +354,8 @@ def solve_cycle(st: CycleSettings, formulation: str | None = None, co: CycleOCP 
                 g = _guess_for(co, g)
     elif co.formulation != "single-phase" and not hasattr(guess, "phases"):
         g = _guess_for(co, guess)
-    sol = nlp.solve(guess=g, solver_options=opts, callback=progress, constants=constants)
+    sol = nlp.solve(guess=g, solver_options=opts, callback=progress, constants=constants,
+                    jit=st.jit)
     co.stages.append({"intervals": st.intervals, "status": sol.status,
                       "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
     stroke = _stroke_of(co, sol)

@@ -66,6 +66,15 @@ SKIER_IPOPT = {"constr_mult_init_max": 0, "min_refinement_steps": 0}
 COARSE_INTERVALS = {"max-distance": 0, "min-effort": 10}
 
 
+def skier_jit(jit):
+    """The skier's reading of ``solver.jit``: true and false as given; ``auto`` (the default)
+    uses a library an earlier ``solver.jit: true`` run left in the cache and otherwise solves
+    interpreted, without starting a compile (the jumper's ``auto`` compiles in the background).
+    Measured on skate-push-min-effort: its two libraries take 27 s to compile (the command
+    would wait for them at its end) and save 0.3 s of its 2.2 s solve."""
+    return "cached" if jit == "auto" else jit
+
+
 def single_threaded_blas() -> bool:
     """Run the BLAS under casadi's MUMPS on one thread (OpenBLAS' default is one per core).
 
@@ -119,6 +128,7 @@ class PushSettings(Resistances):
     transcription: object
     intervals: int
     ipopt: dict
+    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
 
 
 def settings(problem: SkierProblem) -> PushSettings:
@@ -146,7 +156,8 @@ def settings(problem: SkierProblem) -> PushSettings:
                         max_force=c.max_force_body_weights * params.body_weight,
                         max_work=c.max_work, glide_time=c.glide_time, speed_gain=c.speed_gain,
                         dae=c.dae, friction=problem.snow.friction, drag=problem.air.drag,
-                        transcription=tr, intervals=problem.transcription.intervals, ipopt=ipopt)
+                        transcription=tr, intervals=problem.transcription.intervals, ipopt=ipopt,
+                        jit=skier_jit(s.jit))
 
 
 # --------------------------------------------------------------------------------------------
@@ -480,14 +491,15 @@ def solve_push(st: PushSettings, reference=None, dae: str | None = None, progres
         if coarse_intervals and n_target > coarse_intervals:
             coarse = CollocationNLP(po.ocp, st.transcription, coarse_intervals)
             sc = coarse.solve(guess=g, solver_options=st.ipopt, callback=progress,
-                              constants=constants)
+                              constants=constants, jit=st.jit)
             po.stages.append({"intervals": coarse_intervals, "status": sc.status,
                               "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
             if sc.success:
                 g = sc
     if nlp is None:
         nlp = CollocationNLP(po.ocp, st.transcription, n_target)
-    sol = nlp.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants)
+    sol = nlp.solve(guess=g, solver_options=st.ipopt, callback=progress, constants=constants,
+                    jit=st.jit)
     po.stages.append({"intervals": n_target, "status": sol.status, "iterations": sol.iterations,
                       "solve_s": sol.timings["solve_s"]})
     return po, nlp, sol, reference

@@ -120,7 +120,8 @@ class SkierChain:
             _, _, sol, _ = solve_push(st, ref, po=po, nlp=nlp, constants=c)
             label = "cold"
         else:
-            sol = nlp.solve(guess=guess, solver_options=st.ipopt, constants=c)
+            sol = nlp.solve(guess=guess, solver_options=st.ipopt, constants=c,
+                            jit=st.jit)
             po.stages.append({"intervals": nlp.sizes["N"], "status": sol.status,
                               "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
         stages = po.stages[n_before:]
@@ -231,7 +232,8 @@ class CycleChain:
                 stroke = guess.phase(cycle.PHASE) if hasattr(guess, "phase") else guess
                 g = {cycle.PHASE: _time_scaled_guess(stroke, st.duration,
                                                      dict(getattr(guess, "parameters", {})))}
-            sol = nlp.solve(guess=g, solver_options=st.ipopt, constants=c)
+            sol = nlp.solve(guess=g, solver_options=st.ipopt, constants=c,
+                            jit=st.jit)
             co.stages.append({"intervals": st.intervals, "status": sol.status,
                               "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
             cs = cycle.CycleSolve(co, nlp, sol, cycle._stroke_of(co, sol), dict(sol.parameters))

@@ -121,6 +121,21 @@ def test_auto_jit_solves_interpreted_while_the_library_compiles_in_the_backgroun
     assert warm.objective == pytest.approx(ref.objective, rel=1e-9)
 
 
+@pytest.mark.skipif(not jit_module.jit_available()[0], reason="no C compiler")
+def test_cached_jit_uses_a_compiled_library_and_never_starts_a_compile(tmp_path):
+    # 'cached' (the skier's reading of solver.jit: auto): interpreted while the cache has no
+    # library, and nothing is compiled, in the background or otherwise; compiled once there is
+    ref = transcribe(_small_ocp(), LGR(3), 8).solve(jit=False)
+    before = transcribe(_small_ocp(), LGR(3), 8).solve(jit="cached", jit_cache=tmp_path)
+    assert any("no compiled library" in m for m in before.messages)
+    assert before.objective == pytest.approx(ref.objective, rel=1e-12)
+    assert not jit_module.background_running() and not list(tmp_path.glob("*"))
+    transcribe(_small_ocp(), LGR(3), 8).solve(jit=True, jit_cache=tmp_path)
+    after = transcribe(_small_ocp(), LGR(3), 8).solve(jit="cached", jit_cache=tmp_path)
+    assert any("compiled in" in m for m in after.messages)
+    assert after.objective == pytest.approx(ref.objective, rel=1e-9)
+
+
 def test_jit_without_a_compiler_falls_back_with_a_message(monkeypatch, tmp_path):
     ref = transcribe(_small_ocp(), LGR(3), 8).solve(jit=False)
     monkeypatch.setattr(jit_module.shutil, "which", lambda name: None)

@@ -142,3 +142,25 @@ def test_sweep_chain_warm_points_equal_cold_solves():
         assert nums[0]["steady_speed_mps"] == pytest.approx(
             -cold.solution.objective, abs=1e-6)
         first = sol
+
+
+def test_the_cycle_solves_with_the_problems_solver_jit(monkeypatch):
+    from ski_ocp.ocp.phases import MultiPhaseNLP
+
+    st = C.settings(load("skate-cycle-fixed", [f"transcription.intervals={INTERVALS}",
+                                               "solver.jit=true"])[0])
+    assert st.jit is True
+    seen = []
+
+    class Stop(Exception):
+        pass
+
+    def spy(self, *args, **kwargs):
+        seen.append(kwargs.get("jit"))
+        raise Stop
+
+    monkeypatch.setattr(MultiPhaseNLP, "solve", spy)
+    monkeypatch.setattr(C.CollocationNLP, "solve", spy)
+    with pytest.raises(Stop):
+        C.solve_cycle(st)
+    assert seen == [True]
