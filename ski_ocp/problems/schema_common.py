@@ -19,7 +19,9 @@ from pydantic import (
 )
 from pydantic_core import InitErrorDetails, PydanticCustomError
 
+from ski_ocp.errors import InputError
 from ski_ocp.problems.ipopt import check_ipopt_options, check_linear_solver
+from ski_ocp.problems.sweep_values import parse_values
 
 
 class _Strict(BaseModel):
@@ -133,6 +135,23 @@ class SweepSpec(_Strict):
         description="field path → 'start:stop:step' (inclusive) or a list of values")
     together: bool = Field(False, description="vary the fields together (point k takes value k "
                            "of every list, all of one length) instead of over a grid")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _values_readable(cls, data):
+        """Each field's values read as a sweep reads them (a range with an infinite bound, a
+        NaN in a list), with the field's own message rather than the union type's."""
+        if not isinstance(data, dict) or not isinstance(data.get("vary"), dict):
+            return data
+        together = data.get("together") is True
+        for path, spec in data["vary"].items():
+            if not isinstance(path, str):
+                continue
+            try:
+                parse_values(spec, path, unique=not together, field=path)
+            except InputError as err:
+                raise _field_error(("vary", path), err.message, spec) from None
+        return data
 
 
 def _problem_name(name: str) -> str:

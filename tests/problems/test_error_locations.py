@@ -113,7 +113,8 @@ def test_a_5000_digit_integer_names_its_line(tmp_path, capsys):
     ("hello", "not a number: 'hello'"), ('"22:26:0"', "step 0 does not lead from 22 to 26"),
     ('"22:26:-1"', "step -1 does not lead"), ('"nan:1:0.1"', "must be finite"),
     ('"0:1:0.000001"', "more than 100000 points"), ('"22,22.0000000000001"', "repeated"),
-    ('"-5,2"', "greater than 0"),
+    ('"-5,2"', "greater than 0"), ("[22, .nan]", "not a finite number: 'nan'"),
+    ("[22, 1.0e+400]", "not a finite number: 'inf'"), ("{a: 1}", "cannot read values"),
 ])
 def test_a_bad_sweep_block_names_the_file_and_the_line_of_the_varied_field(tmp_path, capsys,
                                                                           spec, what):
@@ -128,6 +129,22 @@ def test_a_bad_sweep_block_names_the_file_and_the_line_of_the_varied_field(tmp_p
     _refused(capsys, ["sweep", str(path), "--out", str(out), "--no-figures"],
              f"{path}:5: sweep.vary.takeoff.vx: ", what)
     assert not out.exists()
+
+
+@pytest.mark.parametrize("spec,what", [
+    ('"22:.inf:1"', "range bounds must be numbers"), ('"nan:1:0.1"', "must be finite"),
+    ("[22, .nan]", "not a finite number: 'nan'"), ('"22:26:0"', "step 0"),
+])
+def test_validate_reads_a_sweep_blocks_values_as_the_sweep_does(tmp_path, capsys, spec, what):
+    # a range string passed validate and failed only when swept; a NaN in a list got the
+    # union type's "Input should be a valid string"
+    path = _write(tmp_path, "s.yaml", f"""\
+        extends: hubbard1989-optimal
+        sweep:
+          vary:
+            takeoff.vx: {spec}
+        """)
+    _refused(capsys, ["validate", str(path)], f"{path}:4: sweep.vary.takeoff.vx: ", what)
 
 
 def test_a_sweep_block_with_too_many_points_names_the_block(tmp_path, capsys):
