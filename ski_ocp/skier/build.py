@@ -24,9 +24,15 @@ def skier_options(problem: SkierProblem) -> dict:
 
 
 def check_inputs(problem: SkierProblem) -> None:
-    """Read the force-binding data a problem names, so that a broken file is an
-    :class:`InputError` without a replay or a solve (``ski-ocp validate``)."""
-    if problem.push.data:
+    """Read the force-binding data a problem names, so that a broken file, or a replayed
+    stroke the file does not have, is an :class:`InputError` without a replay or a solve
+    (``ski-ocp validate``)."""
+    if problem.task == "replay":
+        from ski_ocp.skier.replay import check_stroke, force_strokes
+
+        path, _, strokes = force_strokes(problem.push.data)
+        check_stroke(strokes, problem.push.stroke, path)
+    elif problem.push.data:
         forcedata.read_force_binding(problem.push.data)
     if problem.task in PUSH_TASKS:
         push_extension(problem)

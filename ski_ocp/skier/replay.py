@@ -59,6 +59,33 @@ def default_force_file() -> Path:
     return Path(__file__).resolve().parents[2] / "problems" / "data" / "synthetic_force_binding.csv"
 
 
+def force_strokes(force_file, threshold=None) -> tuple[Path, object, list]:
+    """(path, data, strokes) of a force-binding file: ``force_file`` (a path relative to the
+    problems/ folder when it is not one from here) or, for None, the shipped synthetic record
+    (regenerated when the package is installed without it); its strokes segmented at
+    ``threshold`` [N] (None: 10 % of the peak Fz)."""
+    if force_file:
+        path = Path(force_file)
+        if not path.is_absolute() and not path.exists():
+            # problem files name their data relative to the problems/ folder
+            path = default_force_file().parents[1] / path
+        data = forcedata.read_force_binding(path)  # InputError if missing or malformed
+    else:
+        path = default_force_file()
+        # installed without the problems/ folder: the same synthetic record, regenerated
+        data = (forcedata.read_force_binding(path) if path.exists()
+                else forcedata.synthetic_force_binding())
+    return path, data, forcedata.segment_strokes(data, threshold=threshold)
+
+
+def check_stroke(strokes, stroke: int, path) -> None:
+    """The replayed stroke's number against the strokes found (InputError on ``push.stroke``)."""
+    if not 0 <= stroke < len(strokes):
+        # the problem's field: the loader puts its file and line in front (problems.located)
+        raise InputError(f"stroke {stroke} requested, {len(strokes)} found in {path} "
+                         "(numbered from 0)", field="push.stroke")
+
+
 def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
     """Run ``skate-stroke-replay``: fit one stroke of force-binding data, simulate with it."""
 
@@ -70,22 +97,8 @@ def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
         if unknown:
             raise InputError(f"unknown field(s) {sorted(unknown)}", field="skate-stroke-replay")
         config = ReplayConfig(**config)
-    if config.force_file:
-        path = Path(config.force_file)
-        if not path.is_absolute() and not path.exists():
-            # problem files name their data relative to the problems/ folder
-            path = default_force_file().parents[1] / path
-        data = forcedata.read_force_binding(path)  # InputError if missing or malformed
-    else:
-        path = default_force_file()
-        # installed without the problems/ folder: the same synthetic record, regenerated
-        data = (forcedata.read_force_binding(path) if path.exists()
-                else forcedata.synthetic_force_binding())
-    strokes = forcedata.segment_strokes(data, threshold=config.threshold)
-    if not 0 <= config.stroke < len(strokes):
-        # the problem's field: the loader puts its file and line in front (problems.located)
-        raise InputError(f"stroke {config.stroke} requested, {len(strokes)} found in {path} "
-                         "(numbered from 0)", field="push.stroke")
+    path, data, strokes = force_strokes(config.force_file, config.threshold)
+    check_stroke(strokes, config.stroke, path)
     segment = strokes[config.stroke]
     period = float(segment.t[-1] - segment.t[0])
     tau = segment.t - segment.t[0]

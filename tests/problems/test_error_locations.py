@@ -94,6 +94,7 @@ def test_a_field_given_by_the_parent_names_the_parents_line(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("case", ["unknown aerodynamic coefficient",
+                                  "push.stroke beyond the force data",
                                   "snow.mu null in a push problem",
                                   "stroke extension outside the control bounds"])
 def test_validate_finds_them_and_names_the_line_too(tmp_path, capsys, case):
