@@ -35,3 +35,23 @@ def result_folder(tmp_path_factory, coarse):
             made[name] = result.save(tmp_path_factory.mktemp("results") / name, figures=False)
         return made[name]
     return folder
+
+
+@pytest.fixture
+def stop_at_solve(monkeypatch):
+    """``stop_at_solve(*classes)``: their ``solve`` records its ``jit`` argument and stops the
+    caller; returns (the list the arguments go to, the exception that stops it)."""
+    seen = []
+
+    def install(*classes):
+        def spy(self, *args, **kwargs):
+            seen.append(kwargs.get("jit"))
+            raise StopAtSolve
+        for cls in classes:
+            monkeypatch.setattr(cls, "solve", spy)
+        return seen, StopAtSolve
+    return install
+
+
+class StopAtSolve(Exception):
+    """Raised by the ``stop_at_solve`` fixture's spies."""

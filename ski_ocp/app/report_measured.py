@@ -60,6 +60,16 @@ def _errors(tr, truth, edge=0.1, torques=("Ta", "Th", "Ts")) -> dict:
     return out
 
 
+def _scale_row(k: str, true: float, ident, fit) -> str:
+    """``| scale | truth | inverse dynamics | tracking ± s.e. | (tracking − truth) / s.e. |``"""
+    idv = (ident or {}).get("parameters", {}).get(k)
+    fv = (fit or {}).get("parameters", {}).get(k)
+    se = (fit or {}).get("parameter_std_errors", {}).get(k)
+    z = f"{(fv - true) / se:+.2f}" if fv is not None and se else "—"
+    return (f"| {k} | {true:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
+            f"{'—' if fv is None else f'{fv:.4f}'}{'' if not se else f' ± {se:.4f}'} | {z} |")
+
+
 def _objective(summary) -> str:
     """The tracking objective a result was fitted with, from its summary (a record written
     before the rate penalty existed has only the size penalty's weight)."""
@@ -112,16 +122,10 @@ def measured_section(results_dir: Path) -> list[str]:
               "(tracking − truth) / s.e. | size-penalty tracking ± s.e. |",
               "|---|---|---|---|---|---|"]
     for k in ("lift_scale", "drag_scale", "pm_scale"):
-        idv = (ident or {}).get("parameters", {}).get(k)
-        fv = (fit or {}).get("parameters", {}).get(k)
-        se = (fit or {}).get("parameter_std_errors", {}).get(k)
-        z = f"{(fv - true[k]) / se:+.2f}" if fv is not None and se else "—"
         sv = (size or {}).get("parameters", {}).get(k)
         ss = (size or {}).get("parameter_std_errors", {}).get(k)
-        lines.append(f"| {k} | {true[k]:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
-                     f"{'—' if fv is None else f'{fv:.4f}'}"
-                     f"{'' if not se else f' ± {se:.4f}'} | {z} | "
-                     f"{'—' if sv is None else f'{sv:.4f}'}{'' if not ss else f' ± {ss:.4f}'} |")
+        lines.append(_scale_row(k, true[k], ident, fit)
+                     + f" {'—' if sv is None else f'{sv:.4f}'}{'' if not ss else f' ± {ss:.4f}'} |")
     lines.append("")
     if fit is not None:
         rms = fit.get("residual_rms_sigma", {})
@@ -169,13 +173,7 @@ def _knee_lines(results_dir: Path) -> list[str]:
     lines += ["", "| scale | truth | inverse dynamics | tracking ± std. error | "
               "(tracking − truth) / s.e. |", "|---|---|---|---|---|"]
     for k in ("lift_scale", "drag_scale", "pm_scale"):
-        idv = (ident or {}).get("parameters", {}).get(k)
-        fv = (fit or {}).get("parameters", {}).get(k)
-        se = (fit or {}).get("parameter_std_errors", {}).get(k)
-        z = f"{(fv - true[k]) / se:+.2f}" if fv is not None and se else "—"
-        lines.append(f"| {k} | {true[k]:.4f} | {'—' if idv is None else f'{idv:.4f}'} | "
-                     f"{'—' if fv is None else f'{fv:.4f}'}"
-                     f"{'' if not se else f' ± {se:.4f}'} | {z} |")
+        lines.append(_scale_row(k, true[k], ident, fit))
     lines.append("")
     if fit is not None:
         rms = fit.get("residual_rms_sigma", {})

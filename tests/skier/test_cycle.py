@@ -144,23 +144,13 @@ def test_sweep_chain_warm_points_equal_cold_solves():
         first = sol
 
 
-def test_the_cycle_solves_with_the_problems_solver_jit(monkeypatch):
+def test_the_cycle_solves_with_the_problems_solver_jit(stop_at_solve):
     from ski_ocp.ocp.phases import MultiPhaseNLP
 
     st = C.settings(load("skate-cycle-fixed", [f"transcription.intervals={INTERVALS}",
                                                "solver.jit=true"])[0])
     assert st.jit is True
-    seen = []
-
-    class Stop(Exception):
-        pass
-
-    def spy(self, *args, **kwargs):
-        seen.append(kwargs.get("jit"))
-        raise Stop
-
-    monkeypatch.setattr(MultiPhaseNLP, "solve", spy)
-    monkeypatch.setattr(C.CollocationNLP, "solve", spy)
-    with pytest.raises(Stop):
+    seen, StopAtSolve = stop_at_solve(MultiPhaseNLP, C.CollocationNLP)
+    with pytest.raises(StopAtSolve):
         C.solve_cycle(st)
     assert seen == [True]

@@ -247,21 +247,12 @@ def test_one_built_nlp_serves_another_glide_speed(max_distance):
 
 
 @pytest.mark.parametrize("given, passed", [("true", True), ("false", False), ("auto", "cached")])
-def test_the_push_solves_with_the_problems_solver_jit(monkeypatch, given, passed):
+def test_the_push_solves_with_the_problems_solver_jit(stop_at_solve, given, passed):
     # solver.jit reaches every solve of the push (it was ignored: the skier always solved
     # interpreted); auto reads as 'cached', a library from an earlier true run or none
     st = push.settings(load("skate-push-min-effort", f"solver.jit={given}"))
     assert st.jit == passed
-    seen = []
-
-    class Stop(Exception):
-        pass
-
-    def spy(self, *args, **kwargs):
-        seen.append(kwargs.get("jit"))
-        raise Stop
-
-    monkeypatch.setattr(CollocationNLP, "solve", spy)
-    with pytest.raises(Stop):
+    seen, StopAtSolve = stop_at_solve(CollocationNLP)
+    with pytest.raises(StopAtSolve):
         push.solve_push(st)
     assert seen == [passed]
