@@ -28,10 +28,8 @@ def check_inputs(problem: SkierProblem) -> None:
     stroke the file does not have, is an :class:`InputError` without a replay or a solve
     (``ski-ocp validate``)."""
     if problem.task == "replay":
-        from ski_ocp.skier.replay import check_stroke, force_strokes
-
-        path, _, strokes = force_strokes(problem.push.data)
-        check_stroke(strokes, problem.push.stroke, path)
+        path, _, strokes = forcedata.force_strokes(problem.push.data)
+        forcedata.check_stroke(strokes, problem.push.stroke, path)
     elif problem.push.data:
         forcedata.read_force_binding(problem.push.data)
     if problem.task in PUSH_TASKS:

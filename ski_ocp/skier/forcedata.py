@@ -258,6 +258,38 @@ Gaussian noise 0.02 W (Fz), 0.005 W (Fx, Fy).
 Columns: t [s], Fx, Fy, Fz [N] in the ski frame (x along the ski, y left, z up)."""
 
 
+def default_force_file() -> Path:
+    """The shipped synthetic force-binding record (``problems/data``, beside the checkout)."""
+    return Path(__file__).resolve().parents[2] / "problems" / "data" / "synthetic_force_binding.csv"
+
+
+def force_strokes(force_file, threshold=None) -> tuple[Path, object, list]:
+    """(path, data, strokes) of a force-binding file: ``force_file`` (a path relative to the
+    problems/ folder when it is not one from here) or, for None, the shipped synthetic record
+    (regenerated when the package is installed without it); its strokes segmented at
+    ``threshold`` [N] (None: 10 % of the peak Fz)."""
+    if force_file:
+        path = Path(force_file)
+        if not path.is_absolute() and not path.exists():
+            # problem files name their data relative to the problems/ folder
+            path = default_force_file().parents[1] / path
+        data = read_force_binding(path)  # InputError if missing or malformed
+    else:
+        path = default_force_file()
+        # installed without the problems/ folder: the same synthetic record, regenerated
+        data = (read_force_binding(path) if path.exists()
+                else synthetic_force_binding())
+    return path, data, segment_strokes(data, threshold=threshold)
+
+
+def check_stroke(strokes, stroke: int, path) -> None:
+    """The replayed stroke's number against the strokes found (InputError on ``push.stroke``)."""
+    if not 0 <= stroke < len(strokes):
+        # the problem's field: the loader puts its file and line in front (problems.located)
+        raise InputError(f"stroke {stroke} requested, {len(strokes)} found in {path} "
+                         "(numbered from 0)", field="push.stroke")
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m ski_ocp.skier.forcedata",
                                      description=__doc__.splitlines()[0])

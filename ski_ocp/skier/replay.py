@@ -4,13 +4,13 @@ series), applied as the push of a simulated stroke, against the same stroke with
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, replace
-from pathlib import Path
 from typing import Mapping
 
 import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.skier import forcedata
+from ski_ocp.skier.forcedata import check_stroke, force_strokes
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.simulation import StrokeSimulation, simulate
 
@@ -53,37 +53,6 @@ class StrokeReplay:
                 "stroke": self.config.stroke, "n_harmonics": self.config.n_harmonics,
                 "fit_residual_rms_N": {k: f.residual_rms for k, f in self.fits.items()},
                 "force_file": str(self.data.source)}
-
-
-def default_force_file() -> Path:
-    return Path(__file__).resolve().parents[2] / "problems" / "data" / "synthetic_force_binding.csv"
-
-
-def force_strokes(force_file, threshold=None) -> tuple[Path, object, list]:
-    """(path, data, strokes) of a force-binding file: ``force_file`` (a path relative to the
-    problems/ folder when it is not one from here) or, for None, the shipped synthetic record
-    (regenerated when the package is installed without it); its strokes segmented at
-    ``threshold`` [N] (None: 10 % of the peak Fz)."""
-    if force_file:
-        path = Path(force_file)
-        if not path.is_absolute() and not path.exists():
-            # problem files name their data relative to the problems/ folder
-            path = default_force_file().parents[1] / path
-        data = forcedata.read_force_binding(path)  # InputError if missing or malformed
-    else:
-        path = default_force_file()
-        # installed without the problems/ folder: the same synthetic record, regenerated
-        data = (forcedata.read_force_binding(path) if path.exists()
-                else forcedata.synthetic_force_binding())
-    return path, data, forcedata.segment_strokes(data, threshold=threshold)
-
-
-def check_stroke(strokes, stroke: int, path) -> None:
-    """The replayed stroke's number against the strokes found (InputError on ``push.stroke``)."""
-    if not 0 <= stroke < len(strokes):
-        # the problem's field: the loader puts its file and line in front (problems.located)
-        raise InputError(f"stroke {stroke} requested, {len(strokes)} found in {path} "
-                         "(numbered from 0)", field="push.stroke")
 
 
 def replay_stroke(config: ReplayConfig | Mapping | None = None) -> StrokeReplay:
