@@ -70,8 +70,9 @@ def skier_jit(jit):
     """The skier's reading of ``solver.jit``: true and false as given; ``auto`` (the default)
     uses a library an earlier ``solver.jit: true`` run left in the cache and otherwise solves
     interpreted, without starting a compile (the jumper's ``auto`` compiles in the background).
-    Measured on skate-push-min-effort: its two libraries take 27 s to compile (the command
-    would wait for them at its end) and save 0.3 s of its 2.2 s solve."""
+    Measured: skate-push-min-effort's two libraries take 27 s to compile (the command would
+    wait for them at its end); compiled, its solve takes 1.59 s against 2.14 s, and
+    skate-push-max-distance's 2.63 s against 3.35 s (medians of four interleaved runs)."""
     return "cached" if jit == "auto" else jit
 
 

@@ -318,3 +318,20 @@ def test_a_c3d_without_a_knee_marker_is_one_line_for_the_knee_jumper(tmp_path):
         me.read_measured_flight(shipped, n_links=5)
     msg = str(err.value)
     assert "\n" not in msg and "'knee'" in msg and "markers.knee" in msg
+
+
+def test_a_sweep_of_the_knee_tracking_fit_over_the_assumed_sigma(tmp_path, capsys):
+    # the five-link fit swept like the four-link one; its points print no distance (a
+    # tracking fit has none: they said 'distance — m'), and the standard errors grow with the
+    # assumed angle sigma
+    out = tmp_path / "sweep"
+    assert main(["sweep", "track-synthetic-knee", "--vary", "measurement.sigma_angle=0.01,0.02",
+                 "--out", str(out), "--no-figures"]) == 0
+    lines = [line for line in capsys.readouterr().out.splitlines()
+             if line.startswith("  measurement.sigma_angle=")]
+    assert len(lines) == 2
+    assert all("Solve_Succeeded" in line and "distance" not in line for line in lines), lines
+    recs = [json.loads(p.read_text()) for p in sorted((out / "points").glob("*.json"))]
+    se = {r["values"]["measurement.sigma_angle"]: r["parameter_std_errors"]["lift_scale"]
+          for r in recs}
+    assert se[0.02] > 1.3 * se[0.01]

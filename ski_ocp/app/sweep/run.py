@@ -191,10 +191,12 @@ def run_sweep_cli(args) -> int:
         # columns as wide as their longest entry: keys of grids outgrow any fixed width
         wk, ws, wst = (max((len(str(f(r))) for r in result.rows), default=0) for f in (
             lambda r: r["key"], lambda r: r.get("status"), lambda r: r.get("start") or ""))
+        # a distance where the task has one (not a tracking fit's points)
+        has_distance = any(r.get("distance_m") is not None for r in result.rows)
         for r in result.rows:
+            distance = f"distance {_fmt(r.get('distance_m'))} m  " if has_distance else ""
             print(f"  {r['key']:<{wk}}  {str(r.get('status')):<{ws}}  "
-                  f"{r.get('start') or '':<{wst}}  "
-                  f"distance {_fmt(r.get('distance_m'))} m  iterations {r.get('iterations')}")
+                  f"{r.get('start') or '':<{wst}}  {distance}iterations {r.get('iterations')}")
         for line in sensitivity_lines(result.sensitivity):
             print(line)
         print(f"written to {plan.out}")
