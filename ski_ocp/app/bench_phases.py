@@ -4,12 +4,12 @@ results/BENCH.md; see docs/PHASES.md).
     python -m ski_ocp.app.bench_phases                      # print the table
     python -m ski_ocp.app.bench_phases --out results/BENCH.md
 
-The problem is two flights of a ball with quadratic drag joined by a bounce (an impact map),
-its range at the second landing maximised over the launch angle. For each mesh it reports the
-median time of one evaluation of the constraint Jacobian and of the Lagrangian Hessian, and
-Ipopt's time per iteration, for the two-phase NLP and for each phase solved alone (the second
-flight from the bounce state of the two-phase solution): the target is that the two-phase
-costs are the sums of the phases'.
+The problem is the bouncing ball of ``ski_ocp.ocp.examples`` (two flights of a ball with
+quadratic drag joined by a bounce, an impact map), each flight maximising its range. For each
+mesh it reports the median time of one evaluation of the constraint Jacobian and of the
+Lagrangian Hessian, and Ipopt's time per iteration, for the two-phase NLP and for each phase
+solved alone (the second flight from the bounce state of the two-phase solution): the target
+is that the two-phase costs are the sums of the phases'.
 """
 
 from __future__ import annotations
@@ -20,53 +20,16 @@ import platform
 import statistics
 import time
 
-import casadi as ca
 import numpy as np
 
-from ski_ocp.ocp import LGR, OCP
+from ski_ocp.ocp import LGR
+from ski_ocp.ocp.examples import ball_flight, ball_guess, bouncing_ball
 from ski_ocp.ocp.nlp import CollocationNLP
-from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.ocp.phases import MultiPhaseNLP
 from ski_ocp.results.sections import update_sections
 
-G, V0, DRAG, RESTITUTION = 9.80665, 10.0, 0.02, 0.6
+DRAG = 0.02
 OPTIONS = {"tol": 1e-10}
-
-
-def flight(first: bool, start=None) -> OCP:
-    """One flight from the ground to the ground; ``start``: the initial state of a second
-    flight solved alone."""
-    ocp = OCP()
-    x, y = ocp.state("x"), ocp.state("y")
-    vx, vy = ocp.state("vx"), ocp.state("vy")
-    speed = ca.sqrt(vx ** 2 + vy ** 2)
-    ocp.set_der(x, vx)
-    ocp.set_der(y, vy)
-    ocp.set_der(vx, -DRAG * speed * vx)
-    ocp.set_der(vy, -G - DRAG * speed * vy)
-    ocp.free_time(0.2, 5.0, init=1.4 if first else 0.8)
-    ocp.subject_to_final(y, 0.0, 0.0)
-    ocp.subject_to_path(y, 0.0, np.inf, at_final=False)
-    if first:
-        th = ocp.parameter("theta", lb=0.1, ub=1.5, init=0.7)
-        for s, value in ((x, 0.0), (y, 0.0), (vx, V0 * ca.cos(th)), (vy, V0 * ca.sin(th))):
-            ocp.initial_state(s, value)
-        ocp.minimize_mayer(-x, name="range")
-    else:
-        if start is not None:
-            for s, value in zip((x, y, vx, vy), start):
-                ocp.initial_state(s, float(value))
-        ocp.minimize_mayer(-x, name="range")
-    return ocp
-
-
-def _guess(first: bool):
-    vx, vy = V0 * np.cos(0.7), V0 * np.sin(0.7)
-    if first:
-        return lambda t: {"x": vx * t, "y": vy * t - 0.5 * G * t ** 2, "vx": vx,
-                          "vy": vy - G * t, "final_time": 2 * vy / G}
-    e = RESTITUTION
-    return lambda t: {"x": vx * (2 * vy / G + t), "y": e * vy * t - 0.5 * G * t ** 2,
-                      "vx": vx, "vy": e * vy - G * t, "final_time": 2 * e * vy / G}
 
 
 def _interleaved_medians(calls: dict, repeat: int) -> dict:
@@ -83,21 +46,19 @@ def _interleaved_medians(calls: dict, repeat: int) -> dict:
 
 def measure(intervals: int, repeat: int = 50) -> dict:
     """Two-phase and phase-alone costs at ``intervals`` per phase (LGR(3))."""
-    mp = MultiPhaseOCP()
-    mp.add_phase("flight1", flight(True), LGR(3), intervals)
-    mp.add_phase("flight2", flight(False), LGR(3), intervals)
-    mp.link("flight1", "flight2", map=lambda xa, p: {**xa, "vy": -RESTITUTION * xa["vy"]})
-    mnlp = MultiPhaseNLP(mp)
-    guess = {"flight1": _guess(True), "flight2": _guess(False)}
+    # each flight maximises its own range, so that the first one solved alone is a problem
+    mnlp = MultiPhaseNLP(bouncing_ball(DRAG, intervals, degree=3, first_range=True))
+    guess = ball_guess()
     sol = mnlp.solve(guess=guess, solver_options=OPTIONS)
     x_bounce = sol.phase("flight2").states
     start = [x_bounce[n][0] for n in ("x", "y", "vx", "vy")]
     nlps = {"two_phase": (mnlp, sol.scaled_unknowns, sol.constant_values,
                           sol.multipliers["lam_g"], guess)}
-    for name, ocp in (("flight1", flight(True)), ("flight2", flight(False, start))):
+    for name, ocp in (("flight1", ball_flight(True, DRAG, first_range=True)),
+                      ("flight2", ball_flight(False, DRAG, start=start))):
         nlp = CollocationNLP(ocp, LGR(3), intervals)
         wk, _ = nlp.initial_guess(sol.phase(name))
-        nlps[name] = (nlp, wk, np.zeros(0), np.zeros(nlp.ng), _guess(name == "flight1"))
+        nlps[name] = (nlp, wk, nlp.canon.c_value, np.zeros(nlp.ng), guess[name])
     calls = {}
     for key, (nlp, w, c, lam, _) in nlps.items():
         d = nlp.derivative_functions
@@ -124,9 +85,9 @@ def measure(intervals: int, repeat: int = 50) -> dict:
                           for k in ("jac_s", "hess_s", "per_iteration_s")}}
 
 
-def markdown(rows) -> str:
+def markdown(rows, command: str = "python -m ski_ocp.app.bench_phases") -> str:
     load = ", ".join(f"{v:.2f}" for v in os.getloadavg())
-    lines = [f"`python -m ski_ocp.app.bench_phases` — {os.cpu_count()} CPU(s), Python "
+    lines = [f"`{command}` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}, load average (1, 5, 15 min) {load}; a bouncing "
              "ball with drag, two flights of LGR(3) joined by an impact map. Medians of "
              "single evaluations, taken in turn [ms]; per iteration: Ipopt's solve time less that "
@@ -154,7 +115,10 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=50, help="evaluations per median")
     ap.add_argument("--out", help="BENCH.md to write the 'phases' section into")
     args = ap.parse_args(argv)
-    text = markdown([measure(n, args.repeat) for n in args.intervals])
+    command = ("python -m ski_ocp.app.bench_phases --intervals "
+               + " ".join(str(n) for n in args.intervals) + f" --repeat {args.repeat}"
+               + (f" --out {args.out}" if args.out else ""))
+    text = markdown([measure(n, args.repeat) for n in args.intervals], command)
     print(text)
     if args.out:
         update_sections(args.out, {"phases": text}, "ski_ocp benchmarks")

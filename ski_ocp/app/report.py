@@ -452,7 +452,9 @@ def make_report(results_dir: Path, names=None, resolve=True, quiet=False, format
     lines += [command for _, command, _ in MEASURED_SWEEPS]
     lines += [command for folder, command, _ in CYCLE_SWEEPS if folder not in NAMED_SWEEPS]
     lines += ["ski-ocp bench --repeat 5 --scaling", "python -m ski_ocp.app.bench_continuation",
-              "python -m ski_ocp.app.bench_sweep", "python -m ski_ocp.app.bench_phases",
+              "python -m ski_ocp.app.bench_sweep",
+              "python -m ski_ocp.app.bench_phases --intervals 30 60 120 240 --repeat 200 "
+              "--out results/BENCH.md",
               "ski-ocp report --no-solve", "```", ""]
     lines += _jumper_section(results_dir, JUMPER_PROBLEMS)
     lines += _skier_section(results_dir, SKIER_PROBLEMS)

@@ -12,11 +12,11 @@ from scipy.optimize import fsolve
 from ski_ocp.errors import InputError
 from ski_ocp.ocp import LGR, OCP, interval_defects, solve
 from ski_ocp.ocp.continuation import Continuation
+from ski_ocp.ocp.examples import V0, G, ball_flight, ball_guess, bouncing_ball
+from ski_ocp.ocp.examples import ball_impact as impact
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.results.tables import rows_text
 
-G = 9.80665
-V0 = 10.0
 TIGHT = {"tol": 1e-12}
 
 
@@ -247,56 +247,8 @@ def test_two_phases_linked_both_ways_close_the_cycle_with_equal_halves():
 
 # ---- the bouncing ball ------------------------------------------------------------------------
 def flight(first: bool, drag: float):
-    """Point mass from the ground to the ground, quadratic drag k |v| v per unit mass [1/m];
-    the first flight starts at speed V0 at the angle theta (a parameter)."""
-    ocp = OCP()
-    x, y = ocp.state("x", kind="position"), ocp.state("y", kind="position")
-    vx, vy = ocp.state("vx", kind="velocity"), ocp.state("vy", kind="velocity")
-    k = ocp.constant("k", value=drag)
-    ocp.constant("e", value=0.6)
-    speed = ca.sqrt(vx ** 2 + vy ** 2)
-    ocp.set_der(x, vx)
-    ocp.set_der(y, vy)
-    ocp.set_der(vx, -k * speed * vx)
-    ocp.set_der(vy, -G - k * speed * vy)
-    ocp.free_time(0.2, 5.0, init=1.4 if first else 0.8)
-    ocp.subject_to_final(y, 0.0, 0.0)                    # the flight ends on landing
-    ocp.subject_to_path(y, 0.0, np.inf, at_final=False)
-    if first:
-        th = ocp.parameter("theta", lb=0.1, ub=1.5, init=0.7)
-        for s, value in ((x, 0.0), (y, 0.0), (vx, V0 * ca.cos(th)), (vy, V0 * ca.sin(th))):
-            ocp.initial_state(s, value)
-    else:
-        ocp.minimize_mayer(-x, name="range")
-    return ocp
-
-
-def impact(xa, p):
-    """The bounce: position and vx continuous, v_y+ = -e v_y- (e a constant of the problem)."""
-    return {"x": xa["x"], "y": xa["y"], "vx": xa["vx"], "vy": -p["e"] * xa["vy"]}
-
-
-def ball_guess(theta=0.7, e=0.6):
-    """Drag-free parabolas at the launch angle ``theta`` (local times of each flight)."""
-    vx, vy = V0 * np.cos(theta), V0 * np.sin(theta)
-    t1 = 2 * vy / G
-
-    def first(t):
-        return {"x": vx * t, "y": vy * t - 0.5 * G * t ** 2, "vx": vx, "vy": vy - G * t,
-                "final_time": t1}
-
-    def second(t):
-        return {"x": vx * (t1 + t), "y": e * vy * t - 0.5 * G * t ** 2, "vx": vx,
-                "vy": e * vy - G * t, "final_time": 2 * e * vy / G}
-    return {"flight1": first, "flight2": second}
-
-
-def bouncing_ball(drag=0.0, intervals=10):
-    mp = MultiPhaseOCP()
-    mp.add_phase("flight1", flight(True, drag), LGR(5), intervals)
-    mp.add_phase("flight2", flight(False, drag), LGR(5), intervals)
-    mp.link("flight1", "flight2", map=impact)
-    return mp
+    """A flight of the package's bouncing ball (``ski_ocp.ocp.examples``)."""
+    return ball_flight(first, drag)
 
 
 def simulated_range(theta, drag, e=0.6):
