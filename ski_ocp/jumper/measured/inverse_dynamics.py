@@ -19,6 +19,7 @@ import numpy as np
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.measured.measurement import MeasuredFlight, angle_columns, smooth_column
 from ski_ocp.jumper.model import Jumper, posture_angles
+from ski_ocp.jumper.statements import state_names
 from ski_ocp.jumper.takeoffs import Takeoff
 
 LOAD_KEYS = ("Fx", "Fy", "L", "D")
@@ -57,10 +58,6 @@ def _smooth(t, y, sigma):
     return s, s(t), s(t, 1), s(t, 2)
 
 
-def _torque_names(jumper: Jumper) -> tuple:
-    return ("Ta", "Tk", "Th", "Ts") if jumper.knee else ("Ta", "Th", "Ts")
-
-
 def _solve_loads(jumper: Jumper, q, qd, qdd):
     """z = [Fx, Fy, MB, torques] (nq, n) from M q'' + bias = A z at every sample."""
     f = jumper.chain.functions
@@ -81,7 +78,7 @@ def _load_map(jumper):
 
 def _loads(jumper, z) -> dict:
     """The rows of z by name: Fx, Fy, MB and the joint torques."""
-    return dict(zip(("Fx", "Fy", "MB") + _torque_names(jumper), z))
+    return dict(zip(("Fx", "Fy", "MB") + state_names(jumper)[2], z))
 
 
 def _aero_split(jumper, q, qd, Fx, Fy, MB):

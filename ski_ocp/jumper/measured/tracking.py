@@ -27,6 +27,7 @@ from ski_ocp.jumper.measured.measurement import MeasuredFlight
 from ski_ocp.jumper.model import Jumper
 from ski_ocp.jumper.statements import (
     COLD_START_IPOPT,
+    KNEE_U_NAMES,
     declare_states,
     joint_constraints,
     knee_locked,
@@ -188,7 +189,7 @@ def guess_from_inverse_dynamics(ident: InverseDynamics) -> dict:
         g[n] = ident.q[i]
         g[f"{n}d"] = ident.qd[i]
         g[f"der({n}d)"] = ident.qdd[i]
-    for n in ("Ta", "Tk", "Th", "Ts") if nq == 7 else ("Ta", "Th", "Ts"):
+    for n in (n for n in KNEE_U_NAMES if n in ident.values):
         g[n] = ident.values[n]
         g[n + "_rate"] = np.gradient(ident.values[n], t)
     return g
