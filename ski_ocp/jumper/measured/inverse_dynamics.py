@@ -120,16 +120,12 @@ def inverse_dynamics(jumper: Jumper, flight: MeasuredFlight, sigma_angle: float,
     -------
     InverseDynamics
     """
-    if flight.n_links != jumper.n_links:
-        raise InputError(f"a film of the {flight.n_links}-link jumper for the "
-                         f"{jumper.n_links}-link model: set jumper.knee: "
-                         f"{'true' if flight.n_links == 5 else 'false'}", file=flight.path,
-                         field="jumper.knee")
+    angles = flight.require_links(jumper.n_links)
     t = flight.t
     n, nq = t.size, jumper.nq
     q, qd, qdd = np.zeros((nq, n)), np.zeros((nq, n)), np.zeros((nq, n))
     smoothing, splines = {}, {}
-    for i, name in enumerate(angle_columns(jumper.n_links)):
+    for i, name in enumerate(angles):
         s, q[2 + i], qd[2 + i], qdd[2 + i] = _smooth(t, flight.columns[name], sigma_angle)
         smoothing[name], splines[name] = s.lam, s
     cols = flight.columns

@@ -33,7 +33,6 @@ ANGLE_COLUMNS = ("th1", "th2", "th3", "th4")
 KNEE_ANGLE_COLUMNS = ANGLE_COLUMNS + ("th5",)
 POSITION_PAIRS = (("x", "y"), ("x_cm", "y_cm"))
 POSITION_COLUMNS = ("x", "y", "x_cm", "y_cm")
-KNOWN_COLUMNS = ("t",) + ANGLE_COLUMNS + POSITION_COLUMNS
 
 
 def angle_columns(n_links: int = 4) -> tuple:
@@ -42,6 +41,7 @@ def angle_columns(n_links: int = 4) -> tuple:
 
 
 def known_columns(n_links: int = 4) -> tuple:
+    """Every column a film of the four- or five-link jumper may have."""
     return ("t",) + angle_columns(n_links) + POSITION_COLUMNS
 # A quadratic trend plus a spline needs a few more samples than the trend's three coefficients
 # before its residual can say anything about the noise.
@@ -65,9 +65,14 @@ class MeasuredFlight:
         """5 when the film has the five-link jumper's ``th5``, else 4."""
         return 5 if "th5" in self.columns else 4
 
-    @property
-    def angle_names(self) -> tuple:
-        return angle_columns(self.n_links)
+    def require_links(self, n_links: int) -> tuple:
+        """The film's angle columns, checked to be the ``n_links``-link jumper's (one line
+        naming the file and ``jumper.knee`` otherwise)."""
+        if self.n_links != n_links:
+            raise InputError(f"a film of the {self.n_links}-link jumper for the {n_links}-link "
+                             f"model: set jumper.knee: {'true' if self.n_links == 5 else 'false'}",
+                             file=self.path, field="jumper.knee")
+        return angle_columns(n_links)
 
     @property
     def has_tail_position(self) -> bool:

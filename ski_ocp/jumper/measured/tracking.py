@@ -31,6 +31,7 @@ from ski_ocp.jumper.statements import (
     declare_states,
     joint_constraints,
     knee_locked,
+    muscle_torques,
     set_dynamics,
     set_locked_knee_simulation_rhs,
     state_names,
@@ -86,12 +87,7 @@ class TrackingFit:
 
 def _tail_columns(flight: MeasuredFlight, jumper: Jumper):
     """Measured columns in the names of the OCP states (x, y = P0)."""
-    angles = state_names(jumper)[0][2:]
-    if flight.n_links != jumper.n_links:
-        raise InputError(f"a film of the {flight.n_links}-link jumper for the "
-                         f"{jumper.n_links}-link model: set jumper.knee: "
-                         f"{'true' if flight.n_links == 5 else 'false'}", file=flight.path,
-                         field="jumper.knee")
+    angles = flight.require_links(jumper.n_links)
     cols = dict((a, flight.columns[a]) for a in angles)
     if flight.has_tail_position:
         cols["x"], cols["y"] = flight.columns["x"], flight.columns["y"]
@@ -135,7 +131,7 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
     bounds = dict(Ta=c.ankle_torque, Tk=c.knee_torque, Th=c.hip_torque, Ts=c.shoulder_torque)
     locked = knee_locked(problem)
     rate_reg = problem.measurement.torque_rate_regularisation
-    T = []
+    T, driven = [], []
     for n in names:
         b = bounds[n]
         if n == "Tk" and locked:
@@ -144,10 +140,10 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
             # torques as states driven by their rates: a penalty on the rates smooths them
             # without pulling their level (the maintenance torques) towards zero
             T.append(ocp.state(n, lb=b.lb, ub=b.ub, scale=100.0))
+            driven.append((n, T[-1]))
         else:
             T.append(ocp.control(n, lb=b.lb, ub=b.ub, scale=100.0))
-    if rate_reg > 0:
-        driven = [(n, Ti) for n, Ti in zip(names, T) if not (n == "Tk" and locked)]
+    if driven:
         rate = ca.vertcat(*[ocp.control(n + "_rate", scale=1000.0) for n, _ in driven])
         for i, (_, Ti) in enumerate(driven):
             ocp.set_der(Ti, rate[i])
@@ -173,8 +169,7 @@ def build_tracking(problem, jumper: Jumper, times, estimate=()):
     joint_constraints(ocp, problem, jumper, q, qd, qdd)
     reg = problem.measurement.torque_regularisation
     if reg > 0:
-        muscles = ca.vertcat(T[0], T[2], T[3]) if locked else T
-        ocp.minimize_lagrange(reg * ca.sumsqr(muscles), name="regulariser")
+        ocp.minimize_lagrange(reg * ca.sumsqr(muscle_torques(problem, T)), name="regulariser")
     tr = transcription_of(problem.transcription)
     return CollocationNLP(ocp, tr, intervals=np.asarray(times) / times[-1])
 
