@@ -141,17 +141,26 @@ class SweepSpec(_Strict):
     def _values_readable(cls, data):
         """Each field's values read as a sweep reads them (a range with an infinite bound, a
         NaN in a list), with the field's own message rather than the union type's."""
-        if not isinstance(data, dict) or not isinstance(data.get("vary"), dict):
-            return data
-        together = data.get("together") is True
-        for path, spec in data["vary"].items():
-            if not isinstance(path, str):
-                continue
-            try:
-                parse_values(spec, path, unique=not together, field=path)
-            except InputError as err:
-                raise _field_error(("vary", path), err.message, spec) from None
+        if isinstance(data, dict) and isinstance(data.get("vary"), dict):
+            for path, spec in data["vary"].items():
+                if isinstance(path, str):
+                    _sweep_values(path, spec, unique=False)
         return data
+
+    @model_validator(mode="after")
+    def _values_distinct(self):
+        """Repeated values only where the fields vary together (``together`` as validated)."""
+        if not self.together:
+            for path, spec in self.vary.items():
+                _sweep_values(path, spec, unique=True)
+        return self
+
+
+def _sweep_values(path: str, spec, unique: bool):
+    try:
+        return parse_values(spec, path, unique=unique, field=path)
+    except InputError as err:
+        raise _field_error(("vary", path), err.message, spec) from None
 
 
 def _problem_name(name: str) -> str:

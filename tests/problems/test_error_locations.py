@@ -148,6 +148,21 @@ def test_validate_reads_a_sweep_blocks_values_as_the_sweep_does(tmp_path, capsys
     _refused(capsys, ["validate", str(path)], f"{path}:4: sweep.vary.takeoff.vx: ", what)
 
 
+@pytest.mark.parametrize("together", ["true", "1", "yes"])
+def test_fields_varied_together_may_repeat_values_however_together_is_spelled(tmp_path,
+                                                                           capsys, together):
+    # 'together' is read as the schema reads a bool; the values' check must read it alike
+    path = _write(tmp_path, "s.yaml", f"""\
+        extends: hubbard1989-optimal
+        sweep:
+          together: {together}
+          vary:
+            takeoff.vx: [22, 22]
+            takeoff.vy: [0, 1]
+        """)
+    assert cli.main(["validate", str(path)]) == 0, capsys.readouterr().err
+
+
 def test_a_sweep_block_with_too_many_points_names_the_block(tmp_path, capsys):
     path = _write(tmp_path, "s.yaml", """\
         extends: hubbard1989-optimal

@@ -143,13 +143,9 @@ def plan_sweep(problem_ref, vary: list[str] | None = None, overrides: list[str] 
         axes = [parse_vary(v) for v in vary]
     elif nominal.sweep is not None:
         together = nominal.sweep.together
-        axes = []
-        for p, spec in nominal.sweep.vary.items():
-            try:
-                axes.append(Axis(p, parse_values(spec, p, unique=not together)))
-            except InputError as err:   # the file's sweep block, not a --vary flag
-                raise InputError(err.message, file=path, field=f"sweep.vary.{p}",
-                                 line=lines.get(("sweep", "vary", p))) from None
+        # the schema read these values at validation (errors there name the file and line)
+        axes = [Axis(p, parse_values(spec, p, unique=not together))
+                for p, spec in nominal.sweep.vary.items()]
     else:
         raise InputError("nothing to vary: give --vary PATH=START:STOP:STEP or a 'sweep:' block",
                          file=path, field="sweep")
