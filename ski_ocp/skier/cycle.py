@@ -42,20 +42,17 @@ from ski_ocp.ocp.dae import (
     quadrature,
 )
 from ski_ocp.ocp.nlp import CollocationNLP
-from ski_ocp.ocp.options import ipopt_options, transcription_of
+from ski_ocp.ocp.options import transcription_of
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.problems.schema_skier import SkierProblem
 from ski_ocp.skier.build import skier_options
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.push import (
-    SKIER_IPOPT,
-    SKIER_MUMPS,
     Resistances,
     _forces,
     _model_symbols,
-    single_threaded_blas,
-    skier_jit,
+    skier_solver,
 )
 from ski_ocp.skier.simulation import simulate
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
@@ -122,9 +119,8 @@ def settings(problem: SkierProblem) -> CycleSettings:
                          field="stroke.ski_yaw_deg")
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
-    # the push problems' MUMPS settings (see push.settings)
-    ipopt = ipopt_options(s, **SKIER_IPOPT, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
-    single_threaded_blas()
+    # the push problems' solver settings (see push.skier_solver)
+    ipopt, jit = skier_solver(s)
     return CycleSettings(params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
                          yaw_bounds=(float(yaw_lo), float(yaw_hi)),
                          slope=float(np.radians(problem.stroke.track_slope_deg)),
@@ -133,7 +129,7 @@ def settings(problem: SkierProblem) -> CycleSettings:
                          v0_guess=cy.v0_guess, formulation=cy.formulation, dae=c.dae,
                          friction=problem.snow.friction, drag=problem.air.drag,
                          transcription=tr, intervals=problem.transcription.intervals,
-                         ipopt=ipopt, jit=skier_jit(s.jit))
+                         ipopt=ipopt, jit=jit)
 
 
 # --------------------------------------------------------------------------------------------

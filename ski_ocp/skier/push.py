@@ -66,6 +66,16 @@ SKIER_IPOPT = {"constr_mult_init_max": 0, "min_refinement_steps": 0}
 COARSE_INTERVALS = {"max-distance": 0, "min-effort": 10}
 
 
+def skier_solver(solver) -> tuple[dict, bool | str]:
+    """(Ipopt options, JIT setting) of the skater's NLPs from a problem's ``solver:`` section:
+    SKIER_IPOPT and, for MUMPS, SKIER_MUMPS under the section's own options; the BLAS set to
+    one thread (see ``single_threaded_blas``); ``solver.jit`` as the skater reads it."""
+    ipopt = ipopt_options(solver, **SKIER_IPOPT,
+                          **(SKIER_MUMPS if solver.linear_solver == "mumps" else {}))
+    single_threaded_blas()
+    return ipopt, skier_jit(solver.jit)
+
+
 def skier_jit(jit):
     """The skier's reading of ``solver.jit``: true and false as given; ``auto`` (the default)
     uses a library an earlier ``solver.jit: true`` run left in the cache and otherwise solves
@@ -148,8 +158,7 @@ def settings(problem: SkierProblem) -> PushSettings:
     # the tolerance and re-factorise again and again); min-effort 3.2 s instead of 3.6 s; optima
     # unchanged (1.5e-11 m). mumps_mem_percent: the delayed pivots need ~4x MUMPS' estimate;
     # from the jumper's 20 % the first factorisation failed four times (-9) and was redone.
-    ipopt = ipopt_options(s, **SKIER_IPOPT, **(SKIER_MUMPS if s.linear_solver == "mumps" else {}))
-    single_threaded_blas()
+    ipopt, jit = skier_solver(s)
     tr = transcription_of(problem.transcription)
     check_transcription(c.dae, tr)
     return PushSettings(params=params, task=problem.task, v0=problem.stroke.v0, extension0=l0,
@@ -158,7 +167,7 @@ def settings(problem: SkierProblem) -> PushSettings:
                         max_work=c.max_work, glide_time=c.glide_time, speed_gain=c.speed_gain,
                         dae=c.dae, friction=problem.snow.friction, drag=problem.air.drag,
                         transcription=tr, intervals=problem.transcription.intervals, ipopt=ipopt,
-                        jit=skier_jit(s.jit))
+                        jit=jit)
 
 
 # --------------------------------------------------------------------------------------------
