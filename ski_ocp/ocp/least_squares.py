@@ -23,7 +23,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.ocp.nlp import DEFAULT_IPOPT
+from ski_ocp.ocp.nlp import DEFAULT_IPOPT, call_ipopt
 from ski_ocp.ocp.solution import Solution
 
 __all__ = ["NodeLeastSquares", "StdErrorReport"]
@@ -153,8 +153,10 @@ class NodeLeastSquares:
         cval = nlp.canon.c_value.copy()
         build_s = time.perf_counter() - t0
         t1 = time.perf_counter()
-        res = solver(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg, p=cval)
-        stats = solver.stats()
+        # through the engine's call: a Ctrl-C inside Ipopt interrupts the command instead of
+        # coming back as a failed fit (a sweep went on to its next point)
+        res, stats = call_ipopt(solver, dict(x0=w0, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg,
+                                             ubg=nlp.ubg, p=cval), nlp.nw, nlp.ng)
         return Solution.from_nlp(nlp, res, stats, cval, build_s=nlp.build_s + build_s,
                                  solve_s=time.perf_counter() - t1)
 

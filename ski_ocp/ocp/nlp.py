@@ -697,20 +697,28 @@ def run_ipopt(nlp, cval, guess, solver_options, jit, jit_cache, jit_flags, callb
     solver = nlp._solver(ipopt, jit, jit_cache, list(jit_flags), callback)
     build_extra = time.perf_counter() - t0
     t1 = time.perf_counter()
+    res, stats = call_ipopt(solver, args, nlp.nw, nlp.ng)
+    return res, stats, cval, build_extra, time.perf_counter() - t1
+
+
+def call_ipopt(solver, args: dict, nw: int, ng: int) -> tuple[dict, dict]:
+    """(res, stats) of one call of an Ipopt ``nlpsol``: a solver error is kept as a failed
+    status (the start point returned), and Ctrl-C inside Ipopt, which comes back as a stopped
+    or raising solve, raises :class:`~ski_ocp.errors.Interrupted`, never a failed solve."""
     error = None
     try:
         res = solver(**args)
         stats = solver.stats()
     except RuntimeError as exc:   # keep the failure inside the solution, never lose it
         error = str(exc).splitlines()[0] if str(exc) else repr(exc)
-        res = {"x": ca.DM(w0), "lam_x": ca.DM.zeros(nlp.nw), "lam_g": ca.DM.zeros(nlp.ng),
-               "g": ca.DM.zeros(nlp.ng), "f": ca.DM(np.nan)}
+        res = {"x": ca.DM(args["x0"]), "lam_x": ca.DM.zeros(nw), "lam_g": ca.DM.zeros(ng),
+               "g": ca.DM.zeros(ng), "f": ca.DM(np.nan)}
         stats = {"return_status": f"exception: {error}", "success": False, "iter_count": 0}
     check_interrupt()
     if (stats.get("return_status") in _INTERRUPT_STATUSES
             or "KeyboardInterrupt" in (error or "")):
         raise Interrupted()
-    return res, stats, cval, build_extra, time.perf_counter() - t1
+    return res, stats
 
 
 def transcribe(ocp, transcription: Transcription | None = None, intervals=60,

@@ -58,6 +58,28 @@ def test_a_skier_solve_interrupted_in_ipopt_stops_before_the_baumgarte_compariso
     assert len(zeros) <= 2, f"{len(zeros)} Ipopt runs started, {n_seen} iterations seen"
 
 
+def test_a_tracking_sweep_interrupted_in_ipopt_stops_with_130_not_a_failed_point(tmp_path,
+                                                                                ski_ocp_cli):
+    # the least-squares fit called Ipopt itself: Ctrl-C came back as a failed fit, and the
+    # sweep recorded the point as failed and went on to the next one (exit 1)
+    out = tmp_path / "sweep"
+    cli = ski_ocp_cli(["sweep", "track-synthetic-knee", "--vary",
+                       "measurement.sigma_angle=0.005,0.01,0.02", "--set",
+                       "solver.print_level=5", "--out", str(out), "--no-figures", "-q"],
+                      tmp_path)
+    assert cli.wait_until(lambda: len(_finished(out)) >= 1), "".join(cli.err)
+    n0 = cli.iterations_seen()
+    assert cli.wait_until(lambda: cli.iterations_seen() >= n0 + 2), "".join(cli.err)
+    code, took = cli.stop(signal.SIGINT)
+    assert code == 130, "".join(cli.err)
+    assert took < STOP_WITHIN_S
+    kept = _finished(out)
+    assert 1 <= len(kept) < 3
+    for key in kept:
+        assert read_point(out, key)["success"], key
+    assert "failed" not in "".join(cli.err)
+
+
 def _sweep_cli(ski_ocp_cli, out, cwd, coarse, *extra, delay=None):
     env = {"SKI_OCP_TEST_POINT_DELAY": str(delay)} if delay else {}
     return ski_ocp_cli(["sweep", "hubbard1989-optimal", "--vary", VX, "--set", *coarse("jumper"),
