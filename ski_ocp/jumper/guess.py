@@ -46,6 +46,70 @@ def posture_flight(jumper, hill, takeoff, t_max: float = 10.0) -> Flight:
                            atol=1e-8)
 
 
+def staged_posture_flight(jumper, hill, takeoff, stages, rate: float = 8.0,
+                          t_max: float = 10.0) -> Flight:
+    """A flight whose joints are steered (critically damped at ``rate`` [rad/s]) to one
+    posture after another: ``stages`` is a list of ``(t_end [s], angles [deg])`` in the
+    angles of ``GUESS_POSTURE_DEG``, the last stage's posture held to the touchdown."""
+    n, nq = jumper.n_links, jumper.nq
+    signs = np.array((1.0, -1.0, -1.0) if n == 4 else (1.0, 1.0, -1.0, -1.0))
+    ends = [float(t) for t, _ in stages]
+    targets = [np.radians(np.asarray(a, dtype=float)) for _, a in stages]
+    w = float(rate)
+
+    def rel_acc(t, x):
+        k = next((i for i, t_end in enumerate(ends) if t < t_end), len(ends) - 1)
+        r = signs * np.diff(x[2:nq])
+        r_dot = signs * np.diff(x[nq + 2:])
+        return -2 * w * r_dot - w ** 2 * (r - targets[k])
+
+    return simulate_flight(jumper, hill, takeoff, posture=rel_acc, t_max=t_max, rtol=1e-8,
+                           atol=1e-8)
+
+
+#: The tuck the whole jump's optimal flight (box torques) starts with, in the angles of
+#: ``GUESS_POSTURE_DEG`` [deg]: within 0.15 s of the edge the knee reaches its flexion bound
+#: (the knee's entry is that bound), the shanks close on the skis, the arms swing forward;
+#: Table 3's posture follows by 0.3 s (docs/MODELLING.md, "Starts and local optima").
+TUCK_DEG = (40.0, None, 40.0, 200.0)
+#: (duration of the tuck [s], steering rate [rad/s]) of the tuck starts.
+TUCK_STARTS = ((0.15, 16.0), (0.18, 20.0))
+
+
+def tuck_guesses(jumper, hill, takeoff, problem) -> list:
+    """[(label, Flight)]: flights from a table's take-off (five links) steered to the tuck of
+    ``TUCK_DEG``, the knee at ``joint_limits.kappa_deg``'s upper bound, then to Table 3's
+    posture; one per entry of ``TUCK_STARTS``."""
+    knee = float(problem.joint_limits.kappa_deg[1])
+    tuck = (TUCK_DEG[0], knee, TUCK_DEG[2], TUCK_DEG[3])
+    out = []
+    for duration, rate in TUCK_STARTS:
+        fl = staged_posture_flight(jumper, hill, takeoff,
+                                   [(duration, tuck), (np.inf, GUESS_POSTURE_DEG[5])],
+                                   rate=rate, t_max=problem.simulation_t_max)
+        out.append((f"flight from the take-off tucked (knee {knee:g} deg) for {duration:g} s "
+                    f"at {rate:g} rad/s, then steered to Table 3's posture: touchdown "
+                    f"{fl.flight_time:.3f} s, {fl.distance:.2f} m", fl))
+    return out
+
+
+def perturbed_posture_guess(jumper, hill, takeoff, problem, k: int) -> tuple:
+    """(label, Flight) of start ``k`` >= 1 of ``solver.starts``: a posture flight to Table 3's
+    posture with each steered angle moved by up to 10 deg (the knee stays straight) and a
+    steering rate from 5 to 14 rad/s, drawn from ``guess.seed``: another basin of the
+    flight's local optima."""
+    rng = np.random.default_rng([problem.guess.seed, k, 7])
+    base = np.asarray(GUESS_POSTURE_DEG[jumper.n_links], dtype=float)
+    moved = np.ones(base.size) if jumper.n_links == 4 else np.array([1.0, 0.0, 1.0, 1.0])
+    target = base + moved * rng.uniform(-10.0, 10.0, base.size)
+    rate = float(rng.uniform(5.0, 14.0))
+    fl = staged_posture_flight(jumper, hill, takeoff, [(np.inf, target)], rate=rate,
+                               t_max=problem.simulation_t_max)
+    shown = ", ".join(f"{a:.1f}" for a in target)
+    return (f"flight steered to the posture ({shown}) deg at {rate:.1f} rad/s: touchdown "
+            f"{fl.flight_time:.3f} s, {fl.distance:.2f} m"), fl
+
+
 def first_guess(jumper, hill, takeoff, t_max: float = 10.0) -> tuple:
     """(label, Flight): the rigid flight, or, when the take-off's links turn at different
     rates, the flight steered to Table 3's posture (:func:`posture_flight`)."""

@@ -20,7 +20,7 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.build import JumperSetup
-from ski_ocp.jumper.guess import guess_from_flight, posture_flight
+from ski_ocp.jumper.guess import guess_from_flight, perturbed_posture_guess, posture_flight
 from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.statements import (
@@ -347,12 +347,13 @@ def solve_jump(setup: JumperSetup, progress=None) -> JumpSolve:
 
 def best_start(wj: WholeJump, progress=None, constants=None) -> BestStart:
     """Solve from the first guess and, with ``guess.multistart`` > 1, also from the optimum
-    of the same jump on a coarser mesh (the same setup: only the mesh differs)."""
+    of the same jump on a coarser mesh (the same setup: only the mesh differs), then from
+    ``solver.starts - 1`` perturbed flight postures (:func:`perturbed_start`); the best
+    is kept and every start reported."""
     problem = wj.problem
     sol = wj.solve(progress=progress, constants=constants)
     label = wj.guess_label
-    starts = [{"guess": label, "status": sol.status,
-               "objective": sol.objective if sol.success else None}]
+    starts = [_start_record(wj, label, sol)]
     if problem.guess.multistart > 1:
         # a second start: the optimum of the same jump on a mesh a third as fine
         coarse = problem.model_copy(deep=True)
@@ -366,12 +367,43 @@ def best_start(wj: WholeJump, progress=None, constants=None) -> BestStart:
         if sol_c.success:
             guess = {name: sampled_guess(sol_c.phase(name)) for name in ("table", "flight")}
             sol2 = wj.solve(guess=guess, progress=progress, constants=constants)
-            starts.append({"guess": label_c, "status": sol2.status,
-                           "objective": sol2.objective if sol2.success else None})
+            starts.append(_start_record(wj, label_c, sol2))
             if sol2.success and (not sol.success or sol2.objective
                                  < sol.objective - 1e-7 * abs(sol.objective)):
                 sol, label = sol2, label_c
+    for k in range(1, problem.solver.starts):
+        label_k, guess_k = perturbed_start(wj, k)
+        sol_k = wj.solve(guess=guess_k, progress=progress, constants=constants)
+        starts.append(_start_record(wj, label_k, sol_k))
+        if sol_k.success and (not sol.success or sol_k.objective
+                              < sol.objective - 1e-7 * abs(sol.objective)):
+            sol, label = sol_k, label_k
     return BestStart(sol, label, starts)
+
+
+def _start_record(wj: WholeJump, label: str, sol) -> dict:
+    """One start's outcome: its guess, status, objective and jump distance [m] (None if the
+    solver did not converge)."""
+    distance = None
+    if sol.success:
+        q, _ = _state_at_end(sol.phase("flight"), wj.jumper)
+        distance = float(wj.hill.jump_distance(float(wj.jumper.points(q)["ankle"][0])))
+    return {"guess": label, "status": sol.status,
+            "objective": sol.objective if sol.success else None, "distance_m": distance}
+
+
+def perturbed_start(wj: WholeJump, k: int) -> tuple:
+    """(label, guess) of start ``k`` >= 1 of ``solver.starts``: the first guess's table phase,
+    then the flight from its edge state steered to a perturbed posture at a perturbed rate
+    (:func:`~ski_ocp.jumper.guess.perturbed_posture_guess`)."""
+    table = wj._guess["table"]
+    q_names, qd_names, _ = state_names(wj.jumper)
+    q = np.array([np.ravel(table[n])[-1] for n in q_names])
+    qd = np.array([np.ravel(table[n])[-1] for n in qd_names])
+    edge = takeoff_of_block(takeoff_block(wj.jumper, q, qd))
+    label, fl = perturbed_posture_guess(wj.jumper, wj.hill, edge, wj.problem, k)
+    return (f"the first guess's table phase, then the {label}",
+            {"table": table, "flight": guess_from_flight(wj.jumper, fl)})
 
 
 # -- tasks --------------------------------------------------------------------------------------

@@ -9,7 +9,14 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.build import JumperSetup
-from ski_ocp.jumper.guess import first_guess, guess_from_flight, perturbed_guess, rigid_guess
+from ski_ocp.jumper.guess import (
+    first_guess,
+    guess_from_flight,
+    perturbed_guess,
+    perturbed_posture_guess,
+    rigid_guess,
+    tuck_guesses,
+)
 from ski_ocp.jumper.model import Jumper
 from ski_ocp.jumper.simulation import Flight, simulate_flight
 from ski_ocp.jumper.statements import (
@@ -64,9 +71,14 @@ class OptimalFlight:
     def solve(self, takeoff: Takeoff | None = None, guess=None, progress=None,
               multistart: int | None = None, wind=None):
         """Best of the starts (the rigid flight first, then rigid flights with other take-off
-        omegas); ``guess`` (e.g. a neighbour's Solution) replaces the first start. ``wind``
-        (a ``WindField`` with the built one's stations) re-solves in another wind.
-        Returns (Solution, info) with the guess used and every start's outcome."""
+        omegas, ``guess.multistart`` in all, then ``solver.starts - 1`` posture flights:
+        :meth:`extra_starts`). A five-link take-off whose links turn at different rates (a
+        table's) starts from the posture flight and from two tuck flights
+        (:func:`~ski_ocp.jumper.guess.tuck_guesses`) instead of the rigid flight. ``guess``
+        (e.g. a neighbour's Solution) replaces the first start. ``wind`` (a ``WindField`` with
+        the built one's stations) re-solves in another wind. With ``guess`` or ``multistart``
+        given (a sweep's point, the benchmark) only ``multistart`` starts are made. Returns
+        (Solution, info) with the guess used and every start's outcome."""
         takeoff = takeoff or self.takeoff
         problem, hill = self.problem, self.hill
         jumper = self.jumper if wind is None else self.jumper.with_wind(wind)
@@ -77,6 +89,11 @@ class OptimalFlight:
         if guess is None and np.ptp(np.ravel(np.asarray(takeoff.omega, dtype=float))) > 0:
             label, fl = first_guess(jumper, hill, takeoff, t_max=problem.simulation_t_max)
             starts = [(label, guess_from_flight(jumper, fl))]
+            if multistart is None and jumper.knee:
+                # a table's take-off: the flight's optima from it are many, and the whole
+                # jump's starts with a tuck (docs/MODELLING.md, "Starts and local optima")
+                starts += [(lb, guess_from_flight(jumper, f))
+                           for lb, f in tuck_guesses(jumper, hill, takeoff, problem)]
         elif guess is None:
             rigid = (self._rigid_guess(takeoff) if jumper is self.jumper else
                      rigid_guess(jumper, hill, takeoff, t_max=problem.simulation_t_max))
@@ -87,6 +104,8 @@ class OptimalFlight:
             starts = [("warm start from a neighbouring solution", guess)]
         for k in range(1, n_starts):
             starts.append(perturbed_guess(jumper, hill, takeoff, problem, k))
+        if guess is None and multistart is None:
+            starts += self.extra_starts(jumper, takeoff)
         constants = {**takeoff_constants(jumper, takeoff), **wind_constants(jumper)}
         best, tried = None, []
         for label, g in starts:
@@ -103,6 +122,17 @@ class OptimalFlight:
                 best = (label, sol)
         info["guess_used"], info["starts"] = best[0], tried
         return best[1], info
+
+
+    def extra_starts(self, jumper, takeoff) -> list:
+        """The starts of ``solver.starts`` beyond the first: (label, guess) of posture
+        flights to perturbed postures at perturbed rates (``guess.seed``)."""
+        problem = self.problem
+        out = []
+        for k in range(1, problem.solver.starts):
+            label, fl = perturbed_posture_guess(jumper, self.hill, takeoff, problem, k)
+            out.append((label, guess_from_flight(jumper, fl)))
+        return out
 
 
 @dataclass

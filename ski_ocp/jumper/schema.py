@@ -404,6 +404,16 @@ _GENERATOR_NAMES = ("ankle_ext", "ankle_flex", "knee_ext", "knee_flex", "hip_ext
                     "shoulder_ext", "shoulder_flex")
 #: The lab tasks of the jumper's strength (docs/MODELLING.md, "Torque generators").
 STRENGTH_TASKS = ("squat-jump", "calibrate-strength")
+#: The tasks whose solve is a multi-start over guesses (``solver.starts``).
+MULTISTART_TASKS = ("optimal", "jump")
+
+
+class JumperSolver(Solver):
+    """The solver section of a jumper problem: the common one and ``starts``."""
+    starts: Int = Field(1, ge=1, le=20, description=(
+        "starts from different first guesses (perturbed flight postures; docs/MODELLING.md, "
+        "\"Starts and local optima\"): the best is kept and every start reported (tasks "
+        "optimal and jump)"))
 
 
 class GeneratorOverride(_Strict):
@@ -461,7 +471,7 @@ class JumperProblem(_Strict):
     calibration: Calibration | None = None
     measurement: Measurement | None = None
     transcription: Transcription = Field(default_factory=Transcription)
-    solver: Solver = Field(default_factory=Solver)
+    solver: JumperSolver = Field(default_factory=JumperSolver)
     guess: Guess = Field(default_factory=Guess)
     simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION,
         description="forward-simulation horizon [s]")
@@ -549,6 +559,9 @@ class JumperProblem(_Strict):
             if self.task == "squat-jump":
                 out["strength.calibrate_to_jump_height_m"] = (
                     f"{task} solves at strength.scale (task calibrate-strength reads it)")
+        if self.task not in MULTISTART_TASKS:
+            out["solver.starts"] = (f"{task} has one start (tasks optimal and jump read "
+                                    "solver.starts)")
         if self.task != "calibrate":
             out["calibration"] = f"{task} calibrates nothing (task calibrate reads it)"
         if self.task not in ("inverse-dynamics", "track"):

@@ -1,5 +1,5 @@
 """What ``ski-ocp solve`` prints about a jumper result beside the common numbers (named by
-its registration in ``app/sports.py``): the FIS view of its wind."""
+its registration in ``app/sports.py``): its starts and the FIS view of its wind."""
 
 from __future__ import annotations
 
@@ -16,3 +16,23 @@ def wind_lines(s) -> list[str]:
             "hill size    " + ("— (none for this profile)" if hs is None else f"{hs:.2f} m"),
             "FIS wind     " + ("—" if dw is None else f"{dw:+.3f} m (compensation added "
                                                        "to the distance)")]
+
+
+def starts_line(s) -> list[str]:
+    """Every start of a multi-start (more than one): its distance, or its status if it did
+    not converge, the kept one marked."""
+    starts = s.get("starts") or []
+    if len(starts) < 2:
+        return []
+    kept = s.get("guess_used")
+    parts = []
+    for st in starts:
+        d = st.get("distance_m")
+        text = f"{d:.3f} m" if d is not None else f"failed ({st.get('status')})"
+        parts.append(text + (" (kept)" if st.get("guess") == kept else ""))
+    return [f"starts       {len(starts)}: " + ", ".join(parts)]
+
+
+def result_lines(s) -> list[str]:
+    """The starts line, then the wind's lines."""
+    return starts_line(s) + wind_lines(s)
