@@ -47,7 +47,8 @@ from ski_ocp.jumper.tables import (
     wind_summary,
 )
 from ski_ocp.jumper.takeoffs import Takeoff
-from ski_ocp.ocp.dae import quadrature
+from ski_ocp.ocp.accuracy import reintegrated_interval_ends
+from ski_ocp.ocp.dae import cumulative_quadrature, quadrature
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.results.record import RunResult
@@ -192,6 +193,48 @@ def _energy_balance_flight(sol, flight, jumper) -> dict:
     dE = float(v["energy"][-1] - v["energy"][0])
     return {"joint_work_flight_J": work, "air_work_flight_J": air, "energy_change_flight_J": dE,
             "residual": dE - sum(work.values()) - air}
+
+
+@dataclass
+class IntervalEnergy:
+    """A flight's energy balance interval by interval (docs/MODELLING.md, "Energy balances"):
+    per mesh interval, the change of kinetic plus potential energy ``energy_change``, the work
+    of the joint torques and the air ``work`` (the Radau weights on the collocation points,
+    what the transcription integrates) and their difference ``residual``, all [J]; and
+    ``collocation_error``: the interval's end energy less the energy its re-integration from
+    the same start with the same controls reaches (the collocation error of the energy), and
+    ``t`` [s] each interval's start."""
+    t: np.ndarray
+    energy_change: np.ndarray
+    work: np.ndarray
+    residual: np.ndarray
+    collocation_error: np.ndarray
+
+
+def flight_energy_by_interval(sol, flight, jumper) -> IntervalEnergy:
+    """The energy balance of a flight's solution (a phase of a whole jump, an optimal or a
+    rigid flight: ``flight`` its statement) interval by interval, beside the collocation
+    error of the energy. The residual of the whole flight (the sum) is as large as the
+    collocation error where the mesh does not resolve the motion, and falls with the mesh at
+    the transcription's order where the motion is smooth."""
+    ocp, q, qd, torques = flight.ocp, flight.q, flight.qd, flight.torques
+    ch = jumper.chain
+    F_MB = jumper.aero_expressions(q, qd)
+    power = (ca.sum1(ca.vertcat(*[torques[k] * (qd[3 + k] - qd[2 + k])
+                                  for k in range(ch.n - 1)]))
+             + F_MB["Fx"] * qd[0] + F_MB["Fy"] * qd[1] + F_MB["MB"] * qd[2])
+    energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    v = point_values(sol, ocp, {"power": power, "energy": energy})
+    s = len(sol.transcription.state_points)
+    E_nodes = np.concatenate([[v["energy"][0]], v["energy"][s::s]])
+    dE = np.diff(E_nodes)
+    work = np.diff(cumulative_quadrature(sol, v["power"]))
+    ends = reintegrated_interval_ends(sol)
+    x = sol.nlp.canon.x
+    E_fun = ca.Function("energy", [x], [energy]).map(ends.solution.shape[1])
+    error = (np.ravel(E_fun(ends.solution).full()) - np.ravel(E_fun(ends.integrated).full()))
+    t = sol.final_time * sol.mesh.breakpoints[:-1]
+    return IntervalEnergy(t, dE, work, dE - work, error)
 
 
 def table_clearance_between_points(sol, jumper, gamma, n: int = 2001) -> float:

@@ -110,6 +110,26 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
     """Re-integrate EVERY mesh interval from the solution's state at its start with the
     interval's own controls (cvodes; idas for a DAE, unless a simulation rhs is given) and
     compare with the solution's state at the interval end."""
+    ends = reintegrated_interval_ends(sol, rtol, atol)
+    names, kinds = _components(sol.nlp.canon)
+    return IntervalDefects(np.abs(ends.integrated - ends.solution).T, names, kinds,
+                           ends.integrator)
+
+
+@dataclass
+class IntervalEnds:
+    """Each mesh interval's end state: the solution's, and the one its re-integration from the
+    interval's start reaches (both (states, intervals), in the canonical state order)."""
+
+    solution: np.ndarray
+    integrated: np.ndarray
+    integrator: str
+
+
+def reintegrated_interval_ends(sol: Solution, rtol: float = 1e-10,
+                               atol: float = 1e-12) -> IntervalEnds:
+    """The re-integration of :func:`interval_defects`: every interval from the solution's
+    state at its start with its own controls; failed intervals end at inf."""
     nlp, b = sol.nlp, sol.blocks
     N, nx = nlp.sizes["N"], nlp.sizes["nx"]
     Xc = b["Xc"]
@@ -141,8 +161,7 @@ def interval_defects(sol: Solution, rtol: float = 1e-10, atol: float = 1e-12) ->
             except RuntimeError:
                 check_interrupt()  # Ctrl-C inside the integrator
                 pass
-    names, kinds = _components(nlp.canon)
-    return IntervalDefects(np.abs(X_sim - X_end).T, names, kinds, plugin)
+    return IntervalEnds(X_end, X_sim, plugin)
 
 
 @dataclass
