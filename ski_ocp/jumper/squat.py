@@ -46,6 +46,13 @@ POSTURE_BOUNDS_DEG = {"theta": (5.0, 150.0), "sigma": (-15.0, 120.0), "phi": (30
 ACTIVATION_RATE = 20.0
 #: The lab protocol's longest push [s].
 MAX_DURATION = 0.5
+#: The joints that may only extend with ``push="at-once"`` (their extensors concentric from
+#: the start: the legs straighten from the crouch, never flex further first).
+EXTENDING_JOINTS = ("knee", "hip")
+#: The readings of "the push starts at once" (docs/MODELLING.md, "The squat jump"):
+#: ``"cm"`` the CM's vertical velocity >= 0 only; ``"at-once"`` also the legs' joints extend
+#: from the start (no joint countermovement).
+PUSHES = ("cm", "at-once")
 #: Regulariser weights: activations squared (co-contraction costs) and their rates squared.
 ACTIVATION_WEIGHT = 1e-3
 ACTIVATION_RATE_WEIGHT = 1e-5
@@ -137,7 +144,7 @@ VALUE_ROWS = (("reaction", 2), ("v_cm", 2), ("r_cm", 2), ("energy", 1), ("torque
 
 def build_squat_jump(strength: Strength | None = None, jumper: Jumper | None = None,
                      crouch_deg=INRUN_CROUCH_DEG, max_duration: float = MAX_DURATION,
-                     activation_rate: float = ACTIVATION_RATE) -> SquatJump:
+                     activation_rate: float = ACTIVATION_RATE, push: str = "cm") -> SquatJump:
     """The squat jump as an OCP on the engine (module docstring).
 
     Parameters
@@ -153,11 +160,17 @@ def build_squat_jump(strength: Strength | None = None, jumper: Jumper | None = N
         Longest push [s].
     activation_rate : float
         Bound on ``|a'|`` [1/s].
+    push : {"cm", "at-once"}
+        ``"cm"``: no countermovement of the CM (its vertical velocity >= 0); ``"at-once"``:
+        and the knee and hip extend from the start (``EXTENDING_JOINTS``: their extensors'
+        concentric rates >= 0 throughout), so the push starts from the crouch itself.
 
     Returns
     -------
     SquatJump
     """
+    if push not in PUSHES:
+        raise InputError(f"must be one of {', '.join(PUSHES)}, not {push!r}", field="push")
     strength = Strength.default() if strength is None else strength
     links = jumper.links if jumper is not None else DEFAULT_KNEE_LINKS
     if "l5" not in links:
@@ -207,6 +220,10 @@ def build_squat_jump(strength: Strength | None = None, jumper: Jumper | None = N
     weight = chain.total_mass * g
     ocp.subject_to_path(reaction[1], lb=0.0, scale=weight, name="feet cannot pull")
     ocp.subject_to_path(v_cm[1], lb=0.0, name="no countermovement")
+    if push == "at-once":
+        rows = [JOINTS.index(j) for j in EXTENDING_JOINTS]
+        ocp.subject_to_path(ca.vertcat(*[omega_e[k] for k in rows]), lb=0.0,
+                            name="the legs extend from the start")
     names = ("theta", "sigma", "phi", "kappa")
     ocp.subject_to_path(posture, lb=np.radians([POSTURE_BOUNDS_DEG[n][0] for n in names]),
                         ub=np.radians([POSTURE_BOUNDS_DEG[n][1] for n in names]),
@@ -278,7 +295,7 @@ def quadrature(sol: Solution, values) -> float:
 def solve_squat_jump(scale: float = 1.0, strength: Strength | None = None,
                      jumper: Jumper | None = None, intervals: int = 30, degree: int = 3,
                      guess=None, max_duration: float = MAX_DURATION,
-                     solver_options: dict | None = None) -> SquatJumpResult:
+                     solver_options: dict | None = None, push: str = "cm") -> SquatJumpResult:
     """Solve the squat jump at a strength ``scale`` (module docstring).
 
     Parameters
@@ -298,6 +315,8 @@ def solve_squat_jump(scale: float = 1.0, strength: Strength | None = None,
         Longest push [s].
     solver_options : dict, optional
         Ipopt options on top of the defaults.
+    push : {"cm", "at-once"}
+        The reading of the lab protocol's push (:func:`build_squat_jump`).
 
     Returns
     -------
@@ -309,7 +328,8 @@ def solve_squat_jump(scale: float = 1.0, strength: Strength | None = None,
         If Ipopt does not converge (the failed solution attached).
     """
     base = Strength.default() if strength is None else strength
-    sj = build_squat_jump(base.with_scale(scale), jumper, max_duration=max_duration)
+    sj = build_squat_jump(base.with_scale(scale), jumper, max_duration=max_duration,
+                          push=push)
     # honour_original_bounds: Ipopt's relaxed bounds would let an activation end 1e-8 past
     # [0, 1], and the torque past its envelope by as much times T_max
     opts = {"print_level": 0, "sb": "yes", "tol": 1e-9, "max_iter": 1000,
