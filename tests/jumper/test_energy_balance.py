@@ -9,8 +9,15 @@ import math
 import numpy as np
 import pytest
 
+from ski_ocp.app.run import run
 from ski_ocp.jumper import build
-from ski_ocp.jumper.jump import WholeJump, best_start, flight_energy_by_interval, jump_numbers
+from ski_ocp.jumper.jump import (
+    WholeJump,
+    best_start,
+    flight_energy_by_interval,
+    jump_numbers,
+    sampled_guess,
+)
 from ski_ocp.jumper.optimal_flight import solve_rigid
 from ski_ocp.problems.loading import load
 
@@ -49,14 +56,37 @@ def test_a_smooth_flights_energy_residual_falls_at_the_transcriptions_order(rigi
         assert np.max(np.abs(b.residual)) < 10 * np.max(np.abs(b.collocation_error)) + 1e-9
 
 
+def test_the_table_phases_energy_residual_falls_at_the_transcriptions_order():
+    """The table phase alone (maximising the take-off's normal velocity) on 10, 20 and 40
+    intervals: joint work + friction + air work = ΔE, closing at order 5 (its index-2 slack
+    inside the collocation error)."""
+    residual, work = {}, {}
+    for n in (10, 20, 40):
+        s = run(load("jump-hubbard1989", ["task=table", "objective.kind=max-normal-velocity",
+                                          f"table.intervals={n}"])[0]).summary
+        assert s["success"]
+        residual[n] = abs(s["energy_balance_residual_J"]["table"])
+        work[n] = sum(abs(w) for w in s["joint_work_table_J"].values())
+    for coarse, fine in ((10, 20), (20, 40)):
+        observed = math.log2(residual[coarse] / residual[fine])
+        assert ORDER - 1 < observed < ORDER + 1, (residual, observed)
+    assert residual[20] < 1e-5 * work[20]
+
+
 @pytest.fixture(scope="module")
 def whole_jumps():
-    """The whole jump on its named mesh (60 flight intervals) and on twice as many."""
+    """The whole jump on its named mesh (60 flight intervals) and on twice as many, started
+    from the named mesh's optimum."""
     out = {}
     for n in (60, 120):
         problem = load("jump-hubbard1989", [f"transcription.intervals={n}"])[0]
         wj = WholeJump(build.build_setup(problem))
-        sol = best_start(wj).solution
+        if n == 60:
+            sol = best_start(wj).solution
+        else:
+            coarse = out[60][1]
+            sol = wj.solve(guess={name: sampled_guess(coarse.phase(name))
+                                  for name in ("table", "flight")})
         assert sol.success
         out[n] = (wj, sol)
     return out
