@@ -23,6 +23,8 @@ from ski_ocp.problems.loading import load
 
 #: LGR of degree 3 (the default transcription) integrates to order 2 s - 1 = 5.
 ORDER = 5
+#: The named whole jump with the box torque bounds, whose flight's residual is measured here.
+BOX_WHOLE_JUMP = "jump-hubbard1989"
 
 
 @pytest.fixture(scope="module")
@@ -79,7 +81,7 @@ def whole_jumps():
     from the named mesh's optimum."""
     out = {}
     for n in (60, 120):
-        problem = load("jump-hubbard1989", [f"transcription.intervals={n}"])[0]
+        problem = load(BOX_WHOLE_JUMP, [f"transcription.intervals={n}"])[0]
         wj = WholeJump(build.build_setup(problem))
         if n == 60:
             sol = best_start(wj).solution
