@@ -440,6 +440,12 @@ class NumericSystem:
         self.f_terms = ca.Function("terms", ins, [s.mass_matrix(), s.Cq(),
                                                   Qe + s.quadratic_velocity_vector(),
                                                   s.Qd(), Qe_per_lam])
+        # the same five terms as one dense column (one conversion to numpy per evaluation:
+        # the integrators call accelerations thousands of times)
+        terms = self.f_terms(*ins)
+        self._f_stacked = ca.Function("terms_stacked", ins, [ca.vertcat(
+            *[ca.vec(ca.densify(x)) for x in terms])])
+        self._term_shapes = [x.shape for x in terms]
         self.f_C = ca.Function("C", [s.q, s.t], [s.C(), s.Cq()])
         self.f_Cd = ca.Function("Cd", [s.q, s.qd, s.t], [s.velocity_constraint(), s.Ct()])
         self.n, self.m = s.n, s.m
@@ -451,8 +457,7 @@ class NumericSystem:
                       lam_coupling=True):
         """Solve dissertation eq. 2.1 for ``(q'', lam)``; Baumgarte adds ``-2 a C' - b^2 C`` to
         Qd."""
-        M, Cq, F, Qd, B = (np.asarray(x)
-                           for x in self.f_terms(q, qd, t, np.asarray(p, dtype=float)))
+        M, Cq, F, Qd, B = self._terms(q, qd, t, p)
         if baumgarte is not None:
             alpha, beta = baumgarte
             C = np.asarray(self.f_C(q, t)[0]).ravel()
@@ -469,6 +474,15 @@ class NumericSystem:
             K[:n, n:] = Cq.T
             x = np.linalg.solve(K, rhs)
         return x[:n], x[n:]
+
+    def _terms(self, q, qd, t, p):
+        """M, Cq, F (= Qe + Qv), Qd and Qe_per_lam at one state, as numpy arrays."""
+        flat = self._f_stacked(q, qd, t, np.asarray(p, dtype=float)).full().ravel()
+        out, k = [], 0
+        for rows, cols in self._term_shapes:
+            out.append(flat[k:k + rows * cols].reshape((rows, cols), order="F"))
+            k += rows * cols
+        return out
 
     def project(self, q, qd, t, tol=1e-13, max_iter=20):
         """Minimum-norm projection onto ``C = 0`` (Newton) and then onto ``C' = 0``."""

@@ -34,6 +34,9 @@ def _interval_integrator(nlp, rtol: float, atol: float,
         f = ca.substitute([cn.f, cn.g], [ca.vertcat(cn.u, cn.t)], [ca.vertcat(u, t)])
         dae = {"x": cn.x, "z": cn.z, "p": par, "t": tau, "ode": h * f[0], "alg": f[1]}
         plugin = "idas"
+    elif use_sim and getattr(ocp, "simulation_matrix", None) is not None:
+        dae = _linearly_implicit_dae(cn, tr, ocp.simulation_matrix, ocp.simulation_rhs)
+        plugin = "cvodes"
     else:
         rhs = ocp.simulation_rhs if use_sim else cn.f
         f = ca.substitute([rhs], [ca.vertcat(cn.u, cn.t)], [ca.vertcat(u, t)])[0]
@@ -43,6 +46,22 @@ def _interval_integrator(nlp, rtol: float, atol: float,
     if plugin == "cvodes" and not stiff:
         opts.update(_NONSTIFF)
     return ca.integrator("interval", plugin, dae, 0.0, 1.0, opts), plugin
+
+
+def _linearly_implicit_dae(cn, tr, matrix, rhs) -> dict:
+    """The interval ODE of a simulation form ``E y = rhs``, x' = y[:nx] (``set_simulation_rhs``
+    with a matrix), in the inputs of :func:`_interval_integrator`: E and rhs as one SX
+    function, the system solved by LU at each evaluation (an MX graph)."""
+    nu, ncu, nx = cn.nu, tr.n_control_values, cn.x.numel()
+    terms = ca.Function("simulation_terms", [cn.x, cn.u, cn.p, cn.t, cn.tf, cn.c],
+                        [matrix, rhs])
+    x, tau = ca.MX.sym("x", nx), ca.MX.sym("tau")
+    Uv, ts, h = ca.MX.sym("U", nu * ncu), ca.MX.sym("t_start"), ca.MX.sym("h")
+    p, tf, c = ca.MX.sym("p", cn.p.numel()), ca.MX.sym("tf"), ca.MX.sym("c", cn.c.numel())
+    u = Uv[:nu] if ncu == 1 else Uv[:nu] + tau * (Uv[nu:2 * nu] - Uv[:nu])
+    E, r = terms(x, u, p, ts + h * tau, tf, c)
+    y = ca.solve(E, r, "lapacklu")
+    return {"x": x, "p": ca.vertcat(Uv, p, ts, h, tf, c), "t": tau, "ode": h * y[:nx]}
 
 
 def _interval_inputs(sol: Solution):

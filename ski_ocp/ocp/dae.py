@@ -145,6 +145,53 @@ def add_multibody_dynamics(ocp, dae: MultibodyDAE, method: str = "drift-free",
     return mv
 
 
+def set_index1_simulation(ocp, mv: MultibodyVariables, rates: dict | None = None) -> None:
+    """Give ``ocp`` the index-1 form of its multibody system for re-integration (the
+    accuracy checks, ``ocp/accuracy.py``): ``q' = v`` and
+    ``[M, Cq^T - dQ/dlam; Cq, 0] [v'; lam] = [Q(lam = 0); Qd]``, solved numerically at each
+    step (``OCP.set_simulation_rhs`` with a matrix); ``rates`` gives x' of every other state
+    ({name: OCP expression}). ``Q`` must be linear in ``lam`` (friction from a normal
+    constraint force is). The drift of this form is not stabilised: it serves intervals and
+    short horizons, from states on the constraint manifold."""
+    dae, rates = mv.dae, dict(rates or {})
+    B = ca.jacobian(dae.Q, dae.lam)
+    if ca.depends_on(B, dae.lam):
+        raise InputError("the index-1 simulation needs forces linear in the multipliers",
+                         field="dynamics")
+    Q0 = ca.substitute(dae.Q, dae.lam, ca.SX.zeros(dae.m))
+    M, G, Cq = (mv.expr(x) for x in (dae.M, dae.Cq.T - B, dae.Cq))
+    Q0, Qd = mv.expr(Q0), mv.expr(dae.Qd)
+    states = ocp.states
+    nx = sum(v.size for v in states)
+    n, m = dae.n, dae.m
+    E = ca.SX.zeros(nx + m, nx + m)
+    rhs = [None] * len(states)
+    at = {}
+    k = 0
+    for i, var in enumerate(states):
+        at[var.name] = k
+        k += var.size
+    iq, iv = (at[_name_of(states, sym)] for sym in (mv.q, mv.v))
+    for i, var in enumerate(states):
+        j = at[var.name]
+        if j == iv:
+            E[j:j + n, j:j + n] = M
+            E[j:j + n, nx:] = G
+            rhs[i] = Q0
+        else:
+            E[j:j + var.size, j:j + var.size] = ca.SX.eye(var.size)
+            rhs[i] = mv.v if j == iq else ca.vec(ca.SX(rates[var.name]))
+    E[nx:, iv:iv + n] = Cq
+    ocp.set_simulation_rhs(ca.vertcat(*rhs, Qd), matrix=E)
+
+
+def _name_of(states, symbol) -> str:
+    for var in states:
+        if var.symbol.numel() == symbol.numel() and ca.is_equal(var.symbol, symbol):
+            return var.name
+    raise InputError("not a state of this statement", field=str(symbol))
+
+
 def check_transcription(method: str, transcription) -> None:
     """The drift-free rows need collocation points strictly inside (0, 1] (see module doc)."""
     if method == "drift-free" and np.any(np.asarray(transcription.points) <= 0.0):

@@ -114,6 +114,7 @@ class OCP:
         self.objective_terms: list[ObjectiveTerm] = []
         self.constants: dict[str, tuple[ca.SX, np.ndarray]] = {}
         self.simulation_rhs: ca.SX | None = None
+        self.simulation_matrix: ca.SX | None = None
         self.fixed_time(1.0)
 
     # --- variables -------------------------------------------------------------------------
@@ -237,11 +238,23 @@ class OCP:
         residual = ca.vec(_as_sx(residual))
         self._implicit.append((residual, values_vector(scale, residual.numel(), "implicit.scale")))
 
-    def set_simulation_rhs(self, rhs: dict | ca.SX):
-        """Explicit x' = f(x, u, p, t, tf) used only to re-integrate implicit problems."""
+    def set_simulation_rhs(self, rhs: dict | ca.SX, matrix=None):
+        """Explicit x' = f(x, u, p, t, tf) used only to re-integrate implicit problems.
+
+        With ``matrix`` E(x, u, p, t, tf) (square, of ``rhs``'s length, at least as many rows
+        as there are state components), x' is the first entries of the solution y of
+        ``E y = rhs``, solved numerically at every evaluation (LU): the index-1 form of a
+        constrained multibody system, ``[M, Cq^T; Cq, 0] [v'; lam] = [Q; Qd]``, whose
+        symbolic inverse would be large (docs/MODELLING.md)."""
         if isinstance(rhs, dict):
             rhs = ca.vertcat(*[ca.vec(_as_sx(rhs[v.name])) for v in self.states])
-        self.simulation_rhs = ca.vec(_as_sx(rhs))
+        rhs = ca.vec(_as_sx(rhs))
+        if matrix is not None:
+            matrix = _as_sx(matrix)
+            if matrix.shape != (rhs.numel(), rhs.numel()):
+                raise InputError(f"the simulation matrix must be {rhs.numel()} x "
+                                 f"{rhs.numel()}, got {matrix.shape}", field="simulation_rhs")
+        self.simulation_rhs, self.simulation_matrix = rhs, matrix
 
     # --- constraints -----------------------------------------------------------------------
     def _constraint(self, expr, lb, ub, scale, name, where) -> Constraint:

@@ -37,11 +37,13 @@ import numpy as np
 from ski_ocp.errors import InputError
 from ski_ocp.mechanics.multibody3d import NumericSystem
 from ski_ocp.mechanics.multibody3d import simulate as simulate_dae
+from ski_ocp.ocp.accuracy import interval_defects
 from ski_ocp.ocp.dae import (
     MultibodyDAE,
     add_multibody_dynamics,
     constraint_drift,
     quadrature,
+    set_index1_simulation,
 )
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.options import ipopt_options
@@ -261,6 +263,8 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
     W = ocp.state("W_push", scale=100.0, kind="energy")
     d_rate = mv.expr(skier.slider_rate())
     ocp.set_der(W, F * d_rate)
+    # the accuracy check re-integrates each interval in the index-1 form (cheap, in C)
+    set_index1_simulation(ocp, mv, {"W_push": F * d_rate})
     ocp.initial_state(mv.q, q_init)
     ocp.initial_state(mv.v, v_init)
     ocp.initial_state(W, 0.0)
@@ -431,6 +435,17 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     return PushStroke(cols, energy, drift, distance,
                       distance + float(cols["vx_cm"][-1]) * c["glide_time"],
                       float(cols["speed_cm"][-1]), distance / T)
+
+
+def interval_check(sol, rtol=1e-8, atol=1e-10) -> dict:
+    """The quick accuracy check of a solved push: every mesh interval re-integrated from the
+    solution's state at its start with its own F_leg (cvodes on the index-1 form, the
+    solution's constants) against the solution's state at its end; the largest defect by
+    kind (position [m, rad], velocity [m/s, rad/s], energy [J]) and the worst interval."""
+    t0 = time.perf_counter()
+    d = interval_defects(sol, rtol=rtol, atol=atol)
+    return {"max_interval_defect": d.max_by_kind, "worst_interval": d.worst_interval,
+            "integrator": d.integrator, "rtol": rtol, "wall_time_s": time.perf_counter() - t0}
 
 
 def resimulation(po: PushOCP, sol, constants: dict | None = None, rtol=1e-10, atol=1e-11):

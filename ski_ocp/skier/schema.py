@@ -90,6 +90,10 @@ class PushControl(_Strict):
     speed_gain: Finite = Field(0.03, ge=-MAX_SPEED, le=MAX_SPEED,
         description="min-effort: mean-speed gain over no push [m/s]")
     dae: Literal["drift-free", "baumgarte"] = "drift-free"
+    checks: Literal["quick", "full"] = Field(
+        "quick", description="quick: every interval re-integrated from its start with its own "
+        "push (cvodes, rtol 1e-8); full: also the whole stroke re-simulated (DOP853, rtol "
+        "1e-10) and the Baumgarte form solved beside the drift-free one for comparison")
 
     _order = field_validator("extension")(_check_interval)
 

@@ -16,6 +16,7 @@ from ski_ocp.skier.cycle import settings as cycle_settings
 from ski_ocp.skier.cycle import solve_cycle, two_strokes
 from ski_ocp.skier.push import (
     evaluate,
+    interval_check,
     point_numbers,
     reference_stroke,
     resimulation,
@@ -74,9 +75,12 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
     ref = reference_stroke(st)
     solved = solve_push(st, ref, progress=progress)
     po, sol, ref = solved.po, solved.solution, solved.reference
-    resim = resimulation(po, sol)
+    # the quick check always; the 1e-10 re-simulation and the Baumgarte variant on request
+    full = problem.control.checks == "full"
+    check = interval_check(sol)
+    resim = resimulation(po, sol) if full else None
     comparison = None
-    if st.dae == "drift-free":
+    if full and st.dae == "drift-free":
         # the Baumgarte form beside it, on the same mesh, started from the optimum
         if progress is not None and hasattr(progress, "status"):
             progress.status("Baumgarte variant for comparison")
@@ -110,7 +114,9 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
         "drift_at_nodes": {"position": ps.drift.max_position_at_nodes,
                            "velocity": ps.drift.max_velocity_at_nodes},
         "drift_by_constraint": ps.drift.worst(),
-        "resimulation": {k: v for k, v in resim.items() if k not in ("t", "com")},
+        "checks": problem.control.checks, "interval_check": check,
+        "resimulation": (None if resim is None else
+                         {k: v for k, v in resim.items() if k not in ("t", "com")}),
         "dae_comparison": comparison,
         "energy_budget_J": ps.energy,
         "no_push_energy_budget_J": {

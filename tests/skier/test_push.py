@@ -203,11 +203,13 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
     s = res.summary
     for key in ("problem", "status", "success", "objective", "iterations", "solve_time_s",
                 "distance_m", "final_speed_mps", "max_constraint_drift", "max_velocity_drift",
-                "drift_at_nodes", "resimulation", "energy_budget_J", "no_push_distance_m",
-                "dae_comparison", "v0_mps"):
+                "drift_at_nodes", "interval_check", "energy_budget_J", "no_push_distance_m",
+                "v0_mps"):
         assert key in s, key
     assert s["v0_mps"] == 4.8
-    assert s["dae_comparison"]["drift"]["max_position_at_nodes"] > s["drift_at_nodes"]["position"]
+    # by default only the quick check: no 1e-10 re-simulation, no Baumgarte variant
+    assert s["checks"] == "quick" and s["resimulation"] is None and s["dae_comparison"] is None
+    assert s["interval_check"]["max_interval_defect"]["position"] < 1e-6
     ref = res.tables["reference_no_push.csv"]
     shared = [c for c in ref if "leg_extension" not in c]
     assert set(shared) - set(res.columns) == set()
@@ -229,6 +231,31 @@ def test_run_returns_a_complete_result_with_the_replay_column_names():
     # the reference starts from the same state as the optimum
     assert res.columns["x_cm"][0] == pytest.approx(ref["x_cm"][0], abs=1e-12)
     assert res.columns["vx_cm"][0] == pytest.approx(ref["vx_cm"][0], abs=1e-12)
+
+
+@pytest.mark.slow   # ~15 s: the 1e-10 re-simulation and a second (Baumgarte) solve
+def test_full_checks_add_the_resimulation_and_the_baumgarte_variant():
+    from ski_ocp.app.run import run
+    pr, _ = problems.load("skate-push-min-effort", ["transcription.intervals=12",
+                                                    "control.checks=full"])
+    s = run(pr).summary
+    assert s["checks"] == "full"
+    assert s["dae_comparison"]["drift"]["max_position_at_nodes"] > s["drift_at_nodes"]["position"]
+    assert s["resimulation"]["distance_m"] == pytest.approx(s["distance_m"], abs=1e-4)
+
+
+def test_quick_check_catches_a_push_that_is_not_the_solutions(max_distance):
+    """The quick check re-integrates each interval with the solution's own F_leg: on the
+    optimum its defects are of the collocation error's size; with the push raised by 5 % on
+    the same states they are orders of magnitude larger."""
+    import copy
+    *_, sol, _ = max_distance
+    good = push.interval_check(sol)["max_interval_defect"]
+    wrong = copy.copy(sol)
+    wrong._blocks = dict(sol.blocks, U=1.05 * np.asarray(sol.blocks["U"]))
+    bad = push.interval_check(wrong)["max_interval_defect"]
+    assert good["position"] < 1e-6 and good["velocity"] < 1e-5
+    assert bad["position"] > 100 * good["position"] and bad["velocity"] > 100 * good["velocity"]
 
 
 def test_drift_free_with_hermite_simpson_is_refused_and_baumgarte_accepted():
