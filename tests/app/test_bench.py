@@ -180,3 +180,35 @@ def test_startup_only_rewrites_the_startup_section_and_keeps_the_others(tmp_path
                   "load average"):
         assert label in md, label
     assert not (tmp_path / "results" / "bench.json").exists()
+
+
+def test_the_split_of_an_end_to_end_solve_covers_its_stages_and_its_memory(stages):
+    """The per-problem columns: import, load, build, solve, check and write add up to the
+    stages (nothing lost or counted twice), and the process's peak memory is reported as
+    both the parent sees it (wait4) and the solving process itself (getrusage)."""
+    split = bench_startup.split(stages)
+    assert list(split) == ["import", "load", "build", "solve", "check", "write"]
+    assert sum(split.values()) == pytest.approx(
+        sum(stages[k] for k, _ in bench_startup.STAGES), abs=1e-9)
+    assert split["solve"] == stages["ipopt_s"] and split["load"] == stages["loading_s"]
+    assert stages["solver_peak_rss_mib"] > 50            # python + casadi at least
+    assert stages["peak_rss_mib"] >= stages["solver_peak_rss_mib"] - 1.0
+
+
+def test_the_problem_table_prints_the_split_and_the_peak_memory(one_run):
+    runs = [one_run]
+    p = {"problem": "hubbard1989-optimal", "cold_cache_run_s": 9.0,
+         "end_to_end_s": bench._summary([1.0]), "end_to_end_peak_rss_mb": bench._summary([120.0]),
+         "end_to_end_split_s": {k: bench._summary([0.1 * (i + 1)])
+                                for i, (k, _, _) in enumerate(bench_startup.SPLIT)}}
+    for k in ("build_s", "solve_s", "iterations", "eval_share", "warm_s", "distance_m"):
+        p[k] = bench._summary([r.get(k) for r in runs])
+    p["child_peak_rss_mb"] = bench._summary([150.0])     # the bench's own runs
+    heavy = dict(p, problem="heavy", end_to_end_peak_rss_mb=bench._summary([600.0]))
+    md = bench.markdown({"machine": bench.machine(), "date": "today", "problems": [p, heavy]})
+    assert "end to end: import / load / build / solve / check / write [s]" in md
+    row = next(line for line in md.splitlines() if line.startswith("| hubbard1989-optimal |"))
+    assert "| 0.10 / 0.20 / 0.30 / 0.40 / 0.50 / 0.60 |" in row
+    assert "| 150 |" in row                                # the larger of the two peaks
+    heavy_row = next(line for line in md.splitlines() if line.startswith("| heavy |"))
+    assert "600 (above 500)" in heavy_row

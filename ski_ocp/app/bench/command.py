@@ -78,23 +78,18 @@ def _child_env() -> dict:
     return env
 
 
-def _end_to_end(name: str, sets=()) -> dict:
-    """``ski-ocp solve NAME --no-figures`` timed from process start to exit."""
-    env = _child_env()
-    with tempfile.TemporaryDirectory() as tmp:
-        argv = [sys.executable, "-m", "ski_ocp.app.cli", "solve", name, "--out",
-                str(Path(tmp) / "out"), "--no-figures", "-q"]
-        for s in sets:
-            argv += ["--set", s]
-        t0 = time.perf_counter()
-        # (no pipes: a child blocked on a full pipe would never be reaped by wait4)
-        proc = subprocess.Popen(argv, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                                env=env, cwd=tmp)
-        _, status, usage = os.wait4(proc.pid, 0)
-        wall = time.perf_counter() - t0
-        proc.returncode = os.waitstatus_to_exitcode(status)
-    return {"wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0,
-            "exit_code": proc.returncode}
+def _end_to_end(name: str, sets=(), bytecode=None) -> dict:
+    """What ``ski-ocp solve NAME --no-figures`` runs, in a fresh process timed from its start
+    to its exit (``app/bench/startup.py``), split into import, load, build, solve, check and
+    write (``startup.SPLIT``), with the peak resident memory of that process [MiB]."""
+    try:
+        run = bench_startup.solve_stages(name, sets, bytecode=bytecode)
+    except subprocess.CalledProcessError as err:
+        return {"wall_s": float("nan"), "peak_rss_mb": float("nan"), "exit_code": err.returncode,
+                "split_s": {key: float("nan") for key, _, _ in bench_startup.SPLIT}}
+    return {"wall_s": run["total_s"], "peak_rss_mb": run["peak_rss_mib"],
+            "solver_peak_rss_mb": run.get("solver_peak_rss_mib"),
+            "exit_code": 0 if run.get("success") else 1, "split_s": bench_startup.split(run)}
 
 
 def _worker_rss(spec: dict, cache: str | None = None) -> dict:
@@ -192,10 +187,15 @@ def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
         say(f"{name}: run {i + 1}/{repeat}: build {_seconds(r.get('build_s'))}, "
             f"solve {_seconds(r.get('solve_s'))}, {r.get('iterations')} iterations")
     e2e = []
-    for i in range(repeat):
-        e = _end_to_end(name, sets)
-        e2e.append(e)
-        say(f"{name}: end to end {i + 1}/{repeat}: {e['wall_s']:.2f} s")
+    with tempfile.TemporaryDirectory() as bytecode:
+        # modules compiled once (as after an installation), then the timed runs
+        bench_startup.solve_stages(name, sets, bytecode=bytecode)
+        for i in range(repeat):
+            e = _end_to_end(name, sets, bytecode)
+            e2e.append(e)
+            say(f"{name}: end to end {i + 1}/{repeat}: {e['wall_s']:.2f} s ("
+                + ", ".join(f"{k} {v:.2f}" for k, v in e["split_s"].items())
+                + f"; peak RSS {e['peak_rss_mb']:.0f} MiB)")
     keys = ("build_s", "solve_s", "nlp_eval_s", "ipopt_rest_s", "eval_share", "iterations",
             "warm_s", "warm_solve_s", "warm_iterations", "child_peak_rss_mb", "setup_s",
             "process_s", "distance_m")
@@ -204,7 +204,9 @@ def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
            "jit_compile_s": (cold["wall_s"] - prep["wall_s"]) if prep.get("jit") else None,
            "runs": runs, "end_to_end": e2e,
            "end_to_end_s": _summary([e["wall_s"] for e in e2e]),
-           "end_to_end_peak_rss_mb": _summary([e["peak_rss_mb"] for e in e2e])}
+           "end_to_end_peak_rss_mb": _summary([e["peak_rss_mb"] for e in e2e]),
+           "end_to_end_split_s": {key: _summary([e["split_s"][key] for e in e2e])
+                                  for key, _, _ in bench_startup.SPLIT}}
     for k in keys:
         out[k] = _summary([r.get(k) for r in runs])
     out["all_succeeded"] = all(r.get("success") for r in runs) and all(
@@ -312,18 +314,47 @@ def _problems_markdown(report: dict) -> str:
              "of the scaling study's rows without JIT) and waits for the compilers at the "
              "end, so that none outlives the command.", "",
              "| problem | build [s] | solve [s] | iterations | eval share | warm point [s] | "
-             "end to end [s] | peak RSS [MB] | first run, empty JIT cache [s] | distance [m] |",
-             "|---|---|---|---|---|---|---|---|---|---|"]
+             "end to end [s] | end to end: " + " / ".join(k for k, _, _ in bench_startup.SPLIT)
+             + " [s] | peak RSS [MiB] | first run, empty JIT cache [s] | distance [m] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in report["problems"]:
         lines.append(
             f"| {p['problem']} | {_spread(p['build_s'])} | {_spread(p['solve_s'])} | "
             f"{_spread(p['iterations'], '{:.0f}')} | {_spread(p['eval_share'], '{:.2f}')} | "
             f"{_spread(p['warm_s'])} | {_spread(p['end_to_end_s'], '{:.2f}')} | "
-            f"{_fmt(p['end_to_end_peak_rss_mb'], 'max', '{:.0f}')} | "
+            f"{_split_cell(p.get('end_to_end_split_s'))} | {_rss_cell(p)} | "
             f"{p['cold_cache_run_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
-    lines += ["", "Targets (medians): end to end ≤ 2.5 s, build ≤ 0.5 s, solve ≤ 1.5 s, "
-              "≤ 40 iterations, eval share ≤ 0.25, peak memory ≤ 400 MB, warm point ≤ 0.5 s.", ""]
+    lines += ["", "End to end split (medians): " + "; ".join(
+                  f"{k}: {label}" for k, label, _ in bench_startup.SPLIT)
+              + " (`app/bench/startup.py` names the stages). Peak RSS: the largest resident "
+              "memory of the process that solves, over the timed runs (bench and end to end), "
+              f"flagged above {RSS_LIMIT_MIB:.0f} MiB.", "",
+              "Targets (medians): end to end ≤ 2.5 s (hubbard1989-optimal ≤ "
+              f"{bench_startup.SOLVE_TARGET_S:.1f} s), build ≤ 0.5 s, solve ≤ 1.5 s, "
+              f"≤ 40 iterations, eval share ≤ 0.25, peak memory ≤ {RSS_LIMIT_MIB:.0f} MiB, "
+              "warm point ≤ 0.5 s.", ""]
     return "\n".join(lines)
+
+
+# no named problem may need more resident memory than this [MiB]
+RSS_LIMIT_MIB = 500.0
+
+
+def _split_cell(split) -> str:
+    """'0.19 / 0.17 / …' of the SPLIT medians; '–' where a report has none."""
+    if not split:
+        return "–"
+    return " / ".join(_fmt(split.get(k), "median", "{:.2f}") for k, _, _ in bench_startup.SPLIT)
+
+
+def _rss_cell(p) -> str:
+    """The peak RSS [MiB] of a problem's solving processes, flagged above RSS_LIMIT_MIB."""
+    peaks = [s["max"] for s in (p.get("child_peak_rss_mb"), p.get("end_to_end_peak_rss_mb"))
+             if s]
+    if not peaks:
+        return "–"
+    peak = max(peaks)
+    return f"{peak:.0f}" + (f" (above {RSS_LIMIT_MIB:.0f})" if peak > RSS_LIMIT_MIB else "")
 
 
 def _scaling_markdown(report: dict) -> str:

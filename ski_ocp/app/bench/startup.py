@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -84,7 +85,8 @@ def _worker(spec: dict) -> dict:
     jit_load = min(jit_spent[0], build)
     return {"marks": marks, "success": bool(result.success), "build_s": build - jit_load,
             "jit_load_s": jit_load, "ipopt_s": ipopt,
-            "task_rest_s": marks["solved"] - marks["task_imported"] - build - ipopt}
+            "task_rest_s": marks["solved"] - marks["task_imported"] - build - ipopt,
+            "solver_peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
 def _env(bytecode: str | None = None) -> dict:
@@ -114,17 +116,39 @@ def solve_stages(name: str, sets=(), cwd=None, bytecode=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         spec = {"problem": name, "set": list(sets), "out": str(Path(tmp) / "out")}
         launched = time.time()
-        r = subprocess.run([sys.executable, "-m", "ski_ocp.app.bench.startup", "--worker",
-                            json.dumps(spec)], capture_output=True, text=True, cwd=cwd or tmp,
-                           env=_env(bytecode), check=True)
-        ended = time.time()
-    out = json.loads(r.stdout.strip().splitlines()[-1])
+        with tempfile.TemporaryFile("w+") as stdout:
+            # (a file, not a pipe: a child blocked on a full pipe would never be reaped)
+            proc = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.bench.startup",
+                                     "--worker", json.dumps(spec)], stdout=stdout,
+                                    stderr=subprocess.DEVNULL, text=True, cwd=cwd or tmp,
+                                    env=_env(bytecode))
+            _, status, usage = os.wait4(proc.pid, 0)
+            ended = time.time()
+            if os.waitstatus_to_exitcode(status) != 0:
+                raise subprocess.CalledProcessError(os.waitstatus_to_exitcode(status), proc.args)
+            stdout.seek(0)
+            text = stdout.read()
+    out = json.loads(text.strip().splitlines()[-1])
+    out["peak_rss_mib"] = usage.ru_maxrss / 1024.0
     m = out.pop("marks")
     out.update(imports_s=m["imported"] - launched, loading_s=m["loaded"] - m["imported"],
                task_import_s=m["task_imported"] - m["loaded"],
                writing_s=m["written"] - m["solved"], exit_s=ended - m["written"],
                total_s=ended - launched)
     return out
+
+
+# the split of an end-to-end solve that ``ski-ocp bench`` prints per problem: (column, label,
+# the stages of STAGES it adds up)
+SPLIT = (("import", "import", ("imports_s", "task_import_s")), ("load", "load", ("loading_s",)),
+         ("build", "build", ("build_s", "jit_load_s")), ("solve", "solve", ("ipopt_s",)),
+         ("check", "guess, checks, tables", ("task_rest_s",)),
+         ("write", "write", ("writing_s", "exit_s")))
+
+
+def split(run: dict) -> dict:
+    """One :func:`solve_stages` run as the :data:`SPLIT` columns [s]."""
+    return {key: sum(float(run.get(k) or 0.0) for k in keys) for key, _, keys in SPLIT}
 
 
 def _median(values) -> float:
