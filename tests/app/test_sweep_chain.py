@@ -50,14 +50,15 @@ def chain_of(tmp_path, monkeypatch):
     plan = plan_sweep("hubbard1989-optimal", vary=["takeoff.vx=22:25:1"], out=tmp_path / "s")
     points_dir(plan.out).mkdir(parents=True)
 
-    def run(fails, continuation=True, skip=()):
-        scripted = ScriptedChain(fails)
+    def run(fails, continuation=True, skip=(), branch_check=False, scripted=None):
+        scripted = scripted or ScriptedChain(fails)
         # the registry (app/sports.py) builds the jumper's chain from this name
         monkeypatch.setattr(jumper_sweep, "JumperChain", lambda predictor="auto": scripted)
         keys = {p.key for p in plan.points}
         task = _tasks(plan, [plan.points], {k for k in keys
                                             if any(k.endswith(f"={v:g}") for v in skip)})[0]
         task["continuation"] = continuation
+        task["branch_check"] = branch_check     # (its own tests below)
         records = [r["record"] for r in sweep_chain.run_chain(task)]
         return records, scripted, plan
     return run
@@ -174,3 +175,69 @@ def test_other_problems_run_each_point_cold_once_and_a_failure_keeps_its_reason(
     assert records[2]["reason"] == "ValueError: no flight"
     assert records[0]["max_interval_defect"] == 3e-6           # the largest of the defects
     assert all(r["start"] == "cold" and len(r["attempts"]) == 1 for r in records)
+
+
+class TwoBranches(ScriptedChain):
+    """Two branches of optima: A with objective 1 everywhere, B with 24 - vx (better than A
+    above vx = 23). A cold start finds the better of the two; a warm start stays on its
+    guess's branch. Started cold at vx = 22 (A is best there) the chain follows A to the end,
+    where B is better."""
+
+    def __init__(self):
+        super().__init__({})
+
+    @staticmethod
+    def objective(branch, vx):
+        return 1.0 if branch == "A" else 24.0 - vx
+
+    def attempt(self, problem, data, guess, label):
+        vx = problem.takeoff.vx
+        self.calls.append((vx, label, guess))
+        if guess is None:
+            branch = min("AB", key=lambda b: self.objective(b, vx))
+        else:
+            branch = guess["branch"]
+        obj = self.objective(branch, vx)
+        att = {"start": label, "status": "Solve_Succeeded", "success": True, "iterations": 3,
+               "solve_time_s": 0.01}
+        return {"vx": vx, "branch": branch}, att, {"objective": obj, "distance_m": -obj}
+
+
+def test_a_chain_that_followed_a_worse_branch_is_restarted_from_a_cold_end(chain_of):
+    records, scripted, plan = chain_of({}, branch_check=True, scripted=TwoBranches())
+    # the forward chain on A, then a cold solve at its end (vx = 25), which finds B, better
+    assert [(vx, label) for vx, label, _ in scripted.calls[:5]] == [
+        (22.0, "cold"), (23.0, "warm"), (24.0, "warm"), (25.0, "warm"),
+        (25.0, "cold (branch check)")]
+    # B followed back while it is better: 24 improves (0 < 1), 23 does not (1 = 1)
+    assert [(vx, label) for vx, label, _ in scripted.calls[5:]] == [
+        (24.0, "warm (restarted branch)"), (23.0, "warm (restarted branch)")]
+    saved = {p.value("takeoff.vx"): read_point(plan.out, p.key, plan.point_hash[p.key])
+             for p in plan.points}
+    assert [saved[v]["objective"] for v in (22.0, 23.0, 24.0, 25.0)] == [1.0, 1.0, 0.0, -1.0]
+    assert not saved[22.0].get("restarted") and not saved[23.0].get("restarted")
+    assert saved[24.0]["restarted"] and saved[25.0]["restarted"]
+    check = saved[25.0]["branch_check"]
+    assert check["restarted"] and check["continued_objective"] == 1.0
+    assert check["cold_objective"] == -1.0
+    # one record per point, the restarted ones replacing their first
+    assert sorted(_vx(r) for r in records) == [22.0, 23.0, 24.0, 25.0]
+    assert {_vx(r): r["objective"] for r in records} == {22.0: 1.0, 23.0: 1.0, 24.0: 0.0,
+                                                         25.0: -1.0}
+
+
+def test_a_chain_on_the_best_branch_keeps_its_points_and_records_the_check(chain_of):
+    """A chain whose end agrees with its cold solve (one branch): the end's record gives the
+    comparison and nothing is solved again or replaced."""
+    class OneBranch(TwoBranches):
+        @staticmethod
+        def objective(branch, vx):
+            return 1.0
+    records, scripted, plan = chain_of({}, branch_check=True, scripted=OneBranch())
+    assert [label for _, label, _ in scripted.calls] == [
+        "cold", "warm", "warm", "warm", "cold (branch check)"]
+    last = max(records, key=_vx)
+    assert last["branch_check"] == {"continued_objective": 1.0, "cold_objective": 1.0,
+                                    "cold_status": "Solve_Succeeded", "restarted": False}
+    assert not any(r.get("restarted") for r in records)
+

@@ -85,6 +85,8 @@ class ChainRun:
         self.records: list[dict] = []
         self.last = None     # ('solution', Solution) | ('saved', key) of the last converged point
         self.pending = None  # a failed point waiting for its other neighbour: (entry, record)
+        self.branch_check = task.get("branch_check", True)
+        self.solved = []     # (entry, record, solution) of the chained points solved here
 
     def run(self) -> list[dict]:
         """Solve every point not skipped; returns the records (with the trajectory text, for
@@ -100,19 +102,88 @@ class ChainRun:
                 self._chained(entry)
         if self.pending is not None:
             self.emit(*self.pending)
+        if self.branch_check and self.continuation:
+            self._check_branch()
         jit.finish_background()   # a pool worker's compilers end with its chain
         return self.records
 
     def emit(self, entry, rec, csv):
-        """Write a finished point (its trajectory, then its record) and keep its record."""
+        """Write a finished point (its trajectory, then its record) and keep its record (a
+        point written again, after a restart, replaces its first record)."""
         rec.update(key=entry["key"], values=dict(entry["values"]),
                    problem_hash=entry["hash"], worker_pid=os.getpid())
         if csv is None:      # no trajectory (a failed point): no phases either
             rec["phases"] = []
         write_point(self.out, rec, csv)
-        self.records.append({"record": rec, "csv": csv})
+        kept = {"record": rec, "csv": csv}
+        for i, old in enumerate(self.records):
+            if old["record"]["key"] == entry["key"]:
+                self.records[i] = kept
+                break
+        else:
+            self.records.append(kept)
         if self.on_point is not None:
             self.on_point(rec)
+
+    # ---- the best branch ----------------------------------------------------------------
+    def _check_branch(self):
+        """Compare each end of the chain that was continued (not solved cold) with a cold
+        solve there; where the cold one is better (a lower objective beyond the solvers'
+        tolerance) the chain followed a worse branch: restart it from the cold solution,
+        towards the chain's other end, for as long as that improves the points (their records
+        say ``restarted``; the end's record gives the comparison, ``branch_check``)."""
+        done = [x for x in self.solved if x[2] is not None]
+        if len(done) < 2:
+            return
+        for end, step in ((len(done) - 1, -1), (0, 1)):
+            entry, rec, _ = done[end]
+            if rec.get("start") == "cold":
+                continue
+            kind = _kind_of(entry)
+            problem, attempts, best = self._solve(entry, [("cold (branch check)", None)])
+            check = {"continued_objective": rec.get("objective"), "cold_objective": None,
+                     "cold_status": attempts[-1].get("status"), "restarted": False}
+            if best is not None:
+                cold_rec, cold_csv, cold_sol = self._record_of(attempts, best, problem, kind)
+                check["cold_objective"] = cold_rec.get("objective")
+                if _better(cold_rec.get("objective"), rec.get("objective")):
+                    check["restarted"] = True
+                    cold_rec.update(restarted="cold solve at the chain's end, better than the "
+                                    "continued point", branch_check=check)
+                    self.emit(entry, cold_rec, cold_csv)
+                    done[end] = (entry, cold_rec, cold_sol)
+                    check["restarted_points"] = [entry["key"]] + self._restart(
+                        done, end, step, cold_sol, kind)
+                    return
+            rec["branch_check"] = check
+            self._rewrite(entry, rec)
+
+    def _restart(self, done, end, step, sol, kind) -> list[str]:
+        """Continue from ``sol`` (the cold solution at ``done[end]``) point by point in the
+        direction ``step``; a point is replaced while the new branch is better there."""
+        keys = []
+        i = end + step
+        while 0 <= i < len(done):
+            entry, rec, _ = done[i]
+            problem, attempts, best = self._solve(entry, [("warm (restarted branch)", sol)])
+            if best is None:
+                break
+            new, csv, new_sol = self._record_of(attempts, best, problem, kind)
+            if not _better(new.get("objective"), rec.get("objective")):
+                break
+            new["restarted"] = "continued from the better branch of the chain's end"
+            self.emit(entry, new, csv)
+            done[i] = (entry, new, new_sol)
+            keys.append(entry["key"])
+            sol, i = new_sol, i + step
+        return keys
+
+    def _rewrite(self, entry, rec):
+        """Write a point's record again (its trajectory unchanged)."""
+        write_point(self.out, rec, None)
+        for i, old in enumerate(self.records):
+            if old["record"]["key"] == entry["key"]:
+                self.records[i] = {"record": rec, "csv": old["csv"]}
 
     def _chain(self, entry):
         """The chain object of the point's kind, built on first use."""
@@ -160,12 +231,16 @@ class ChainRun:
             return
         self.last = ("solution", sol)
         self.emit(entry, rec, csv)
+        self.solved.append((entry, rec, sol))
         if self.pending is not None:         # retry the failed point from this neighbour
             p_entry, p_rec, _ = self.pending
             self.pending = None
             p_problem, more, p_best = self._solve(p_entry, [("warm (other neighbour)", sol)])
-            rec2, csv2, _ = self._record_of(p_rec["attempts"] + more, p_best, p_problem, kind)
+            rec2, csv2, sol2 = self._record_of(p_rec["attempts"] + more, p_best, p_problem,
+                                               kind)
             self.emit(p_entry, rec2, csv2)
+            # (kept in the chain's order: the retried point lies before this one)
+            self.solved.insert(len(self.solved) - 1, (p_entry, rec2, sol2))
 
     def _solve(self, entry, guesses):
         """Try the guesses in order until one converges: (problem, attempts, best)."""
@@ -211,6 +286,20 @@ class ChainRun:
         if how == "solution":
             return val
         return self.chains[kind].guess_from_csv(points_dir(self.out) / f"{val}.csv")
+
+
+# a cold solve replaces a continued point only if it is better beyond the solvers' tolerance
+# (as another start replaces the first in the jumper's multi-start)
+BRANCH_TOLERANCE = 1e-7
+
+
+def _better(objective, than) -> bool:
+    """Whether ``objective`` is lower than ``than`` beyond BRANCH_TOLERANCE (relative)."""
+    if not isinstance(objective, (int, float)):
+        return False
+    if not isinstance(than, (int, float)):
+        return True
+    return objective < than - BRANCH_TOLERANCE * max(1.0, abs(than))
 
 
 def run_chain(task: dict, on_point=None) -> list[dict]:

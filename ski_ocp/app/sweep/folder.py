@@ -86,6 +86,8 @@ def collect(plan: SweepPlan) -> list[dict]:
         else:
             row.update({k: rec.get(k) for k in point_fields(plan.kind) if k != "key"})
             row["attempts"] = len(rec.get("attempts") or [])
+            if rec.get("restarted"):
+                row["restarted"] = rec["restarted"]
         rows.append(row)
     return rows
 
@@ -139,6 +141,10 @@ def write_readme(result: SweepResult) -> Path:
     failed = [r for r in rows if not r.get("success")]
     if failed:
         lines += ["", "Failed points:"] + [f"- {r['key']}: {r.get('reason')}" for r in failed]
+    restarted = [r for r in rows if r.get("restarted")]
+    if restarted:
+        lines += ["", "Restarted on a better branch (a cold solve at the chain's end beat the "
+                  "continued point):"] + [f"- {r['key']}: {r['restarted']}" for r in restarted]
     for study in studies:
         numbers = result.studies.get(study.name)
         if numbers and study.readme:

@@ -88,12 +88,11 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
     chains = split_chains(plan.points, n_chains)
     chains = [ch for ch in chains if any(p.key not in skip for p in ch)]
     progress = _Progress(len(plan.points), len(skip), show_progress and bool(todo))
-    seen_fail = {"n": 0, "done": len(skip)}
+    seen = {}    # key -> success (a point restarted on a better branch is written twice)
 
     def on_point(rec):
-        seen_fail["done"] += 1
-        seen_fail["n"] += 0 if rec.get("success") else 1
-        progress.update(seen_fail["done"], seen_fail["n"])
+        seen[rec["key"]] = bool(rec.get("success"))
+        progress.update(len(skip) + len(seen), sum(1 for ok in seen.values() if not ok))
 
     finished, failed_keys = set(skip), set()
 
