@@ -78,11 +78,37 @@ def compile_nlp(solver: ca.Function, key: str, cache: Path, cc: str, flags) -> P
 
 
 def library_path(funs: dict, cache: Path, flags) -> Path:
-    """Cache file of the compiled ``funs``: a hash of their serialized expressions, the casadi
-    version and the compiler flags (a sweep over take-off constants shares one library)."""
-    digest = hashlib.sha256("".join([ca.__version__, repr(list(flags))] + [
-        f"{name}:{f.serialize()}" for name, f in sorted(funs.items())]).encode()).hexdigest()[:20]
+    """Cache file of the compiled ``funs``: a hash of the casadi version, the compiler flags
+    and the functions (a sweep over take-off constants shares one library). A function is
+    hashed by its serialized expression, except one derived from another of ``funs``
+    (``<name>_jac``, ``_grad``, ``_hess`` of ``<name>``: the derivatives, whose serialization
+    took most of a solve's start-up), which is hashed by its :func:`_fingerprint`."""
+    parts = [ca.__version__, repr(list(flags))]
+    for name, f in sorted(funs.items()):
+        derived = "_" in name and name.rsplit("_", 1)[0] in funs
+        parts.append(f"{name}:{_fingerprint(f) if derived else f.serialize()}")
+    digest = hashlib.sha256("".join(parts).encode()).hexdigest()[:20]
     return cache / f"intervals_{digest}.so"
+
+
+def _fingerprint(f: ca.Function) -> str:
+    """What tells two functions derived from the same expression apart without serializing
+    them: their inputs' and outputs' names and sparsity, their instruction and free-variable
+    counts, and their values at one fixed, generic point (1/(k + 2.5) in input entry k)."""
+    text = [f.name(), str(f.n_instructions()), str(f.n_nodes()) if hasattr(f, "n_nodes")
+            else ""]
+    args = []
+    k = 0
+    for i in range(f.n_in()):
+        sp = f.sparsity_in(i)
+        text.append(f"{f.name_in(i)}:{sp.serialize()}")
+        n = sp.nnz()
+        args.append(ca.DM(sp, [1.0 / (k + j + 2.5) for j in range(n)]))
+        k += n
+    for i in range(f.n_out()):
+        text.append(f"{f.name_out(i)}:{f.sparsity_out(i).serialize()}")
+    text += [repr(ca.DM(v).nonzeros()) for v in f.call(args)]
+    return "|".join(text)
 
 
 def _write_sources(funs: dict, where: Path) -> list[Path]:

@@ -46,10 +46,7 @@ def versions() -> dict:
     out = {"ski_ocp": __version__, "casadi": _casadi_version(), "ipopt": ipopt_version(),
            "python": platform.python_version()}
     for dist in _NUMERIC_DEPENDENCIES:
-        try:
-            out[dist] = metadata.version(dist)
-        except metadata.PackageNotFoundError:
-            out[dist] = None
+        out[dist] = _version_of(dist)
     out["numpy"] = out["numpy"] or np.__version__
     out["platform"] = platform.platform()
     out["machine"] = platform.machine()
@@ -86,11 +83,26 @@ def git_revision() -> dict | None:
     return {"revision": sha, "dirty": bool(status)}
 
 
-def _casadi_version() -> str | None:
+# the module of a distribution whose name differs
+_MODULE_OF = {"pyyaml": "yaml"}
+
+
+def _version_of(dist: str) -> str | None:
+    """The version of a distribution: its module's ``__version__`` where the module is loaded
+    (the code that ran; a metadata look-up costs some 10 ms), else its installed metadata;
+    None where it is not installed."""
+    module = sys.modules.get(_MODULE_OF.get(dist, dist))
+    version = getattr(module, "__version__", None)
+    if isinstance(version, str):
+        return version
     try:
-        return metadata.version("casadi")
+        return metadata.version(dist)
     except metadata.PackageNotFoundError:
         return None
+
+
+def _casadi_version() -> str | None:
+    return _version_of("casadi")
 
 
 def ipopt_version() -> str:

@@ -48,10 +48,18 @@ def csv_text(columns: dict[str, np.ndarray], phase=None) -> str:
     buf = io.StringIO()
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(names + ([PHASE_COLUMN] if phase is not None else []))
-    labels = [None] * len(data) if phase is None else [str(x) for x in phase]
-    for row, label in zip(data, labels):
-        w.writerow([f"{v:.10g}" for v in row] + ([label] if label is not None else []))
-    return buf.getvalue()
+    # a row at a time through one format string ('%.10g' writes what format(v, '.10g') does;
+    # numbers need no CSV quoting): several times faster than a writer call per row
+    fmt = ",".join(["%.10g"] * len(names))
+    rows = [fmt % tuple(row) for row in data.tolist()]
+    if phase is None:
+        return buf.getvalue() + "".join(r + "\n" for r in rows)
+    fields = {}
+    for label in {str(x) for x in phase}:     # each distinct label quoted once, as csv does
+        one = io.StringIO()
+        csv.writer(one, lineterminator="").writerow([label])
+        fields[label] = one.getvalue()
+    return buf.getvalue() + "".join(f"{r},{fields[str(x)]}\n" for r, x in zip(rows, phase))
 
 
 def trajectory_text(columns: dict[str, np.ndarray], phases) -> str:
