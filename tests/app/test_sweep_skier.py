@@ -31,6 +31,9 @@ def _sweep(coarse, out, vary=V0, extra=(), **kw):
     plan = plan_sweep("skate-push-max-distance", vary=[vary],
                       overrides=coarse("skier") + list(extra),
                       out=out)
+    # (the best-branch check, one more cold solve per chain, has its own tests:
+    # tests/app/test_sweep_chain.py, and tests/app/test_sweep.py on the jumper)
+    kw.setdefault("branch_check", False)
     return run_sweep(plan, sensitivity=False, **kw)
 
 

@@ -45,14 +45,17 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
               connect_timeout: float = 20.0, formats=None,
-              predictor: str = "auto") -> SweepResult:
+              predictor: str = "auto", branch_check: bool = True) -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, the chain's studies (e.g. sensitivity.json) and README.md into
     ``plan.out``. ``continuation=False`` solves every point cold and ``sensitivity=False``
     skips the optional studies (for benchmarks); ``predictor``: how a point of a chain that
     predicts (optimal flights) is predicted from its neighbour: 'auto' (the default: the
     secant on a line of points, else the KKT tangent), 'tangent', 'secant', 'zeroth-order',
-    or 'none' (Ipopt from the neighbour's primal point); see ``ocp/continuation.py``."""
+    or 'none' (Ipopt from the neighbour's primal point); see ``ocp/continuation.py``.
+    ``branch_check`` (default True): each continued end of a chain is compared with a cold
+    solve there and the chain restarted where it followed a worse branch (docs/CONTINUATION.md,
+    "The best branch")."""
     if workers < 1:
         raise InputError("must be at least 1", field="--workers")
     out = plan.out = check_target(plan.out, owned=is_sweep_folder)
@@ -114,6 +117,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
             for t in tasks:
                 t["continuation"] = continuation
                 t["predictor"] = predictor
+                t["branch_check"] = branch_check
             results = executor.run(tasks, poll)
         killed = False
     finally:
