@@ -193,12 +193,17 @@ def test_the_split_of_an_end_to_end_solve_covers_its_stages_and_its_memory(stage
     assert split["solve"] == stages["ipopt_s"] and split["load"] == stages["loading_s"]
     assert stages["solver_peak_rss_mib"] > 50            # python + casadi at least
     assert stages["peak_rss_mib"] >= stages["solver_peak_rss_mib"] - 1.0
+    # CPU seconds: the stages' share of the process's own, never more than it used in all
+    cpu = stages["cpu_s"]
+    assert all(v >= 0 for v in cpu.values()) and cpu["task"] > 0
+    assert sum(cpu.values()) <= stages["cpu_total_s"] + 0.05
 
 
 def test_the_problem_table_prints_the_split_and_the_peak_memory(one_run):
     runs = [one_run]
     p = {"problem": "hubbard1989-optimal", "cold_cache_run_s": 9.0,
          "end_to_end_s": bench._summary([1.0]), "end_to_end_peak_rss_mb": bench._summary([120.0]),
+         "end_to_end_cpu_s": bench._summary([0.75]),
          "end_to_end_split_s": {k: bench._summary([0.1 * (i + 1)])
                                 for i, (k, _, _) in enumerate(bench_startup.SPLIT)}}
     for k in ("build_s", "solve_s", "iterations", "eval_share", "warm_s", "distance_m"):
@@ -210,5 +215,6 @@ def test_the_problem_table_prints_the_split_and_the_peak_memory(one_run):
     row = next(line for line in md.splitlines() if line.startswith("| hubbard1989-optimal |"))
     assert "| 0.10 / 0.20 / 0.30 / 0.40 / 0.50 / 0.60 |" in row
     assert "| 150 |" in row                                # the larger of the two peaks
+    assert "| 0.75 (0.75–0.75) |" in row                   # CPU seconds
     heavy_row = next(line for line in md.splitlines() if line.startswith("| heavy |"))
     assert "600 (above 500)" in heavy_row

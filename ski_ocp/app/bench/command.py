@@ -87,7 +87,8 @@ def _end_to_end(name: str, sets=(), bytecode=None) -> dict:
     except subprocess.CalledProcessError as err:
         return {"wall_s": float("nan"), "peak_rss_mb": float("nan"), "exit_code": err.returncode,
                 "split_s": {key: float("nan") for key, _, _ in bench_startup.SPLIT}}
-    return {"wall_s": run["total_s"], "peak_rss_mb": run["peak_rss_mib"],
+    return {"wall_s": run["total_s"], "cpu_s": run.get("cpu_total_s"),
+            "peak_rss_mb": run["peak_rss_mib"],
             "solver_peak_rss_mb": run.get("solver_peak_rss_mib"),
             "exit_code": 0 if run.get("success") else 1, "split_s": bench_startup.split(run)}
 
@@ -204,6 +205,7 @@ def bench_problem(name: str, repeat: int, quiet: bool = False, sets=()) -> dict:
            "jit_compile_s": (cold["wall_s"] - prep["wall_s"]) if prep.get("jit") else None,
            "runs": runs, "end_to_end": e2e,
            "end_to_end_s": _summary([e["wall_s"] for e in e2e]),
+           "end_to_end_cpu_s": _summary([e.get("cpu_s") for e in e2e]),
            "end_to_end_peak_rss_mb": _summary([e["peak_rss_mb"] for e in e2e]),
            "end_to_end_split_s": {key: _summary([e["split_s"][key] for e in e2e])
                                   for key, _, _ in bench_startup.SPLIT}}
@@ -315,18 +317,22 @@ def _problems_markdown(report: dict) -> str:
              "end, so that none outlives the command.", "",
              "| problem | build [s] | solve [s] | iterations | eval share | warm point [s] | "
              "end to end [s] | end to end: " + " / ".join(k for k, _, _ in bench_startup.SPLIT)
-             + " [s] | peak RSS [MiB] | first run, empty JIT cache [s] | distance [m] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             + " [s] | end to end, CPU [s] | peak RSS [MiB] | first run, empty JIT cache [s] | "
+             "distance [m] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for p in report["problems"]:
         lines.append(
             f"| {p['problem']} | {_spread(p['build_s'])} | {_spread(p['solve_s'])} | "
             f"{_spread(p['iterations'], '{:.0f}')} | {_spread(p['eval_share'], '{:.2f}')} | "
             f"{_spread(p['warm_s'])} | {_spread(p['end_to_end_s'], '{:.2f}')} | "
-            f"{_split_cell(p.get('end_to_end_split_s'))} | {_rss_cell(p)} | "
+            f"{_split_cell(p.get('end_to_end_split_s'))} | "
+            f"{_spread(p.get('end_to_end_cpu_s'), '{:.2f}')} | {_rss_cell(p)} | "
             f"{p['cold_cache_run_s']:.1f} | {_fmt(p['distance_m'], 'median', '{:.6f}')} |")
     lines += ["", "End to end split (medians): " + "; ".join(
                   f"{k}: {label}" for k, label, _ in bench_startup.SPLIT)
-              + " (`app/bench/startup.py` names the stages). Peak RSS: the largest resident "
+              + ". End to end, CPU: user + system seconds of that process (what other "
+              "processes on the cores do not inflate, unlike the wall times). Peak RSS: the "
+              "largest resident "
               "memory of the process that solves, over the timed runs (bench and end to end), "
               f"flagged above {RSS_LIMIT_MIB:.0f} MiB.", "",
               "Targets (medians): end to end ≤ 2.5 s (hubbard1989-optimal ≤ "

@@ -69,15 +69,20 @@ def _timed_casadi_external():
 def _worker(spec: dict) -> dict:
     """The stages of ``ski-ocp solve NAME --no-figures --out OUT`` in this fresh process."""
     marks = {"imported": time.time()}
+    cpu = {"imported": time.process_time()}      # CPU time of this process at the same marks
     problem, _ = problems.load(spec["problem"], list(spec.get("set", [])))
     marks["loaded"] = time.time()
+    cpu["loaded"] = time.process_time()
     task = sport_of(problem).task(problem.task)
     marks["task_imported"] = time.time()
+    cpu["task_imported"] = time.process_time()
     jit_spent = _timed_casadi_external()
     result = task(problem, None)
     marks["solved"] = time.time()
+    cpu["solved"] = time.process_time()
     save_result(result, spec["out"], figures=False)
     marks["written"] = time.time()
+    cpu["written"] = time.process_time()
     jit.finish_background(wait=True)   # as the command does: a first run's compilers finish
     s = result.summary
     build = float(s.get("build_time_s") or 0.0)
@@ -86,7 +91,11 @@ def _worker(spec: dict) -> dict:
     return {"marks": marks, "success": bool(result.success), "build_s": build - jit_load,
             "jit_load_s": jit_load, "ipopt_s": ipopt,
             "task_rest_s": marks["solved"] - marks["task_imported"] - build - ipopt,
-            "solver_peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
+            "solver_peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
+            # CPU seconds by stage: what a shared machine's waiting does not inflate
+            "cpu_s": {"imports": cpu["imported"], "loading": cpu["loaded"] - cpu["imported"],
+                      "task": cpu["solved"] - cpu["loaded"],
+                      "writing": cpu["written"] - cpu["solved"]}}
 
 
 def _env(bytecode: str | None = None) -> dict:
@@ -130,6 +139,7 @@ def solve_stages(name: str, sets=(), cwd=None, bytecode=None) -> dict:
             text = stdout.read()
     out = json.loads(text.strip().splitlines()[-1])
     out["peak_rss_mib"] = usage.ru_maxrss / 1024.0
+    out["cpu_total_s"] = usage.ru_utime + usage.ru_stime
     m = out.pop("marks")
     out.update(imports_s=m["imported"] - launched, loading_s=m["loaded"] - m["imported"],
                task_import_s=m["task_imported"] - m["loaded"],
@@ -140,10 +150,13 @@ def solve_stages(name: str, sets=(), cwd=None, bytecode=None) -> dict:
 
 # the split of an end-to-end solve that ``ski-ocp bench`` prints per problem: (column, label,
 # the stages of STAGES it adds up)
-SPLIT = (("import", "import", ("imports_s", "task_import_s")), ("load", "load", ("loading_s",)),
-         ("build", "build", ("build_s", "jit_load_s")), ("solve", "solve", ("ipopt_s",)),
-         ("check", "guess, checks, tables", ("task_rest_s",)),
-         ("write", "write", ("writing_s", "exit_s")))
+SPLIT = (("import", "the interpreter and the imports, the sport's task modules included",
+          ("imports_s", "task_import_s")),
+         ("load", "the problem file read and validated", ("loading_s",)),
+         ("build", "the NLP and its solver (the JIT library loaded)", ("build_s", "jit_load_s")),
+         ("solve", "Ipopt", ("ipopt_s",)),
+         ("check", "the rest of the task: guess, accuracy checks, tables", ("task_rest_s",)),
+         ("write", "the result folder written, and the exit", ("writing_s", "exit_s")))
 
 
 def split(run: dict) -> dict:
