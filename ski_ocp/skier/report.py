@@ -86,7 +86,8 @@ def push_table(results_dir: Path, names) -> list[str]:
     return ["Push problems (docs/MODELLING.md): CoM X distance over the stroke plus the "
             "following glide, with the no-push reference (leg held at l = 0.5 m) in brackets; "
             "energy budget in J (push + drivers − friction − drag − potential change = kinetic "
-            "change); position drift at the nodes, drift-free method / Baumgarte variant.", "",
+            "change); position drift at the nodes, drift-free method / Baumgarte variant (solved "
+            "beside it with `--set control.checks=full`; — where it was not).", "",
             "| problem | distance + glide | gain | mean CoM X speed | peak F_leg | push | "
             "drivers | friction loss | drag loss | potential change | kinetic change | "
             "balance residual | node drift: drift-free / Baumgarte |",
