@@ -12,7 +12,10 @@ one run's (``os.wait4`` gives each child's own rusage). Per problem:
 - Ipopt iterations, the optimum (distance) to show that every run found the same point;
 - ``warm_s``: one sweep point warm-started from the solution (for the problems whose sport
   measures one: its bench module's ``measure``, e.g. take-off vx + 0.5 m/s);
-- ``end_to_end_s``: ``ski-ocp solve NAME --no-figures`` from process start to exit.
+- ``end_to_end_s``: what ``ski-ocp solve NAME --no-figures`` runs, in a fresh process from its
+  start to its exit (the start-up worker, ``app/bench/startup.py``), split into import, load,
+  build, solve, check and write (``end_to_end_split_s``), with its CPU seconds
+  (``end_to_end_cpu_s``) and peak resident memory.
 
 The JIT library (``solver.jit``, default ``auto``) is compiled once before the timed runs: the
 timed runs are those of a user whose cache is warm, which is every run after the first on a
