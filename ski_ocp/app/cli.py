@@ -196,9 +196,17 @@ def _json_error(args, message, code):
         print(json.dumps({"error": message, "exit_code": code}))
 
 
-def _finish_jit(args, wait: bool) -> None:
+def _jit_builds() -> tuple:
+    """The background JIT builds already running when a command starts (a process that runs
+    several commands, e.g. through the API or tests: each waits only for its own)."""
+    jit = sys.modules.get(JIT_MODULE)
+    return () if jit is None else jit.background_builds()
+
+
+def _finish_jit(args, wait: bool, earlier: tuple = ()) -> None:
     """Wait for (``wait``) or stop the JIT compilers a command started in the background; a
-    command that never loaded the JIT module started none."""
+    command that never loaded the JIT module started none, and builds of earlier commands
+    (``earlier``) are not this command's."""
     jit = sys.modules.get(JIT_MODULE)
     if jit is None:
         return
@@ -208,21 +216,22 @@ def _finish_jit(args, wait: bool) -> None:
             print("ski-ocp: JIT: finishing the compiled NLP library for later runs (first run "
                   "only; Ctrl-C skips it)", file=sys.stderr)
     if wait:
-        jit.finish_background(wait=True, on_wait=note)
+        jit.finish_background(wait=True, on_wait=note, skip=earlier)
     else:
-        jit.finish_background(wait=False)
+        jit.finish_background(wait=False, skip=earlier)
 
 
 def main(argv=None) -> int:
     args = parser().parse_args(argv)
+    earlier = _jit_builds()
     try:
         with interrupts_caught():
             try:
                 code = resolve(args.func)(args)
-                _finish_jit(args, wait=True)
+                _finish_jit(args, wait=True, earlier=earlier)
                 return code
             finally:
-                _finish_jit(args, wait=False)   # after an error or Ctrl-C: none left
+                _finish_jit(args, wait=False, earlier=earlier)   # after an error or Ctrl-C: none left
     except InputError as err:
         error(str(err))
         _json_error(args, str(err), EXIT_INPUT)

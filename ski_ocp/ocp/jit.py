@@ -306,20 +306,28 @@ def compile_in_background(funs: dict, cache: Path, cc: str, flags) -> str:
     return f"JIT: compiling {target.name} in the background (beside the solve) for later solves"
 
 
-def background_running() -> bool:
-    """True while a background build of this process is still compiling."""
-    return any(b.running for b in _BUILDS)
+def background_running(skip=()) -> bool:
+    """True while a background build of this process (other than those in ``skip``) is
+    still compiling."""
+    return any(b.running for b in _BUILDS if b not in skip)
 
 
-def finish_background(wait: bool = True, on_wait=None) -> None:
+def background_builds() -> tuple:
+    """This process's background builds so far (a command passes them as ``skip`` to
+    :func:`finish_background`, so it waits only for the builds it started itself)."""
+    return tuple(_BUILDS)
+
+
+def finish_background(wait: bool = True, on_wait=None, skip=()) -> None:
     """Wait for this process's background builds (``on_wait()`` is called once first if one
     is still running, e.g. to print a progress line) or, with ``wait=False`` or on Ctrl-C,
-    cancel them: no compiler outlives the command."""
+    cancel them: no compiler outlives the command. Builds in ``skip`` (started before the
+    command, by an earlier command of the same process) are left alone."""
     try:
-        if wait and background_running():
+        if wait and background_running(skip):
             if on_wait is not None:
                 on_wait()
-            for b in list(_BUILDS):
+            for b in [b for b in _BUILDS if b not in skip]:
                 while b.running:
                     b.thread.join(timeout=0.2)  # short joins: Ctrl-C is seen at once
     except BaseException:
@@ -327,7 +335,7 @@ def finish_background(wait: bool = True, on_wait=None) -> None:
         raise
     finally:
         if not wait:
-            for b in list(_BUILDS):
+            for b in [b for b in _BUILDS if b not in skip]:
                 b.cancel()
         _BUILDS[:] = [b for b in _BUILDS if b.running]
 

@@ -70,3 +70,29 @@ def test_ctrl_c_while_the_library_compiles_kills_the_compilers(tmp_path, ski_ocp
     assert _processes_mentioning(str(tmp_path / "slow-cc")) == []
     assert not list((cache / "jit").glob("*.building"))
     assert not list((cache / "jit").glob("intervals_*.so")), "a killed build left a library"
+
+
+class _FakeBuild:
+    """A background JIT build still compiling, as an earlier command of the same process
+    leaves one (the API or a test runner runs several commands in one process)."""
+
+    def __init__(self):
+        self.running, self.cancelled = True, False
+
+    def cancel(self):
+        self.cancelled, self.running = True, False
+
+
+def test_a_command_waits_only_for_the_jit_builds_it_started(capsys, monkeypatch):
+    """A failing validate after an earlier command's background compile: no 'finishing the
+    compiled library' line (the error stays one line) and the earlier build is neither
+    waited for nor cancelled by this command."""
+    from ski_ocp.app import cli
+    from ski_ocp.ocp import jit
+
+    earlier = _FakeBuild()
+    monkeypatch.setattr(jit, "_BUILDS", [earlier])
+    code = cli.main(["validate", "no-such-problem-anywhere"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1 and "JIT" not in err[0]
+    assert earlier.running and not earlier.cancelled
