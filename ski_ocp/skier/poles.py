@@ -27,23 +27,30 @@ Everything symbolic is a casadi expression of the skier's coordinates ``q`` (and
 the pole force ``F_p`` and the tip position, the symbols of :class:`Poles`; a phase of the OCP
 engine maps them to its control and parameters: :func:`declare_poling` (before the phase's
 dynamics) and :func:`constrain_poling` (after them) add the poling phase to a statement, and
+:class:`PoleForces` puts both into a push or cycle statement as its further forces:
 :func:`poled_push_ocp` is the push stroke of ``skier/push.py`` with the poles pushing through
-the whole stroke (one phase; the stroke as a poling phase and a leg-only phase is the next step).
+the whole stroke, ``skier/v2.py`` the steady cycle whose stroke is a poling phase and a
+leg-only phase.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.ocp import OCP
-from ski_ocp.ocp.dae import MultibodyDAE, add_multibody_dynamics
 from ski_ocp.skier.model import Skier
-from ski_ocp.skier.push import PushSettings, guess_from_reference
+from ski_ocp.skier.push import (
+    ExtraForces,
+    PushOCP,
+    PushSettings,
+    build_push_ocp,
+    guess_from_reference,
+)
 
 SHOULDER = (0.15, 0.0, 0.45)       # the point between the shoulders in body 3's frame [m]
 NO_LATERAL_SLIP = "ski_snow.no_lateral_slip"   # the ski's constraint across its line
@@ -392,82 +399,66 @@ def constrain_poling(ocp: OCP, mv, pv: PolingVariables, work_scale: float = 100.
     return W
 
 
-@dataclass
-class PoledPush:
-    """The push stroke of ``skier/push.py`` with a poling phase over the whole stroke."""
-    ocp: OCP
-    mv: object
-    skier: Skier
-    poling: PolingVariables
-    F_leg: ca.SX
-    W_push: ca.SX
-    settings: PushSettings
-    constants: dict
+class PoleForces(ExtraForces):
+    """The poles as further forces of a push or cycle statement (``push.ExtraForces``): the
+    poling phase's control and parameters (:func:`declare_poling`), the pole force's
+    generalised force in the dynamics, then the plant, the reach and the poles' work
+    (:func:`constrain_poling`) with the arms' share of the budget,
+    ``W_pole <= max_work_share work_bound``.
 
-
-def poled_push_ocp(st: PushSettings, poles: PoleSettings | None = None) -> PoledPush:
-    """The push problem of ``skier/push.py`` (task max-distance) with the poles pushing from
-    its start: the leg's and the poles' forces in the dynamics, the budget
-    ``W_push + W_pole <= max_work`` and ``W_pole <= max_work_share max_work``.
-
-    The statement repeats the push's (``push.build_push_ocp``: friction and drag linear in
-    their constants, the same scales) with the poles' generalised force added, since the push
-    statement takes no further forces; with ``F_p`` bounded to zero its optimum is the push's.
+    Parameters
+    ----------
+    settings : PoleSettings, optional
+    psi, slope : optional
+        The track plane's yaw and slope as model symbols of the statement's skier (the cycle's
+        symbolic yaw and slope); default the skier's own.
     """
+
+    def __init__(self, settings: PoleSettings | None = None, psi=None, slope=None):
+        self.settings = settings or PoleSettings()
+        self.psi, self.slope = psi, slope
+        self.poles: Poles | None = None
+        self.poling: PolingVariables | None = None
+
+    def declare(self, ocp: OCP, skier: Skier, q0) -> tuple:
+        self.poles = pm = Poles(skier, self.settings, psi=self.psi, slope=self.slope)
+        tip0, l0 = None, 1.0
+        if q0 is not None and not _symbolic_plant(pm):
+            tip0, l0, _ = (np.array(x).ravel() for x in pm.plant_function()(q0))
+            l0 = float(l0[0])
+        self.poling = declare_poling(ocp, pm, tip_init=tip0, plant_length_init=l0)
+        return pm.generalised_force, self.poling.extra
+
+    def constrain(self, ocp: OCP, mv, work_bound) -> ca.SX:
+        W_pole = constrain_poling(ocp, mv, self.poling)
+        ocp.subject_to_final(W_pole - self.settings.max_work_share * work_bound, -np.inf, 0.0,
+                             scale=100.0, name="pole work share")
+        return W_pole
+
+
+def _symbolic_plant(pm: Poles) -> bool:
+    return any(isinstance(x, ca.SX) and not x.is_constant() for x in (pm.psi, pm.slope))
+
+
+def poled_push_ocp(st: PushSettings, poles: PoleSettings | None = None) -> PushOCP:
+    """The push problem of ``skier/push.py`` (task max-distance) with the poles pushing from
+    its start: ``push.build_push_ocp`` with the pole force (:class:`PoleForces`), the budget
+    ``W_push + W_pole <= max_work`` and ``W_pole <= max_work_share max_work``; with ``F_p``
+    bounded to zero its optimum is the push's. The returned statement's ``forces`` holds the
+    poles (``forces.poles``, ``forces.poling``)."""
     if st.task != "max-distance":
         raise InputError(f"the poled push solves max-distance, not {st.task!r}", field="task")
-    skier = Skier(replace(st.params, mu=1.0, CdA=1.0))
-    s, p = skier.system, skier.params
-    pm = Poles(skier, poles)
-    F_m, mu_m, cda_m = ca.SX.sym("F_leg_model"), ca.SX.sym("mu_model"), ca.SX.sym("CdA_model")
-    lam = ca.SX.sym("lam", s.m)
-    N = (skier.normal_force_from_multipliers(lam) if p.normal_force == "constraint"
-         else p.body_weight)
-    Q = (sum(s.point_force(b, ca.DM([0, 0, -b.mass * p.g])) for b in s.bodies)
-         + s.point_force(skier.ski, mu_m * skier.friction_force(N))
-         + s.point_force(skier.upper, cda_m * skier.drag_force())
-         + skier.leg_force(F_m) + pm.generalised_force + s.quadratic_velocity_vector())
-    dae = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Q, s.C(), s.constraint_names)
-
-    q0, qd0 = Skier(st.params).consistent_actuated_state(st.v0, st.extension0, 0.0)
-    tip0, l0, _ = (np.array(x).ravel() for x in pm.plant_function()(q0))
-    ocp = OCP()
-    ocp.fixed_time(st.params.duration)
-    mu_c, cda_c = ocp.constant("mu", 1, st.mu), ocp.constant("CdA", 1, st.CdA)
-    work_c = ocp.constant("max_work", 1, st.max_work)
-    glide_c = ocp.constant("glide_time", 1, st.glide_time)
-    q_init, v_init = ocp.constant("q_init", s.n, q0), ocp.constant("v_init", s.n, qd0)
-    bw = p.body_weight
-    F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
-    pv = declare_poling(ocp, pm, tip_init=tip0, plant_length_init=float(l0[0]))
-    mv = add_multibody_dynamics(ocp, dae, st.dae,
-                                extra={F_m: F, mu_m: mu_c, cda_m: cda_c, **pv.extra},
-                                q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
-                                q_init=q0, v_init=qd0)
-    W = ocp.state("W_push", scale=100.0, kind="energy")
-    ocp.set_der(W, F * mv.expr(skier.slider_rate()))
-    ocp.initial_state(mv.q, q_init)
-    ocp.initial_state(mv.v, v_init)
-    ocp.initial_state(W, 0.0)
-    lo, hi = st.extension_bounds
-    ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
-    W_pole = constrain_poling(ocp, mv, pv)
-    ocp.subject_to_final(W + W_pole - work_c, -np.inf, 0.0, scale=100.0, name="work budget")
-    ocp.subject_to_final(W_pole - pm.settings.max_work_share * work_c, -np.inf, 0.0,
-                         scale=100.0, name="pole work share")
-    com, vcom = mv.expr(s.centre_of_mass()), mv.expr(s.centre_of_mass_velocity())
-    x0_cm = float(np.asarray(ca.Function("c", [s.q], [s.centre_of_mass()])(q0)).ravel()[0])
-    ocp.minimize_mayer(-(com[0] - x0_cm + vcom[0] * glide_c), name="-distance")
-    constants = {"mu": st.mu, "CdA": st.CdA, "max_work": st.max_work,
-                 "glide_time": st.glide_time, "q_init": q0, "v_init": qd0}
-    return PoledPush(ocp, mv, skier, pv, F, W, st, constants)
+    forces = PoleForces(poles)
+    po = build_push_ocp(st, forces=forces)
+    po.forces = forces
+    return po
 
 
-def poled_push_guess(pp: PoledPush, reference) -> dict:
+def poled_push_guess(pp: PushOCP, reference) -> dict:
     """The push's guess from its no-push stroke (``push.guess_from_reference``), the poles
     idle and planted from the start posture."""
     g = guess_from_reference(pp, reference)
-    tip, l0, _ = (np.array(x).ravel() for x in pp.poling.poles.plant_function()(g["q"][0]))
+    tip, l0, _ = (np.array(x).ravel() for x in pp.forces.poles.plant_function()(g["q"][0]))
     g.update({"F_pole": np.zeros(reference.t.size), "W_pole": np.zeros(reference.t.size),
               "pole_tip": tip, "pole_plant_length": float(l0[0])})
     return g

@@ -189,6 +189,7 @@ class PushOCP:
     constants: dict            # name -> value used at build
     # (intervals, status, iterations, solve_s) per solve
     stages: list = field(default_factory=list)
+    forces: object = None      # the statement's ExtraForces (the poles), if any
 
 
 class ModelSymbols(NamedTuple):
@@ -231,17 +232,33 @@ def _forces(skier: Skier, F_sym, mu_sym, cda_sym, lam) -> PushForces:
     return PushForces(Q, N, f_fric, f_drag)
 
 
-def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> PushOCP:
-    """The OCP of ``st.task``; ``reference`` (the no-push stroke) is needed for min-effort."""
+class ExtraForces:
+    """Further generalised forces on the skier in a push or cycle statement (the poles,
+    ``skier/poles.py``): :meth:`declare` adds their controls and parameters to the statement
+    before its dynamics and returns the generalised force (model symbols, 18) with the map of
+    its own model symbols to OCP symbols (``add_multibody_dynamics(..., extra=...)``);
+    :meth:`constrain` adds their constraints after the dynamics and returns their work on the
+    skier (an OCP expression at the final time, 0 for none), which the statement's work budget
+    counts beside the leg's."""
+
+    def declare(self, ocp: OCP, skier: Skier, q0) -> tuple:
+        raise NotImplementedError
+
+    def constrain(self, ocp: OCP, mv, work_bound) -> ca.SX:
+        raise NotImplementedError
+
+
+def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None,
+                   forces: ExtraForces | None = None) -> PushOCP:
+    """The OCP of ``st.task``; ``reference`` (the no-push stroke) is needed for min-effort.
+    ``forces`` adds further generalised forces (the poles) to the dynamics and their work to
+    the budget ``int F_leg d' dt + W_extra <= max_work``; without them, the push alone."""
     method = dae or st.dae
     unit = replace(st.params, mu=1.0, CdA=1.0)
     skier = Skier(unit)
     s = skier.system
     F_sym, mu_sym, cda_sym, lam = _model_symbols(skier)
     Q, N, f_fric, f_drag = _forces(skier, F_sym, mu_sym, cda_sym, lam)
-    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"] + s.quadratic_velocity_vector()
-    dae_model = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Qtot, s.C(), s.constraint_names)
-
     q0, qd0 = Skier(st.params).consistent_actuated_state(st.v0, st.extension0, 0.0)
     ocp = OCP(name="stroke")
     T = st.params.duration
@@ -254,8 +271,14 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
     v_init = ocp.constant("v_init", s.n, qd0)
     bw = st.params.body_weight
     F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
-    mv = add_multibody_dynamics(ocp, dae_model, method,
-                                extra={F_sym: F, mu_sym: mu_c, cda_sym: cda_c},
+    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"]
+    extra = {F_sym: F, mu_sym: mu_c, cda_sym: cda_c}
+    if forces is not None:
+        Q_extra, extra_map = forces.declare(ocp, skier, q0)
+        Qtot, extra = Qtot + Q_extra, {**extra, **extra_map}
+    Qtot = Qtot + s.quadratic_velocity_vector()
+    dae_model = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Qtot, s.C(), s.constraint_names)
+    mv = add_multibody_dynamics(ocp, dae_model, method, extra=extra,
                                 q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
                                 q_init=q0, v_init=qd0)
     W = ocp.state("W_push", scale=100.0, kind="energy")
@@ -266,7 +289,8 @@ def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None) -> 
     ocp.initial_state(W, 0.0)
     lo, hi = st.extension_bounds
     ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
-    ocp.subject_to_final(W - work_c, -np.inf, 0.0, scale=100.0, name="work budget")
+    W_extra = 0.0 if forces is None else forces.constrain(ocp, mv, work_c)
+    ocp.subject_to_final(W + W_extra - work_c, -np.inf, 0.0, scale=100.0, name="work budget")
     com, vcom = mv.expr(s.centre_of_mass()), mv.expr(s.centre_of_mass_velocity())
     x0_cm = float(np.asarray(ca.Function("c", [s.q], [s.centre_of_mass()])(q0)).ravel()[0])
     constants = {"mu": st.mu, "CdA": st.CdA, "max_work": st.max_work, "glide_time": st.glide_time,

@@ -286,7 +286,7 @@ def test_poled_push_solves_with_the_tips_planted_the_reach_and_the_budgets_held(
     ref = push.reference_stroke(st)
     poles = PoleSettings()
     pp, sol = _solve_poled(st, poles, ref)
-    pm = pp.poling.poles
+    pm = pp.forces.poles
     s = pp.skier.system
     q = np.atleast_2d(sol.states["q"])
     tip = np.ravel(sol.parameters["pole_tip"])
