@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field, replace
+from typing import NamedTuple
 
 import casadi as ca
 import numpy as np
@@ -45,6 +46,7 @@ from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.skier.build import CYCLE_TASK, SkierSetup
 from ski_ocp.skier.model import SkaterParameters, Skier
+from ski_ocp.skier.poles import PoleSettings
 from ski_ocp.skier.push import (
     Resistances,
     _forces,
@@ -80,6 +82,9 @@ class CycleSettings(Resistances):
     intervals: int
     ipopt: dict
     jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
+    poles: PoleSettings | None = None  # V2 skating (skier/v2.py); None: the leg alone
+    pole_intervals: int = 6           # the poling phase's mesh
+    pole_duration_guess: float | None = None
 
     @property
     def duration(self) -> float:
@@ -105,7 +110,14 @@ def settings(setup: SkierSetup) -> CycleSettings:
     tr = setup.transcription
     # the push problems' solver settings (see push.skier_solver)
     ipopt, jit = skier_solver(s)
-    return CycleSettings(params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
+    pl = problem.poles
+    poles = None if pl is None else PoleSettings(
+        length=pl.length, reach=pl.reach, plant_angle_deg=pl.plant_angle_deg,
+        max_force_body_weights=pl.max_force_body_weights, max_work_share=pl.max_work_share,
+        min_duration=pl.min_duration, max_duration=pl.max_duration)
+    extra = {} if pl is None else {"poles": poles, "pole_intervals": pl.intervals,
+                                   "pole_duration_guess": pl.duration_guess}
+    return CycleSettings(**extra, params=params, yaw=float(yaw), yaw_free=cy.free_yaw,
                          yaw_bounds=(float(yaw_lo), float(yaw_hi)),
                          slope=float(np.radians(problem.stroke.track_slope_deg)),
                          power=cy.power_w, extension0=l0, extension_bounds=(lo, hi),
@@ -143,48 +155,116 @@ def _driver_power(skier: Skier, lam):
     return {c.name: -lam[k] * Cq_v[k] for k, c in enumerate(s.constraints) if c.rheonomic}
 
 
+@dataclass
+class StrokeModel:
+    """The stroke's model in its own symbols: the skier built per unit friction coefficient and
+    drag area with a symbolic yaw and slope, its symbols (``F, mu, CdA, psi, slope, lam``) and
+    forces (``push._forces``)."""
+    skier: Skier
+    symbols: dict
+    forces: object
+
+
+def stroke_model(st: CycleSettings) -> StrokeModel:
+    psi_m, slope_m = ca.SX.sym("psi_model"), ca.SX.sym("slope_model")
+    unit = replace(st.params, mu=1.0, CdA=1.0)
+    skier = Skier(unit, yaw=psi_m, slope=slope_m)
+    F_m, mu_m, cda_m, lam = _model_symbols(skier)
+    return StrokeModel(skier, {"F": F_m, "mu": mu_m, "CdA": cda_m, "psi": psi_m,
+                               "slope": slope_m, "lam": lam},
+                       _forces(skier, F_m, mu_m, cda_m, lam))
+
+
+def declare_cycle_constants(ocp: OCP, st: CycleSettings) -> dict:
+    """The stroke statement's constants (mu, CdA, the power, the slope) and the yaw (a
+    parameter when free), as OCP symbols by the model symbols' names."""
+    out = {"mu": ocp.constant("mu", 1, st.mu), "CdA": ocp.constant("CdA", 1, st.CdA),
+           "power": ocp.constant("power_w", 1, st.power),
+           "slope": ocp.constant("track_slope", 1, st.slope)}
+    if st.yaw_free:
+        out["psi"] = ocp.parameter("ski_yaw", lb=st.yaw_bounds[0], ub=st.yaw_bounds[1],
+                                   init=st.yaw, scale=0.1)
+    else:
+        out["psi"] = ocp.constant("ski_yaw", 1, st.yaw)
+    return out
+
+
+def stroke_dynamics(ocp: OCP, st: CycleSettings, model: StrokeModel, c: dict, forces=None,
+                    time_offset=None, v0_guess: float | None = None):
+    """The stroke's leg force, dynamics, work state and extension bounds in ``ocp`` (after
+    :func:`declare_cycle_constants`, whose symbols ``c`` are).
+
+    ``forces`` (a ``push.ExtraForces``, the poles) adds its generalised force to the dynamics
+    (declared before them) and its power to the budget's work; ``time_offset`` (an OCP
+    expression) is the phase's start within the stroke, so that the driver laws see the
+    stroke's time ``t + time_offset`` (a phase after the first). Returns a
+    :class:`StrokeDynamics`: ``W_budget' = F_leg d' +`` the drivers' power ``+`` the further
+    forces' power."""
+    skier, sym, fr = model.skier, model.symbols, model.forces
+    s = skier.system
+    Q = fr.Q
+    posture = StartPosture.of(st.params, st.extension0)
+    bw = st.params.body_weight
+    F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
+    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"]
+    extra = {sym["F"]: F, sym["mu"]: c["mu"], sym["CdA"]: c["CdA"], sym["psi"]: c["psi"],
+             sym["slope"]: c["slope"]}
+    if forces is not None:
+        Q_extra, extra_map = forces.declare(ocp, skier, None)
+        Qtot, extra = Qtot + Q_extra, {**extra, **extra_map}
+    Qtot = Qtot + s.quadratic_velocity_vector()
+    M, C = s.mass_matrix(), s.C()
+    if time_offset is not None:
+        tau = ca.SX.sym("stroke_time_offset")
+        M, Qtot, C = (ca.substitute(x, s.t, s.t + tau) for x in (M, Qtot, C))
+        extra[tau] = time_offset
+    dae_model = MultibodyDAE(s.q, s.qd, s.t, sym["lam"], M, Qtot, C, s.constraint_names)
+    v0 = st.v0_guess if v0_guess is None else v0_guess
+    q0_guess = np.array(ca.DM(posture.coordinates(st.yaw))).ravel()
+    qd0_guess = np.array(ca.DM(posture.rates(st.yaw, st.slope, v0))).ravel()
+    mv = add_multibody_dynamics(ocp, dae_model, st.dae, extra=extra,
+                                q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
+                                q_init=q0_guess, v_init=qd0_guess)
+    # one state for the budget's work, push plus drivers (their parts come from quadrature)
+    W = ocp.state("W_budget", scale=100.0, kind="energy")
+    drivers = sum(_driver_power(skier, sym["lam"]).values())
+    if time_offset is not None:
+        drivers = ca.substitute(drivers, s.t, s.t + tau)
+    rate = F * mv.expr(skier.slider_rate()) + mv.expr(drivers)
+    if forces is not None:
+        rate = rate + forces.power(mv)
+    ocp.set_der(W, rate)
+    lo, hi = st.extension_bounds
+    ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
+    return StrokeDynamics(F, mv, W, dae_model, tau if time_offset is not None else None)
+
+
+class StrokeDynamics(NamedTuple):
+    """What :func:`stroke_dynamics` declared: the leg force, the multibody variables, the
+    budget's work state, the DAE in model symbols and the model symbol of the time offset
+    (None without one)."""
+    F: ca.SX
+    mv: object
+    W: ca.SX
+    dae: MultibodyDAE
+    offset: ca.SX | None
+
+
 def build_cycle_ocp(st: CycleSettings, formulation: str | None = None) -> CycleOCP:
     """The stroke's OCP in either formulation (see the module doc)."""
     form = formulation or st.formulation
     if form not in FORMULATIONS:
         raise InputError(f"must be one of {FORMULATIONS}, got {form!r}", field="cycle.formulation")
-    psi_m, slope_m = ca.SX.sym("psi_model"), ca.SX.sym("slope_model")
-    unit = replace(st.params, mu=1.0, CdA=1.0)
-    skier = Skier(unit, yaw=psi_m, slope=slope_m)
-    s = skier.system
-    F_m, mu_m, cda_m, lam = _model_symbols(skier)
-    Q, N, f_fric, f_drag = _forces(skier, F_m, mu_m, cda_m, lam)
-    Qtot = Q["gravity"] + Q["friction"] + Q["drag"] + Q["leg"] + s.quadratic_velocity_vector()
-    dae_model = MultibodyDAE(s.q, s.qd, s.t, lam, s.mass_matrix(), Qtot, s.C(), s.constraint_names)
+    model = stroke_model(st)
+    skier, sym = model.skier, model.symbols
     posture = StartPosture.of(st.params, st.extension0)
 
     ocp = OCP(name=PHASE)
     T = st.duration
     ocp.fixed_time(T)
-    mu_c = ocp.constant("mu", 1, st.mu)
-    cda_c = ocp.constant("CdA", 1, st.CdA)
-    power_c = ocp.constant("power_w", 1, st.power)
-    slope_c = ocp.constant("track_slope", 1, st.slope)
-    if st.yaw_free:
-        psi = ocp.parameter("ski_yaw", lb=st.yaw_bounds[0], ub=st.yaw_bounds[1], init=st.yaw,
-                            scale=0.1)
-    else:
-        psi = ocp.constant("ski_yaw", 1, st.yaw)
-    bw = st.params.body_weight
-    F = ocp.control("F_leg", lb=0.0, ub=st.max_force, scale=bw, init=0.9 * bw)
-    q0_guess = np.array(ca.DM(posture.coordinates(st.yaw))).ravel()
-    qd0_guess = np.array(ca.DM(posture.rates(st.yaw, st.slope, st.v0_guess))).ravel()
-    mv = add_multibody_dynamics(ocp, dae_model, st.dae,
-                                extra={F_m: F, mu_m: mu_c, cda_m: cda_c, psi_m: psi,
-                                       slope_m: slope_c},
-                                q_scale=1.0, v_scale=1.0, lam_scale=100.0, residual_scale=100.0,
-                                q_init=q0_guess, v_init=qd0_guess)
-    # one state for the budget's work, push plus drivers (their parts come from quadrature)
-    W = ocp.state("W_budget", scale=100.0, kind="energy")
-    ocp.set_der(W, F * mv.expr(skier.slider_rate())
-                + mv.expr(sum(_driver_power(skier, lam).values())))
-    lo, hi = st.extension_bounds
-    ocp.subject_to_path(mv.expr(skier.extension_length()), lo, hi, name="extension")
+    c = declare_cycle_constants(ocp, st)
+    psi, slope_c, power_c = c["psi"], c["slope"], c["power"]
+    F, mv, W, _, _ = stroke_dynamics(ocp, st, model, c)
     ocp.subject_to_final(W - power_c * T, -np.inf, 0.0, scale=100.0, name="work budget")
     v3_T = mv.v[12:15]
     v0_plus = ca.dot(v3_T, ski_direction(psi, slope_c, -1))
@@ -200,12 +280,11 @@ def build_cycle_ocp(st: CycleSettings, formulation: str | None = None) -> CycleO
         ocp.minimize_mayer(-v0, name="-v0")
     else:
         ocp.minimize_mayer(-v0_plus, name="-v0")
-    outputs, names = _output_function(skier, F_m, mu_m, cda_m, psi_m, slope_m, lam, f_fric,
-                                      f_drag)
-    return CycleOCP(ocp, mv, skier, st, form, posture,
-                    {"F": F_m, "mu": mu_m, "CdA": cda_m, "psi": psi_m, "slope": slope_m,
-                     "lam": lam},
-                    {"F": F, "mu": mu_c, "CdA": cda_c, "psi": psi, "slope": slope_c},
+    outputs, names = _output_function(skier, sym["F"], sym["mu"], sym["CdA"], sym["psi"],
+                                      sym["slope"], sym["lam"], model.forces.friction,
+                                      model.forces.drag)
+    return CycleOCP(ocp, mv, skier, st, form, posture, dict(sym),
+                    {"F": F, "mu": c["mu"], "CdA": c["CdA"], "psi": psi, "slope": slope_c},
                     outputs, names, constants)
 
 

@@ -435,6 +435,9 @@ class PoleForces(ExtraForces):
                              scale=100.0, name="pole work share")
         return W_pole
 
+    def power(self, mv) -> ca.SX:
+        return self.poling.F * self.poling.expr(mv, self.poles.rate)
+
 
 def _symbolic_plant(pm: Poles) -> bool:
     return any(isinstance(x, ca.SX) and not x.is_constant() for x in (pm.psi, pm.slope))

@@ -247,6 +247,10 @@ class ExtraForces:
     def constrain(self, ocp: OCP, mv, work_bound) -> ca.SX:
         raise NotImplementedError
 
+    def power(self, mv) -> ca.SX:
+        """Their power on the skier, an OCP expression (after :meth:`declare`)."""
+        raise NotImplementedError
+
 
 def build_push_ocp(st: PushSettings, reference=None, dae: str | None = None,
                    forces: ExtraForces | None = None) -> PushOCP:

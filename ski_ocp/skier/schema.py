@@ -111,6 +111,37 @@ class CycleControl(_Strict):
     _order = field_validator("yaw_bounds_deg")(_check_interval)
 
 
+class PolesSection(_Strict):
+    """Both poles pushing together in a V2 (G3) stroke (task cycle-max-speed;
+    docs/MODELLING.md, "Skating with poles"): the stroke becomes a poling phase of free
+    duration and a leg-only phase."""
+    length: Finite = Field(1.55, gt=0, le=MAX_LENGTH,
+        description="pole length [m] (about 0.88 of the skier's height)")
+    reach: Finite = Field(0.65, ge=0, le=MAX_LENGTH,
+        description="the arms' reach: l(0) <= l <= l(0) + reach, l = |shoulder - tip| [m]")
+    plant_angle_deg: Finite = Field(75.0, gt=0, lt=90,
+        description="angle of the line tip -> shoulder with the track plane at the plant [deg]")
+    max_force_body_weights: Finite = Field(0.6, ge=0, le=20,
+        description="bound of the pole force F_p (both poles) [m g] (ski_ocp's default)")
+    max_work_share: Finite = Field(0.5, ge=0, le=1,
+        description="the poles' work at most this share of the budget P T (ski_ocp's default)")
+    min_duration: Finite = Field(0.1, gt=0, le=MAX_DURATION,
+        description="shortest poling phase [s]")
+    max_duration: Finite | None = Field(None, gt=0, le=MAX_DURATION,
+        description="longest poling phase [s]; null: the stroke (less the leg phase's 1 %)")
+    duration_guess: Finite | None = Field(None, gt=0, le=MAX_DURATION,
+        description="initial guess of the poling duration [s]; null: 0.25 T within the bounds")
+    intervals: Int = Field(6, ge=1, le=2000,
+        description="mesh intervals of the poling phase (the leg phase: transcription.intervals)")
+
+    @model_validator(mode="after")
+    def _durations(self):
+        if self.max_duration is not None and self.max_duration < self.min_duration:
+            raise ValueError(f"max_duration: must not be below min_duration "
+                             f"({self.min_duration}), got {self.max_duration}")
+        return self
+
+
 class SkierProblem(_Strict):
     name: ProblemName
     description: str = ""
@@ -123,6 +154,8 @@ class SkierProblem(_Strict):
     push: PushData = Field(default_factory=PushData)
     control: PushControl = Field(default_factory=PushControl)
     cycle: CycleControl = Field(default_factory=CycleControl)
+    poles: PolesSection | None = Field(None, description="V2 skating with poles (the cycle); "
+                                       "null: no poles")
     transcription: Transcription = Field(default_factory=lambda: Transcription(intervals=40))
     solver: Solver = Field(default_factory=Solver)
     sweep: SweepSpec | None = None
@@ -137,6 +170,7 @@ class SkierProblem(_Strict):
         """Field path → why this problem does not read it: a file or an override that gives
         one is refused (``problems.loading.refuse_unused``), rather than ignored."""
         if self.task != "cycle-max-speed":
-            return {"cycle": f"task '{self.task}' is one stroke, not a steady cycle (task "
-                             "cycle-max-speed reads it)"}
+            why = (f"task '{self.task}' is one stroke, not a steady cycle (task "
+                   "cycle-max-speed reads it)")
+            return {"cycle": why, "poles": why}
         return {}
