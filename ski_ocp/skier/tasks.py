@@ -10,7 +10,7 @@ import numpy as np
 from ski_ocp.ocp.dae import cumulative_quadrature, quadrature
 from ski_ocp.results.phases import span_phase
 from ski_ocp.results.record import RunResult
-from ski_ocp.skier import build, forcedata
+from ski_ocp.skier import build, forcedata, v2
 from ski_ocp.skier.cycle import evaluate as evaluate_cycle
 from ski_ocp.skier.cycle import settings as cycle_settings
 from ski_ocp.skier.cycle import solve_cycle, two_strokes
@@ -147,9 +147,12 @@ def optimise(problem: SkierProblem, progress=None) -> RunResult:
 
 
 def cycle(problem: SkierProblem, progress=None) -> RunResult:
-    """Solve the steady skating cycle (``task: cycle-max-speed``)."""
+    """Solve the steady skating cycle (``task: cycle-max-speed``); with a ``poles:`` section
+    the V2 cycle (``skier/v2.py``)."""
     t_start = time.perf_counter()
     st = cycle_settings(build.build_setup(problem))
+    if st.poles is not None:
+        return v2_cycle(problem, st, t_start, progress)
     cs = solve_cycle(st, progress=progress)
     numbers, cols = evaluate_cycle(cs)
     sol = cs.stroke
@@ -189,11 +192,53 @@ def cycle(problem: SkierProblem, progress=None) -> RunResult:
 def cycle_energy_table(numbers: dict) -> dict:
     """The energy flow of one stroke [J], one column per term (one row): sources (push,
     drivers' positive work) positive, sinks (drivers' negative work, friction, drag, potential
-    change, transfer loss) negative; they sum to zero up to the residual."""
+    change, transfer loss) negative; they sum to zero up to the residual. With poles, their
+    work on the body is a source too (the posture reset charged to the budget is not an energy
+    flow of the stroke)."""
     d = numbers["driver_work_J"]
     rows = [("push", numbers["push_work_J"]), ("drivers_positive", d["positive"]),
             ("drivers_negative", d["negative"]), ("friction", numbers["friction_work_J"]),
             ("drag", numbers["drag_work_J"]), ("potential", -numbers["potential_change_J"]),
             ("transfer", -numbers["transfer_loss_J"]),
+            *([("poles", numbers["pole_work_J"])] if "pole_work_J" in numbers else []),
             ("residual", -numbers["energy_balance_residual_J"])]
     return {f"{name}_J": np.array([value]) for name, value in rows}
+
+
+def v2_cycle(problem: SkierProblem, st, t_start: float, progress=None) -> RunResult:
+    """The V2 cycle: the stroke as a poling phase and a leg-only phase (``skier/v2.py``)."""
+    vs = v2.solve_v2(st, progress=progress)
+    numbers, cols = v2.evaluate(vs)
+    mps = vs.solution
+    summary = {
+        "problem": problem.name, "description": problem.description, "model": "skier",
+        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+        "optimised": optimised(problem.task),
+        "objective_terms": mps.objective_terms,
+        "solve_time_s": sum(x["solve_s"] for x in vs.vo.stages),
+        "build_time_s": mps.timings.get("build_s"),
+        "solve_stages": vs.vo.stages, "transcription": st.transcription.describe(),
+        "parameters": vs.parameters,
+    }
+    summary.update(numbers)
+    summary["wall_time_s"] = time.perf_counter() - t_start
+    summary["timings"] = mps.timings
+    if not mps.success:
+        summary["status_message"] = (f"solver did not converge: {mps.status} after "
+                                     f"{mps.iterations} iterations")
+    view = two_strokes(cols, np.radians(numbers["ski_yaw_deg"]))
+    energy = cycle_energy_table(numbers)
+    units = dict(SKIER_UNITS)
+    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
+                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "l_d": "m/s",
+                  "W_budget": "J (push, drivers and poles)", "power_*": "W",
+                  "F_pole": "N (both poles, along the line tip -> shoulder)",
+                  "pole_length": "m (|shoulder - tip|)", "pole_length_rate": "m/s",
+                  "pole_force_*": "N (world frame)", "shoulder_*": "m", "pole_tip_*": "m",
+                  "snow_across_*": "N (the snow's reaction across the ski, world frame)"})
+    budget = v2.work_table(vs)
+    return RunResult("skier", problem.task, bool(mps.success), summary, cols, units,
+                     tables={"two_strokes.csv": {k: v for k, v in view.items()
+                                                 if k != "yaw_deg"},
+                             "cycle_energy.csv": energy, "work_budget.csv": budget},
+                     solution=mps)

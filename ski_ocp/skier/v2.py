@@ -34,7 +34,7 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.errors import InputError
-from ski_ocp.ocp.dae import MultibodyDAE, constraint_drift, quadrature
+from ski_ocp.ocp.dae import MultibodyDAE, constraint_drift, cumulative_quadrature, quadrature
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.skier import cycle as C
@@ -330,15 +330,16 @@ def _pole_columns(vo: V2OCP, sol) -> dict:
 
 
 def _join(a: dict, b: dict) -> dict:
-    """Two phases' columns one after the other (both rows kept where they meet); a column of
-    one phase only is zero in the leg phase (the pole force after release) or NaN."""
+    """Two phases' columns one after the other, the leg phase's first row (the release, the
+    poling phase's last state by continuity) left out; a column of the poling phase only is
+    zero in the leg phase (the pole force after release) or NaN."""
     keys = list(a) + [k for k in b if k not in a]
-    na, nb = len(a["t"]), len(b["t"])
+    na, nb = len(a["t"]), len(b["t"]) - 1
     out = {}
     for k in keys:
         fill = 0.0 if k in ("F_pole", "power_pole") or k.startswith("pole_force_") else np.nan
         x = np.asarray(a[k]) if k in a else np.full(na, fill)
-        y = np.asarray(b[k]) if k in b else np.full(nb, fill)
+        y = np.asarray(b[k])[1:] if k in b else np.full(nb, fill)
         out[k] = np.concatenate([x, y])
     return out
 
@@ -376,15 +377,13 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
     cols1.update(_pole_columns(vo, s1))
     cols2 = _phase_columns(vo, s2, c, psi, slope, T1)
     cols = _join(cols1, cols2)
-    cols["phase"] = np.array([POLING] * s1.t.size + [LEG] * s2.t.size)
     sym = vo.model.symbols
     drift1 = constraint_drift(s1, _numeric_dae(vo.mv[POLING], vo.dynamics[POLING], sym, psi,
                                                slope, None))
     drift2 = constraint_drift(s2, _numeric_dae(vo.mv[LEG], vo.dynamics[LEG], sym, psi, slope, T1))
-    cols["drift_position"] = np.concatenate([np.max(np.abs(d.position), axis=1)
-                                             for d in (drift1, drift2)])
-    cols["drift_velocity"] = np.concatenate([np.max(np.abs(d.velocity), axis=1)
-                                             for d in (drift1, drift2)])
+    for key, attr in (("drift_position", "position"), ("drift_velocity", "velocity")):
+        d1, d2 = (np.max(np.abs(getattr(d, attr)), axis=1) for d in (drift1, drift2))
+        cols[key] = np.concatenate([d1, d2[1:]])
 
     def work(name):
         w1 = quadrature(s1, cols1[name]) if name in cols1 else 0.0
@@ -521,3 +520,31 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
     }
     numbers["transfer_gain_mps"] = C.transfer_gain(v2[-1], psi, slope)
     return numbers, cols
+
+
+def work_table(vs: V2Solve, constants: dict | None = None) -> dict:
+    """The running work of every power at the mesh nodes of both phases (the release node
+    once), on the stroke's time [J]: ``work_push``, ``work_drivers``, ``work_pole``, ..."""
+    vo = vs.vo
+    c = dict(vo.constants)
+    c.update(constants or {})
+    psi, slope = _value(vs, c, "ski_yaw"), float(c["track_slope"])
+    parts, t0 = [], 0.0
+    for name in PHASES:
+        sol = vs.solution.phase(name)
+        cols = _phase_columns(vo, sol, c, psi, slope, t0)
+        if name == POLING:
+            cols.update(_pole_columns(vo, sol))
+        part = {"t": t0 + sol.final_time * sol.mesh.breakpoints}
+        for n in (n for n in cols if n.startswith("power_")):
+            part["work_" + n[len("power_"):]] = cumulative_quadrature(sol, cols[n])
+        parts.append(part)
+        t0 += sol.final_time
+    first, second = parts
+    out = {}
+    for key in first:
+        run = second.get(key, np.zeros(second["t"].size))
+        if key != "t":
+            run = run + first[key][-1]
+        out[key] = np.concatenate([first[key], run[1:]])
+    return out
