@@ -4,7 +4,8 @@
 Drawn: the ski (body 1, a rod along its local x), the lower leg (body 2, a rod along its
 local z from the ankle), the prismatic knee's slider from the top of the lower leg to the
 upper body's centre of mass (body 3 is a point mass with inertia in this model, so it is
-drawn as a dot), and the no-push reference stroke in grey when the folder has one. The
+drawn as a dot), the pole line from the planted tips to the shoulder point while the poles
+push (a V2 cycle), and the no-push reference stroke in grey when the folder has one. The
 camera follows the CoM in X. See docs/FIGURES.md.
 """
 
@@ -57,6 +58,21 @@ def body_points(tr, times, ski_length=1.9, leg_length=0.43):
             "leg_top": top, "body": r3}
 
 
+def pole_line(summary, tr, times):
+    """The V2 cycle's pole line at ``times``: (tip (3,), shoulder (n, 3), planted (n,) bool)
+    from ``trajectory.csv``'s shoulder columns and the summary's tip, or None without poles
+    (the line is drawn while the poles are planted, until the release)."""
+    poles = summary.get("poles")
+    if not isinstance(poles, dict) or "shoulder_x" not in tr:
+        return None
+    t = np.asarray(tr["t"], dtype=float)
+    T_pole = float(poles["poling_time_s"])
+    on = t <= T_pole + 1e-6
+    shoulder = np.stack([np.interp(times, t[on], np.asarray(tr[f"shoulder_{a}"])[on])
+                         for a in "xyz"], -1)
+    return np.asarray(poles["tip"], dtype=float), shoulder, np.asarray(times) <= T_pole + 1e-6
+
+
 def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
                    window: float = 3.2, mp4: bool = True) -> list[Path]:
     """Write the stroke animation (GIF, and MP4 if ffmpeg is present); returns the files.
@@ -85,6 +101,7 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
     p = body_points(tr, times, **dims)
     q = body_points(ref, times, **dims) if ref is not None and "Rx1" in ref else None
     cm = np.stack([np.interp(times, t, tr[c]) for c in ("x_cm", "y_cm", "z_cm")], -1)
+    pole = pole_line(summary, tr, times)
     fig, (top, side) = subplots(2, 1, figsize=(8, 6.4))
     views = ((top, 1, "Y, left [m]", "top view"), (side, 2, "Z, up [m]", "side view"))
     artists = []
@@ -111,6 +128,9 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
                                label="knee slider" if k == 1 else None)
         a["body"], = ax.plot([], [], "o", color="tab:orange", ms=10,
                              label="upper body (CoM)" if k == 1 else None)
+        if pole is not None:
+            a["pole"], = ax.plot([], [], color="tab:purple", lw=1.5,
+                                 label="pole line tip → shoulder" if k == 1 else None)
         artists.append((ax, k, a))
     fig.legend(loc="upper center", fontsize=7, ncol=4, bbox_to_anchor=(0.5, 0.955),
                frameon=False)
@@ -135,6 +155,10 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
             a["leg"].set_data(*seg(p, "ankle", "leg_top"))
             a["slider"].set_data(*seg(p, "leg_top", "body"))
             a["body"].set_data(*seg(p, "body"))
+            if pole is not None:
+                tip, shoulder, planted = pole
+                a["pole"].set_data(([tip[0], shoulder[i, 0]], [tip[k], shoulder[i, k]])
+                                   if planted[i] else ([], []))
             if q is not None:
                 a["ref_ski"].set_data(*seg(q, "ski_tail", "ski_tip"))
                 a["ref_leg"].set_data(*seg(q, "ankle", "leg_top", "body"))

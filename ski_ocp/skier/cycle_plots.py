@@ -5,7 +5,10 @@ docs/FIGURES.md):
 its range; ``cycle_energy.png`` the energy flow of one stroke as bars (push and the drivers'
 positive work in, the drivers' negative work, friction, drag, potential change and the
 transfer's loss out); ``cycle_top_view.png`` two consecutive strokes from above at equal scale
-(ski A, ski B, body 3 and the CoM). Sweeps over slope or power: :func:`speed_curve`.
+(ski A, ski B, body 3 and the CoM); with poles (V2), F_p(t) beside F_leg(t) in
+``cycle_push.png``, the poles' work among the sources and ``cycle_poles.png``: the arms'
+extension l(t) within its reach and side-view stick figures with the pole line. Sweeps over
+slope or power: :func:`speed_curve`.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ski_ocp.results.figures import bound_lines, label_axes, subplots
+from ski_ocp.skier.animation import body_points
 
 CYCLE_FIGURES = ("cycle_push.png", "cycle_energy.png", "cycle_top_view.png")
 
@@ -23,6 +27,11 @@ def _weight(summary) -> float:
     return m * rp.get("g", 9.81)
 
 
+def _poles(summary) -> dict | None:
+    """The pole numbers of a V2 cycle's summary (None without poles)."""
+    return summary.get("poles") if isinstance(summary.get("poles"), dict) else None
+
+
 def push_profile(summary, tr):
     bw = _weight(summary)
     ctrl = summary.get("resolved_problem", {}).get("control", {})
@@ -30,10 +39,21 @@ def push_profile(summary, tr):
     a1.step(tr["t"], tr["F_leg"] / bw, where="pre", color="tab:blue",
             label="F_leg (control, per interval)")
     a1.axhline(1.0, color="k", lw=0.8, ls=":", label="body weight")
-    bound_lines(a1, [ctrl.get("max_force_body_weights", 1.5)], label="bound 1.5 m g")
-    label_axes(a1, "t [s]", "leg force [body weights]",
-               f"Push profile: v0 = {summary['steady_speed_mps']:.3f} m/s, "
-               f"psi = {summary['ski_yaw_deg']:.1f}°", fontsize=8)
+    bound = ctrl.get("max_force_body_weights", 1.5)
+    bound_lines(a1, [bound], label=f"bound {bound:g} m g")
+    title = (f"Push profile: v0 = {summary['steady_speed_mps']:.3f} m/s, "
+             f"psi = {summary['ski_yaw_deg']:.1f}°")
+    poles = _poles(summary)
+    if poles is not None and "F_pole" in tr:
+        a1.step(tr["t"], tr["F_pole"] / bw, where="pre", color="tab:orange",
+                label="F_p, both poles (control, per interval)")
+        a1.axhline(poles["max_force_body_weights"], color="tab:orange", lw=0.9, ls="--",
+                   label=f"pole bound {poles['max_force_body_weights']:g} m g")
+        a1.axvspan(0.0, poles["poling_time_s"], color="tab:orange", alpha=0.08,
+                   label=f"poling phase, T_pole = {poles['poling_time_s']:.3f} s")
+        title += f"; pole share {100 * poles['pole_share']:.0f} %"
+    label_axes(a1, "t [s]", "force [body weights]" if poles else "leg force [body weights]",
+               title, fontsize=7 if poles else 8, **({"loc": "center right"} if poles else {}))
     a2.plot(tr["t"], tr["l"], color="tab:green", label="extension l = |R3 - R1|")
     bound_lines(a2, ctrl.get("extension", (0.5, 0.95)), label="range of l")
     a2b = a2.twinx()
@@ -53,6 +73,8 @@ def energy_bars(summary):
              ("drag", summary["drag_work_J"]),
              ("potential", -summary["potential_change_J"]),
              ("transfer", -summary["transfer_loss_J"])]
+    if "pole_work_J" in summary:
+        terms.insert(1, ("poles", summary["pole_work_J"]))
     fig, ax = subplots(figsize=(9, 4.6))
     names = [n for n, _ in terms]
     vals = np.array([v for _, v in terms])
@@ -65,7 +87,10 @@ def energy_bars(summary):
     split = summary.get("potential_change_split_J", {})
     note = (f"in: {vals[vals > 0].sum():.1f} J, out: {-vals[vals < 0].sum():.1f} J, "
             f"residual {summary['energy_balance_residual_J']:.1e} J; budget "
-            f"{summary['work_budget_J']:.0f} J net (push + drivers)")
+            f"{summary['work_budget_J']:.0f} J net (push + drivers"
+            + (" + poles + posture reset" if "pole_work_J" in summary else "") + ")")
+    if "posture_reset_work_J" in summary:
+        note += f"; posture reset charged {max(0.0, summary['posture_reset_work_J']):.1f} J"
     if split:
         note += (f"\npotential: track climb {split['track_climb']:.1f} J, body raised on the "
                  f"leg {split['posture_reset']:.1f} J (dropped by the reset to the start posture)")
@@ -95,6 +120,65 @@ def top_view(summary, view):
     return fig
 
 
+def poling(summary, tr):
+    """The poling phase of a V2 cycle: the shoulder-to-tip distance l(t) within its reach
+    bounds, and side-view stick figures of the stroke with the pole line (tip -> shoulder)
+    while the poles are planted."""
+    poles = _poles(summary)
+    sk = (summary.get("resolved_problem") or {}).get("skier") or {}
+    t = np.asarray(tr["t"], dtype=float)
+    T_pole = poles["poling_time_s"]
+    on = t <= T_pole + 1e-6
+    fig, (a1, a2) = subplots(1, 2, figsize=(13, 4.6), gridspec_kw={"width_ratios": [1, 1.6]})
+    a1.plot(t[on], tr["pole_length"][on], color="tab:orange", label="l = |shoulder − tip|")
+    l0 = poles["plant_length_m"]
+    bound_lines(a1, [l0, l0 + poles["reach_m"]], label="l(0) and l(0) + reach")
+    a1b = a1.twinx()
+    bw = _weight(summary)
+    a1b.step(t[on], tr["F_pole"][on] / bw, where="pre", color="tab:red", lw=0.9,
+             label="F_p [m g]")
+    a1b.set_ylabel("F_p [body weights]", color="tab:red")
+    a1b.legend(fontsize=8, loc="lower right")
+    label_axes(a1, "t [s]", "l [m]",
+               f"T_pole = {T_pole:.3f} s (F_p > 0 for {poles['pushing_time_s']:.3f} s), "
+               f"l at release {poles['length_at_release_m']:.3f} m", fontsize=8,
+               loc="upper left")
+    # the poling phase in five frames, then the leg phase in five
+    times = np.concatenate([np.linspace(t[0], T_pole, 5), np.linspace(T_pole, t[-1], 6)[1:]])
+    pts = body_points(tr, times, ski_length=sk.get("ski_length", 1.9),
+                      leg_length=sk.get("leg_length", 0.43))
+    tip = np.array(poles["tip"])
+    shoulder = {a: np.interp(times, t[on], np.asarray(tr[f"shoulder_{a}"])[on]) for a in "xz"}
+    for i, ti in enumerate(times):
+        shade = 0.25 + 0.6 * i / (len(times) - 1)
+        color = (shade * 0.2, shade * 0.4, shade)
+        seg = [pts[n][i] for n in ("ski_tail", "ski_tip")]
+        a2.plot([p[0] for p in seg], [p[2] for p in seg], color="k", lw=2, alpha=0.5)
+        chain = [pts[n][i] for n in ("ankle", "leg_top", "body")]
+        a2.plot([p[0] for p in chain], [p[2] for p in chain], color=color, lw=1.6)
+        a2.plot(pts["body"][i][0], pts["body"][i][2], "o", color=color, ms=6)
+        if ti <= T_pole + 1e-6:
+            a2.plot([pts["body"][i][0], shoulder["x"][i]], [pts["body"][i][2], shoulder["z"][i]],
+                    color=color, lw=1.0, ls=":")
+            a2.plot([tip[0], shoulder["x"][i]], [tip[2], shoulder["z"][i]], color="tab:orange",
+                    lw=1.4, label="pole line tip → shoulder" if i == 0 else None)
+            a2.plot(shoulder["x"][i], shoulder["z"][i], "s", color="tab:orange", ms=4)
+    a2.plot(tip[0], tip[2], "v", color="tab:red", ms=8, label="pole tips (fixed)")
+    a2.set_aspect("equal", adjustable="datalim")
+    label_axes(a2, "X, forward [m]", "Z, up [m]",
+               f"Side view: five frames while poling, five after (later: lighter); "
+               f"plant angle {_plant_angle(summary):g}°", fontsize=8, loc="upper left")
+    fig.suptitle(f"{summary.get('problem', '')}: the poles (peak F_p "
+                 f"{poles['peak_force_body_weights']:.2f} m g, W_p {poles['work_J']:.1f} J, "
+                 f"pole share {100 * poles['pole_share']:.0f} %)")
+    return fig
+
+
+def _plant_angle(summary) -> float:
+    return ((summary.get("resolved_problem") or {}).get("poles") or {}).get("plant_angle_deg",
+                                                                           75.0)
+
+
 def cycle_figures(summary, tr, tables) -> list:
     """The cycle's figures of a result, (file name, draw) pairs."""
     view = tables.get("two_strokes.csv")
@@ -102,6 +186,8 @@ def cycle_figures(summary, tr, tables) -> list:
                ("cycle_energy.png", lambda: energy_bars(summary))]
     if view is not None:
         figures.append(("cycle_top_view.png", lambda: top_view(summary, view)))
+    if _poles(summary) is not None and "pole_length" in tr:
+        figures.append(("cycle_poles.png", lambda: poling(summary, tr)))
     return figures
 
 

@@ -411,7 +411,7 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
     W_pole = W["pole"]
     balance = (W["push"] + W["drivers"] + W_pole + W["friction"] + W["drag"] - dPE
                - transfer_loss - steady_change)
-    W_reset = float(np.ravel(vs.parameters["W_reset"])[0])
+    W_reset = max(0.0, float(np.ravel(vs.parameters["W_reset"])[0]))   # Ipopt: within 1e-8
     T = T1 + T2
     distance = float(cols2["x_cm"][-1] - cols1["x_cm"][0])
     bw = st.params.body_weight
