@@ -204,6 +204,13 @@ def _split_guess(vo: V2OCP, stroke, parameters: dict, t_pole: float, n: int = 61
     return out
 
 
+def guess_from_cycle(vo: V2OCP, cs: C.CycleSolve, t_pole: float | None = None) -> dict:
+    """The two phases' guesses from a solved cycle without poles (``cycle.solve_cycle``),
+    split at ``t_pole`` (default the poling duration's guess)."""
+    t = vo.duration_bounds[2] if t_pole is None else float(t_pole)
+    return _split_guess(vo, cs.stroke, cs.parameters, t)
+
+
 @dataclass
 class V2Solve:
     vo: V2OCP
@@ -232,11 +239,16 @@ def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
              constants: dict | None = None, progress=None, coarse_intervals: int = 10) -> V2Solve:
     """Build (unless given) and solve the V2 cycle. Without a ``guess``: the cycle without
     poles (``cycle.solve_cycle`` on ``coarse_intervals``, its no-push start), split at the
-    guessed release, solved on coarse meshes of the two phases and then on the fine ones."""
+    guessed release, solved on coarse meshes of the two phases and then on the fine ones. A
+    ``guess`` is a V2 solution (a ``MultiPhaseSolution``), the two phases' guesses or a solved
+    cycle without poles (``cycle.CycleSolve``, split at the guessed release: then the coarse
+    stage too)."""
     vo = vo or build_v2_ocp(st)
     nlp = nlp or make_nlp(vo)
     opts = st.ipopt
     g = guess
+    if isinstance(g, C.CycleSolve):
+        g = guess_from_cycle(vo, g)
     if g is None:
         legs = replace(st, poles=None, intervals=coarse_intervals)
         co = C.build_cycle_ocp(legs)
@@ -244,8 +256,11 @@ def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
                                                      if k in co.constants},
                              coarse_intervals=0)
         vo.stages += co.stages
-        t_pole = vo.duration_bounds[2]
-        g = _split_guess(vo, base.stroke, base.parameters, t_pole)
+        g = guess_from_cycle(vo, base)
+        cold = True
+    else:
+        cold = isinstance(guess, C.CycleSolve)
+    if cold:
         if coarse_intervals and st.intervals + st.pole_intervals > coarse_intervals:
             coarse = make_nlp(vo, coarse_meshes(st, coarse_intervals))
             sc = coarse.solve(guess=g, solver_options=opts, callback=progress,
