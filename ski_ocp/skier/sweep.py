@@ -13,7 +13,7 @@ import numpy as np
 
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.results.tables import csv_text, read_csv
-from ski_ocp.skier import build, cycle
+from ski_ocp.skier import build, cycle, v2
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.push import (
     build_push_ocp,
@@ -177,7 +177,11 @@ CYCLE_POINT_FIELDS = ("steady_speed_mps", "mean_speed_mps", "stroke_time_s", "sk
                       "transfer_gain_mps", "energy_balance_residual_J",
                       "periodicity_residual_mps", "peak_force_N", "final_extension_m",
                       "active_bounds", "objective", "max_constraint_drift", "nlp_reused",
-                      "final_mesh_iterations", "total_iterations")
+                      "final_mesh_iterations", "total_iterations",
+                      # V2 cycles (skier/v2.py); empty without poles
+                      "pole_work_J", "posture_reset_work_J", "pole_share", "poling_time_s",
+                      "pole_pushing_time_s", "pole_peak_force_body_weights",
+                      "pole_length_at_release_m")
 
 # problem fields that enter the cycle's NLP only as OCP constants (skier/cycle.py)
 CYCLE_CONSTANT_FIELDS = (("cycle", "power_w"), ("stroke", "track_slope_deg"), ("snow", "mu"),
@@ -231,8 +235,12 @@ class CycleChain:
         sig = _cycle_signature(data, st.yaw_free)
         reused = sig == self.signature and self.co is not None
         if not reused:
-            self.co = cycle.build_cycle_ocp(st)
-            self.nlp = cycle.make_nlp(self.co)
+            if st.poles is not None:
+                self.co = v2.build_v2_ocp(st)
+                self.nlp = v2.make_nlp(self.co)
+            else:
+                self.co = cycle.build_cycle_ocp(st)
+                self.nlp = cycle.make_nlp(self.co)
             self.signature = sig
         c = {"power_w": st.power, "track_slope": st.slope, "mu": st.mu, "CdA": st.CdA}
         if not st.yaw_free:
@@ -246,9 +254,18 @@ class CycleChain:
         st, c, reused = point.settings, point.constants, point.reused
         co, nlp = self.co, self.nlp
         n_before = len(co.stages)
+        poled = st.poles is not None
         if guess is None:
-            cs = cycle.solve_cycle(st, co=co, nlp=nlp, constants=c)
+            cs = (v2.solve_v2(st, vo=co, nlp=nlp, constants=c) if poled
+                  else cycle.solve_cycle(st, co=co, nlp=nlp, constants=c))
             label = "cold"
+        elif poled:
+            # a neighbour's two phases, sampled by the engine when of another NLP
+            sol = nlp.solve(guess=guess, solver_options=st.ipopt, constants=c, jit=st.jit)
+            co.stages.append({"intervals": st.intervals + st.pole_intervals,
+                              "status": sol.status, "iterations": sol.iterations,
+                              "solve_s": sol.timings["solve_s"]})
+            cs = v2.V2Solve(co, nlp, sol, dict(sol.parameters))
         else:
             # a neighbour solved on this very NLP warm-starts it as it is (multipliers too)
             same = getattr(guess, "nlp", None) is nlp
@@ -267,7 +284,7 @@ class CycleChain:
         self.last_attempt = rec = attempt_record(label, sol, stages, reused, t0)
         nums = None
         if sol.success:
-            nums = cycle.evaluate(cs, c)
+            nums = (v2.evaluate if poled else cycle.evaluate)(cs, c)
         else:
             rec["reason"] = f"solver did not converge: {sol.status} after {sol.iterations} " \
                             "iterations"
@@ -278,6 +295,12 @@ class CycleChain:
         out = {k: v for k, v in numbers.items()
                if k not in ("status", "success", "iterations", "driver_work_J",
                             "periodicity_residual", "potential_change_split_J")}
+        poles = numbers.get("poles")
+        if poles is not None:
+            out.update(pole_share=poles["pole_share"], poling_time_s=poles["poling_time_s"],
+                       pole_pushing_time_s=poles["pushing_time_s"],
+                       pole_peak_force_body_weights=poles["peak_force_body_weights"],
+                       pole_length_at_release_m=poles["length_at_release_m"])
         d = numbers["driver_work_J"]
         out.update(driver_work_net_J=d["net"], driver_work_positive_J=d["positive"],
                    driver_work_negative_J=d["negative"],

@@ -227,22 +227,15 @@ class V2Solve:
         return self.solution
 
 
-def coarse_meshes(st: C.CycleSettings, intervals: int) -> dict:
-    """The coarse stage's meshes: ``intervals`` over the stroke, shared in the fine meshes'
-    proportion (at least one each)."""
-    total = st.pole_intervals + st.intervals
-    n1 = max(1, round(intervals * st.pole_intervals / total))
-    return {POLING: n1, LEG: max(1, intervals - n1)}
-
-
 def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
              constants: dict | None = None, progress=None, coarse_intervals: int = 10) -> V2Solve:
     """Build (unless given) and solve the V2 cycle. Without a ``guess``: the cycle without
-    poles (``cycle.solve_cycle`` on ``coarse_intervals``, its no-push start), split at the
-    guessed release, solved on coarse meshes of the two phases and then on the fine ones. A
-    ``guess`` is a V2 solution (a ``MultiPhaseSolution``), the two phases' guesses or a solved
-    cycle without poles (``cycle.CycleSolve``, split at the guessed release: then the coarse
-    stage too)."""
+    poles solved on ``coarse_intervals`` from its no-push stroke (``cycle.solve_cycle``), split
+    at the guessed release, the poles idle. (A coarse stage of the two phases in between was
+    tried and dropped: on the 3° incline it led the fine solve to a slower local optimum after
+    hundreds of iterations, while from the cycle without poles the fine solve converges in some
+    30.) A ``guess`` is a V2 solution (a ``MultiPhaseSolution``), the two phases' guesses or a
+    solved cycle without poles (``cycle.CycleSolve``, split at the guessed release)."""
     vo = vo or build_v2_ocp(st)
     nlp = nlp or make_nlp(vo)
     opts = st.ipopt
@@ -250,25 +243,13 @@ def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
     if isinstance(g, C.CycleSolve):
         g = guess_from_cycle(vo, g)
     if g is None:
-        legs = replace(st, poles=None, intervals=coarse_intervals)
+        legs = replace(st, poles=None, intervals=coarse_intervals or st.intervals)
         co = C.build_cycle_ocp(legs)
         base = C.solve_cycle(legs, co=co, constants={k: v for k, v in (constants or {}).items()
                                                      if k in co.constants},
-                             coarse_intervals=0)
+                             coarse_intervals=0, progress=progress)
         vo.stages += co.stages
         g = guess_from_cycle(vo, base)
-        cold = True
-    else:
-        cold = isinstance(guess, C.CycleSolve)
-    if cold:
-        if coarse_intervals and st.intervals + st.pole_intervals > coarse_intervals:
-            coarse = make_nlp(vo, coarse_meshes(st, coarse_intervals))
-            sc = coarse.solve(guess=g, solver_options=opts, callback=progress,
-                              constants=constants, jit=st.jit)
-            vo.stages.append({"intervals": coarse_intervals, "status": sc.status,
-                              "iterations": sc.iterations, "solve_s": sc.timings["solve_s"]})
-            if sc.success:
-                g = sc
     sol = nlp.solve(guess=g, solver_options=opts, callback=progress, constants=constants,
                     jit=st.jit)
     vo.stages.append({"intervals": st.intervals + st.pole_intervals, "status": sol.status,
