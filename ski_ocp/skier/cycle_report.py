@@ -152,9 +152,10 @@ def cycle_section(results_dir) -> list[str]:
                 f"{spread:.2f}"
                 " m/s over the range). The model does not pick T by itself (left free it runs "
                 "to a bound), so T is a parameter of the problem.", ""]
-    out += ["**Limits of the model, in plain words.** No poles: V2 skating takes much of its "
-            "propulsion from the poles, so these steady speeds are far below a race's (roughly "
-            "6-7 m/s on flat sections). One leg is modelled; the other is the next stroke's by "
+    out += ["**Limits of the model, in plain words.** No poles here: V2 skating takes much "
+            "of its propulsion from the poles, so these steady speeds are far below a race's "
+            "(roughly 6-7 m/s on flat sections; the next section adds the poles). One leg is "
+            "modelled; the other is the next stroke's by "
             "symmetry, and the swing leg's return, the step's timing and its cost are not "
             "modelled: the step is instantaneous and puts the body back in the start posture "
             "for nothing. Every rotation is prescribed by the driver laws; only the glide and "

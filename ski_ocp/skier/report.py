@@ -13,18 +13,21 @@ from pathlib import Path
 
 from ski_ocp.results.report_parts import figure_lines, fmt, get, sci, summary_of
 from ski_ocp.skier.cycle_report import CYCLE_PROBLEMS, CYCLE_SWEEPS, cycle_section
+from ski_ocp.skier.v2_report import V2_POWER_SWEEP, V2_PROBLEMS, V2_SWEEPS, v2_section
 
 STROKE_PROBLEMS = ["skate-stroke-replay", "skate-push-max-distance", "skate-push-min-effort"]
 #: the named problems the report solves, in order
-PROBLEMS = STROKE_PROBLEMS + CYCLE_PROBLEMS
+PROBLEMS = STROKE_PROBLEMS + CYCLE_PROBLEMS + V2_PROBLEMS
 #: the headline problem whose animation the report draws
-ANIMATED = ("skate-push-max-distance",)
+ANIMATED = ("skate-push-max-distance", "skate-cycle-v2")
 #: the named sweeps the report reads (``ski-ocp sweep NAME``), by their place in its list
-NAMED_SWEEPS = ((2, "sweep-skate-v0"), (5, "sweep-skate-cycle-slope"))
+NAMED_SWEEPS = ((2, "sweep-skate-v0"), (5, "sweep-skate-cycle-slope"), (9, V2_POWER_SWEEP))
+# the power sweep without poles (order 8) before the V2 power sweep (9), whose figure draws it
 COMMANDS = [(order, f"ski-ocp sweep {name} --out results/sweeps/{name}")
             for order, name in NAMED_SWEEPS] + [
     (8, command) for folder, command, _ in CYCLE_SWEEPS
-    if folder not in {name for _, name in NAMED_SWEEPS}]
+    if folder not in {name for _, name in NAMED_SWEEPS}] + [
+    (8 if k == 0 else 9, command) for k, (_, command, _) in enumerate(V2_SWEEPS)]
 KEY_FIGURES = {
     "skate-stroke-replay": ("com.png", "forces.png", "push_fit.png"),
     "skate-push-max-distance": ("push_profile.png", "push_energy.png", "push_com.png"),
@@ -112,5 +115,5 @@ def discussion(results_dir: Path) -> list[str]:
     return out
 
 
-SECTIONS = [(20, skier_section), (30, cycle_section)]
+SECTIONS = [(20, skier_section), (30, cycle_section), (31, v2_section)]
 DISCUSSION = [(20, discussion)]

@@ -1,11 +1,13 @@
 """The skier's sweep folders: the figures and README tables of push sweeps (the optimal push
 profiles of every point overlaid, coloured by the varied field; the gain over the no-push
 stroke, the peak force and its timing against the varied field) and of steady skating
-sweeps (steady and mean speed, the stroke's energy flow). Named by the sport's sweep chains
+sweeps (steady and mean speed, the stroke's energy flow; with poles the pole share and the
+speed beside the same sweep without poles). Named by the sport's sweep chains
 in the registry; the points' rows and trajectory files are given by the sweep."""
 
 from __future__ import annotations
 
+import csv
 from pathlib import Path
 
 import numpy as np
@@ -195,7 +197,66 @@ def plot_cycle_sweep(plan, rows, trajectories=None, formats=None) -> list[Path]:
         return []
     fig = speed_curve(recs, "_x", _label(path), f"{plan.name}: steady skating against "
                       f"{_label(path).split(' [')[0]}")
-    return save_figure(fig, Path(plan.out) / "cycle_speed.png", formats=formats)
+    paths = save_figure(fig, Path(plan.out) / "cycle_speed.png", formats=formats)
+    if any(np.isfinite(number_or_nan(r.get("pole_share"))) for r in recs):
+        paths += save_figure(poles_curve(plan, recs, path), Path(plan.out) / "v2_poles.png",
+                             formats=formats)
+    return paths
+
+
+#: the folder (beside a V2 power sweep's, under results/sweeps) of the same power sweep
+#: without poles, whose curve the V2 sweep's figure draws when it is there
+NO_POLES_POWER_SWEEP = "skate-cycle-max-speed-power"
+#: race skating on the flat (Smith & Heagy 1994, open-field skate) [m/s]
+RACE_SPEED_FLAT = 6.3
+
+
+def _no_poles_rows(plan, path) -> list[dict]:
+    folder = Path(plan.out).parent / NO_POLES_POWER_SWEEP
+    try:
+        with open(folder / "summary.csv", newline="") as f:
+            rows = [r for r in csv.DictReader(f) if r.get("success") in ("True", "true", "1")]
+    except OSError:
+        return []
+    out = []
+    for r in rows:
+        x, v = number_or_nan(r.get(path)), number_or_nan(r.get("steady_speed_mps"))
+        if np.isfinite(x) and np.isfinite(v):
+            out.append((x, v))
+    return sorted(out)
+
+
+def poles_curve(plan, recs, path):
+    """A V2 sweep: the steady speed v0 with poles against the varied field beside the same
+    sweep without poles (a power sweep, when ``NO_POLES_POWER_SWEEP`` was run beside it) and
+    race speed on the flat; the pole share of propulsion on a second axis."""
+    recs = sorted(recs, key=lambda r: r["_x"])
+    x = np.array([r["_x"] for r in recs], dtype=float)
+    fig, ax = subplots(figsize=(7.5, 4.6))
+    ax.plot(x, [number_or_nan(r["steady_speed_mps"]) for r in recs], "o-", color="tab:blue",
+            label="v0 with poles (V2)")
+    base = _no_poles_rows(plan, path) if path == "cycle.power_w" else []
+    if base:
+        ax.plot([b[0] for b in base], [b[1] for b in base], "s--", color="tab:gray",
+                label="v0 without poles (same budget, yaw free)")
+    slopes = {number_or_nan(r.get("track_slope_deg")) for r in recs}
+    if slopes == {0.0}:
+        ax.axhline(RACE_SPEED_FLAT, color="k", lw=0.9, ls=":",
+                   label=f"race skating on the flat, {RACE_SPEED_FLAT} m/s")
+    ax2 = ax.twinx()
+    ax2.plot(x, [100 * number_or_nan(r.get("pole_share")) for r in recs], "^:",
+             color="tab:red", label="pole share of propulsion")
+    ax2.set_ylabel("pole share [%]", color="tab:red")
+    ax2.set_ylim(0, 100)
+    ax.set_xlabel(_label(path))
+    ax.set_ylabel("steady glide speed v0 [m/s]")
+    ax.grid(alpha=0.3)
+    ax.set_title(f"{plan.name}: skating with and without poles", fontsize=9)
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    ax.legend(h1 + h2, l1 + l2, fontsize=8, loc="upper center", ncol=2,
+              bbox_to_anchor=(0.5, -0.14), frameon=False)
+    return fig
 
 
 def push_readme_table(rows) -> list[str]:
@@ -244,4 +305,21 @@ def cycle_readme_table(rows) -> list[str]:
             f"{_fmt(r.get('energy_balance_residual_J'), '.1e')} | "
             f"{r.get('iterations') if r.get('iterations') is not None else ''} | "
             f"{_fmt(r.get('solve_time_s'), '.2f')} |")
+    poled = [r for r in rows if np.isfinite(number_or_nan(r.get("pole_share")))]
+    if poled:
+        lines += ["", "With poles (V2, docs/MODELLING.md \"Skating with poles\"): the poles' "
+                  "work W_p, the posture reset charged W_reset, the poling time T_pole and the "
+                  "time the poles push, the peak pole force, the shoulder-to-tip distance at "
+                  "release and the pole share of propulsion.", "",
+                  "| point | W_p [J] | W_reset [J] | T_pole [s] | F_p > 0 [s] | peak F_p [m g] | "
+                  "l at release [m] | pole share |", "|---|---|---|---|---|---|---|---|"]
+        for r in poled:
+            lines.append(
+                f"| {r['key']} | {_fmt(r.get('pole_work_J'), '.1f')} | "
+                f"{_fmt(r.get('posture_reset_work_J'), '.1f')} | "
+                f"{_fmt(r.get('poling_time_s'), '.3f')} | "
+                f"{_fmt(r.get('pole_pushing_time_s'), '.3f')} | "
+                f"{_fmt(r.get('pole_peak_force_body_weights'), '.2f')} | "
+                f"{_fmt(r.get('pole_length_at_release_m'), '.3f')} | "
+                f"{_fmt(100 * number_or_nan(r.get('pole_share')), '.1f')} % |")
     return lines
