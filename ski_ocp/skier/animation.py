@@ -102,6 +102,8 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
     q = body_points(ref, times, **dims) if ref is not None and "Rx1" in ref else None
     cm = np.stack([np.interp(times, t, tr[c]) for c in ("x_cm", "y_cm", "z_cm")], -1)
     pole = pole_line(summary, tr, times)
+    if pole is not None:
+        window = max(window, 4.4)        # wide enough a view for the shoulders above the ski
     fig, (top, side) = subplots(2, 1, figsize=(8, 6.4))
     views = ((top, 1, "Y, left [m]", "top view"), (side, 2, "Z, up [m]", "side view"))
     artists = []
@@ -109,6 +111,8 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
           for k in (1, 2)}
     hi = {k: max(float(np.max(p["ski_tip"][:, k])), float(np.max(p["body"][:, k])))
           for k in (1, 2)}
+    if pole is not None:
+        hi[2] = max(hi[2], float(np.max(pole[1][:, 2])))
     for ax, k, ylabel, name in views:
         ax.plot(cm[:, 0], cm[:, k], color="tab:blue", lw=0.6, ls=":",
                 label="CoM path" if k == 1 else None)
@@ -131,6 +135,7 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
         if pole is not None:
             a["pole"], = ax.plot([], [], color="tab:purple", lw=1.5,
                                  label="pole line tip → shoulder" if k == 1 else None)
+            a["trunk"], = ax.plot([], [], color="tab:orange", lw=1, ls=":")
         artists.append((ax, k, a))
     fig.legend(loc="upper center", fontsize=7, ncol=4, bbox_to_anchor=(0.5, 0.955),
                frameon=False)
@@ -159,6 +164,9 @@ def animate_stroke(summary, tr, ref, path, *, frames: int = 80, dpi: int = 80,
                 tip, shoulder, planted = pole
                 a["pole"].set_data(([tip[0], shoulder[i, 0]], [tip[k], shoulder[i, k]])
                                    if planted[i] else ([], []))
+                a["trunk"].set_data(([p["body"][i, 0], shoulder[i, 0]],
+                                     [p["body"][i, k], shoulder[i, k]]) if planted[i]
+                                    else ([], []))
             if q is not None:
                 a["ref_ski"].set_data(*seg(q, "ski_tail", "ski_tip"))
                 a["ref_leg"].set_data(*seg(q, "ankle", "leg_top", "body"))

@@ -201,9 +201,9 @@ def _standing(v2s: dict, cross, arms, power) -> list[str]:
         "Two simplifications push the other way: friction is computed with N = body weight "
         "although the poles, pushing up along a line 75° steep, unload the ski by up to "
         f"{0.6 * np.sin(np.radians(75)):.2f} body weights while they push (the model's friction "
-        "is too high then), and the stroke time is fixed at 0.8 s (race V2 strokes on the flat "
-        "are longer, with a longer glide); the force bound 0.6 m g and the arms' share are "
-        "ski_ocp's defaults, not measurements.")
+        "is too high then), and the stroke time is a fixed 0.8 s (a parameter of the model, as "
+        "without poles); the force bound 0.6 m g and the arms' share are ski_ocp's defaults, "
+        "not measurements.")
     same = [r for r in power if flat is not None and abs(r["cycle.power_w"] - flat["power_w"])
             < 1e-9]
     if same and abs(same[0]["steady_speed_mps"] - flat["steady_speed_mps"]) > 1e-6:
