@@ -458,7 +458,7 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
         active.append("T_pole >= min")
     if T1 >= hi_T * (1 - 1e-6):
         active.append("T_pole <= max")
-    if W_reset > 1e-6:
+    if W_reset > 1e-3:                    # charged (a joule's thousandth: not the solver's)
         active.append("posture reset")
     if st.yaw_free:
         if psi <= st.yaw_bounds[0] + 1e-6:

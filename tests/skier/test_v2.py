@@ -240,3 +240,61 @@ def test_poles_null_is_the_cycle_without_poles():
     base = _settings("skate-cycle-max-speed")
     assert replace(st, transcription=None) == replace(base, transcription=None)
     assert st.transcription.describe() == base.transcription.describe()
+
+
+# --------------------------------------------------------------------------------------------
+# the task's result folder and its figures
+
+def _check_figures(summary, tr, tables):
+    from ski_ocp.skier.animation import pole_line
+    from ski_ocp.skier.cycle_plots import cycle_figures
+
+    figures = dict(cycle_figures(summary, tr, tables))
+    assert "cycle_poles.png" in figures
+    ax = figures["cycle_push.png"]().axes[0]
+    labels = [ln.get_label() for ln in ax.get_lines()]
+    assert any(lbl.startswith("F_p") for lbl in labels)
+    levels = [float(ln.get_ydata()[0]) for ln in ax.get_lines()
+              if ln.get_linestyle() == "--" and np.ptp(ln.get_ydata()) == 0]
+    assert summary["poles"]["max_force_body_weights"] in levels
+    fig = figures["cycle_poles.png"]()
+    p = summary["poles"]
+    reach = [float(ln.get_ydata()[0]) for ln in fig.axes[0].get_lines()
+             if ln.get_linestyle() == "--"]
+    assert reach == pytest.approx([p["plant_length_m"], p["plant_length_m"] + p["reach_m"]])
+    lines = [ln for ln in fig.axes[1].get_lines() if ln.get_color() == "tab:orange"
+             and ln.get_linestyle() == "-"]
+    assert lines and all(ln.get_xdata()[0] == pytest.approx(p["tip"][0]) for ln in lines)
+    # the animation draws the line while the poles are planted, from the fixed tip
+    times = np.linspace(0.0, 0.8, 9)
+    tip, shoulder, planted = pole_line(summary, tr, times)
+    assert np.allclose(tip, p["tip"]) and planted[0] and not planted[-1]
+    assert np.allclose(shoulder[0], [tr[f"shoulder_{a}"][0] for a in "xyz"])
+
+
+def test_v2_figures_draw_the_pole_force_beside_the_leg_force_and_the_pole_line(flat):
+    _, n, cols = flat
+    summary = {**n, "problem": "skate-cycle-v2", "resolved_problem": {}}
+    _check_figures(summary, cols, {})
+
+
+@pytest.mark.slow
+def test_v2_result_folder_has_both_phases_and_figures_draw_the_pole_force_and_line(
+        result_folder):
+    import json
+
+    from ski_ocp.results.tables import read_csv
+
+    d = result_folder("skate-cycle-v2")
+    summary = json.loads((d / "solution.json").read_text())
+    tr = read_csv(d / "trajectory.csv")
+    phases = summary["phases"]
+    assert [p["name"] for p in phases] == [v2.POLING, v2.LEG]
+    assert phases[0]["duration"] == pytest.approx(summary["poles"]["poling_time_s"])
+    assert phases[0]["free_duration"] and phases[1]["end"] == pytest.approx(0.8)
+    assert np.all(np.diff(np.asarray(tr["t"])) > 0)
+    # the running works end at the stroke's works
+    wb = read_csv(d / "work_budget.csv")
+    assert wb["work_pole"][-1] == pytest.approx(summary["pole_work_J"], rel=1e-9)
+    assert wb["work_push"][-1] == pytest.approx(summary["push_work_J"], rel=1e-9)
+    _check_figures(summary, tr, {"two_strokes.csv": read_csv(d / "two_strokes.csv")})
