@@ -19,6 +19,9 @@ from ski_ocp.skier.schema import SkierProblem
 PUSH_TASKS = ("max-distance", "min-effort")
 #: the task of the steady skating cycle (``skier/cycle.py``)
 CYCLE_TASK = "cycle-max-speed"
+#: with poles, the leg phase lasts at least this share of the stroke (``skier/v2.py``: an
+#: engine phase needs a positive duration)
+LEG_MIN_SHARE = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -99,7 +102,8 @@ def check_inputs(problem: SkierProblem) -> SkierSetup:
 
 
 def _check_cycle(problem: SkierProblem) -> None:
-    """The cycle glides on the inclined track and needs a friction coefficient."""
+    """The cycle glides on the inclined track and needs a friction coefficient; with poles
+    the poling phase leaves the leg phase its share of the stroke."""
     if problem.stroke.track != "incline":
         raise InputError("the cycle glides on the inclined track (track: incline); the time "
                          "law of the dissertation's replay has no steady state",
@@ -107,6 +111,11 @@ def _check_cycle(problem: SkierProblem) -> None:
     if problem.snow.mu is None:
         raise InputError("the cycle needs a friction coefficient (mu: null reads it from force "
                          "data, which only the replay does)", field="snow.mu")
+    poles, T = problem.poles, problem.stroke.duration
+    if poles is not None and poles.min_duration > (1.0 - LEG_MIN_SHARE) * T:
+        raise InputError(f"the poling phase needs at least {poles.min_duration} s, the stroke "
+                         f"lasts {T} s (the leg phase at least {LEG_MIN_SHARE:.0%} of it)",
+                         field="poles.min_duration")
 
 
 def _check_cycle_yaw(problem: SkierProblem) -> None:

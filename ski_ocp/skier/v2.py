@@ -27,7 +27,6 @@ its least. Maximise v0.
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field, replace
 
 import casadi as ca
@@ -38,6 +37,7 @@ from ski_ocp.ocp.dae import MultibodyDAE, constraint_drift, cumulative_quadratur
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.statement import OCP
 from ski_ocp.skier import cycle as C
+from ski_ocp.skier.build import LEG_MIN_SHARE
 from ski_ocp.skier.poles import (
     PoleForces,
     PoleShare,
@@ -47,8 +47,6 @@ from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_directi
 
 POLING, LEG = "poling", "leg"
 PHASES = (POLING, LEG)
-#: the leg phase lasts at least this share of the stroke (an engine phase needs a duration)
-LEG_MIN_SHARE = 0.01
 
 
 @dataclass
@@ -218,14 +216,6 @@ class V2Solve:
     solution: object           # MultiPhaseSolution
     parameters: dict
 
-    @property
-    def co(self):              # the chain's and the task's name for the statement
-        return self.vo
-
-    @property
-    def stroke(self):
-        return self.solution
-
 
 def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
              constants: dict | None = None, progress=None, coarse_intervals: int = 10) -> V2Solve:
@@ -255,12 +245,6 @@ def solve_v2(st: C.CycleSettings, vo: V2OCP | None = None, nlp=None, guess=None,
     vo.stages.append({"intervals": st.intervals + st.pole_intervals, "status": sol.status,
                       "iterations": sol.iterations, "solve_s": sol.timings["solve_s"]})
     return V2Solve(vo, nlp, sol, dict(sol.parameters))
-
-
-def timed_solve(st: C.CycleSettings, **kwargs) -> tuple[V2Solve, float]:
-    t0 = time.perf_counter()
-    vs = solve_v2(st, **kwargs)
-    return vs, time.perf_counter() - t0
 
 
 # --------------------------------------------------------------------------------------------

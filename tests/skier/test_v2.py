@@ -215,6 +215,7 @@ def test_poles_never_make_the_best_cycle_slower_uphill():
 @pytest.mark.parametrize("field, value", [
     ("length", "0"), ("length", "-1.5"), ("reach", "-0.1"), ("plant_angle_deg", "0"),
     ("plant_angle_deg", "90"), ("plant_angle_deg", "-5"), ("max_force_body_weights", "-0.2"),
+    ("min_duration", "0.8"),      # no time left for the leg phase of a 0.8 s stroke
 ])
 def test_bad_pole_settings_in_a_file_are_one_line_naming_file_and_field_exit_2(
         tmp_path, capsys, field, value):
