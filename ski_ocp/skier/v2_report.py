@@ -97,11 +97,12 @@ def v2_section(results_dir) -> list[str]:
         v2s[name] = s
         out.append(_row(name, s))
     out.append("")
-    comp = []
+    comp, wider = [], []
     for name, s in v2s.items():
         base = _no_poles(results_dir, name)
         if base is None:
             continue
+        wider.append(base["yaw"] > s["ski_yaw_deg"])
         gain = s["steady_speed_mps"] - base["v0"]
         comp.append(f"| {s['track_slope_deg']:g}° | {s['work_budget_J']:.0f} J | "
                     f"{base['v0']:.3f} ({base['source']}, ψ {base['yaw']:.1f}°) | "
@@ -113,6 +114,15 @@ def v2_section(results_dir) -> list[str]:
                 "5°-35°):", "",
                 "| slope | budget | v0 without poles [m/s] | v0 with poles [m/s] | gain | "
                 "v̄ without → with [m/s] |", "|---|---|---|---|---|---|", *comp, ""]
+    if len(v2s) == 2:
+        a, b = (v2s[n]["ski_yaw_deg"] for n in V2_PROBLEMS)
+        out += [(f"With poles the optimum widens the V uphill too: ψ {a:.1f}° on the flat, "
+                 f"{b:.1f}° on 3°." if b > a else
+                 f"With poles the optimum does not widen the V uphill: ψ {a:.1f}° on the flat, "
+                 f"{b:.1f}° on 3°.")
+                + (" Without poles the V is wider at the same budget, on the flat and uphill "
+                   "(the leg's sideways push is then the only propulsion)."
+                   if len(wider) == 2 and all(wider) else ""), ""]
     power = _rows(results_dir / "sweeps" / V2_POWER_SWEEP / "summary.csv")
     base_power = {r["cycle.power_w"]: r for r in
                   _rows(results_dir / "sweeps" / NO_POLES_POWER_SWEEP / "summary.csv")}
