@@ -299,3 +299,21 @@ def test_v2_result_folder_has_both_phases_and_figures_draw_the_pole_force_and_li
     assert wb["work_pole"][-1] == pytest.approx(summary["pole_work_J"], rel=1e-9)
     assert wb["work_push"][-1] == pytest.approx(summary["push_work_J"], rel=1e-9)
     _check_figures(summary, tr, {"two_strokes.csv": read_csv(d / "two_strokes.csv")})
+
+
+def test_v2_report_section_reads_its_numbers_from_the_result_folders(tmp_path):
+    import json
+    import shutil
+    from pathlib import Path
+
+    from ski_ocp.skier.v2_report import v2_section
+
+    results = Path(__file__).resolve().parents[2] / "results"
+    assert "not run" in "\n".join(v2_section(tmp_path))
+    name = "skate-cycle-v2"
+    shutil.copytree(results / name, tmp_path / name)
+    s = json.loads((tmp_path / name / "solution.json").read_text())
+    text = "\n".join(v2_section(tmp_path))
+    assert f"| {s['steady_speed_mps']:.3f} |" in text
+    assert f"{100 * s['poles']['pole_share']:.1f} %" in text
+    assert "6.3 m/s" in text and ", ".join(s["active_bounds"]) in text
