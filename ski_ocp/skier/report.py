@@ -19,7 +19,7 @@ STROKE_PROBLEMS = ["skate-stroke-replay", "skate-push-max-distance", "skate-push
 #: the named problems the report solves, in order
 PROBLEMS = STROKE_PROBLEMS + CYCLE_PROBLEMS + V2_PROBLEMS
 #: the headline problem whose animation the report draws
-ANIMATED = ("skate-push-max-distance", "skate-cycle-v2")
+ANIMATED = ("skate-push-max-distance",)
 #: the named sweeps the report reads (``ski-ocp sweep NAME``), by their place in its list
 NAMED_SWEEPS = ((2, "sweep-skate-v0"), (5, "sweep-skate-cycle-slope"), (9, V2_POWER_SWEEP))
 # the power sweep without poles (order 8) before the V2 power sweep (9), whose figure draws it
