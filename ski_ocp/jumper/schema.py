@@ -4,10 +4,14 @@ aerodynamics, wind, hill, take-off, controls, landing, calibration, measured fli
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
 from typing import Annotated, Literal
 
-from pydantic import Field, field_validator, model_validator
+from pydantic import Field, PrivateAttr, ValidationError, field_validator, model_validator
 
+from ski_ocp.errors import InputError
+from ski_ocp.problems.hills import read_hill_file, shipped_hill
 from ski_ocp.problems.schema_common import (
     MAX_DENSITY,
     MAX_DURATION,
@@ -299,6 +303,13 @@ class Landing(_Strict):
         description="time constant of c(t) [s]")
     equivalent_fall_height: Finite | None = Field(
         None, gt=0, le=100, description="bound on the slope-normal landing speed sqrt(2 g h) [m]")
+    phase: bool | None = Field(
+        None, description="task jump: the skis land after the touchdown (a plastic impact, "
+        "then a landing phase on the profile, docs/MODELLING.md, \"Landing\"); default on "
+        "on a certified hill (hill.kind icr2008), off on the others")
+    max_force_bw: Finite | None = Field(
+        None, gt=0, le=50, description="task jump with the landing phase: bound on the snow's "
+        "normal force N in body weights m g")
 
     _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg",
                              "kappa_deg")(_check_interval)
@@ -436,6 +447,48 @@ class StrengthSpec(_Strict):
         "height [m] the scale is found for")
 
 
+#: What a certified hill's certificate gives the table phase: (section, field) -> the
+#: certificate's field.
+HILL_TAKEOFF_FIELDS = {("table", "angle_deg"): "alpha_deg", ("table", "length"): "t",
+                       ("inrun", "speed"): "v0"}
+
+
+def hill_takeoff_values(spec: HillSpec) -> dict:
+    """The table angle, table length and in-run speed a certified hill's certificate gives
+    ((section, field) -> value, the numbers it has): from its inline certificate, its hill
+    file or the shipped hill it names. A hill that cannot be read gives none here (the hill
+    itself is refused, naming file and field, when its profile is built)."""
+    if spec.kind != "icr2008":
+        return {}
+    if spec.certificate is not None:
+        fields = spec.certificate
+    else:
+        try:
+            path = (Path(spec.file) if spec.file is not None
+                    else shipped_hill(spec.name) if spec.name != "k89" else None)
+            fields = {} if path is None else read_hill_file(path).fields
+        except InputError:
+            return {}
+    out = {}
+    for key, name in HILL_TAKEOFF_FIELDS.items():
+        value = fields.get(name)
+        if (isinstance(value, (int, float)) and not isinstance(value, bool)
+                and math.isfinite(value)):
+            out[key] = float(value)
+    return out
+
+
+def landing_phase_on(problem) -> bool:
+    """Whether the whole jump (task jump) has the landing phase: ``landing.phase`` as given,
+    else on for a certified hill (``hill.kind: icr2008``) and off on the others (k89 and a
+    surveyed profile keep the whole jump that ends at the touchdown)."""
+    if problem.task != "jump":
+        return False
+    if problem.landing.phase is not None:
+        return bool(problem.landing.phase)
+    return problem.hill.kind == "icr2008"
+
+
 class JumperProblem(_Strict):
     name: ProblemName
     description: str = ""
@@ -466,11 +519,41 @@ class JumperProblem(_Strict):
     simulation_t_max: Finite = Field(10.0, gt=0, le=MAX_DURATION,
         description="forward-simulation horizon [s]")
     sweep: SweepSpec | None = None
+    # which table and in-run values came from a certified hill, and which the problem gave
+    _takeoff_origin: dict | None = PrivateAttr(default=None)
 
     @model_validator(mode="after")
     def _measured_tasks_need_data(self):
         if self.task in ("inverse-dynamics", "track") and self.measurement is None:
             raise ValueError(f"task '{self.task}' needs a 'measurement' section with a file")
+        return self
+
+    @model_validator(mode="after")
+    def _takeoff_from_the_hill(self):
+        """On a certified hill the table phase takes the hill's table (t, α) and in-run speed
+        (v0) where the problem gives none of its own (:func:`hill_takeoff_values`); the
+        in-run crouch, if not given either, turns with the table (the same posture relative
+        to the skis)."""
+        if self.task not in ("jump", "table") or self.hill.kind != "icr2008":
+            return self
+        from_hill, given = {}, {}
+        hill = hill_takeoff_values(self.hill)
+        for (section, key), value in hill.items():
+            spec = getattr(self, section)
+            if key in spec.model_fields_set:
+                given[f"{section}.{key}"] = getattr(spec, key)
+                continue
+            try:
+                setattr(spec, key, float(value))
+            except ValidationError:
+                raise _field_error(("hill",), f"the hill's {HILL_TAKEOFF_FIELDS[section, key]}"
+                                   f" = {value:g} is outside the range of {section}.{key}; "
+                                   f"give {section}.{key}", value) from None
+            from_hill[f"{section}.{key}"] = float(value)
+        if "table.angle_deg" in from_hill and "crouch_deg" not in self.inrun.model_fields_set:
+            turn = -self.table.angle_deg - self.inrun.crouch_deg[0]
+            self.inrun.crouch_deg = tuple(a + turn for a in self.inrun.crouch_deg)
+        self._takeoff_origin = {"from_hill": from_hill, "given": given}
         return self
 
     @model_validator(mode="after")
@@ -549,6 +632,13 @@ class JumperProblem(_Strict):
             if self.task == "squat-jump":
                 out["strength.calibrate_to_jump_height_m"] = (
                     f"{task} solves at strength.scale (task calibrate-strength reads it)")
+        if self.task != "jump":
+            why = (f"{task} has no landing phase (task jump reads landing.phase and "
+                   "landing.max_force_bw)")
+            out.update({"landing.phase": why, "landing.max_force_bw": why})
+        elif self.landing.phase is False:
+            out["landing.max_force_bw"] = ("the whole jump ends at the touchdown "
+                                           "(landing.phase: false)")
         if self.task != "calibrate":
             out["calibration"] = f"{task} calibrates nothing (task calibrate reads it)"
         if self.task not in ("inverse-dynamics", "track"):

@@ -7,7 +7,7 @@ import numpy as np
 
 from ski_ocp.jumper import build
 from ski_ocp.jumper.build import JumperSetup
-from ski_ocp.jumper.schema import ICR1992_FIELDS, JumperProblem
+from ski_ocp.jumper.schema import ICR1992_FIELDS, JumperProblem, landing_phase_on
 
 
 def resolved(problem: JumperProblem, data: dict) -> dict:
@@ -30,9 +30,17 @@ def resolved(problem: JumperProblem, data: dict) -> dict:
         for key in ICR1992_FIELDS + ("profile",):
             data["hill"].pop(key, None)
         data["hill"]["derived"] = certified_points(setup.hill)
+        origin = getattr(problem, "_takeoff_origin", None)
+        if origin:
+            # which of the table's and the in-run's values the hill gave, which the problem
+            data["hill"]["derived"]["takeoff"] = {
+                "from_the_hill": dict(origin["from_hill"]),
+                "given_by_the_problem": dict(origin["given"])}
     else:
         for key in ("file", "certificate"):
             data["hill"].pop(key, None)
+    if problem.task == "jump":
+        data["landing"]["phase"] = landing_phase_on(problem)
     t = setup.takeoff
     data["takeoff"].update(vx=t.vx, vy=t.vy, angles_deg=list(t.th_deg),
                            omega=t.omega if np.ndim(t.omega) == 0 else list(t.omega))
