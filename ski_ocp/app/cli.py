@@ -41,6 +41,7 @@ COMMANDS = {
     "animate": "ski_ocp.app.cli_results:cmd_animate",
     "report": "ski_ocp.app.report.build:run_report_cli",
     "sweep": "ski_ocp.app.sweep.run:run_sweep_cli",
+    "study": "ski_ocp.app.cli_study:cmd_study",
     "bench": "ski_ocp.app.bench.command:run_bench_cli",
 }
 # the module whose background JIT compilers ``main`` waits for (only if a command loaded it)
@@ -172,6 +173,19 @@ def parser() -> argparse.ArgumentParser:
                     "auto: secant on a line, else tangent; none: Ipopt from the neighbour; "
                     "docs/CONTINUATION.md)")
     sp.set_defaults(func=COMMANDS["sweep"])
+
+    sp = common(sub.add_parser("study", help="a study over a generated sweep: hill-safety"))
+    sp.add_argument("study", choices=["hill-safety"], help="the study")
+    sp.add_argument("hill", help="a shipped hill's name (innsbruck-hs130) or a hill file (YAML)")
+    sp.add_argument("--set", action="append", metavar="PATH=VALUE",
+                    help="override a field at every point, e.g. --set transcription.intervals=30")
+    sp.add_argument("--out", metavar="DIR",
+                    help="sweep folder (default runs/sweeps/hill-safety-HILL)")
+    sp.add_argument("--workers", type=int, default=1, help="processes (default 1)")
+    sp.add_argument("--resume", action="store_true", help="skip points already finished")
+    sp.add_argument("--no-figures", action="store_true", help="skip the sweep's figures")
+    sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
+    sp.set_defaults(func=COMMANDS["study"])
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),
                 json_flag=False)

@@ -75,6 +75,14 @@ COMMANDS = {
                "--vary takeoff.vy=-2:0:0.5 --workers 2",
                "ski-ocp sweep sweep-takeoff-vx --resume",
                "ski-ocp sweep sweep-takeoff-vx --scheduler tcp://host:8786"]),
+    "study": ("A study made of a sweep of a generated problem. hill-safety HILL: the whole "
+              "jump with the landing on a shipped hill or a hill file over in-run speeds (the "
+              "hill's v0 - 1.5 ... + 1.5 m/s by 0.5) and uniform winds (-2, 0, +2 m/s), each "
+              "the optimal jump; a table and a figure of the landing distance against the "
+              "equivalent fall height and the peak landing force, with K, HS and the EFH "
+              "lines, naming the conditions that land beyond HS or above an EFH of 1.5 m.",
+              ["ski-ocp study hill-safety innsbruck-hs130",
+               "ski-ocp study hill-safety my-hill.yaml --out runs/my-hill-safety"]),
     "bench": ("Time building and solving named problems, each repetition in a fresh process, "
               "and the start-up (--help, list, import ski_ocp, the stages of an end-to-end "
               "solve), and update their sections of results/BENCH.md and results/bench.json "

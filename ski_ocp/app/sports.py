@@ -209,7 +209,8 @@ JUMPER = Sport(
     figures="ski_ocp.jumper.plots:jumper_figures",
     task_figures={"inverse-dynamics": ("ski_ocp.jumper.measured.plots:measured_figures",),
                   "track": ("ski_ocp.jumper.measured.plots:measured_figures",),
-                  "jump": ("ski_ocp.jumper.jump_plots:jump_figures", _HILL_FIGURES),
+                  "jump": ("ski_ocp.jumper.jump_plots:jump_figures", _HILL_FIGURES,
+                           "ski_ocp.jumper.landing_plots:landing_figures"),
                   "table": ("ski_ocp.jumper.jump_plots:jump_figures",),
                   "squat-jump": ("ski_ocp.jumper.strength_plots:squat_figures",),
                   "calibrate-strength": ("ski_ocp.jumper.strength_plots:squat_figures",),
@@ -237,7 +238,12 @@ JUMPER = Sport(
                                                  "sensitivity_lines",
                                            files="`sensitivity.json`", before_figures=True,
                                            optional=True))),
-            SweepChain("jumper-jump", ("jump",), "ski_ocp.jumper.jump:JumpChain")),
+            SweepChain("jumper-jump", ("jump",), "ski_ocp.jumper.jump:JumpChain",
+                       studies=(SweepStudy("hill_safety", "ski_ocp.jumper.hill_safety:study",
+                                           readme="ski_ocp.jumper.hill_safety:readme_lines",
+                                           lines="ski_ocp.jumper.hill_safety:summary_lines",
+                                           files="`hill_safety.csv`, `hill_safety.json`, "
+                                                 "`hill_safety.png`"),))),
 )
 
 SKIER = Sport(

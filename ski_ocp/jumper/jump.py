@@ -21,6 +21,7 @@ import numpy as np
 from ski_ocp.jumper import build
 from ski_ocp.jumper.build import JumperSetup
 from ski_ocp.jumper.guess import guess_from_flight, posture_flight
+from ski_ocp.jumper.jump_landing import add_landing, approach, landing_columns, landing_numbers
 from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.statements import (
@@ -125,6 +126,7 @@ class WholeJump:
         self.mp.add_phase("flight", flight.ocp, transcription=tr,
                           intervals=problem.transcription.intervals)
         self.mp.link("table", "flight")
+        add_landing(self, tr)       # the landing phase, if the problem has it
         self.nlp = MultiPhaseNLP(self.mp)
 
     def _first_guess(self) -> dict:
@@ -274,7 +276,10 @@ def jump_numbers(wj: WholeJump, sol, jumper=None) -> dict:
                                                       wj.tp.torques, wj.tp.ocp, True),
             "flight": active_bounds(sol_f, problem, jumper, wj.flight.q, wj.flight.qd,
                                     wj.flight.torques, wj.flight.ocp, False)},
+        "touchdown_approach": approach(wj, sol_f, jumper),
     })
+    if wj.landing is not None:
+        n["landing"] = landing_numbers(wj, sol)
     return n
 
 
@@ -364,7 +369,7 @@ def best_start(wj: WholeJump, progress=None, constants=None) -> BestStart:
         label_c = (f"the optimum on {coarse.transcription.intervals} + "
                    f"{coarse.table.intervals} intervals ({sol_c.status})")
         if sol_c.success:
-            guess = {name: sampled_guess(sol_c.phase(name)) for name in ("table", "flight")}
+            guess = {name: sampled_guess(sol_c.phase(name)) for name in wj.mp.phase_names}
             sol2 = wj.solve(guess=guess, progress=progress, constants=constants)
             starts.append({"guess": label_c, "status": sol2.status,
                            "objective": sol2.objective if sol2.success else None})
@@ -384,9 +389,11 @@ def jump_task(problem: JumperProblem, progress=None):
         summary["status_message"] = f"the solver stopped: {sol.status}"
     cols = jump_columns(wj, sol)
     summary.update(wind_summary(wj.setup, cols))
+    tables = {"hill.csv": hill_table(wj.hill)}
+    if wj.landing is not None:
+        tables["landing.csv"] = landing_columns(wj, sol)
     return RunResult("jumper", problem.task, bool(sol.success), summary, cols,
-                     {**units_of(wj.jumper), **PHASE_UNITS},
-                     tables={"hill.csv": hill_table(wj.hill)}, solution=sol)
+                     {**units_of(wj.jumper), **PHASE_UNITS}, tables=tables, solution=sol)
 
 
 PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",
@@ -439,7 +446,7 @@ JUMP_POINT_FIELDS = ("distance_m", "flight_time_s", "table_time_s", "objective",
                      "takeoff_angular_momentum_kgm2ps", "peak_normal_force_bw",
                      "min_normal_force_N", "cop_range_m", "joint_work_table_J",
                      "energy_balance_residual_J", "table_clearance_min_m", "active_bounds",
-                     "takeoff_state")
+                     "takeoff_state", "touchdown_approach", "landing")
 
 
 def _jump_signature(data: dict) -> str:

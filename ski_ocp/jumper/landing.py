@@ -379,10 +379,11 @@ class LandingPhase:
     strength: Strength | None = None
 
 
-def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15, 1.0),
-                  torque_bounds=None, regularisation: float = 1e-4,
+def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
+                  duration=(0.15, 1.0), torque_bounds=None, regularisation: float = 1e-4,
                   max_force_bw: float | None = None, strength: Strength | None = None,
-                  activation_rate: float = ACTIVATION_RATE) -> LandingPhase:
+                  activation_rate: float = ACTIVATION_RATE, air_loads=None,
+                  limits=None) -> LandingPhase:
     """The landing phase from a touchdown state as an OCP (docs/MODELLING.md, "Landing").
 
     The skis slide on the profile (the contact's two constraints, in the stabilised index-2
@@ -403,12 +404,17 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
     ----------
     contact : SnowContact
         The jumper, the profile, friction and air.
-    q_touchdown, qd_minus : array (nq,)
+    q_touchdown, qd_minus : array (nq,), optional
         The touchdown's coordinates (skis on the profile) and velocities before the impact.
+        None: the phase's start is left to a linkage (the landing of a whole jump: the
+        flight's end through the impact map, :func:`impact_map`); ``impact``, ``q0``,
+        ``qd0`` and ``qd_minus`` of the result are then None.
     duration : (float, float)
         Bounds of the phase's duration [s].
-    torque_bounds : sequence of float, optional
-        Symmetric bounds of the joint torques [N m] (default :data:`TORQUE_BOUNDS`).
+    torque_bounds : sequence, optional
+        Bounds of the joint torques [N m], one per joint: a number b (within ±b) or a pair
+        (lb, ub) (default :data:`TORQUE_BOUNDS`). The torque model is ``torque_bounds`` (box)
+        or ``strength`` (the generators), by the same statement either way.
     regularisation : float
         Weight of the effort [1/(N^2 m^2 s)].
     max_force_bw : float, optional
@@ -417,13 +423,21 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
         The jumper's torque generators (``ski_ocp.jumper.strength``) instead of box bounds.
     activation_rate : float
         Bound on the activations' rates [1/s] (with ``strength``).
+    air_loads : callable, optional
+        ``(ocp, q, qd) -> (F, MB)``: the air's force at the ski tail and moment about it
+        (e.g. the flight's, with the wind as the NLP's constant); default the contact's
+        (``contact.air``).
+    limits : callable, optional
+        ``(ocp, q, qd) -> None``: further path constraints (joint-angle limits).
     """
     jumper = contact.jumper
     ch = jumper.chain
     nq, nt = ch.nq, ch.n - 1
     names = ("x", "y") + tuple(f"th{i}" for i in range(1, ch.n + 1))
-    impact = contact.impact(q_touchdown, qd_minus)
+    linked = q_touchdown is None
+    impact = None if linked else contact.impact(q_touchdown, qd_minus)
     bounds = TORQUE_BOUNDS[ch.n] if torque_bounds is None else tuple(torque_bounds)
+    bounds = [(-b, b) if np.ndim(b) == 0 else tuple(b) for b in bounds]
     torque_names = ("Ta", "Tk", "Th", "Ts") if jumper.knee else ("Ta", "Th", "Ts")
 
     ocp = OCP("landing")
@@ -434,8 +448,8 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
     work_names = ("W_joint", "W_friction", "W_air")
     work = {n: ocp.state(n, scale=100.0) for n in work_names}
     if strength is None:
-        torques = ca.vertcat(*[ocp.control(n, lb=-b, ub=b, scale=100.0)
-                               for n, b in zip(torque_names, bounds)])
+        torques = ca.vertcat(*[ocp.control(n, lb=lo, ub=hi, scale=100.0)
+                               for n, (lo, hi) in zip(torque_names, bounds)])
     else:
         a_e = ocp.state("a_ext", nt, lb=0.0, ub=1.0, init=0.3)
         a_f = ocp.state("a_flex", nt, lb=0.0, ub=1.0, init=0.0)
@@ -451,7 +465,9 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
     J = ca.jacobian(C, q)
     nt_frame = contact._frame_expr(q)
     n_vec, t_vec = nt_frame[:, 0], nt_frame[:, 1]
-    if contact.air:
+    if air_loads is not None:
+        F, MB = air_loads(ocp, q, qd)
+    elif contact.air:
         aero = jumper.aero_state(q, qd)
         F, MB = ca.vertcat(aero["Fx"], aero["Fy"]), aero["MB"]
     else:
@@ -486,10 +502,13 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
         ocp.subject_to_final(q[4] - q[3], -np.inf, np.radians(END_KNEE_DEG),
                              name="knee at the end")
 
-    # start: just after the impact
-    for i in range(nq):
-        ocp.initial_state(q[i], float(q_touchdown[i]))
-        ocp.initial_state(qd[i], float(impact.qd_plus[i]))
+    if limits is not None:
+        limits(ocp, q, qd)
+    # start: just after the impact (or where a linkage puts it)
+    if not linked:
+        for i in range(nq):
+            ocp.initial_state(q[i], float(q_touchdown[i]))
+            ocp.initial_state(qd[i], float(impact.qd_plus[i]))
     for w in work.values():
         ocp.initial_state(w, 0.0)
     # end: the jumper has stopped sinking and holds its posture
@@ -506,18 +525,58 @@ def landing_phase(contact: SnowContact, q_touchdown, qd_minus, *, duration=(0.15
     elif regularisation > 0:
         ocp.minimize_lagrange(regularisation * ca.sumsqr(torques), name="effort")
     energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    if linked:
+        return LandingPhase(ocp, contact, q, qd, torques, lam, N, snow[2], energy, work, None,
+                            None, None, None, strength)
     return LandingPhase(ocp, contact, q, qd, torques, lam, N, snow[2], energy, work, impact,
                         np.asarray(q_touchdown, dtype=float).ravel(), impact.qd_plus,
                         np.asarray(qd_minus, dtype=float).ravel(), strength)
 
 
-def landing_guess(phase: LandingPhase, n: int = 41, duration: float | None = None) -> dict:
+def impact_map(phase: LandingPhase, state_names: tuple, previous_states=()):
+    """The linkage map of a whole jump's touchdown (``MultiPhaseOCP.link(..., map=...)``):
+    the coordinates continuous, the velocities those after the plastic impact of the flight's
+    (``SnowContact.impact_function``), and every other state the landing shares by name and
+    size with the previous phase (``previous_states``, e.g. the activations) continuous; the
+    work states start at zero (the landing's own initial conditions).
+
+    Parameters
+    ----------
+    phase : LandingPhase
+        A landing phase built without a touchdown state (its start left to the linkage).
+    state_names : (tuple, tuple)
+        The coordinates' and the velocities' names (those of the flight: x, y, th1, ...).
+    previous_states : iterable of (name, size)
+        The previous phase's states.
+    """
+    q_names, qd_names = state_names
+    impact = phase.contact.impact_function
+    own = {v.name: v.size for v in phase.ocp.states}
+    shared = [n for n, size in previous_states
+              if own.get(n) == size and n not in (*q_names, *qd_names, *phase.work)]
+
+    def phi(xa, p):
+        del p
+        q = ca.vertcat(*[xa[n] for n in q_names])
+        qd = ca.vertcat(*[xa[n] for n in qd_names])
+        qd_plus = impact(q, qd)[0]
+        out = {n: xa[n] for n in q_names}
+        out.update({n: qd_plus[i] for i, n in enumerate(qd_names)})
+        out.update({n: xa[n] for n in shared})
+        return out
+    return phi
+
+
+def landing_guess(phase: LandingPhase, n: int = 41, duration: float | None = None,
+                  q0=None, qd0=None) -> dict:
     """A guess for a landing phase: the touchdown posture held, the ankle sliding along the
-    profile at its speed after the impact, the snow's reaction of the posture held."""
+    profile at its speed after the impact, the snow's reaction of the posture held; ``q0``,
+    ``qd0`` (default the phase's own) the state just after the impact."""
     contact, jumper = phase.contact, phase.contact.jumper
     lb, ub, _ = phase.ocp.final_time_bounds
     T = float(duration or 0.5 * (lb + ub))
-    q0, qd0 = phase.q0, phase.qd0
+    q0 = phase.q0 if q0 is None else np.asarray(q0, dtype=float).ravel()
+    qd0 = phase.qd0 if qd0 is None else np.asarray(qd0, dtype=float).ravel()
     _, t0 = contact.frame(q0)
     l1 = jumper.links["l1"]
     speed = float(t0 @ (qd0[:2] + l1 * qd0[2] * np.array([-np.sin(q0[2]), np.cos(q0[2])])))

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp.jumper.jump_report import INRUN_SWEEP, JUMP_PROBLEMS, jump_section
+from ski_ocp.jumper.landing_report import HILL_SAFETY_SWEEP, LANDING_PROBLEMS, landing_section
 from ski_ocp.jumper.measured.report import MEASURED_PROBLEMS, measured_section
 from ski_ocp.jumper.measured.report import SWEEPS as MEASURED_SWEEPS
 from ski_ocp.jumper.tables import PUBLISHED_REFERENCE
@@ -29,12 +30,12 @@ FLIGHT_PROBLEMS = ["hubbard1989-rigid", "hubbard1989-rigid-omega", "calibrate-hu
                    "hubbard1989-optimal", "nykanen1988-optimal", "ulaga1988-optimal",
                    "edwards1988-optimal"]
 #: the named problems the report solves, in order
-PROBLEMS = FLIGHT_PROBLEMS + MEASURED_PROBLEMS + JUMP_PROBLEMS
+PROBLEMS = FLIGHT_PROBLEMS + MEASURED_PROBLEMS + JUMP_PROBLEMS + LANDING_PROBLEMS
 #: the headline problem whose animation the report draws
 ANIMATED = ("hubbard1989-optimal",)
 #: the named sweeps the report reads (``ski-ocp sweep NAME``), by their place in its list
 NAMED_SWEEPS = ((1, "sweep-takeoff-vx"), (3, "sweep-wind-uniform"), (4, "sweep-wind-phase"),
-                (6, INRUN_SWEEP))
+                (6, INRUN_SWEEP), (8, HILL_SAFETY_SWEEP))
 COMMANDS = [(order, f"ski-ocp sweep {name} --out results/sweeps/{name}")
             for order, name in NAMED_SWEEPS] + [(7, command) for _, command, _ in MEASURED_SWEEPS]
 KEY_FIGURES = {
@@ -251,5 +252,5 @@ def accuracy(results_dir: Path) -> list[str]:
 
 
 SECTIONS = [(10, jumper_section), (40, measured_section), (60, sensitivity_section),
-            (70, wind_section), (80, jump_section)]
+            (70, wind_section), (80, jump_section), (85, landing_section)]
 DISCUSSION = [(10, discussion), (90, accuracy)]

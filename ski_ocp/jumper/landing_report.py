@@ -1,0 +1,114 @@
+"""The report's section on real hills and the landing (docs/MODELLING.md, "Landing";
+docs/HILLS.md), from saved result folders only: the whole jumps with the landing on two
+shipped hills (``jump-innsbruck``, ``jump-planica``) against their K and HS, the equivalent
+fall height and the peak landing force, what the landing changes (``jump-innsbruck`` against
+``jump-innsbruck-touchdown``, the same jump ending at the touchdown), skijumpdesign's
+point-mass EFH for the same hill and take-off, and the hill-safety sweep
+(``sweeps/sweep-hill-safety``)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ski_ocp.results.report_parts import figure_lines
+
+LANDING_PROBLEMS = ["jump-innsbruck", "jump-innsbruck-touchdown", "jump-planica"]
+HILL_SAFETY_SWEEP = "sweep-hill-safety"
+#: the tail-low pivot counts as gone when the skis come within this angle of the slope over
+#: the flight's last 0.2 s [deg] and the tail rides the clearance for less than this [s]
+PIVOT_ANGLE_DEG = 10.0
+PIVOT_RIDE_S = 0.05
+
+
+def _load(results_dir: Path, name: str) -> dict | None:
+    p = results_dir / name / "solution.json"
+    if not p.exists():
+        return None
+    data = json.loads(p.read_text())
+    return data if data.get("success") else None
+
+
+def _f(v, spec=".2f", unit=""):
+    return "—" if v is None else f"{format(v, spec)}{unit}"
+
+
+def _hill_points(s: dict) -> tuple:
+    hill = (s.get("resolved_problem") or {}).get("hill") or {}
+    derived = hill.get("derived") or {}
+    return derived.get("k_arc_from_F_m"), s.get("hill_size_m")
+
+
+def pivot_gone(approach: dict | None) -> bool | None:
+    """Whether a whole jump's approach to the touchdown is free of the tail-low pivot."""
+    if not approach:
+        return None
+    return (approach["ski_to_slope_max_deg"] < PIVOT_ANGLE_DEG
+            and approach["tail_on_clearance_s"] < PIVOT_RIDE_S)
+
+
+def landing_section(results_dir: Path) -> list[str]:
+    """Markdown lines of the section (empty when none of its results is there)."""
+    results_dir = Path(results_dir)
+    runs = {n: _load(results_dir, n) for n in LANDING_PROBLEMS}
+    if not any(runs.values()):
+        return []
+    out = ["## Real hills and the landing", "",
+           "Whole jumps (take-off on the hill's table, flight, landing) on certified ICR 2008 "
+           "hills (docs/HILLS.md); the skis land with a plastic impact and carry the jumper "
+           "on the profile while the legs absorb (docs/MODELLING.md, \"Landing\"). Distances "
+           "are arcs from F; K is K's arc from F. EFH is the equivalent fall height v⊥²/2g of "
+           "the CM at touchdown (skijumpdesign's measure: 0.5 m benign, 1.0 m a compromise, "
+           "1.5 m its sensible absolute maximum); the point mass is skijumpdesign's measure "
+           "for the same hill and take-off: a point launched from the edge with the CM's "
+           "velocity there, no air. Peak landing forces measured on jumpers: 1.1–5.3 body "
+           "weights per foot (Bessone et al. 2019).", "",
+           "| problem | v_in [m/s] | distance [m] | K / HS [m] | EFH [m] | peak N [BW] "
+           "(after) | deepest knee | impact loss [J] | energy residual landing [J] | "
+           "point mass: distance, EFH |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, s in runs.items():
+        if s is None:
+            continue
+        k, hs = _hill_points(s)
+        land = s.get("landing") or {}
+        pm = land.get("point_mass") or {}
+        speed = ((s.get("resolved_problem") or {}).get("inrun") or {}).get("speed")
+        out.append(
+            f"| [{name}]({name}/) | {_f(speed, '.1f')} | {_f(s.get('distance_m'))} | "
+            f"{_f(k, '.1f')} / {_f(hs, '.1f')} | {_f(land.get('efh_touchdown_m'))} | "
+            f"{_f(land.get('peak_normal_force_bw'))} ({_f(land.get('peak_normal_force_time_s'), '.3f')} s) | "
+            f"{_f(land.get('deepest_knee_flexion_deg'), '.0f', '°')} | "
+            f"{_f(land.get('impact_energy_loss_J'), '.0f')} | "
+            f"{_f(land.get('energy_balance_residual_landing_J'), '.2g')} | "
+            f"{_f(pm.get('distance_m'), '.1f')} m, {_f(pm.get('efh_m'))} m |")
+    with_, without = runs.get("jump-innsbruck"), runs.get("jump-innsbruck-touchdown")
+    if with_ and without:
+        a, b = with_.get("touchdown_approach") or {}, without.get("touchdown_approach") or {}
+        gone = pivot_gone(a)
+        out += ["", "What the landing changes on Innsbruck (the same jump ending at the "
+                "touchdown, without the landing phase, beside it): "
+                f"distance {_f(with_['distance_m'])} m against {_f(without['distance_m'])} m "
+                f"({_f(with_['distance_m'] - without['distance_m'], '+.2f')} m); the skis' "
+                "largest angle to the slope over the flight's last 0.2 s "
+                f"{_f(a.get('ski_to_slope_max_deg'), '+.1f')}° against "
+                f"{_f(b.get('ski_to_slope_max_deg'), '+.1f')}°, the ski tail on the clearance "
+                f"for {_f(a.get('tail_on_clearance_s'), '.3f')} s against "
+                f"{_f(b.get('tail_on_clearance_s'), '.3f')} s; the EFH at touchdown "
+                f"{_f((with_.get('landing') or {}).get('efh_touchdown_m'))} m. The tail-low "
+                "pivot of a flight that ends at the touchdown is "
+                + ("gone." if gone else "not gone." if gone is not None else "not measured.")]
+    sweep = results_dir / "sweeps" / HILL_SAFETY_SWEEP / "hill_safety.json"
+    if sweep.exists():
+        res = json.loads(sweep.read_text())
+        out += ["", f"The hill's safety on {res.get('hill')} ([{HILL_SAFETY_SWEEP}]"
+                f"(sweeps/{HILL_SAFETY_SWEEP}/)): in-run speeds × uniform winds, each the "
+                "optimal jump. Beyond HS: "
+                f"{', '.join(res.get('beyond_hs') or []) or 'none'}; above EFH 1.5 m: "
+                f"{', '.join(res.get('above_efh_limit') or []) or 'none'}.", "",
+                f"![hill safety](sweeps/{HILL_SAFETY_SWEEP}/hill_safety.png)"]
+    out.append("")
+    if runs.get("jump-innsbruck"):
+        out += figure_lines(results_dir, "jump-innsbruck",
+                            ("landing_sticks.png", "landing_forces.png", "hill.png"))
+    return out

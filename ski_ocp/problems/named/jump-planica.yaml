@@ -1,0 +1,8 @@
+description: The whole jump on Planica (HS 138) at an in-run speed of 25.8 m/s (its certificate gives none; Innsbruck's) - the take-off on the hill's 11 deg table, the flight and the landing, optimised together (maximise jump distance)
+model: jumper
+task: jump
+jumper:
+  knee: true
+hill: planica-hs138
+inrun:
+  speed: 25.8

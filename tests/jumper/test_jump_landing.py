@@ -1,0 +1,175 @@
+"""The whole jump on a certified hill: the hill's table and in-run speed, the landing phase
+after the flight (the plastic impact as the phases' map linkage), the hill-safety study
+(docs/MODELLING.md, "Landing"; docs/HILLS.md)."""
+
+from __future__ import annotations
+
+import math
+
+import casadi as ca
+import numpy as np
+import pytest
+import yaml
+
+from ski_ocp import problems
+from ski_ocp.app.cli import main
+from ski_ocp.jumper.hill_safety import EFH_LIMIT, study, study_problem
+from ski_ocp.jumper.hills import load_hill
+from ski_ocp.jumper.landing import SnowContact, impact_map, landing_phase, touchdown_state
+from ski_ocp.jumper.model import DEFAULT_KNEE_LINKS, Jumper, posture_angles
+from ski_ocp.jumper.schema import landing_phase_on
+from ski_ocp.jumper.statements import state_names
+from ski_ocp.problems.hills import HILLS_DIR
+
+
+def _write(path, text):
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+JUMP = "model: jumper\ntask: jump\njumper: {knee: true}\n"
+
+
+# -- the hill's table and in-run speed ------------------------------------------------------------
+def test_the_whole_jump_takes_the_hills_table_and_speed(tmp_path):
+    problem = problems.load("jump-innsbruck")[0]
+    assert (problem.table.angle_deg, problem.table.length) == (10.75, 6.5)
+    assert problem.inrun.speed == 25.8
+    # the crouch turned with the table: skis flat on it, the same posture relative to them
+    k89 = problems.load("jump-hubbard1989")[0]
+    assert problem.inrun.crouch_deg[0] == pytest.approx(-10.75)
+    relative = np.diff(problem.inrun.crouch_deg)
+    assert relative == pytest.approx(np.diff(k89.inrun.crouch_deg), abs=1e-12)
+    q = np.r_[0.0, 0.0, np.radians(problem.inrun.crouch_deg)]
+    q0 = np.r_[0.0, 0.0, np.radians(k89.inrun.crouch_deg)]
+    links = dict(DEFAULT_KNEE_LINKS)
+    assert [float(a) for a in posture_angles(q, links)] == pytest.approx(
+        [float(a) for a in posture_angles(q0, links)], abs=1e-12)
+
+
+def test_the_problems_own_table_and_speed_win_and_show_says_which(tmp_path, capsys):
+    file = _write(tmp_path / "p.yaml", "name: p\n" + JUMP + "hill: innsbruck-hs130\n"
+                  "inrun: {speed: 24.0}\ntable: {length: 6.0}\n")
+    problem = problems.load(file)[0]
+    assert problem.inrun.speed == 24.0 and problem.table.length == 6.0
+    assert problem.table.angle_deg == 10.75
+    assert main(["show", str(file)]) == 0
+    shown = yaml.safe_load(capsys.readouterr().out)
+    origin = shown["hill"]["derived"]["takeoff"]
+    assert origin["from_the_hill"] == {"table.angle_deg": 10.75}
+    assert origin["given_by_the_problem"] == {"inrun.speed": 24.0, "table.length": 6.0}
+    assert shown["landing"]["phase"] is True
+
+
+def test_k89_jumps_keep_their_table_speed_and_no_landing():
+    for name in ("jump-hubbard1989", "jump-hubbard1989-headwind", "jump-hubbard1989-held"):
+        problem = problems.load(name)[0]
+        assert (problem.table.angle_deg, problem.table.length) == (10.0, 6.0)
+        assert problem.inrun.speed == 23.5
+        assert not landing_phase_on(problem)
+    assert landing_phase_on(problems.load("jump-innsbruck")[0])
+    assert not landing_phase_on(problems.load("jump-innsbruck", ["landing.phase=false"])[0])
+
+
+def test_a_hill_without_v0_leaves_the_speed_to_the_problem(tmp_path):
+    problem = problems.load(_write(tmp_path / "p.yaml", "name: p\n" + JUMP
+                                   + "hill: planica-hs138\n"))[0]
+    assert problem.inrun.speed == 23.5
+    assert (problem.table.angle_deg, problem.table.length) == (11.0, 6.7)
+
+
+def test_the_landing_fields_are_refused_where_nothing_lands(tmp_path, capsys):
+    file = _write(tmp_path / "p.yaml", "name: p\nextends: hubbard1989-optimal\n"
+                  "landing: {max_force_bw: 4}\n")
+    assert main(["validate", str(file)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "landing.max_force_bw" in err and "p.yaml:3" in err
+
+
+# -- the impact as the phases' map linkage --------------------------------------------------------
+def test_the_impact_map_linkage_is_the_plastic_impact():
+    hill = load_hill("innsbruck-hs130")
+    jumper = Jumper(DEFAULT_KNEE_LINKS)
+    contact = SnowContact(jumper, hill, mu=0.03, air=True)
+    phase = landing_phase(contact)
+    assert phase.impact is None and phase.q0 is None
+    names = state_names(jumper)
+    previous = [(n, 1) for n in (*names[0], *names[1])] + [("a_ext", 4), ("W_joint", 1)]
+    phi = impact_map(phase, names[:2], previous)
+    xa = {n: ca.SX.sym(n) for n in (*names[0], *names[1])}
+    xa["a_ext"], xa["W_joint"] = ca.SX.sym("a", 4), ca.SX.sym("w")
+    out = phi(xa, {})
+    # the work states restart at zero (the landing's own initial conditions), and the box
+    # landing has no activations to carry on
+    assert set(out) == {*names[0], *names[1]}
+    f = ca.Function("phi", [ca.vertcat(*[xa[n] for n in (*names[0], *names[1])])],
+                    [ca.vertcat(*[out[n] for n in (*names[0], *names[1])])])
+    rng = np.random.default_rng(3)
+    x_a = 105.0
+    th1 = math.atan(float(hill.slope(x_a)))
+    q = touchdown_state(contact, x_a, th1 + np.radians([60, 100, 70, -80]))
+    n, t = contact.frame(q)
+    qd = np.concatenate([25.0 * t - 2.0 * n, rng.uniform(-2, 2, 5)])
+    value = np.array(f(np.r_[q, qd]).full()).ravel()
+    assert value[:7] == pytest.approx(q, abs=0)
+    assert value[7:] == pytest.approx(contact.impact(q, qd).qd_plus, rel=1e-10, abs=1e-10)
+
+
+# -- the hill-safety study -------------------------------------------------------------------------
+def _point(key, speed, wind, distance, efh, peak):
+    return {"key": key, "data": problems.load("jump-innsbruck", [f"inrun.speed={speed}",
+                                                                  f"wind.x={wind}"])[0]
+            .model_dump(mode="json"),
+            "record": {"success": True, "distance_m": distance,
+                       "landing": {"efh_touchdown_m": efh, "peak_normal_force_bw": peak,
+                                   "peak_normal_force_time_s": 0.1,
+                                   "deepest_knee_flexion_deg": 90.0,
+                                   "impact_energy_loss_J": 300.0}}}
+
+
+def test_the_hill_safety_study_names_the_jumps_beyond_hs_and_above_the_efh_limit(tmp_path):
+    hs = load_hill("innsbruck-hs130").hill_size
+    points = [_point("a", 25.3, 0.0, hs - 5.0, 0.8, 3.0),
+              _point("b", 25.8, 2.0, hs + 0.5, 1.2, 3.5),
+              _point("c", 26.3, -2.0, hs - 1.0, EFH_LIMIT + 0.1, 4.0)]
+    res = study(None, [], points, tmp_path)
+    assert res["beyond_hs"] == ["b"] and res["above_efh_limit"] == ["c"]
+    assert res["hs_m"] == pytest.approx(hs)
+    assert (tmp_path / "hill_safety.csv").read_text().splitlines()[0].startswith("key,")
+    assert (tmp_path / "hill_safety.png").stat().st_size > 10_000
+    # a sweep of flights (no landing) has no hill-safety study
+    del points[0]["record"]["landing"], points[1]["record"]["landing"]
+    del points[2]["record"]["landing"]
+    assert study(None, [], points, tmp_path / "none") is None
+
+
+def test_the_study_sweeps_the_hills_v0_by_half_metres_per_second_and_three_winds():
+    data = study_problem("innsbruck-hs130", 25.8)
+    vary = data["sweep"]["vary"]
+    assert vary["inrun.speed"] == pytest.approx([24.3, 24.8, 25.3, 25.8, 26.3, 26.8, 27.3])
+    assert vary["wind.x"] == [-2.0, 0.0, 2.0]
+    shipped = yaml.safe_load(open(problems.locate("sweep-hill-safety"), encoding="utf-8"))
+    assert shipped["sweep"]["vary"]["inrun.speed"] == pytest.approx(vary["inrun.speed"])
+    assert shipped["sweep"]["vary"]["wind.x"] == vary["wind.x"]
+
+
+@pytest.mark.parametrize("field, value, expected", [
+    ("beta_k_deg", "38.0", "beta_k_deg: 38 must lie within"),
+    ("r_l", "0", "r_l: 0 must be positive"),
+    ("h_over_n", "1.2", "h_over_n:"),
+    ("r2", None, "r2: missing"),
+])
+def test_the_study_refuses_a_bad_hill_file_in_one_line_naming_file_and_field(
+        tmp_path, capsys, field, value, expected):
+    text = (HILLS_DIR / "innsbruck-hs130.yaml").read_text(encoding="utf-8")
+    lines = [ln for ln in text.splitlines()
+             if not ln.startswith(f"{field}:") and not (field == "h_over_n"
+                                                       and ln.startswith(("h:", "n:")))]
+    if value is not None:
+        lines.append(f"{field}: {value}")
+    hill = _write(tmp_path / "my-hill.yaml", "\n".join(lines) + "\n")
+    assert main(["study", "hill-safety", str(hill), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1
+    assert str(hill) in err and expected in err
+    assert not (tmp_path / "out").exists()
