@@ -77,7 +77,8 @@ def landing_section(results_dir: Path) -> list[str]:
         out.append(
             f"| [{name}]({name}/) | {_f(speed, '.1f')} | {_f(s.get('distance_m'))} | "
             f"{_f(k, '.1f')} / {_f(hs, '.1f')} | {_f(land.get('efh_touchdown_m'))} | "
-            f"{_f(land.get('peak_normal_force_bw'))} ({_f(land.get('peak_normal_force_time_s'), '.3f')} s) | "
+            f"{_f(land.get('peak_normal_force_bw'))} "
+            f"({_f(land.get('peak_normal_force_time_s'), '.3f')} s) | "
             f"{_f(land.get('deepest_knee_flexion_deg'), '.0f', '°')} | "
             f"{_f(land.get('impact_energy_loss_J'), '.0f')} | "
             f"{_f(land.get('energy_balance_residual_landing_J'), '.2g')} | "
