@@ -38,7 +38,11 @@ from ski_ocp.jumper.tables import jumper_columns
 LANDING_INTERVALS = 15
 #: Bounds of the landing phase's duration [s].
 LANDING_DURATION = (0.15, 1.0)
-LANDING_REGULARISATION = {}
+#: Weight of the landing's torque effort [1/(N^2 m^2 s)]: the stand-alone landing's. With the
+#: whole jump's 1e-6 the landing's torques are nearly free and Ipopt cycles without converging
+#: (measured on jump-innsbruck: 240 iterations at a primal infeasibility of 0.2-2); with 1e-4
+#: it converges (137 iterations).
+LANDING_REGULARISATION = 1e-4
 #: The approach to the touchdown is read over the flight's last APPROACH_S seconds [s].
 APPROACH_S = 0.2
 
@@ -54,10 +58,14 @@ def landing_torque_model(problem) -> dict:
                                                      c.hip_torque, c.shoulder_torque)]}
 
 
-def _joint_angle_limits(problem, jumper):
-    """The joint-angle limits of the table phase on the landing's path (theta up to the
-    in-run's bound, sigma, phi as in flight; the knee's bounds are the landing's own)."""
+def _landing_limits(problem, jumper, hill):
+    """The landing's path limits besides its own: the joint-angle limits of the table phase
+    (theta up to the in-run's bound, sigma, phi as in flight; the knee's bounds are the
+    landing's) and every point of the body (knee, hip, shoulder, wrist) above the profile —
+    without it the jumper folds through the snow behind its skis."""
     lim = problem.joint_limits
+    names = jumper.point_names
+    body = [k for k, n in enumerate(names) if n not in ("ski_tail", "ski_tip", "ankle")]
 
     def limits(ocp, q, qd):
         del qd
@@ -66,6 +74,9 @@ def _joint_angle_limits(problem, jumper):
                             lb=np.radians([lim.theta_deg[0], lim.sigma_deg[0], lim.phi_deg[0]]),
                             ub=np.radians([lim.table_theta_max_deg, lim.sigma_deg[1],
                                            lim.phi_deg[1]]), name="joint angles")
+        P = jumper.functions["points"](q)
+        ocp.subject_to_path(ca.vertcat(*[P[1, k] - hill.height(P[0, k]) for k in body]),
+                            lb=0.0, name="body above the snow", scale=0.1)
     return limits
 
 
@@ -82,10 +93,10 @@ def add_landing(wj, transcription) -> LandingPhase | None:
     contact = SnowContact(jumper, wj.hill, mu=problem.table.mu, air=True)
     phase = landing_phase(
         contact, duration=LANDING_DURATION,
-        regularisation=LANDING_REGULARISATION.get("value", problem.objective.torque_regularisation),
+        regularisation=LANDING_REGULARISATION,
         max_force_bw=problem.landing.max_force_bw,
         air_loads=lambda ocp, q, qd: aero_loads(jumper, q, qd, ocp=ocp),
-        limits=_joint_angle_limits(problem, jumper), **landing_torque_model(problem))
+        limits=_landing_limits(problem, jumper, wj.hill), **landing_torque_model(problem))
     names = state_names(jumper)
     wj.mp.add_phase("landing", phase.ocp, transcription=transcription,
                     intervals=LANDING_INTERVALS)
@@ -226,6 +237,9 @@ def landing_columns(wj, sol, jumper=None, n: int = 121) -> dict:
     with np.errstate(divide="ignore", invalid="ignore"):
         cols["c"] = np.where(N > 0.01 * weight, Nc / N, np.nan)
     cols["N"] = N
+    # at the touchdown itself the snow acts by the impact's impulse; N is read at t > 0 (t0
+    # is not a collocation point: its algebraic value is an extrapolation)
+    cols["N"][0] = cols["c"][0] = np.nan
     cols["t_landing"] = t
     return cols
 

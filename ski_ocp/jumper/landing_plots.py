@@ -18,35 +18,36 @@ def _title(summary):
     return f"{summary.get('problem', '')}: the landing"
 
 
-def landing_sticks(summary, landing, hill, n_sticks: int = 8):
-    """Stick figures of the landing phase on the profile at true scale, the touchdown first
-    (darkest), and the ski's track."""
-    fig, ax = subplots(figsize=(10, 5))
+def landing_sticks(summary, landing, hill, n_sticks: int = 8, spacing: float = 2.2):
+    """Stick figures of the landing phase in the slope's frame at the ankle (the slope
+    horizontal, the snow's line drawn; one figure every ``spacing`` m along it, the
+    touchdown first), true scale, with the time after touchdown above each."""
+    del hill
+    fig, ax = subplots(figsize=(11, 3.8))
     t = np.asarray(landing["t_landing"])
-    x_a = np.asarray(landing["x_ankle"])
-    lo, hi = float(np.min(landing["x_ski_tail"])) - 2.0, float(np.max(landing["x_ski_tip"])) + 2
-    if hill is not None:
-        hx, hy = np.asarray(hill["x"]), np.asarray(hill["y"])
-        keep = (hx >= lo) & (hx <= hi)
-        ax.fill_between(hx[keep], hy[keep] - 3.0, hy[keep], color="0.92")
-        ax.plot(hx[keep], hy[keep], color="0.3", lw=1.2, label="profile")
     picks = np.unique(np.linspace(0, t.size - 1, n_sticks).round().astype(int))
     for j, k in enumerate(picks):
-        shade = 0.15 + 0.7 * j / max(len(picks) - 1, 1)
+        th1 = float(landing["th1"][k])
+        tan = np.array([np.cos(th1), np.sin(th1)])        # the skis lie along the slope
+        nor = np.array([-tan[1], tan[0]])
+        ankle = np.array([landing["x_ankle"][k], landing["y_ankle"][k]])
+        offset = j * spacing
         for name, pts, colour, lw in SEGMENTS:
-            xs = [landing[f"x_{p}"][k] for p in pts]
-            ys = [landing[f"y_{p}"][k] for p in pts]
-            ax.plot(xs, ys, color=colour, lw=lw, alpha=1.0 - 0.6 * shade,
-                    label=name if j == 0 else None)
-        ax.text(landing["x_shoulder"][k], landing["y_shoulder"][k] + 0.15,
-                f"{t[k]:.2f} s", fontsize=7, ha="center")
-    ax.plot(x_a, landing["y_ankle"], color="k", lw=0.6, ls=":")
+            rel = [np.array([landing[f"x_{p}"][k], landing[f"y_{p}"][k]]) - ankle
+                   for p in pts]
+            ax.plot([offset + r @ tan for r in rel], [r @ nor for r in rel], color=colour,
+                    lw=lw, label=name if j == 0 else None)
+        ax.text(offset, 2.0, f"{t[k]:.2f} s", fontsize=8, ha="center")
+    ax.axhline(0.0, color="0.3", lw=1.0)
+    ax.axhspan(-0.4, 0.0, color="0.92")
     ax.set_aspect("equal")
-    ax.set_xlabel("x [m]")
-    ax.set_ylabel("y [m]")
+    ax.set_ylim(-0.4, 2.3)
+    ax.set_xlabel(f"along the slope [m] (the figures {spacing:g} m apart; the ankle at each "
+                  "figure's origin)")
+    ax.set_ylabel("normal to the slope [m]")
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=8, loc="upper right")
-    ax.set_title(f"{_title(summary)} (stick figures at the times after touchdown)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.0, 1.0))
+    ax.set_title(f"{_title(summary)}: the jumper in the slope's frame after touchdown")
     return fig
 
 

@@ -173,3 +173,91 @@ def test_the_study_refuses_a_bad_hill_file_in_one_line_naming_file_and_field(
     assert len(err.splitlines()) == 1
     assert str(hill) in err and expected in err
     assert not (tmp_path / "out").exists()
+
+
+# -- the whole jump with the landing (slow: one solve shared) --------------------------------------
+@pytest.fixture(scope="module")
+def landed_jump():
+    from ski_ocp.jumper import build
+    from ski_ocp.jumper.jump import solve_jump
+
+    return solve_jump(build.build_setup(problems.load("jump-innsbruck")[0]))
+
+
+@pytest.mark.slow
+def test_the_whole_jump_lands_and_its_landing_energy_balance_closes(landed_jump):
+    wj, sol, n = landed_jump.whole_jump, landed_jump.solution, landed_jump.numbers
+    assert sol.success, sol.status
+    assert sol.phase_names == ["table", "flight", "landing"]
+    land = n["landing"]
+    terms = (abs(land["joint_work_landing_J"]) + abs(land["friction_work_landing_J"])
+             + abs(land["air_work_landing_J"]) + land["impact_energy_loss_J"])
+    assert land["friction_work_landing_J"] < 0 and land["air_work_landing_J"] < 0
+    assert land["impact_energy_loss_J"] > 0
+    # joint work + friction + air - impact loss = the change of T + V, to the collocation's
+    # error of T + V on 15 intervals
+    assert abs(land["energy_balance_residual_landing_J"]) <= 1e-3 * terms
+    assert 0.15 - 1e-6 <= land["landing_time_s"] <= 1.0 + 1e-6
+    assert land["efh_touchdown_m"] == pytest.approx(
+        land["touchdown_normal_speed_mps"] ** 2 / (2 * 9.81), rel=1e-12)
+    assert wj.landing is not None
+
+
+@pytest.mark.slow
+def test_the_landing_starts_from_the_plastic_impact_of_the_flights_end(landed_jump):
+    wj, sol = landed_jump.whole_jump, landed_jump.solution
+    jumper = wj.jumper
+    q_names, qd_names, _ = state_names(jumper)
+    f, g = sol.phase("flight"), sol.phase("landing")
+    q = np.array([f.states[k][-1] for k in q_names])
+    qd = np.array([f.states[k][-1] for k in qd_names])
+    contact = wj.landing.contact
+    imp = contact.impact(q, qd)
+    assert np.array([g.states[k][0] for k in q_names]) == pytest.approx(q, abs=1e-9)
+    assert np.array([g.states[k][0] for k in qd_names]) == pytest.approx(imp.qd_plus, abs=1e-6)
+    # the skis stop moving into the snow and turn with it
+    nvec, _ = contact.frame(q)
+    qd0 = np.array([g.states[k][0] for k in qd_names])
+    v_ankle = qd0[:2] + jumper.links["l1"] * qd0[2] * np.array([-np.sin(q[2]), np.cos(q[2])])
+    assert nvec @ v_ankle == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.slow
+def test_the_snow_carries_the_jumper_under_the_ski_until_it_stops_sinking(landed_jump,
+                                                                           tmp_path):
+    from ski_ocp.jumper.jump_landing import landing_columns
+    from ski_ocp.jumper.landing_plots import landing_figures
+
+    wj, sol, n = landed_jump.whole_jump, landed_jump.solution, landed_jump.numbers
+    cols = landing_columns(wj, sol)
+    weight = wj.jumper.total_mass * wj.jumper.links["g"]
+    assert np.all(cols["N"][1:] >= -1e-3 * weight)
+    c = cols["c"][np.isfinite(cols["c"])]
+    assert np.all((c >= -1e-3) & (c <= wj.jumper.ski_length + 1e-3))
+    kappa = np.degrees(cols["kappa"])
+    assert kappa.max() <= 130 + 1e-3 and kappa[-1] <= 120 + 1e-3
+    assert n["landing"]["deepest_knee_flexion_deg"] == pytest.approx(kappa.max(), abs=1.0)
+    assert n["landing"]["peak_normal_force_bw"] * weight >= cols["N"][1:].max() * 0.95
+    figures = landing_figures({"problem": "jump-innsbruck", "landing": n["landing"]}, {},
+                              {"landing.csv": cols, "hill.csv": {"x": np.linspace(0, 200, 801),
+                               "y": [float(wj.hill.height(x)) for x in
+                                     np.linspace(0, 200, 801)]}})
+    assert [name for name, _ in figures] == ["landing_sticks.png", "landing_forces.png"]
+    for _, draw in figures:
+        assert draw().axes
+
+
+@pytest.mark.slow
+def test_the_hill_safety_sweep_writes_its_table_and_names_its_conditions(tmp_path, capsys):
+    out = tmp_path / "sweep"
+    code = main(["sweep", "sweep-hill-safety", "--vary", "inrun.speed=25.3,25.8",
+                 "--vary", "wind.x=0", "--out", str(out)])
+    assert code == 0
+    import json
+    res = json.loads((out / "hill_safety.json").read_text())
+    assert len(res["points"]) == 2 and all(p["success"] for p in res["points"])
+    for p in res["points"]:
+        assert p["beyond_hs"] == (p["distance_m"] > res["hs_m"])
+        assert p["above_efh_limit"] == (p["efh_m"] > EFH_LIMIT)
+    assert (out / "hill_safety.png").exists() and (out / "hill_safety.csv").exists()
+    assert "hill safety on innsbruck-hs130" in capsys.readouterr().out
