@@ -103,6 +103,17 @@ def add_landing(wj, transcription) -> LandingPhase | None:
     flight_states = [(v.name, v.size) for v in wj.flight.ocp.states]
     wj.mp.link("flight", "landing", map=impact_map(phase, names[:2], flight_states),
                name="touchdown impact")
+    bound = problem.landing.max_impact_impulse_Ns
+    if bound is not None:
+        impact = contact.impact_function
+
+        def normal_impulse(xa, xb, p):
+            del xb, p
+            q = ca.vertcat(*[xa[n] for n in names[0]])
+            qd = ca.vertcat(*[xa[n] for n in names[1]])
+            return impact(q, qd)[2][0]
+        wj.mp.linkage("flight", "landing", normal_impulse, lb=-np.inf, ub=bound, scale=100.0,
+                      name="touchdown impulse")
     wj.landing = phase
     if wj._guess is not None and "flight" in wj._guess:
         wj._guess["landing"] = first_landing_guess(phase, wj._guess["flight"], jumper)

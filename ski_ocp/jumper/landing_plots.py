@@ -38,8 +38,8 @@ def landing_sticks(summary, landing, hill, n_sticks: int = 8, spacing: float = 2
             ax.plot([offset + r @ tan for r in rel], [r @ nor for r in rel], color=colour,
                     lw=lw, label=name if j == 0 else None)
         ax.text(offset, 2.0, f"{t[k]:.2f} s", fontsize=8, ha="center")
-    ax.axhline(0.0, color="0.3", lw=1.0)
-    ax.axhspan(-0.4, 0.0, color="0.92")
+    ax.axhline(0.0, color="0.6", lw=0.6, zorder=0)
+    ax.axhspan(-0.4, 0.0, color="0.92", zorder=0)
     ax.set_aspect("equal")
     ax.set_ylim(-0.4, 2.3)
     ax.set_xlabel(f"along the slope [m] (the figures {spacing:g} m apart; the ankle at each "

@@ -310,6 +310,10 @@ class Landing(_Strict):
     max_force_bw: Finite | None = Field(
         None, gt=0, le=50, description="task jump with the landing phase: bound on the snow's "
         "normal force N in body weights m g")
+    max_impact_impulse_Ns: Finite | None = Field(
+        None, gt=0, le=10000, description="task jump with the landing phase: bound on the "
+        "touchdown impact's normal impulse on the skis [N s] (the plastic impact dissipates "
+        "for free: a straight-legged touchdown stops the whole body's normal motion in it)")
 
     _order = field_validator("theta_deg", "sigma_deg", "torso_to_ski_deg",
                              "kappa_deg")(_check_interval)
@@ -635,10 +639,11 @@ class JumperProblem(_Strict):
         if self.task != "jump":
             why = (f"{task} has no landing phase (task jump reads landing.phase and "
                    "landing.max_force_bw)")
-            out.update({"landing.phase": why, "landing.max_force_bw": why})
+            out.update({"landing.phase": why, "landing.max_force_bw": why,
+                        "landing.max_impact_impulse_Ns": why})
         elif self.landing.phase is False:
-            out["landing.max_force_bw"] = ("the whole jump ends at the touchdown "
-                                           "(landing.phase: false)")
+            why = "the whole jump ends at the touchdown (landing.phase: false)"
+            out.update({"landing.max_force_bw": why, "landing.max_impact_impulse_Ns": why})
         if self.task != "calibrate":
             out["calibration"] = f"{task} calibrates nothing (task calibrate reads it)"
         if self.task not in ("inverse-dynamics", "track"):
