@@ -11,6 +11,8 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+from ski_ocp.errors import InputError
+from ski_ocp.jumper.build import certified_hill
 from ski_ocp.results.report_parts import figure_lines
 
 LANDING_PROBLEMS = ["jump-innsbruck", "jump-innsbruck-touchdown", "jump-planica"]
@@ -34,9 +36,14 @@ def _f(v, spec=".2f", unit=""):
 
 
 def _hill_points(s: dict) -> tuple:
-    hill = (s.get("resolved_problem") or {}).get("hill") or {}
-    derived = hill.get("derived") or {}
-    return derived.get("k_arc_from_F_m"), s.get("hill_size_m")
+    """(K's arc from F, HS) [m] of a result's certified hill, rebuilt from its resolved
+    problem (None where it cannot be)."""
+    spec = (s.get("resolved_problem") or {}).get("hill") or {}
+    try:
+        k = certified_hill(spec).profile.summary()["k_arc_from_F_m"]
+    except (InputError, KeyError, TypeError, AttributeError):
+        k = None
+    return k, s.get("hill_size_m")
 
 
 def pivot_gone(approach: dict | None) -> bool | None:

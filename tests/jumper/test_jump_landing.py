@@ -261,3 +261,29 @@ def test_the_hill_safety_sweep_writes_its_table_and_names_its_conditions(tmp_pat
         assert p["above_efh_limit"] == (p["efh_m"] > EFH_LIMIT)
     assert (out / "hill_safety.png").exists() and (out / "hill_safety.csv").exists()
     assert "hill safety on innsbruck-hs130" in capsys.readouterr().out
+
+
+def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
+    import json
+
+    from ski_ocp.jumper.landing_report import landing_section, pivot_gone
+
+    hill = problems.load("jump-innsbruck")[0].model_dump(mode="json")
+    landing = {"efh_touchdown_m": 0.9, "peak_normal_force_bw": 3.2,
+               "peak_normal_force_time_s": 0.08, "deepest_knee_flexion_deg": 95.0,
+               "impact_energy_loss_J": 400.0, "energy_balance_residual_landing_J": 0.01,
+               "point_mass": {"distance_m": 64.0, "efh_m": 1.5}}
+    for name, distance, angle, extra in (
+            ("jump-innsbruck", 117.0, 4.0, {"landing": landing}),
+            ("jump-innsbruck-touchdown", 120.3, 21.0, {})):
+        (tmp_path / name).mkdir()
+        (tmp_path / name / "solution.json").write_text(json.dumps({
+            "success": True, "distance_m": distance, "hill_size_m": 128.86,
+            "resolved_problem": hill,
+            "touchdown_approach": {"ski_to_slope_max_deg": angle, "tail_on_clearance_s": 0.0},
+            **extra}))
+    text = "\n".join(landing_section(tmp_path))
+    assert "| [jump-innsbruck](jump-innsbruck/) | 25.8 | 117.00 | 119.2 / 128.9 | 0.90 |" in text
+    assert "(-3.30 m)" in text and "pivot of a flight that ends at the touchdown is gone" in text
+    assert pivot_gone({"ski_to_slope_max_deg": 21.0, "tail_on_clearance_s": 0.0}) is False
+    assert landing_section(tmp_path / "nothing") == []
