@@ -5,4 +5,4 @@ jumper:
   knee: true
 # the hill's certificate gives the table (t = 6.5 m, alpha = 10.75 deg) and the in-run speed
 # (v0 = 25.8 m/s); the landing phase is on by default on a certified hill
-hill: innsbruck-hs130
+hill: {kind: icr2008, name: innsbruck-hs130}

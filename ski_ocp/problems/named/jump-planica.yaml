@@ -3,6 +3,6 @@ model: jumper
 task: jump
 jumper:
   knee: true
-hill: planica-hs138
+hill: {kind: icr2008, name: planica-hs138}
 inrun:
   speed: 25.8
