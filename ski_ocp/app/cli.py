@@ -22,7 +22,7 @@ from ski_ocp.app.cli_help import (
     describe,
     error,
 )
-from ski_ocp.app.sports import animations_text, resolve
+from ski_ocp.app.sports import animations_text, resolve, study_names
 from ski_ocp.errors import InputError, SolverError, interrupts_caught
 from ski_ocp.results import FORMATS
 
@@ -174,13 +174,15 @@ def parser() -> argparse.ArgumentParser:
                     "docs/CONTINUATION.md)")
     sp.set_defaults(func=COMMANDS["sweep"])
 
-    sp = common(sub.add_parser("study", help="a study over a generated sweep: hill-safety"))
-    sp.add_argument("study", choices=["hill-safety"], help="the study")
-    sp.add_argument("hill", help="a shipped hill's name (innsbruck-hs130) or a hill file (YAML)")
+    sp = common(sub.add_parser("study", help="a study over a generated sweep: "
+                               + ", ".join(study_names())))
+    sp.add_argument("study", choices=study_names(), help="the study")
+    sp.add_argument("subject", help="what it studies: hill-safety, a shipped hill's name "
+                    "(innsbruck-hs130) or a hill file (YAML)")
     sp.add_argument("--set", action="append", metavar="PATH=VALUE",
                     help="override a field at every point, e.g. --set transcription.intervals=30")
     sp.add_argument("--out", metavar="DIR",
-                    help="sweep folder (default runs/sweeps/hill-safety-HILL)")
+                    help="sweep folder (default runs/sweeps/NAME, the study's problem's name)")
     sp.add_argument("--workers", type=int, default=1, help="processes (default 1)")
     sp.add_argument("--resume", action="store_true", help="skip points already finished")
     sp.add_argument("--no-figures", action="store_true", help="skip the sweep's figures")

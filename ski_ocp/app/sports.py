@@ -20,6 +20,7 @@ import importlib
 from collections.abc import Mapping
 from typing import Any, NamedTuple
 
+from ski_ocp.errors import InputError
 from ski_ocp.problems import registered as problem_schemas
 
 
@@ -157,6 +158,10 @@ class Sport(NamedTuple):
     summary_lines : str, optional
         ``(summary) -> [lines]``: what ``ski-ocp solve`` prints about a result besides the
         common numbers.
+    studies : mapping of str to str
+        ``ski-ocp study NAME SUBJECT``: study name → ``(subject) -> problem data`` (a sweep
+        problem, with its ``sweep:`` block, made for a subject such as a hill file; its
+        errors name the subject's file and field).
     """
 
     model: str
@@ -174,6 +179,7 @@ class Sport(NamedTuple):
     labels: str | None = None
     simulations: tuple[str, ...] = ()
     summary_lines: str | None = None
+    studies: Mapping[str, str] = {}    # never changed: a shared default is safe
 
     def task(self, name: str):
         """The task function of ``task: name``."""
@@ -224,6 +230,7 @@ JUMPER = Sport(
     labels="ski_ocp.jumper.sweep_outputs:LABELS",
     simulations=("simulate",),
     summary_lines="ski_ocp.jumper.summary_lines:wind_lines",
+    studies={"hill-safety": "ski_ocp.jumper.hill_safety:hill_safety_problem"},
     report="ski_ocp.jumper.report",
     bench="ski_ocp.jumper.bench",
     chains=(SweepChain("jumper-optimal", ("optimal",), "ski_ocp.jumper.sweep:JumperChain",
@@ -330,6 +337,22 @@ def is_problem(value) -> bool:
 def problem_classes() -> list:
     """The registered sports' problem classes (imported now), in registration order."""
     return [resolve(s.schema) for s in SPORTS.values()]
+
+
+def study_of(name: str):
+    """The function ``(subject) -> problem data`` of ``ski-ocp study NAME`` (whichever sport
+    registers it)."""
+    for entry in SPORTS.values():
+        if name in entry.studies:
+            return resolve(entry.studies[name])
+    known = sorted(n for e in SPORTS.values() for n in e.studies)
+    raise InputError(f"unknown study {name!r}; studies: {', '.join(known) or '(none)'}",
+                     field="study")
+
+
+def study_names() -> list[str]:
+    """Every registered study's name."""
+    return sorted(n for e in SPORTS.values() for n in e.studies)
 
 
 def animations_text() -> str:

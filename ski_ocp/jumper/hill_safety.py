@@ -19,7 +19,9 @@ from pathlib import Path
 import numpy as np
 
 from ski_ocp.jumper import build
+from ski_ocp.jumper.hills import load_profile
 from ski_ocp.jumper.schema import JumperProblem
+from ski_ocp.problems.hills import read_hill_file
 from ski_ocp.results.figures import save_figure, subplots
 from ski_ocp.results.tables import dumps, rows_text, write_atomic
 
@@ -151,6 +153,22 @@ def summary_lines(res: dict | None) -> list[str]:
     return [f"hill safety on {res['hill']}: beyond HS ({res['hs_m']:.1f} m): "
             f"{', '.join(res['beyond_hs']) or 'none'}; above EFH {EFH_LIMIT:g} m: "
             f"{', '.join(res['above_efh_limit']) or 'none'}"]
+
+
+def hill_safety_problem(hill: str) -> dict:
+    """The sweep problem of ``ski-ocp study hill-safety HILL`` (:func:`study_problem`) for a
+    shipped hill's name or a hill file, its v0 the hill's (else 23.5 m/s).
+
+    Raises
+    ------
+    InputError
+        One line naming the hill file and the field: unreadable, malformed, or a certificate
+        the profile refuses (a missing field, βK outside [βL, βP], rL <= 0, h/n outside (0, 1)).
+    """
+    hill_file = read_hill_file(hill)
+    load_profile(hill)
+    v0 = hill_file.fields.get("v0")
+    return study_problem(hill, v0 if isinstance(v0, (int, float)) else None)
 
 
 def study_problem(hill: str, v0: float | None, speed: float = 23.5) -> dict:
