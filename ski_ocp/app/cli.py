@@ -247,7 +247,8 @@ def main(argv=None) -> int:
                 _finish_jit(args, wait=True, earlier=earlier)
                 return code
             finally:
-                _finish_jit(args, wait=False, earlier=earlier)   # after an error or Ctrl-C: none left
+                # after an error or Ctrl-C: none of its own left
+                _finish_jit(args, wait=False, earlier=earlier)
     except InputError as err:
         error(str(err))
         _json_error(args, str(err), EXIT_INPUT)
