@@ -19,6 +19,14 @@ import casadi as ca
 import numpy as np
 
 from ski_ocp.jumper import build
+from ski_ocp.jumper.activation import (
+    GENERATOR_UNITS,
+    fit_activations,
+    generator_columns,
+    generator_report,
+    strength_of,
+    uses_generators,
+)
 from ski_ocp.jumper.build import JumperSetup
 from ski_ocp.jumper.guess import guess_from_flight, posture_flight
 from ski_ocp.jumper.model import Jumper, posture_angles
@@ -64,10 +72,11 @@ def sampled_guess(sol, n: int = 2001) -> dict:
             **{k: np.asarray(sol.sample(k, t)).reshape(n, -1) for k in names}}
 
 
-def takeoff_block(jumper: Jumper, q, qd, table=None) -> dict:
+def takeoff_block(jumper: Jumper, q, qd, table=None, activations=None) -> dict:
     """A ``takeoff:`` block of a problem file from a state at the edge: the ankle's position
     [m], the CM velocity (vx, vy) [m/s], the absolute angles [deg] and each link's angular
-    rate [rad/s], and the table it left (``{angle_deg, length, mu}``) if any."""
+    rate [rad/s], the table it left (``{angle_deg, length, mu}``) if any, and the torque
+    generators' activations (``{<joint>_<ext|flex>: a}``) if any."""
     q, qd = np.asarray(q, dtype=float).ravel(), np.asarray(qd, dtype=float).ravel()
     v_cm = np.asarray(jumper.chain.com_velocity(q, qd), dtype=float).ravel()
     ankle = jumper.points(q)["ankle"]
@@ -77,7 +86,16 @@ def takeoff_block(jumper: Jumper, q, qd, table=None) -> dict:
              "position": [float(ankle[0]), float(ankle[1])]}
     if table is not None:
         block["table"] = dict(table)
+    if activations:
+        block["activations"] = {k: float(v) for k, v in activations.items()}
     return block
+
+
+def activations_at_end(sol) -> dict:
+    """The activations ``{<joint>_<ext|flex>: a}`` at the end of a phase with generators
+    ({} without)."""
+    return {name[2:]: float(np.ravel(sol.states[name])[-1]) for name in sol.states
+            if name.startswith("a_")}
 
 
 def takeoff_of_block(block: dict) -> Takeoff:
@@ -111,6 +129,8 @@ class WholeJump:
         self.hold = problem.inrun.hold_crouch
         self.tp = build_table_phase(problem, self.jumper,
                                     objective="hold-crouch" if self.hold else None)
+        #: the torque generators (None: box bounds)
+        self.strength = strength_of(problem) if uses_generators(problem) else None
         self.table_block = {"angle_deg": spec.angle_deg, "length": spec.length, "mu": spec.mu}
         self._guess, self._tf = None, 3.5
         #: Ipopt's wall time [s] of every solve so far (the first guess's table phase, then
@@ -147,13 +167,19 @@ class WholeJump:
         takeoff = takeoff_of_block(takeoff_block(jumper, q, qd))
         rigid = posture_flight(jumper, self.hill, takeoff, problem.simulation_t_max)
         self._tf = rigid.flight_time if rigid.success else 3.5
+        flight_guess = guess_from_flight(jumper, rigid)
+        if uses_generators(problem):
+            # the activations that make the steered flight's torques (the ankle's is a plain
+            # control in the air)
+            flight_guess.update(fit_activations(strength_of(problem), rigid.q, rigid.qd,
+                                                rigid.torques))
         table_label = ("table phase alone holding the crouch" if problem.inrun.hold_crouch
                        else "table phase alone maximising the take-off's normal velocity")
         flight_label = (f"{rigid.flight_time:.2f} s" if rigid.success
                         else "not landed: 3.5 s assumed")
         self.guess_label = (f"{table_label} ({sol_t.status}), then the flight from its edge "
                             f"state steered to Table 3's posture ({flight_label})")
-        return {"table": sampled_guess(sol_t), "flight": guess_from_flight(jumper, rigid)}
+        return {"table": sampled_guess(sol_t), "flight": flight_guess}
 
     def constants(self, speed: float | None = None, wind=None) -> dict:
         """NLP constants for another in-run speed [m/s] or wind (a ``WindField`` with the built
@@ -267,7 +293,8 @@ def jump_numbers(wj: WholeJump, sol, jumper=None) -> dict:
         "joint_work_flight_J": ef["joint_work_flight_J"],
         "air_work_flight_J": ef["air_work_flight_J"],
         "energy_change_flight_J": ef["energy_change_flight_J"],
-        "takeoff_state": takeoff_block(jumper, q_t, qd_t, wj.table_block),
+        "takeoff_state": takeoff_block(jumper, q_t, qd_t, wj.table_block,
+                                       activations_at_end(sol_t)),
         "table_clearance_min_m": table_clearance_between_points(sol_f, jumper, wj.table.gamma),
         "active_bounds": {
             "table": [] if wj.hold else active_bounds(sol_t, problem, jumper, wj.tp.q, wj.tp.qd,
@@ -294,8 +321,12 @@ def jump_columns(wj: WholeJump, sol, n_table: int = 101, n_flight: int = 401,
             t = t[1:]        # the edge is the table's last row
         q = np.vstack([np.ravel(ph.sample(k, t)) for k in q_names])
         qd = np.vstack([np.ravel(ph.sample(k, t)) for k in qd_names])
-        T = np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
+        strength = wj.strength
+        acts = {k: np.ravel(ph.sample(k, t)) for k in ph.states if k.startswith("a_")}
+        T = phase_torques(ph, t, q, qd, acts, strength, u_names)
         cols = jumper_columns(jumper, info.start + t, q, qd, T)
+        if strength is not None:
+            cols.update(generator_columns(strength, q, qd, T, acts, jumper.n_links))
         cols["on_table"] = np.full(t.size, 1.0 if name == "table" else 0.0)
         if name == "table":
             lam = np.asarray(ph.sample("lam", t)).reshape(t.size, -1)
@@ -306,6 +337,22 @@ def jump_columns(wj: WholeJump, sol, n_table: int = 101, n_flight: int = 401,
             cols["c"] = np.full(t.size, np.nan)
         parts.append(cols)
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
+
+
+def phase_torques(ph, t, q, qd, acts: dict, strength, u_names) -> np.ndarray:
+    """The chain's joint torques (one row per joint) of a phase at times ``t``: its torque
+    controls or algebraic variables where it has them (box bounds, the ankle in the air, a
+    held posture), the generators' torques from the activations ``acts`` elsewhere."""
+    known = {**ph.controls, **ph.algebraics}
+    if strength is None or all(k in known for k in u_names):
+        return np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
+    n = q.shape[0] - 2
+    zeros = np.zeros(t.size)
+    a_e = np.vstack([acts.get(f"a_{j}_ext", zeros) for j in JOINT_NAMES])
+    a_f = np.vstack([acts.get(f"a_{j}_flex", zeros) for j in JOINT_NAMES])
+    made = strength.evaluate(q[2:], qd[2:], a_e, a_f, n)["torques"]
+    return np.vstack([np.ravel(ph.sample(k, t)) if k in known else made[i]
+                      for i, k in enumerate(u_names)])
 
 
 @dataclass
@@ -384,9 +431,25 @@ def jump_task(problem: JumperProblem, progress=None):
         summary["status_message"] = f"the solver stopped: {sol.status}"
     cols = jump_columns(wj, sol)
     summary.update(wind_summary(wj.setup, cols))
-    return RunResult("jumper", problem.task, bool(sol.success), summary, cols,
-                     {**units_of(wj.jumper), **PHASE_UNITS},
+    units = {**units_of(wj.jumper), **PHASE_UNITS}
+    if wj.strength is not None:
+        summary["strength"] = strength_summary(wj, sol)
+        units.update(GENERATOR_UNITS)
+    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, units,
                      tables={"hill.csv": hill_table(wj.hill)}, solution=sol)
+
+
+def strength_summary(wj: WholeJump, sol, n_table: int = 201, n_flight: int = 801) -> dict:
+    """The generators' numbers of a whole jump (docs/MODELLING.md, "Torque generators"): the
+    strength scale, per phase and generator the largest share of its available torque used
+    and when it runs at 95 % or more, the joint powers and the summed peak power, and the
+    generator that limits the take-off; sampled on a fine grid of each phase."""
+    cols = jump_columns(wj, sol, n_table, n_flight)
+    on_table = cols["on_table"] > 0.5
+    # the edge (the table's last row) counts in the table phase
+    report = generator_report(cols["t"], cols, {"table": on_table, "flight": ~on_table},
+                              wj.jumper.n_links)
+    return {"model": "generators", "scale": wj.strength.scale, **report}
 
 
 PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",
@@ -414,23 +477,33 @@ def table_task(problem: JumperProblem, progress=None):
                "energy_balance_residual_J": {"table": res.energy_residual},
                "takeoff_state": takeoff_block(jumper, q, qd, {"angle_deg": spec.angle_deg,
                                                               "length": spec.length,
-                                                              "mu": spec.mu}),
+                                                              "mu": spec.mu},
+                                              activations_at_end(sol)),
                "wall_time_s": time.perf_counter() - t0}
     if problem.objective.kind != "hold-crouch":
         numbers["active_bounds"] = {"table": active_bounds(sol, problem, jumper, tp.q, tp.qd,
                                                            tp.torques, tp.ocp, True)}
     t = np.linspace(0.0, sol.final_time, 201)
     q_names, qd_names, u_names = state_names(jumper)
-    cols = jumper_columns(jumper, t, np.vstack([np.ravel(sol.sample(k, t)) for k in q_names]),
-                          np.vstack([np.ravel(sol.sample(k, t)) for k in qd_names]),
-                          np.vstack([np.ravel(sol.sample(k, t)) for k in u_names]))
+    q = np.vstack([np.ravel(sol.sample(k, t)) for k in q_names])
+    qd = np.vstack([np.ravel(sol.sample(k, t)) for k in qd_names])
+    strength = strength_of(problem) if uses_generators(problem) else None
+    acts = {k: np.ravel(sol.sample(k, t)) for k in sol.states if k.startswith("a_")}
+    T = phase_torques(sol, t, q, qd, acts, strength, u_names)
+    cols = jumper_columns(jumper, t, q, qd, T)
+    units = {**units_of(jumper), **PHASE_UNITS}
+    if strength is not None:
+        cols.update(generator_columns(strength, q, qd, T, acts, jumper.n_links))
+        numbers["strength"] = {"model": "generators", "scale": strength.scale,
+                               **generator_report(t, cols, {"table": np.ones(t.size, bool)})}
+        units.update(GENERATOR_UNITS)
     lam = np.asarray(sol.sample("lam", t)).reshape(t.size, -1)
     cols["on_table"] = np.ones(t.size)
     cols["N"] = -lam[:, 0]
     weight = jumper.total_mass * jumper.links["g"] * math.cos(tp.table.gamma)
     cols["c"] = centre_of_pressure(cols["N"], -lam[:, 1], weight)
     return RunResult("jumper", problem.task, bool(sol.success), summary_of(problem, **numbers),
-                     cols, {**units_of(jumper), **PHASE_UNITS}, solution=sol)
+                     cols, units, solution=sol)
 
 
 # -- sweeps -------------------------------------------------------------------------------------

@@ -232,6 +232,12 @@ class Inrun(_Strict):
                               "(no extension; the torques keep it), the flight optimised")
 
 
+#: The torque generators' names (ski_ocp.jumper.strength.GENERATOR_NAMES): ankle_ext is
+#: plantarflexion, ankle_flex dorsiflexion.
+_GENERATOR_NAMES = ("ankle_ext", "ankle_flex", "knee_ext", "knee_flex", "hip_ext", "hip_flex",
+                    "shoulder_ext", "shoulder_flex")
+
+
 class TakeoffSpec(_Strict):
     preset: Literal["hubbard1989", "nykanen1988", "ulaga1988", "edwards1988"] | None = None
     vx: Finite | None = Field(None, gt=0, le=MAX_SPEED, description="CM horizontal velocity [m/s]")
@@ -247,6 +253,10 @@ class TakeoffSpec(_Strict):
     table: TableSpec | None = Field(
         None, description="the table this take-off left (a whole jump's takeoff_state): the "
         "flight keeps above its line")
+    activations: dict[Literal[_GENERATOR_NAMES], Annotated[Finite, Field(ge=0, le=1)]] | None \
+        = Field(None, description="the torque generators' activations at the take-off (a "
+                "whole jump's takeoff_state with generators): a flight with generators starts "
+                "from them (the ankle's are the table's: in the air the binding holds the ski)")
 
     @field_validator("angles_deg", "omega")
     @classmethod
@@ -398,12 +408,14 @@ class Measurement(_Strict):
         return v
 
 
-#: The torque generators' names (ski_ocp.jumper.strength.GENERATOR_NAMES): ankle_ext is
-#: plantarflexion, ankle_flex dorsiflexion.
-_GENERATOR_NAMES = ("ankle_ext", "ankle_flex", "knee_ext", "knee_flex", "hip_ext", "hip_flex",
-                    "shoulder_ext", "shoulder_flex")
 #: The lab tasks of the jumper's strength (docs/MODELLING.md, "Torque generators").
 STRENGTH_TASKS = ("squat-jump", "calibrate-strength")
+#: The tasks whose five-link jumper has torque generators unless ``strength.model: box``.
+GENERATOR_TASKS = ("jump", "table", "optimal", *STRENGTH_TASKS)
+#: The default five-link jumper's strength scale: the one with which its lab squat jump
+#: (task squat-jump, 30 intervals) reaches 0.30 m, computed by task calibrate-strength
+#: (problems/calibrate-strength.yaml; problems/squat-jump.yaml carries the same value).
+CALIBRATED_SCALE = 1.7303
 
 
 class GeneratorOverride(_Strict):
@@ -423,14 +435,24 @@ class GeneratorOverride(_Strict):
 
 class StrengthSpec(_Strict):
     """The athlete's strength: box bounds on the joint torques (``controls``) or torque
-    generators with activation (docs/MODELLING.md, "Torque generators"; the squat-jump and
-    calibrate-strength tasks only, so far)."""
-    model: Literal["box", "generators"] = Field(
-        "box", description="box: the torque bounds of 'controls'; generators: torque "
-        "generators with activation (tasks squat-jump and calibrate-strength use them)")
-    scale: Finite = Field(1.0, gt=0, le=100, description="multiplies every generator's T0")
+    generators with activation (docs/MODELLING.md, "Torque generators"). Omitted, ``model``
+    is ``generators`` for the five-link jumper's flights, whole jump, table and lab jump and
+    ``box`` for the four-link jumper; ``scale`` is the five-link jumper's calibrated scale
+    (ski_ocp.jumper.activation.CALIBRATED_SCALE) on the whole jump, the table and the
+    flights, 1 on the lab tasks."""
+    model: Literal["box", "generators"] | None = Field(
+        None, description="box: the torque bounds of 'controls'; generators: torque "
+        "generators with activation; omitted: generators for the five-link jumper (jump, "
+        "table, optimal, squat-jump, calibrate-strength), box otherwise")
+    scale: Finite | None = Field(None, gt=0, le=100,
+                                 description="multiplies every generator's T0; omitted: the "
+                                 "five-link jumper's calibrated scale (calibrate-strength to a "
+                                 "0.30 m squat jump)")
     generators: dict[Literal[_GENERATOR_NAMES], GeneratorOverride] = Field(
         default_factory=dict, description="per-generator overrides of the defaults")
+    activation_rate: Finite = Field(20.0, gt=0, le=1e6, description="bound on the "
+                                    "activations' rates |a'| [1/s] (20: a full ramp takes "
+                                    "50 ms); whole jump, table and flights")
     calibrate_to_jump_height_m: Finite | None = Field(
         None, gt=0, le=3, description="task calibrate-strength: the measured squat-jump "
         "height [m] the scale is found for")
@@ -454,8 +476,8 @@ class JumperProblem(_Strict):
     joint_limits: JointLimits = Field(default_factory=JointLimits)
     landing: Landing = Field(default_factory=Landing)
     strength: StrengthSpec = Field(default_factory=StrengthSpec,
-                                   description="torque generators (tasks squat-jump and "
-                                   "calibrate-strength)")
+                                   description="box torque bounds or torque generators "
+                                   "(docs/MODELLING.md, \"Torque generators\")")
     objective: JumperObjective = Field(default_factory=JumperObjective)
     free_parameters: dict[Literal["omega"], FreeParameter] = Field(default_factory=dict)
     calibration: Calibration | None = None
@@ -485,6 +507,15 @@ class JumperProblem(_Strict):
         if isinstance(to.omega, tuple) and len(to.omega) != n:
             raise _field_error(("takeoff", "omega"), f"{len(to.omega)} rates for {what}: give "
                                f"one number or {n}", to.omega)
+        st = self.strength
+        if st.model == "generators" and n != 5:
+            raise _field_error(("strength", "model"), "the four-link jumper keeps the box "
+                               "torque bounds (the generators are the five-link jumper's: "
+                               "jumper.knee: true)", st.model)
+        if st.model == "generators" and self.task not in GENERATOR_TASKS:
+            raise _field_error(("strength", "model"), f"task '{self.task}' keeps the box "
+                               "torque bounds (generators: tasks "
+                               f"{', '.join(GENERATOR_TASKS)})", st.model)
         for name in self.strength.generators:
             if n != 5 and name.startswith("knee_"):
                 raise _field_error(("strength", "generators", name), "the four-link jumper "
@@ -523,6 +554,20 @@ class JumperProblem(_Strict):
                                    f"{0.5 * ir.speed:g} m; FIS: about 0.25 v_in)", tb.length)
         return self
 
+    def strength_model(self) -> str:
+        """``strength.model``, its default resolved: torque generators for the five-link
+        jumper's tasks in ``GENERATOR_TASKS``, box bounds otherwise."""
+        if self.strength.model is not None:
+            return self.strength.model
+        return "generators" if self.jumper.knee and self.task in GENERATOR_TASKS else "box"
+
+    def strength_scale(self) -> float:
+        """``strength.scale``, its default resolved: the five-link jumper's calibrated scale
+        (``CALIBRATED_SCALE``), 1 for the four-link jumper."""
+        if self.strength.scale is not None:
+            return float(self.strength.scale)
+        return CALIBRATED_SCALE if self.jumper.knee else 1.0
+
     def unused_fields(self) -> dict[str, str]:
         """Field path → why this problem does not read it: a file or an override that gives
         one is refused (``problems.loading.refuse_unused``), rather than ignored."""
@@ -534,13 +579,22 @@ class JumperProblem(_Strict):
         else:
             for section in ("inrun", "table"):
                 out[section] = f"{task} has no table phase (tasks jump and table read it)"
-        if self.task not in STRENGTH_TASKS:
-            out["strength"] = (f"{task} does not use the torque generators: they are "
-                               "available for the squat jump only so far (tasks squat-jump "
-                               "and calibrate-strength); the whole jump and the flights "
-                               "keep the box torque bounds of 'controls'")
-        else:
+        if self.strength_model() == "box":
+            # strength.model itself is checked by the validator (generators where they are not
+            # available is an error; box where it is the default changes nothing)
+            why = (f"{task} of the {'five' if self.jumper.knee else 'four'}-link jumper keeps "
+                   "the box torque bounds of 'controls' (strength.model 'box'; the five-link "
+                   f"jumper's tasks {', '.join(GENERATOR_TASKS)} have torque generators)")
+            out.update(dict.fromkeys(("strength.scale", "strength.generators",
+                                      "strength.calibrate_to_jump_height_m",
+                                      "strength.activation_rate", "takeoff.activations"),
+                                     why))
+        elif self.task not in STRENGTH_TASKS:
+            out["strength.calibrate_to_jump_height_m"] = (
+                f"{task} solves at strength.scale (task calibrate-strength reads it)")
+        if self.task in STRENGTH_TASKS:
             lab = f"{task} is the lab squat jump, with the torque generators"
+            out["strength.activation_rate"] = lab + " at its own 20 /s"
             out.update(dict.fromkeys(("takeoff", "controls", "joint_limits", "landing",
                                       "objective",
                                       "free_parameters", "simulation_t_max"),

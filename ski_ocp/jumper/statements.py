@@ -25,6 +25,7 @@ from typing import NamedTuple
 import casadi as ca
 import numpy as np
 
+from ski_ocp.jumper.activation import box_regulariser, declare_generators, uses_generators
 from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.takeoffs import Takeoff, initial_state
@@ -95,6 +96,8 @@ class JumperOCP:
     torques: ca.SX | None
     kind: str
     touch_point: str | None = None
+    #: the torque generators (ski_ocp.jumper.activation), None with box bounds
+    generators: object = None
 
 
 def _declare_states(ocp: OCP, n_links: int = 4):
@@ -354,10 +357,21 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
     edge above that table (default: the take-off's own ``table``)."""
     ocp = OCP(name="flight")
     q, qd = _declare_states(ocp, jumper.n_links)
-    torques = joint_torques(ocp, problem, jumper)
+    gens = None
+    if uses_generators(problem):
+        # in the air the binding holds the ski: the ankle keeps its box bound
+        gens = declare_generators(ocp, problem, jumper, q, qd, box_joints=("ankle",))
+        torques = gens.torques
+    else:
+        torques = joint_torques(ocp, problem, jumper)
     # the take-off's constants first: they keep their places among the NLP's constants
     if takeoff is not None:
         _initial_conditions(ocp, jumper, takeoff, q, qd)
+        if gens is not None and problem.takeoff.activations:
+            # a whole jump's take-off: the activations it left the edge with
+            for name, a in gens.activations.items():
+                if name in problem.takeoff.activations:
+                    ocp.initial_state(a, problem.takeoff.activations[name])
     F, MB = _aero_loads(jumper, q, qd, ocp=ocp)
     qdd = _set_dynamics(ocp, jumper, q, qd, torques, F, MB,
                         explicit=problem.transcription.dynamics == "explicit")
@@ -369,6 +383,12 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
                                  table=None if table is None else
                                  (math.radians(table.angle_deg), table.length))
     ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
+    if gens is not None:
+        ocp.minimize_lagrange(gens.regulariser(), name="activations")
+        box = box_regulariser(problem, gens, jumper)
+        if box is not None:
+            ocp.minimize_lagrange(box, name="regulariser")
+        return JumperOCP(ocp, q, qd, torques, "optimal", generators=gens)
     reg = problem.objective.torque_regularisation
     if reg > 0:
         ocp.minimize_lagrange(reg * ca.sumsqr(muscle_torques(problem, torques)),

@@ -1,8 +1,8 @@
 """The lab tasks of the jumper's strength (docs/MODELLING.md, "Torque generators"):
 ``squat-jump`` (the squat jump of :mod:`ski_ocp.jumper.squat` at ``strength.scale``) and
 ``calibrate-strength`` (the scale with which it reaches ``strength.calibrate_to_jump_height_m``).
-The whole jump of a calibrated athlete is not solved here: the whole jump and the flights keep
-the box torque bounds so far."""
+The whole jump of a calibrated athlete is not solved here: task jump with that
+``strength.scale`` solves it."""
 
 from __future__ import annotations
 
@@ -12,9 +12,10 @@ import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper import build
+from ski_ocp.jumper.activation import strength_of
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.squat import calibrate_scale, solve_squat_jump
-from ski_ocp.jumper.strength import ANGLE_NAMES, JOINTS, Strength, extensor_signs
+from ski_ocp.jumper.strength import ANGLE_NAMES, JOINTS, extensor_signs
 from ski_ocp.jumper.tables import summary_of
 from ski_ocp.results.record import RunResult
 
@@ -23,8 +24,8 @@ from ski_ocp.results.record import RunResult
 LAB_VALUES = {"jump_height_in_ski_boots_m": 0.28, "jump_height_in_shoes_m": [0.43, 0.46],
               "peak_power_W_per_kg": [50.0, 60.0]}
 #: What calibrate-strength leaves out today.
-NOT_SOLVED = ("the whole jump of this athlete is not solved: the whole jump and the flights "
-              "keep the box torque bounds so far (the generators are the squat jump's)")
+NOT_SOLVED = ("the whole jump of this athlete is not solved here: task jump with "
+              "strength.scale set to the calibrated scale solves it")
 
 SQUAT_UNITS = {"t": "s", "th2": "rad", "th3": "rad", "th4": "rad", "th5": "rad",
                "th2d": "rad/s", "th3d": "rad/s", "th4d": "rad/s", "th5d": "rad/s",
@@ -37,14 +38,6 @@ SQUAT_UNITS = {"t": "s", "th2": "rad", "th3": "rad", "th4": "rad", "th5": "rad",
                "P_<joint>": "W (joint power T omega_ext)", "Rx, Ry": "N (ground on the ankle)",
                "x_cm, y_cm": "m (links 2-5, ankle at the origin)", "vx_cm, vy_cm": "m/s",
                "x_ankle, y_ankle": "m"}
-
-
-def strength_of(problem: JumperProblem) -> Strength:
-    """The problem's generators: the defaults times ``strength.scale`` with its overrides."""
-    spec = problem.strength
-    overrides = {name: {k: v for k, v in gen.model_dump().items() if v is not None}
-                 for name, gen in spec.generators.items()}
-    return Strength.default(spec.scale, overrides, 5 if problem.jumper.knee else 4)
 
 
 def _solve_options(problem: JumperProblem) -> dict:
@@ -126,7 +119,7 @@ def squat_jump_task(problem: JumperProblem, progress=None) -> RunResult:
     del progress
     t_start = time.perf_counter()
     setup = build.build_setup(problem)
-    result = solve_squat_jump(problem.strength.scale, strength_of(problem), setup.jumper,
+    result = solve_squat_jump(problem.strength_scale(), strength_of(problem), setup.jumper,
                               **_solve_options(problem))
     return _result(problem, result, {}, t_start)
 

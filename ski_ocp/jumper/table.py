@@ -30,6 +30,12 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ski_ocp.jumper.activation import (
+    ACTIVATION_INIT,
+    activation_names,
+    declare_generators,
+    uses_generators,
+)
 from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.statements import (
@@ -129,6 +135,8 @@ class TablePhase:
     air_power: ca.SX              # [W]
     joint_power: ca.SX            # [W], one per joint
     energy: ca.SX                 # T + V [J]
+    #: the torque generators (ski_ocp.jumper.activation), None with box bounds
+    generators: object = None
 
 
 def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | None = None,
@@ -162,8 +170,16 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     ocp = OCP(name="table")
     q, qd = declare_states(ocp, jumper.n_links)
     hold = objective == "hold-crouch"
+    gens = (declare_generators(ocp, problem, jumper, q, qd) if uses_generators(problem)
+            else None)
     if hold:
         torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])
+        if gens is not None:
+            # the torques that hold the posture, made by the generators
+            ocp.subject_to_path(torques - gens.torques, lb=0.0, ub=0.0, scale=100.0,
+                                name="held by the generators")
+    elif gens is not None:
+        torques = gens.torques
     else:
         torques = joint_torques(ocp, problem, jumper)
     lam = ocp.algebraic("lam", 2, scale=1000.0)
@@ -226,6 +242,16 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
                                    N * tail_before_edge - Nc),
                         lb=0.0, name="centre of pressure on the ski", scale=1000.0)
 
+    if gens is not None and not hold:
+        # torques made by activations cannot jump: the skis leave the table unloaded (N = 0
+        # at the edge), and the start holds the crouch (zero joint accelerations); both on
+        # the accelerations and the snow's force the states give (boundary rows see states).
+        # A posture held to the edge cannot leave unloaded (the rigid jumper's N is its
+        # weight less the lift): there the ankle's torque in the air, a plain control, jumps
+        qdd_x, lam_x = contact_accelerations(table, jumper, q, qd, gens.torques, F, MB)
+        ocp.subject_to_final(-lam_x[0], 0.0, 0.0, scale=1000.0, name="unloaded at the edge")
+        ocp.subject_to_initial(qdd_x[3:] - qdd_x[2], 0.0, 0.0, name="crouch held")
+
     # end: the ankle at the edge
     ankle = jumper.functions["points"](q)[:, jumper.point_names.index("ankle")]
     ocp.subject_to_final(ankle[0], 0.0, 0.0, name="ankle at the edge")
@@ -243,7 +269,9 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
                            name="distance from the in-run crouch")
     if objective == "max-normal-velocity":
         ocp.minimize_mayer(-v_normal, name="normal velocity at the edge")
-    if reg > 0:
+    if gens is not None:
+        ocp.minimize_lagrange(gens.regulariser(), name="activations")
+    elif reg > 0:
         ocp.minimize_lagrange(reg * ca.sumsqr(torques if hold else
                                               muscle_torques(problem, torques)),
                               name="regulariser")
@@ -255,7 +283,31 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     air_power = F[0] * qd[0] + F[1] * qd[1] + MB * qd[2]
     energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
     return TablePhase(ocp, q, qd, qdd, lam, torques, table, N, Nc, friction_power, air_power,
-                      joint_power, energy)
+                      joint_power, energy, gens)
+
+
+def contact_accelerations(table: Table, jumper: Jumper, q, qd, torques, F, MB) -> tuple:
+    """``(q'', lam)`` of the skis flat on the table at a state, given the joint torques, the
+    air's force ``F`` at the tail and moment ``MB``: ``M q'' + Cq^T lam = Q(lam)`` with
+    ``Cq q'' = 0`` (the constraints are linear in q), friction ``mu N`` in ``Q`` (N = -lam1)
+    against the sliding. The table phase's own equations at a state, solved explicitly (its
+    boundary rows see states only)."""
+    ch = jumper.chain
+    C = constraints(table, q)
+    Cq = ca.jacobian(C, q)
+    lam = ca.SX.sym("lam", 2)
+    tan = table.tangent
+    v_slide = qd[0] * tan[0] + qd[1] * tan[1]
+    direction = v_slide / ca.sqrt(v_slide ** 2 + FRICTION_SMOOTHING ** 2)
+    friction = -table.mu * (-lam[0]) * direction * ca.DM(tan)
+    Q = ch.generalized_forces(q, F + friction, MB, torques)
+    dQ = ca.jacobian(Q, lam)                         # Q is affine in lam (friction)
+    Q0 = ca.substitute(Q, lam, ca.DM.zeros(2))
+    M, b = ch.mass_matrix(q), ch.bias(q, qd)
+    nq = ch.nq
+    A = ca.vertcat(ca.horzcat(M, Cq.T - dQ), ca.horzcat(Cq, ca.DM.zeros(2, 2)))
+    sol = ca.solve(A, ca.vertcat(Q0 - b, ca.DM.zeros(2)))
+    return sol[:nq], sol[nq:]
 
 
 def table_guess(jumper: Jumper, problem: JumperProblem, n: int = 41) -> dict:
@@ -277,6 +329,9 @@ def table_guess(jumper: Jumper, problem: JumperProblem, n: int = 41) -> dict:
     g["lam"] = np.column_stack([np.full(n, -weight), np.full(n, -weight * c)])
     for name in u_names:
         g[name] = np.zeros(n)
+    if uses_generators(problem):
+        for name in activation_names(JOINT_NAMES):
+            g[name] = np.full(n, ACTIVATION_INIT[name.rsplit("_", 1)[1]])
     return g
 
 

@@ -133,7 +133,8 @@ def test_straight_five_link_jumper_flies_the_rigid_flight_of_the_four_link_one()
 
 
 def test_five_link_jumper_with_the_knee_held_straight_flies_the_four_link_optimal_flight():
-    locked = ["jumper.knee=true", "joint_limits.kappa_deg=[0, 0]"]
+    # the four-link jumper's box torque bounds (the five-link flights default to generators)
+    locked = ["jumper.knee=true", "joint_limits.kappa_deg=[0, 0]", "strength.model=box"]
     four = run(load("hubbard1989-optimal")[0]).summary
     same_legs = run(load("hubbard1989-optimal", _legs_overrides())[0]).summary
     five = run(load("hubbard1989-optimal", locked)[0]).summary
@@ -149,7 +150,7 @@ def test_five_link_jumper_with_the_knee_held_straight_flies_the_four_link_optima
 def test_five_link_optimal_flight_bends_no_knee_it_would_pay_for(tmp_path):
     """With the knee free the flight is at least as long as with it locked (a superset of
     controls) and it lands within the knee's touchdown bounds."""
-    coarse = ["transcription.intervals=20"]
+    coarse = ["transcription.intervals=20", "strength.model=box"]
     locked = run(load("hubbard1989-optimal", coarse + ["jumper.knee=true",
                                                        "joint_limits.kappa_deg=[0, 0]"])[0])
     free = run(load("hubbard1989-optimal", coarse + ["jumper.knee=true"])[0])

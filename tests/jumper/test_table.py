@@ -25,7 +25,8 @@ from ski_ocp.jumper.table import (
 from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.problems.loading import load
 
-TABLE = ["jumper.knee=true", "task=table"]
+# the table's mechanics with box torque bounds (the generators' table: test_jump_strength.py)
+TABLE = ["jumper.knee=true", "task=table", "strength.model=box"]
 
 
 def _solve(kind, intervals=10, extra=()):

@@ -1,0 +1,201 @@
+"""Torque generators in the whole jump and the five-link flights (docs/MODELLING.md, "Torque
+generators"): which problems default to them, the envelope and the activations' rates at every
+node, the skis leaving the table unloaded from a held crouch, the take-off block's activations
+carried into a flight, the box limit, and bad input."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from ski_ocp.app.cli import main
+from ski_ocp.app.run import run
+from ski_ocp.jumper.activation import strength_of
+from ski_ocp.jumper.schema import CALIBRATED_SCALE
+from ski_ocp.jumper.squat import ACTIVATION_RATE
+from ski_ocp.jumper.strength import JOINTS, extensor_signs
+from ski_ocp.problems.loading import load
+
+#: The table phase alone with generators on a coarse mesh (the default run's solve).
+TABLE = ["task=table", "objective.kind=max-normal-velocity", "table.intervals=8"]
+
+
+def _write(path, text):
+    path.write_text(text)
+    return path
+
+
+def test_five_link_problems_default_to_generators_and_four_link_ones_keep_the_box():
+    jump = load("jump-hubbard1989")[0]
+    assert jump.strength_model() == "generators"
+    assert jump.strength_scale() == CALIBRATED_SCALE
+    assert strength_of(jump).scale == CALIBRATED_SCALE
+    assert load("jump-hubbard1989-box")[0].strength_model() == "box"
+    assert load("hubbard1989-optimal", ["jumper.knee=true"])[0].strength_model() == \
+        "generators"
+    for name in ("hubbard1989-optimal", "hubbard1989-rigid", "calibrate-hubbard1989",
+                 "track-synthetic", "nykanen1988-optimal"):
+        assert load(name)[0].strength_model() == "box", name
+    # the lab jump's file names the calibrated scale itself
+    assert load("squat-jump")[0].strength_scale() == CALIBRATED_SCALE
+
+
+def _node_values(sol, strength, phase_generators):
+    """At every node of a phase (t0 and the collocation points): the chain torques the
+    generators make, T_max of each generator and the activations."""
+    names = [f"a_{j}_{d}" for j in phase_generators for d in ("ext", "flex")]
+    nt = sol.t.size
+    q = np.vstack([np.ravel(sol.states[n]) for n in ("x", "y", "th1", "th2", "th3", "th4",
+                                                        "th5")])
+    qd = np.vstack([np.ravel(sol.states[n]) for n in ("xd", "yd", "th1d", "th2d", "th3d",
+                                                         "th4d", "th5d")])
+    a = {n: np.ravel(sol.states[n]) for n in names}
+    zero = np.zeros(nt)
+    a_e = np.vstack([a.get(f"a_{j}_ext", zero) for j in JOINTS])
+    a_f = np.vstack([a.get(f"a_{j}_flex", zero) for j in JOINTS])
+    return strength.evaluate(q[2:], qd[2:], a_e, a_f, 5), a_e, a_f, a
+
+
+def _check_envelope(sol, strength, phase_generators):
+    out, a_e, a_f, a = _node_values(sol, strength, phase_generators)
+    signs = np.asarray(extensor_signs(5))[:, None]
+    T = out["torques"] * signs                     # positive: the extensor's direction
+    for k, j in enumerate(JOINTS):
+        if j not in phase_generators:
+            continue
+        made = a_e[k] * out["Tmax_ext"][k] - a_f[k] * out["Tmax_flex"][k]
+        np.testing.assert_allclose(T[k], made, atol=1e-9, rtol=0)
+        assert np.all(T[k] <= out["Tmax_ext"][k] + 1e-6), j
+        assert np.all(-T[k] <= out["Tmax_flex"][k] + 1e-6), j
+    for name, values in a.items():
+        assert values.min() >= -1e-9 and values.max() <= 1 + 1e-9, name
+        rate = np.ravel(sol.controls[f"d{name}"])
+        assert np.abs(rate).max() <= ACTIVATION_RATE + 1e-6, name
+
+
+@pytest.fixture(scope="module")
+def table_alone():
+    return run(load("jump-hubbard1989", TABLE)[0])
+
+
+def test_table_phase_with_generators_keeps_every_node_inside_the_envelope(table_alone):
+    res = table_alone
+    assert res.success, res.summary["status"]
+    problem = load("jump-hubbard1989", TABLE)[0]
+    _check_envelope(res.solution, strength_of(problem), JOINTS)
+
+
+def test_generators_leave_the_table_unloaded_from_a_held_crouch(table_alone):
+    """Torques made by activations cannot jump: N = 0 at the edge, and at t = 0 the crouch
+    is held (the snow's normal force there is the static one, not a push)."""
+    res = table_alone
+    N = res.trajectory["N"]
+    weight = res.summary["jumper_mass_kg"] * 9.81 * np.cos(np.radians(10.0))
+    assert abs(N[-1]) < 1e-6 * weight
+    # the crouch held at t0: the joint rates start at zero and stay small at first
+    for name in ("th2d", "th3d", "th4d", "th5d"):
+        assert abs(res.trajectory[name][0]) < 1e-9
+    block = res.summary["takeoff_state"]["activations"]
+    assert sorted(block) == sorted(f"{j}_{d}" for j in JOINTS for d in ("ext", "flex"))
+    assert all(0.0 <= v <= 1.0 for v in block.values())
+
+
+def test_generator_columns_and_numbers_of_a_table_phase(table_alone):
+    tr, summary = table_alone.trajectory, table_alone.summary
+    for j in JOINTS:
+        for d in ("ext", "flex"):
+            assert np.all(np.isfinite(tr[f"a_{j}_{d}"])) and np.all(tr[f"Tmax_{j}_{d}"] > 0)
+    for name in ("delta", "kappa", "eta", "phi"):
+        assert f"{name}_rate" in tr
+    # delta = 90 deg - (th2 - th1)
+    np.testing.assert_allclose(tr["delta"], np.pi / 2 - (tr["th2"] - tr["th1"]), atol=1e-12)
+    st = summary["strength"]["table"]
+    assert set(st["largest_share"]) == {f"{j}_{d}" for j in JOINTS for d in ("ext", "flex")}
+    assert all(0.0 <= s <= 1.0 + 1e-6 for s in st["largest_share"].values())
+    assert summary["strength"]["limits_takeoff"]["generator"] in st["largest_share"]
+    # the summed peak power is at most the sum of the joints' peaks
+    peaks = sum(p["peak_W"] for p in st["joint_power"].values())
+    assert st["summed_peak_power_W"] <= peaks + 1e-6
+
+
+@pytest.mark.parametrize("strength, field", [
+    ("generators: {knee_ext: {T0: -5}}", "strength.generators.knee_ext.T0"),
+    ("generators: {hip_ext: {sigma_deg: 0}}", "strength.generators.hip_ext.sigma_deg"),
+    ("generators: {elbow_ext: {T0: 10}}", "strength.generators.elbow_ext"),
+    ("scale: 0", "strength.scale"),
+])
+def test_bad_strength_of_a_whole_jump_is_one_line_and_exit_2(tmp_path, capsys, strength,
+                                                             field):
+    path = _write(tmp_path / "jump.yaml", "extends: jump-hubbard1989\nname: jump\n"
+                  f"strength: {{{strength}}}\n")
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "jump.yaml:" in err and field in err, err
+
+
+def test_generators_on_a_four_link_flight_are_refused(tmp_path, capsys):
+    path = _write(tmp_path / "flight.yaml", "extends: hubbard1989-optimal\nname: flight\n"
+                  "strength:\n  model: generators\n")
+    assert main(["validate", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "flight.yaml:" in err and "strength.model" in err
+
+
+# -- the whole jump with generators (slow) ------------------------------------------------------
+@pytest.fixture(scope="module")
+def whole_jump():
+    res = run(load("jump-hubbard1989", ["guess.multistart=1"])[0])
+    assert res.success, res.summary["status"]
+    return res
+
+
+@pytest.mark.slow
+def test_whole_jump_with_generators_stays_inside_the_envelope_in_both_phases(whole_jump):
+    problem = load("jump-hubbard1989")[0]
+    strength = strength_of(problem)
+    _check_envelope(whole_jump.solution.phase("table"), strength, JOINTS)
+    # in the air the ankle is the binding's: a plain control within its box bound
+    flight = whole_jump.solution.phase("flight")
+    _check_envelope(flight, strength, ("knee", "hip", "shoulder"))
+    Ta = np.ravel(flight.controls["Ta"])
+    assert np.abs(Ta).max() <= 300.0 + 1e-6
+    assert "a_ankle_ext" not in flight.states
+
+
+@pytest.mark.slow
+def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_jump):
+    state = whole_jump.summary["takeoff_state"]
+    sets = ["jumper.knee=true", "takeoff.preset=null"]
+    sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in state.items()]
+    flight = run(load("hubbard1989-optimal", sets)[0])
+    assert flight.success
+    for name in ("knee_ext", "knee_flex", "hip_ext", "hip_flex", "shoulder_ext",
+                 "shoulder_flex"):
+        assert np.ravel(flight.solution.states[f"a_{name}"])[0] == pytest.approx(
+            state["activations"][name], abs=1e-8)
+    # the whole jump's flight is one the flight-only problem can fly: no longer from its guess
+    assert flight.summary["distance_m"] <= whole_jump.summary["distance_m"] + 1e-3
+
+
+@pytest.mark.slow
+def test_generators_as_strong_as_the_box_and_as_fast_reproduce_the_box_whole_jump():
+    """The limit: generators whose T0 are the box bounds, with sigma, omega_max and omega_c
+    huge and the activation rate unbounded, are the box."""
+    box = run(load("jump-hubbard1989-box", ["guess.multistart=1"])[0])
+    bounds = {"ankle": (300, 300), "knee": (600, 600), "hip": (400, 400),
+              "shoulder": (150, 150)}
+    sets = ["guess.multistart=1", "strength.scale=1"]
+    for j, (ext, flex) in bounds.items():
+        for d, t0 in (("ext", ext), ("flex", flex)):
+            sets += [f"strength.generators.{j}_{d}.T0={t0}",
+                     f"strength.generators.{j}_{d}.omega_max=1e4",
+                     f"strength.generators.{j}_{d}.omega_c_ratio=100"]
+            if j != "shoulder":
+                sets.append(f"strength.generators.{j}_{d}.sigma_deg=1e4")
+    sets.append("strength.activation_rate=1e4")
+    strong = run(load("jump-hubbard1989", sets)[0])
+    assert box.success and strong.success
+    assert strong.summary["distance_m"] == pytest.approx(box.summary["distance_m"], abs=0.05)
