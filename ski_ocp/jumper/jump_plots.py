@@ -122,7 +122,10 @@ def jump_joints(summary, tr):
         for (col, label, ctrl, ang, alabel, lim), c in zip(KNEE_JOINTS, COLOURS):
             if col in tr:
                 a1.step(t[rows], tr[col][rows], where="post", color=c, label=label)
-                if ctrl in torques:
+                # with torque generators the box bounds hold only at the ankle in the air
+                # (the envelopes: generators.png)
+                boxed = "a_knee_ext" not in tr or (col == "Ta" and col_index == 1)
+                if ctrl in torques and boxed:
                     bound_lines(a1, torques[ctrl], color=c, lw=0.7)
             if ang in tr:
                 a2.plot(t[rows], tr[ang][rows] * DEG, color=c, label=alabel)

@@ -83,8 +83,12 @@ def ipopt_options(problem, cold_start: bool = False) -> dict:
     primal point (and mu_init 1e-6) only, not its multipliers, which cost iterations
     (docs/BENCH.md, "Warm starts of the jumper"). ``cold_start``: with ``COLD_START_IPOPT``
     (the problem's own ``solver.options`` still on top)."""
-    return _ipopt_options(problem.solver, warm_start_init_point="no",
-                          **(COLD_START_IPOPT if cold_start else {}))
+    extra = dict(COLD_START_IPOPT if cold_start else {})
+    if uses_generators(problem):
+        # Ipopt's relaxed bounds would let an activation end 1e-8 past [0, 1], and the torque
+        # past its envelope by as much times T_max (as the squat jump)
+        extra["honor_original_bounds"] = "yes"
+    return _ipopt_options(problem.solver, warm_start_init_point="no", **extra)
 
 
 @dataclass
