@@ -167,7 +167,7 @@ def test_a_sweep_of_an_in_memory_problem_records_that_problem(tmp_path, coarse):
 @pytest.fixture(scope="module")
 def jumped(coarse):
     """The whole jump (two phases) on a coarse mesh, solved through the API."""
-    return ski_ocp.solve("jump-hubbard1989", coarse("jumper") + ["table.intervals=8",
+    return ski_ocp.solve("jump-hubbard1989-box", coarse("jumper") + ["table.intervals=8",
                                                                   "guess.multistart=1"])
 
 

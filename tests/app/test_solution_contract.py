@@ -17,9 +17,14 @@ from ski_ocp.results.contract import SolutionLike
 
 #: overrides beyond the coarse mesh that keep a task's solve short
 EXTRA = {"jump": ["table.intervals=8", "guess.multistart=1"]}
-#: a task no named problem declares: run from a named problem of its sport, so overridden
-DERIVED = {"table": ("jump-hubbard1989", ["task=table", "objective.kind=max-normal-velocity",
-                                          "table.intervals=10"])}
+#: a task no named problem declares, or one run from another named problem than the first
+#: that declares it: run from that problem, so overridden
+DERIVED = {"table": ("jump-hubbard1989-box", ["task=table",
+                                              "objective.kind=max-normal-velocity",
+                                              "table.intervals=10"]),
+           # the box whole jump: the generators' take some 900 iterations
+           # (tests/jumper/test_jump_strength.py)
+           "jump": ("jump-hubbard1989-box", ["table.intervals=8", "guess.multistart=1"])}
 #: the tasks of the registry, every one
 TASKS = sorted((model, task) for model, sport in SPORTS.items() for task in sport.tasks)
 

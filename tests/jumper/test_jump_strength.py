@@ -7,18 +7,22 @@ from __future__ import annotations
 
 import json
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from ski_ocp.app.cli import main
 from ski_ocp.app.run import run
+from ski_ocp.jumper import build
 from ski_ocp.jumper.activation import strength_of
 from ski_ocp.jumper.schema import CALIBRATED_SCALE
 from ski_ocp.jumper.squat import ACTIVATION_RATE
+from ski_ocp.jumper.statements import aero_loads
 from ski_ocp.jumper.strength import JOINTS, extensor_signs
+from ski_ocp.jumper.table import contact_accelerations, table_of
 from ski_ocp.problems.loading import load
 
-#: The table phase alone with generators on a coarse mesh (the default run's solve).
+#: The table phase alone with generators on a coarse mesh (one solve, about 15 s).
 TABLE = ["task=table", "objective.kind=max-normal-velocity", "table.intervals=8"]
 
 
@@ -80,6 +84,7 @@ def table_alone():
     return run(load("jump-hubbard1989", TABLE)[0])
 
 
+@pytest.mark.slow
 def test_table_phase_with_generators_keeps_every_node_inside_the_envelope(table_alone):
     res = table_alone
     assert res.success, res.summary["status"]
@@ -87,23 +92,43 @@ def test_table_phase_with_generators_keeps_every_node_inside_the_envelope(table_
     _check_envelope(res.solution, strength_of(problem), JOINTS)
 
 
+@pytest.mark.slow
 def test_generators_leave_the_table_unloaded_from_a_held_crouch(table_alone):
     """Torques made by activations cannot jump: N = 0 at the edge, and at t = 0 the crouch
-    is held (the snow's normal force there is the static one, not a push)."""
+    is held (zero joint accelerations), both from the table's equations at the states."""
     res = table_alone
-    N = res.trajectory["N"]
-    weight = res.summary["jumper_mass_kg"] * 9.81 * np.cos(np.radians(10.0))
-    assert abs(N[-1]) < 1e-6 * weight
-    # the crouch held at t0: the joint rates start at zero and stay small at first
-    for name in ("th2d", "th3d", "th4d", "th5d"):
-        assert abs(res.trajectory[name][0]) < 1e-9
+    problem = load("jump-hubbard1989", TABLE)[0]
+    jumper = build.jumper(problem)
+    strength = strength_of(problem)
+    q, qd = ca.SX.sym("q", 7), ca.SX.sym("qd", 7)
+    a_e, a_f = ca.SX.sym("a_e", 4), ca.SX.sym("a_f", 4)
+    T = strength.function(5)(q[2:], qd[2:], a_e, a_f)[0]
+    F, MB = aero_loads(jumper, q, qd)
+    qdd, lam = contact_accelerations(table_of(problem), jumper, q, qd, T, F, MB)
+    f = ca.Function("f", [q, qd, a_e, a_f], [qdd, lam])
+    sol = res.solution
+
+    def at(k):
+        x = [np.array([np.ravel(sol.states[n])[k] for n in names]) for names in (
+            ("x", "y", "th1", "th2", "th3", "th4", "th5"),
+            ("xd", "yd", "th1d", "th2d", "th3d", "th4d", "th5d"),
+            [f"a_{j}_ext" for j in JOINTS], [f"a_{j}_flex" for j in JOINTS])]
+        return [np.ravel(v.full()) for v in f(*x)]
+    weight = jumper.total_mass * 9.81 * np.cos(np.radians(10.0))
+    qdd0, lam0 = at(0)
+    assert np.abs(qdd0[2:]).max() < 1e-6            # the crouch held at t0 [rad/s^2]
+    assert -lam0[0] > 0.5 * weight                   # on the snow there
+    _, lam_f = at(-1)
+    assert abs(lam_f[0]) < 1e-6 * weight             # unloaded at the edge
+    assert abs(res.columns["N"][-1]) < 1e-5 * weight
     block = res.summary["takeoff_state"]["activations"]
     assert sorted(block) == sorted(f"{j}_{d}" for j in JOINTS for d in ("ext", "flex"))
     assert all(0.0 <= v <= 1.0 for v in block.values())
 
 
+@pytest.mark.slow
 def test_generator_columns_and_numbers_of_a_table_phase(table_alone):
-    tr, summary = table_alone.trajectory, table_alone.summary
+    tr, summary = table_alone.columns, table_alone.summary
     for j in JOINTS:
         for d in ("ext", "flex"):
             assert np.all(np.isfinite(tr[f"a_{j}_{d}"])) and np.all(tr[f"Tmax_{j}_{d}"] > 0)

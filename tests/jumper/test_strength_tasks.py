@@ -110,8 +110,9 @@ def test_strength_on_a_flight_problem_is_refused(tmp_path, capsys):
                   "strength:\n  model: generators\n")
     assert main(["validate", str(path)]) == 2
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "flight.yaml:3" in err
-    assert "squat jump only" in err
+    # the line of strength.model, and the field named
+    assert len(err.splitlines()) == 1 and "flight.yaml:4" in err and "strength.model" in err
+    assert "four-link jumper keeps the box" in err
     # the default section (what ``show`` prints) changes nothing and loads
     _write(path, "extends: hubbard1989-optimal\nname: flight\nstrength:\n  model: box\n")
     assert main(["validate", str(path)]) == 0
