@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-JUMP_PROBLEMS = ["jump-hubbard1989", "jump-hubbard1989-held", "jump-hubbard1989-headwind"]
+JUMP_PROBLEMS = ["jump-hubbard1989", "jump-hubbard1989-held", "jump-hubbard1989-headwind",
+                 "jump-hubbard1989-box"]
 INRUN_SWEEP = "sweep-inrun-speed"
 #: Table 2 of Hubbard et al. (1989), measured take-offs read on a 10 deg table,
 #: v_perp = vy cos(gamma) + vx sin(gamma) [m/s]
@@ -112,6 +113,12 @@ def jump_section(results_dir: Path) -> list[str]:
                    f"{_f(flight['distance_m'])} | four-link, vx {_f(vx3, '.1f')}, vy "
                    f"{_f(vy3, '.1f')} m/s given (v⊥ on a 10° table {_f(v3)} m/s), skis "
                    f"{_f(th1, '.0f')}° from the horizontal at the edge (on the table −10°) |")
+    box = _load(results_dir, "jump-hubbard1989-box")
+    if box is not None:
+        bv = box["takeoff_velocity_mps"]["v_normal"]
+        out.append(f"| the same with box torque bounds | {_f(box['distance_m'])} | "
+                   f"knee ±600 N m at any speed: v⊥ {bv:.2f} m/s, {_f(box['table_time_s'], '.3f')}"
+                   f" s on the table, peak N {_f(box['peak_normal_force_bw'])} body weights |")
     if held is not None:
         hv = held["takeoff_velocity_mps"]["v_normal"]
         out.append(f"| the same in-run, posture held on the table | {_f(held['distance_m'])} | "
@@ -126,6 +133,17 @@ def jump_section(results_dir: Path) -> list[str]:
                    f"FIS compensation {_f(fis, '+.2f')} m; (distance + compensation) − calm = "
                    f"{_f(error, '+.2f')} m |")
     out.append("")
+    strength = jump.get("strength") or {}
+    if strength.get("table"):
+        lim = strength.get("limits_takeoff") or {}
+        table = strength["table"]
+        out += [f"Torque generators at strength scale {strength.get('scale', 1):.4g} "
+                "(docs/MODELLING.md, \"Torque generators\"): the take-off is limited by "
+                f"{lim.get('generator', '—')} (at 95 % of its available torque or more for "
+                f"{_f(lim.get('saturated_for_s'), '.3f')} s on the table); summed peak joint "
+                f"power on the table {_f(table['summed_peak_power_W'], '.0f')} W; largest share "
+                "of the available torque on the table: " + ", ".join(
+                    f"{n} {v:.2f}" for n, v in table["largest_share"].items()) + ".", ""]
     rows = inrun_rows(results_dir)
     slope = distance_per_inrun_speed(rows)
     if rows:
