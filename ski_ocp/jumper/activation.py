@@ -169,6 +169,22 @@ __all__ = ["ACTIVATION_INIT", "GeneratorTorques", "JOINTS", "activation_names",
 
 
 # -- results ------------------------------------------------------------------------------------
+def phase_torques(ph, t, q, qd, acts: dict, strength, u_names) -> np.ndarray:
+    """The chain's joint torques (one row per joint) of a phase at times ``t``: its torque
+    controls or algebraic variables where it has them (box bounds, the ankle in the air, a
+    held posture), the generators' torques from the activations ``acts`` elsewhere."""
+    known = {**ph.controls, **ph.algebraics}
+    if strength is None or all(k in known for k in u_names):
+        return np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
+    n = q.shape[0] - 2
+    zeros = np.zeros(t.size)
+    a_e = np.vstack([acts.get(f"a_{j}_ext", zeros) for j in joints_of(n)])
+    a_f = np.vstack([acts.get(f"a_{j}_flex", zeros) for j in joints_of(n)])
+    made = strength.evaluate(q[2:], qd[2:], a_e, a_f, n)["torques"]
+    return np.vstack([np.ravel(ph.sample(k, t)) if k in known else made[i]
+                      for i, k in enumerate(u_names)])
+
+
 #: A generator's share of its available torque at or above which it is reported saturated.
 SATURATED_SHARE = 0.95
 
@@ -247,7 +263,10 @@ def generator_report(t, cols: dict, phase_of, n_links: int = 5) -> dict:
         report[phase] = {"largest_share": share, "saturated_s": saturated,
                          "joint_power": power, "summed_peak_power_W": float(np.max(total))}
     table = report.get("table")
-    if table is not None:
+    if table is not None and not table["largest_share"]:
+        # a posture held on the table: its torques are inside the envelopes, no activations
+        report["limits_takeoff"] = None
+    elif table is not None:
         longest = {n: sum(b - a for a, b in spans) for n, spans in table["saturated_s"].items()}
         best = max(longest, key=longest.get) if longest else None
         report["limits_takeoff"] = (

@@ -24,6 +24,7 @@ from ski_ocp.jumper.activation import (
     fit_activations,
     generator_columns,
     generator_report,
+    phase_torques,
     strength_of,
     uses_generators,
 )
@@ -337,22 +338,6 @@ def jump_columns(wj: WholeJump, sol, n_table: int = 101, n_flight: int = 401,
             cols["c"] = np.full(t.size, np.nan)
         parts.append(cols)
     return {k: np.concatenate([p[k] for p in parts]) for k in parts[0]}
-
-
-def phase_torques(ph, t, q, qd, acts: dict, strength, u_names) -> np.ndarray:
-    """The chain's joint torques (one row per joint) of a phase at times ``t``: its torque
-    controls or algebraic variables where it has them (box bounds, the ankle in the air, a
-    held posture), the generators' torques from the activations ``acts`` elsewhere."""
-    known = {**ph.controls, **ph.algebraics}
-    if strength is None or all(k in known for k in u_names):
-        return np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
-    n = q.shape[0] - 2
-    zeros = np.zeros(t.size)
-    a_e = np.vstack([acts.get(f"a_{j}_ext", zeros) for j in JOINT_NAMES])
-    a_f = np.vstack([acts.get(f"a_{j}_flex", zeros) for j in JOINT_NAMES])
-    made = strength.evaluate(q[2:], qd[2:], a_e, a_f, n)["torques"]
-    return np.vstack([np.ravel(ph.sample(k, t)) if k in known else made[i]
-                      for i, k in enumerate(u_names)])
 
 
 @dataclass

@@ -381,6 +381,9 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
                         explicit=problem.transcription.dynamics == "explicit")
     if knee_locked(problem):
         set_locked_knee_simulation_rhs(ocp, jumper, q, qd, torques, F, MB)
+    if gens is not None and ocp.simulation_rhs is not None:
+        # the activations follow their rates (declared after q and qd, in this order)
+        ocp.set_simulation_rhs(ca.vertcat(ocp.simulation_rhs, *gens.rates.values()))
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
     table = problem.takeoff.table if table is None else table
     x_ankle = flight_constraints(ocp, problem, jumper, hill, q, qd, qdd,

@@ -34,6 +34,7 @@ from ski_ocp.jumper.activation import (
     ACTIVATION_INIT,
     activation_names,
     declare_generators,
+    strength_of,
     uses_generators,
 )
 from ski_ocp.jumper.model import Jumper, posture_angles
@@ -46,6 +47,7 @@ from ski_ocp.jumper.statements import (
     muscle_torques,
     state_names,
 )
+from ski_ocp.jumper.strength import extensor_signs
 from ski_ocp.jumper.takeoffs import normalised_angles_deg
 from ski_ocp.ocp.dae import quadrature
 from ski_ocp.ocp.statement import OCP
@@ -170,14 +172,23 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     ocp = OCP(name="table")
     q, qd = declare_states(ocp, jumper.n_links)
     hold = objective == "hold-crouch"
-    gens = (declare_generators(ocp, problem, jumper, q, qd) if uses_generators(problem)
-            else None)
+    gens = (declare_generators(ocp, problem, jumper, q, qd)
+            if uses_generators(problem) and not hold else None)
     if hold:
         torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])
-        if gens is not None:
-            # the torques that hold the posture, made by the generators
-            ocp.subject_to_path(torques - gens.torques, lb=0.0, ub=0.0, scale=100.0,
-                                name="held by the generators")
+        if uses_generators(problem):
+            # the torques that hold the posture inside the generators' envelopes (at rest:
+            # their isometric torques at the posture); the activations that make them would
+            # be four equalities at every point on eight activations driven by piecewise
+            # constant rates, more rows than unknowns, so the held table has none and the
+            # flight's start free
+            n = jumper.n_links
+            ones, zeros = ca.DM.ones(n - 1), ca.DM.zeros(n - 1)
+            _, t_ext, t_flex, _, _ = strength_of(problem).function(n)(q[2:], qd[2:], ones,
+                                                                      zeros)
+            anatomical = ca.DM(extensor_signs(n)) * torques
+            ocp.subject_to_path(ca.vertcat(t_ext - anatomical, t_flex + anatomical), lb=0.0,
+                                scale=100.0, name="held inside the generators' envelopes")
     elif gens is not None:
         torques = gens.torques
     else:
@@ -329,7 +340,8 @@ def table_guess(jumper: Jumper, problem: JumperProblem, n: int = 41) -> dict:
     g["lam"] = np.column_stack([np.full(n, -weight), np.full(n, -weight * c)])
     for name in u_names:
         g[name] = np.zeros(n)
-    if uses_generators(problem):
+    if uses_generators(problem) and problem.objective.kind != "hold-crouch" \
+            and not problem.inrun.hold_crouch:
         for name in activation_names(JOINT_NAMES):
             g[name] = np.full(n, ACTIVATION_INIT[name.rsplit("_", 1)[1]])
     return g

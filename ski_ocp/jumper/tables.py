@@ -7,6 +7,7 @@ import math
 import numpy as np
 
 from ski_ocp.environment.wind import fis_numbers
+from ski_ocp.jumper.activation import generator_columns, phase_torques
 from ski_ocp.jumper.build import JumperSetup
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.statements import state_names
@@ -163,14 +164,24 @@ def takeoff_dict(takeoff) -> dict:
             "omega": takeoff.omega, "ankle_position": list(takeoff.ankle_position)}
 
 
-def solution_columns(jumper, sol: Solution, n: int = 401):
+def solution_columns(jumper, sol: Solution, n: int = 401, strength=None):
+    """Trajectory columns of a flight's solution; with ``strength`` (its torque generators)
+    the torques they make from the activations and the generators' columns
+    (``activation.generator_columns``)."""
     t = np.linspace(0.0, sol.final_time, n)
     q_names, qd_names, u_names = state_names(jumper)
     q = np.vstack([sol.sample(name, t).ravel() for name in q_names])
     qd = np.vstack([sol.sample(name, t).ravel() for name in qd_names])
-    # torques are controls (optimal flight) or algebraics (rigid flights): sample finds both
-    torques = np.vstack([sol.sample(name, t).ravel() for name in u_names])
-    return jumper_columns(jumper, t, q, qd, torques)
+    if strength is None:
+        # torques are controls (optimal flight) or algebraics (rigid flights): sample finds
+        # both
+        torques = np.vstack([sol.sample(name, t).ravel() for name in u_names])
+        return jumper_columns(jumper, t, q, qd, torques)
+    acts = {k: np.ravel(sol.sample(k, t)) for k in sol.states if k.startswith("a_")}
+    torques = phase_torques(sol, t, q, qd, acts, strength, u_names)
+    cols = jumper_columns(jumper, t, q, qd, torques)
+    cols.update(generator_columns(strength, q, qd, torques, acts, jumper.n_links))
+    return cols
 
 
 def accuracy_numbers(sol: Solution) -> dict:

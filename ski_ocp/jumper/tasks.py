@@ -8,6 +8,7 @@ import time
 import numpy as np
 
 from ski_ocp.jumper import build
+from ski_ocp.jumper.activation import GENERATOR_UNITS, generator_report
 from ski_ocp.jumper.optimal_flight import refine_optimal, solve_optimal, solve_rigid
 from ski_ocp.jumper.schema import Calibration, JumperProblem
 from ski_ocp.jumper.simulation import simulate_flight
@@ -77,10 +78,19 @@ def optimise(problem: JumperProblem, progress=None) -> RunResult:
     numbers["wall_time_s"] = time.perf_counter() - t_start
     if not sol.success:
         numbers["status_message"] = sol.failure_message()
+    gens = getattr(jo, "generators", None)
+    strength = None if gens is None else gens.strength
+    units = units_of(jumper)
+    if strength is not None:
+        numbers["strength"] = {"model": "generators", "scale": strength.scale}
+        units = {**units, **GENERATOR_UNITS}
     summary = summary_of(problem, **numbers)
-    cols = solution_columns(jumper, sol)
+    cols = solution_columns(jumper, sol, strength=strength)
+    if strength is not None:
+        summary["strength"].update(generator_report(cols["t"], cols,
+                                                    {"flight": np.ones(cols["t"].size, bool)}))
     summary.update(wind_summary(setup, cols))
-    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, units_of(jumper),
+    return RunResult("jumper", problem.task, bool(sol.success), summary, cols, units,
                      tables={"hill.csv": hill_table(hill), "nodes.csv": node_table(sol)},
                      solution=sol)
 
