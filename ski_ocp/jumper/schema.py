@@ -423,9 +423,10 @@ class GeneratorOverride(_Strict):
     generators"); an omitted one keeps its default."""
     T0: Finite | None = Field(None, gt=0, le=1e5,
                               description="isometric torque, both sides of the body [N m]")
-    omega_max: Finite | None = Field(None, gt=0, le=MAX_RATE,
+    omega_max: Finite | None = Field(None, gt=0, le=1e4,
                                      description="concentric rate where the torque vanishes "
-                                     "[rad/s]")
+                                     "[rad/s] (a model parameter, not a bound on the joint: "
+                                     "large values make the torque independent of the rate)")
     omega_c_ratio: Finite | None = Field(None, gt=0, le=100,
                                          description="omega_c / omega_max (Hill's curvature)")
     theta_opt_deg: Angle | None = Field(None, description="angle of the largest torque [deg]")
