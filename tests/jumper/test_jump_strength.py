@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from ski_ocp.app.cli import main
-from ski_ocp.app.run import run
+from ski_ocp.app.figures import save_result
+from ski_ocp.app.run import check, run
 from ski_ocp.jumper import build
 from ski_ocp.jumper.activation import strength_of
 from ski_ocp.jumper.schema import CALIBRATED_SCALE
@@ -143,6 +144,21 @@ def test_generator_columns_and_numbers_of_a_table_phase(table_alone):
     # the summed peak power is at most the sum of the joints' peaks
     peaks = sum(p["peak_W"] for p in st["joint_power"].values())
     assert st["summed_peak_power_W"] <= peaks + 1e-6
+
+
+@pytest.mark.slow
+def test_table_result_with_generators_draws_the_envelopes_and_exports_a_flight(table_alone,
+                                                                            tmp_path):
+    where = save_result(table_alone, tmp_path / "table")
+    assert (where / "generators.png").stat().st_size > 10_000
+    summary = json.loads((where / "solution.json").read_text())
+    state = summary["takeoff_state"]
+    sets = ["jumper.knee=true", "takeoff.preset=null"]
+    sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in state.items()]
+    flight = load("hubbard1989-optimal", sets)[0]
+    check(flight)
+    assert flight.strength_model() == "generators"
+    assert flight.takeoff.activations == pytest.approx(state["activations"])
 
 
 @pytest.mark.parametrize("strength, field", [

@@ -145,8 +145,9 @@ def test_a_held_crouch_leaves_the_table_along_it_and_does_no_joint_work(held, pu
 
 
 def test_table_task_writes_its_figures_and_a_takeoff_block_a_flight_accepts(tmp_path):
-    problem = load("jump-hubbard1989", ["task=table", "objective.kind=max-normal-velocity",
-                                        "table.intervals=10"])[0]
+    # the box table (its generators' take some 240 iterations: test_jump_strength.py)
+    problem = load("jump-hubbard1989-box", ["task=table", "objective.kind=max-normal-velocity",
+                                            "table.intervals=10"])[0]
     res = run(problem)
     assert res.success
     where = save_result(res, tmp_path / "table")
