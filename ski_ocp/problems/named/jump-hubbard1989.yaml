@@ -9,3 +9,7 @@ guess:
   # the table phase alone then the flight from its edge, and the optimum of a coarser mesh:
   # the whole jump has several local optima (docs/MODELLING.md)
   multistart: 2
+solver:
+  # with the torque generators the first start takes about 900 Ipopt iterations (the box:
+  # 73), the headwind's more than 1000
+  max_iter: 3000
