@@ -19,6 +19,7 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
+from ski_ocp.jumper.activation import strength_of, uses_generators
 from ski_ocp.jumper.landing import (
     LandingPhase,
     SnowContact,
@@ -31,7 +32,6 @@ from ski_ocp.jumper.landing import (
 from ski_ocp.jumper.model import posture_angles
 from ski_ocp.jumper.schema import landing_phase_on
 from ski_ocp.jumper.statements import aero_loads, state_names
-from ski_ocp.jumper.strength_tasks import strength_of
 from ski_ocp.jumper.tables import jumper_columns
 
 #: Collocation intervals of the landing phase (its transcription is the whole jump's).
@@ -51,8 +51,9 @@ def landing_torque_model(problem) -> dict:
     """The landing's torque model, the whole jump's: ``{"torque_bounds": ...}`` (the box
     bounds of ``controls``, one (lb, ub) per joint) or ``{"strength": Strength}`` (the torque
     generators of ``strength:``, with ``strength.model: generators``)."""
-    if problem.strength.model == "generators":
-        return {"strength": strength_of(problem)}
+    if uses_generators(problem):
+        return {"strength": strength_of(problem),
+                "activation_rate": problem.strength.activation_rate}
     c = problem.controls
     return {"torque_bounds": [(b.lb, b.ub) for b in (c.ankle_torque, c.knee_torque,
                                                      c.hip_torque, c.shoulder_torque)]}
