@@ -24,7 +24,7 @@ from ski_ocp.problems.loading import load
 #: LGR of degree 3 (the default transcription) integrates to order 2 s - 1 = 5.
 ORDER = 5
 #: The named whole jump with the box torque bounds, whose flight's residual is measured here.
-BOX_WHOLE_JUMP = "jump-hubbard1989"
+BOX_WHOLE_JUMP = "jump-hubbard1989-box"
 
 
 @pytest.fixture(scope="module")
@@ -64,7 +64,7 @@ def test_the_table_phases_energy_residual_falls_at_the_transcriptions_order():
     inside the collocation error)."""
     residual, work = {}, {}
     for n in (10, 20, 40):
-        s = run(load("jump-hubbard1989", ["task=table", "objective.kind=max-normal-velocity",
+        s = run(load("jump-hubbard1989-box", ["task=table", "objective.kind=max-normal-velocity",
                                           f"table.intervals={n}"])[0]).summary
         assert s["success"]
         residual[n] = abs(s["energy_balance_residual_J"]["table"])
