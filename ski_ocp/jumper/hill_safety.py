@@ -186,6 +186,9 @@ def study_problem(hill: str, v0: float | None, speed: float = 23.5) -> dict:
                            "in-run speeds x uniform winds, each the optimal jump",
             "model": "jumper", "task": "jump", "jumper": {"knee": True}, "hill": spec,
             "landing": {"phase": True},
+            # box torque bounds, as jump-innsbruck: the landing with the torque generators
+            # does not converge yet (docs/MODELLING.md, "The landing")
+            "strength": {"model": "box"},
             "sweep": {"vary": {"inrun.speed": [float(round(base + o, 6))
                                                for o in SPEED_OFFSETS],
                                "wind.x": list(WINDS)}}}

@@ -6,3 +6,7 @@ jumper:
 # the hill's certificate gives the table (t = 6.5 m, alpha = 10.75 deg) and the in-run speed
 # (v0 = 25.8 m/s); the landing phase is on by default on a certified hill
 hill: {kind: icr2008, name: innsbruck-hs130}
+# box torque bounds for now: with the torque generators (the five-link default) the whole jump
+# with the landing stops at Ipopt's iteration limit (docs/MODELLING.md, "The landing")
+strength:
+  model: box

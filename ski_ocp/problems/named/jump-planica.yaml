@@ -6,3 +6,7 @@ jumper:
 hill: {kind: icr2008, name: planica-hs138}
 inrun:
   speed: 25.8
+# box torque bounds for now: with the torque generators (the five-link default) the whole jump
+# with the landing stops at Ipopt's iteration limit (docs/MODELLING.md, "The landing")
+strength:
+  model: box
