@@ -47,7 +47,7 @@ def test_a_task_builds_its_setup_once(name, built, coarse):
 def test_the_whole_jumps_second_start_reuses_its_setup(built):
     # on its named mesh (the tests' coarse one is slow to converge for the whole jump): the
     # second start, the same jump on a coarser mesh, is built from the same setup
-    problem = problems.load("jump-hubbard1989")[0]
+    problem = problems.load("jump-hubbard1989-box")[0]
     assert problem.guess.multistart > 1
     result = TASKS[problem.task](problem)
     assert result.success and len(result.summary["starts"]) == 2

@@ -77,8 +77,8 @@ def test_the_kept_whole_jump_is_the_best_of_its_three_starts(coarse):
     """Three starts of the whole jump on a coarse mesh: each reported with its distance and
     status, the kept one the best objective, none better than it."""
     sets = coarse("jumper") + ["table.intervals=8", "guess.multistart=1"]
-    one = run(load("jump-hubbard1989", sets)[0]).summary
-    three = run(load("jump-hubbard1989", sets + ["solver.starts=3"])[0]).summary
+    one = run(load("jump-hubbard1989-box", sets)[0]).summary
+    three = run(load("jump-hubbard1989-box", sets + ["solver.starts=3"])[0]).summary
     assert len(three["starts"]) == 3
     assert three["starts"][0]["guess"] == one["starts"][0]["guess"]
     for s in three["starts"]:

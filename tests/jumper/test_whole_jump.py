@@ -25,7 +25,7 @@ def _flight_from(takeoff_state, *extra):
 
 @pytest.fixture(scope="module")
 def whole_jump_result():
-    res = run(load("jump-hubbard1989")[0])
+    res = run(load("jump-hubbard1989-box")[0])
     assert res.success, res.summary["status"]
     return res
 
@@ -88,7 +88,7 @@ def test_whole_jump_closes_its_energy_balances_and_keeps_above_the_table(whole_j
 
 @pytest.mark.slow
 def test_a_held_crouch_flies_shorter_than_the_whole_jumps_extension(whole_jump, coarse):
-    held = run(load("jump-hubbard1989", coarse("jumper") + [
+    held = run(load("jump-hubbard1989-box", coarse("jumper") + [
         "table.intervals=10", "task=table", "objective.kind=hold-crouch",
         "inrun.free_crouch=true"])[0]).summary
     assert held["success"]
@@ -108,7 +108,7 @@ def test_a_warm_whole_jump_in_other_wind_is_evaluated_in_its_own_wind(tmp_path):
     work of 2 m/s of wind on the flight's drag)."""
     import ski_ocp
     out = tmp_path / "s"
-    sweep = ski_ocp.sweep("jump-hubbard1989", vary={"wind.x": "0,-2"}, out=out,
+    sweep = ski_ocp.sweep("jump-hubbard1989-box", vary={"wind.x": "0,-2"}, out=out,
                           figures=False, sensitivity=False)
     points = [json.loads((out / "points" / f"{row['key']}.json").read_text())
               for row in sweep.rows]
