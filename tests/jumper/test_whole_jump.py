@@ -36,7 +36,7 @@ def whole_jump(whole_jump_result):
 
 
 def _flight_problem(takeoff_state, *extra):
-    sets = ["jumper.knee=true", "takeoff.preset=null", *extra]
+    sets = ["jumper.knee=true", "strength.model=box", "takeoff.preset=null", *extra]
     sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in takeoff_state.items()]
     return load("hubbard1989-optimal", sets)[0]
 
