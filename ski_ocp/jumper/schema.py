@@ -431,6 +431,9 @@ GENERATOR_TASKS = ("jump", "table", "optimal", *STRENGTH_TASKS)
 #: (task squat-jump, 30 intervals) reaches 0.30 m, computed by task calibrate-strength
 #: (problems/calibrate-strength.yaml; problems/squat-jump.yaml carries the same value).
 CALIBRATED_SCALE = 1.7303
+
+#: The flight's energy guard with generators [J] (``strength.energy_guard_J: auto``).
+ENERGY_GUARD_J = 10.0
 #: The tasks whose solve is a multi-start over guesses (``solver.starts``).
 MULTISTART_TASKS = ("optimal", "jump")
 
@@ -479,6 +482,17 @@ class StrengthSpec(_Strict):
     activation_rate: Finite = Field(20.0, gt=0, le=1e6, description="bound on the "
                                     "activations' rates |a'| [1/s] (20: a full ramp takes "
                                     "50 ms); whole jump, table and flights")
+    energy_guard_J: Literal["auto"] | Annotated[Finite, Field(gt=0, le=1e6)] | None = Field(
+        "auto", description="the flight's energy balance (the joints' and the air's work "
+        "against the change of kinetic and potential energy) held within this many joules "
+        "at every collocation point, so that the controls cannot chatter with the mesh and "
+        "gain energy from its collocation error (docs/MODELLING.md, \"The flight's energy "
+        "guard\"); auto: 10 J with generators, off with the box; null: off")
+    unloaded_edge: bool = Field(
+        True, description="generators, whole jump and table: the skis leave the table "
+        "unloaded (N = 0 at the edge) and the crouch is held at the start (zero joint "
+        "accelerations), as torques made by activations cannot jump; false drops both "
+        "(for comparisons with the box, whose torque controls jump at the edge)")
     calibrate_to_jump_height_m: Finite | None = Field(
         None, gt=0, le=3, description="task calibrate-strength: the measured squat-jump "
         "height [m] the scale is found for")
@@ -658,6 +672,19 @@ class JumperProblem(_Strict):
         if self.strength.model is not None:
             return self.strength.model
         return "generators" if self.jumper.knee and self.task in GENERATOR_TASKS else "box"
+
+    def energy_guard(self) -> float | None:
+        """``strength.energy_guard_J``, ``auto`` resolved: 10 J with generators, None (off)
+        with the box."""
+        guard = self.strength.energy_guard_J
+        if guard == "auto":
+            return ENERGY_GUARD_J if self.strength_model() == "generators" else None
+        return None if guard is None else float(guard)
+
+    def unloaded_edge(self) -> bool:
+        """The table's edge and start conditions of the generators (``strength.unloaded_edge``
+        with generators; the box has none)."""
+        return self.strength_model() == "generators" and self.strength.unloaded_edge
 
     def strength_scale(self) -> float:
         """``strength.scale``, its default resolved: the five-link jumper's calibrated scale

@@ -384,6 +384,8 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
     if gens is not None and ocp.simulation_rhs is not None:
         # the activations follow their rates (declared after q and qd, in this order)
         ocp.set_simulation_rhs(ca.vertcat(ocp.simulation_rhs, *gens.rates.values()))
+    if problem.energy_guard() is not None:
+        energy_guard(ocp, jumper, q, qd, torques, F, MB, problem.energy_guard())
     ocp.free_time(0.5, 10.0, init=tf_guess, scale=_time_scale(tf_guess))
     table = problem.takeoff.table if table is None else table
     x_ankle = flight_constraints(ocp, problem, jumper, hill, q, qd, qdd,
@@ -401,6 +403,30 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
         ocp.minimize_lagrange(reg * ca.sumsqr(muscle_torques(problem, torques)),
                               name="regulariser")
     return JumperOCP(ocp, q, qd, torques, "optimal")
+
+
+def energy_guard(ocp: OCP, jumper: Jumper, q, qd, torques, F, MB, tolerance: float):
+    """Hold the flight's energy balance within ``tolerance`` [J] at every collocation point
+    (docs/MODELLING.md, "The flight's energy guard"): a state ``flight_work`` accumulates the
+    power of the joint torques and the air loads from the kinetic plus potential energy at
+    t = 0, and ``energy - flight_work`` stays within the tolerance. The exact motion meets it
+    with any tolerance (its energy changes by the work done on it); a collocated motion whose
+    polynomials are too wild for the mesh, which gains or loses energy from the collocation
+    error, does not. Declared after every other state (the re-integration's right-hand side
+    gains the power last)."""
+    ch = jumper.chain
+    power = (ca.sum1(ca.vertcat(*[torques[k] * (qd[3 + k] - qd[2 + k])
+                                  for k in range(ch.n - 1)]))
+             + F[0] * qd[0] + F[1] * qd[1] + MB * qd[2])
+    energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    w = ocp.state("flight_work", scale=1e4)
+    ocp.set_der(w, power)
+    ocp.guess_state_from(w, energy)
+    ocp.subject_to_initial(w - energy, 0.0, 0.0, scale=100.0, name="flight work at the edge")
+    ocp.subject_to_path(energy - w, -tolerance, tolerance, scale=tolerance,
+                        name="flight energy guard")
+    if ocp.simulation_rhs is not None:
+        ocp.set_simulation_rhs(ca.vertcat(ocp.simulation_rhs, power))
 
 
 def build_rigid(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff, tf_guess: float,

@@ -253,7 +253,7 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
                                    N * tail_before_edge - Nc),
                         lb=0.0, name="centre of pressure on the ski", scale=1000.0)
 
-    if gens is not None and not hold:
+    if problem.unloaded_edge() and not hold:
         # torques made by activations cannot jump: the skis leave the table unloaded (N = 0
         # at the edge), and the start holds the crouch (zero joint accelerations); both on
         # the accelerations and the snow's force the states give (boundary rows see states).

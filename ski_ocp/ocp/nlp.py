@@ -413,7 +413,11 @@ class CollocationNLP(TranscribedNLP):
         if isinstance(guess, Solution):
             tf = guess.final_time
             # held at the guess's end beyond its horizon (a final time clipped to new bounds)
-            get = lambda name, t: guess.sample(name, np.clip(t, 0.0, tf))  # noqa: E731
+            def get(name, t):
+                try:
+                    return guess.sample(name, np.clip(t, 0.0, tf))
+                except KeyError:          # a solution of another statement: init or derived
+                    return None
             p_get = guess.parameters
             lam_x, lam_g = guess.multipliers["lam_x"], guess.multipliers["lam_g"]
             same_nlp = (guess.nlp is not None and self.same_structure(guess.nlp)
@@ -478,6 +482,16 @@ class CollocationNLP(TranscribedNLP):
         N, s, npt = sz["N"], sz["s"], sz["npt"]
         ts = self.state_times(tf)
         X = fill(cn.states, ts)
+        derived = [v for v in cn.states
+                   if v.name in self.ocp.state_guesses and get(v.name, ts[:1]) is None]
+        if derived:
+            offsets = np.cumsum([0] + [v.size for v in cn.states])
+            for v in derived:
+                k = cn.states.index(v)
+                fn = ca.Function("guess", [cn.x, cn.c], [self.ocp.state_guesses[v.name]])
+                vals = np.array(fn.map(len(ts))(X.T, np.tile(cn.c_value[:, None], len(ts)))
+                                .full()).T
+                X[:, offsets[k]:offsets[k + 1]] = vals.reshape(len(ts), v.size)
         Xc = X[1:].reshape(N, s, sz["nx"])
         Z = fill(cn.algebraics, self.point_times(tf).ravel()).reshape(N, npt, sz["nz"])
         U = fill(cn.controls, self.control_times(tf))

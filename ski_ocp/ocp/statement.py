@@ -108,6 +108,7 @@ class OCP:
         self._explicit: dict[str, ca.SX] = {}       # state name -> rhs
         self._implicit: list[tuple[ca.SX, np.ndarray]] = []  # (residual rows, scale)
         self._der_symbols: dict[str, ca.SX] = {}
+        self.state_guesses: dict[str, ca.SX] = {}   # state name -> guess from the others
         self.path_constraints: list[Constraint] = []
         self.initial_constraints: list[Constraint] = []
         self.final_constraints: list[Constraint] = []
@@ -280,6 +281,17 @@ class OCP:
     def subject_to_final(self, expr, lb=-INF, ub=INF, scale=1.0, name=None):
         """lb <= expr(x(tf), p, tf) <= ub."""
         self.final_constraints.append(self._constraint(expr, lb, ub, scale, name, "final"))
+
+    def guess_state_from(self, x, expr):
+        """Where a guess does not give the state ``x``, guess it as ``expr`` of the other
+        states (and the constants) at each time, e.g. an energy accumulator as the energy of
+        the guessed motion."""
+        var = self._find(x, "state")
+        expr = _as_sx(expr)
+        if expr.numel() != var.size:
+            raise InputError(f"the guess of '{var.name}' has {expr.numel()} rows for "
+                             f"{var.size}", field=var.name)
+        self.state_guesses[var.name] = expr
 
     def initial_state(self, x, value):
         """x(t0) = value, where value may be an expression of the parameters."""

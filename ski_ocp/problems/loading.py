@@ -36,6 +36,10 @@ def validate(data: dict, *, file=None, lines=None):
     cls = problem_class(model)
     if cls is None:
         known = models()
+        if not known:
+            raise InputError("no sport is registered to read it: load problems with "
+                             "ski_ocp.load (or import ski_ocp.app.sports first)", file=file,
+                             field="model", line=lines.get(("model",)))
         raise InputError("must be " + " or ".join(repr(m) for m in known) if model is not None
                          else f"missing ({' or '.join(known)})", file=file, field="model",
                          line=lines.get(("model",)))

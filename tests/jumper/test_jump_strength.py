@@ -16,7 +16,7 @@ from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import check, run
 from ski_ocp.jumper import build
 from ski_ocp.jumper.activation import strength_of
-from ski_ocp.jumper.schema import CALIBRATED_SCALE
+from ski_ocp.jumper.schema import CALIBRATED_SCALE, ENERGY_GUARD_J
 from ski_ocp.jumper.squat import ACTIVATION_RATE
 from ski_ocp.jumper.statements import aero_loads
 from ski_ocp.jumper.strength import JOINTS, extensor_signs
@@ -166,6 +166,10 @@ def test_table_result_with_generators_draws_the_envelopes_and_exports_a_flight(t
     ("generators: {hip_ext: {sigma_deg: 0}}", "strength.generators.hip_ext.sigma_deg"),
     ("generators: {elbow_ext: {T0: 10}}", "strength.generators.elbow_ext"),
     ("scale: 0", "strength.scale"),
+    ("energy_guard_J: 0", "strength.energy_guard_J"),
+    ("energy_guard_J: .nan", "strength.energy_guard_J"),
+    ("energy_guard_J: often", "strength.energy_guard_J"),
+    ("unloaded_edge: 3", "strength.unloaded_edge"),
 ])
 def test_bad_strength_of_a_whole_jump_is_one_line_and_exit_2(tmp_path, capsys, strength,
                                                              field):
@@ -175,6 +179,17 @@ def test_bad_strength_of_a_whole_jump_is_one_line_and_exit_2(tmp_path, capsys, s
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1, err
     assert "jump.yaml:" in err and field in err, err
+
+
+def test_the_energy_guard_is_on_with_generators_and_off_with_the_box_unless_given():
+    assert load("jump-hubbard1989")[0].energy_guard() == ENERGY_GUARD_J
+    assert load("jump-hubbard1989-box")[0].energy_guard() is None
+    assert load("jump-hubbard1989-box", ["strength.energy_guard_J=5"])[0].energy_guard() == 5
+    assert load("jump-hubbard1989", ["strength.energy_guard_J=null"])[0].energy_guard() is None
+    assert load("hubbard1989-optimal")[0].energy_guard() is None
+    assert load("jump-hubbard1989")[0].unloaded_edge()
+    assert not load("jump-hubbard1989", ["strength.unloaded_edge=false"])[0].unloaded_edge()
+    assert not load("jump-hubbard1989-box")[0].unloaded_edge()
 
 
 def test_generators_on_a_four_link_flight_are_refused(tmp_path, capsys):
@@ -204,6 +219,19 @@ def test_whole_jump_with_generators_stays_inside_the_envelope_in_both_phases(who
     Ta = np.ravel(flight.controls["Ta"])
     assert np.abs(Ta).max() <= 300.0 + 1e-6
     assert "a_ankle_ext" not in flight.states
+
+
+@pytest.mark.slow
+def test_the_generators_flight_keeps_its_energy_balance_within_the_guard(whole_jump):
+    """The guard's accumulator starts at the energy of the edge and follows the joints' and
+    the air's power; the flight's energy balance (the results' own quadrature) closes within
+    the guard, and the accumulator is the flight's work at every node."""
+    flight = whole_jump.solution.phase("flight")
+    work = np.ravel(flight.states["flight_work"])
+    summary = whole_jump.summary
+    assert abs(summary["energy_balance_residual_J"]["flight"]) <= ENERGY_GUARD_J + 1e-6
+    assert work[-1] - work[0] == pytest.approx(
+        sum(summary["joint_work_flight_J"].values()) + summary["air_work_flight_J"], abs=1e-3)
 
 
 @pytest.mark.slow
