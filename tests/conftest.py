@@ -96,5 +96,21 @@ def stop_at_solve(monkeypatch):
     return install
 
 
+@pytest.fixture
+def builds_of(monkeypatch):
+    """``builds_of(module)``: every setup ``module.build_setup`` builds while the test runs,
+    in order (a sport's ``build`` module; the list fills as the setups are built)."""
+    def install(module):
+        made = []
+        original = module.build_setup
+
+        def counting(problem):
+            made.append(original(problem))
+            return made[-1]
+        monkeypatch.setattr(module, "build_setup", counting)
+        return made
+    return install
+
+
 class StopAtSolve(Exception):
     """Raised by the ``stop_at_solve`` fixture's spies."""

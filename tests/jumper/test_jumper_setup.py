@@ -20,16 +20,9 @@ TASKS = {"simulate": tasks.simulate, "optimal": tasks.optimise, "rigid-omega": t
 
 
 @pytest.fixture
-def built(monkeypatch):
+def built(builds_of):
     """Every JumperSetup built while the test runs, in order."""
-    made = []
-    original = build.build_setup
-
-    def counting(problem):
-        made.append(original(problem))
-        return made[-1]
-    monkeypatch.setattr(build, "build_setup", counting)
-    return made
+    return builds_of(build)
 
 
 @pytest.mark.parametrize("name", ["hubbard1989-rigid", "hubbard1989-optimal",

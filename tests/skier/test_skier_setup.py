@@ -15,16 +15,9 @@ INTERVALS = 10
 
 
 @pytest.fixture
-def built(monkeypatch):
+def built(builds_of):
     """Every SkierSetup built while the test runs, in order."""
-    made = []
-    original = build.build_setup
-
-    def counting(problem):
-        made.append(original(problem))
-        return made[-1]
-    monkeypatch.setattr(build, "build_setup", counting)
-    return made
+    return builds_of(build)
 
 
 @pytest.mark.parametrize("name, task", [("skate-stroke-replay", tasks.replay),
