@@ -1,6 +1,7 @@
 """Textbook problems on the OCP engine, shared by its tests and its benchmarks
 (docs/PHASES.md): the bouncing ball, two flights of a point mass with quadratic drag joined by
-a bounce (an impact map), its range at the second landing maximised over the launch angle."""
+a bounce (an impact map), its range at the second landing maximised over the launch angle; the
+brachistochrone, a bead sliding without friction in least time."""
 
 from __future__ import annotations
 
@@ -77,3 +78,34 @@ def bouncing_ball(drag=0.0, intervals=10, degree=5, first_range=False) -> MultiP
     mp.add_phase("flight2", ball_flight(False, drag), LGR(degree), intervals)
     mp.link("flight1", "flight2", map=ball_impact)
     return mp
+
+
+def bead(ocp: OCP, downward: bool = True) -> tuple:
+    """The brachistochrone's bead in ``ocp``: the position states ``x``, ``y`` [m], the speed
+    ``v >= 0`` [m/s] and the path's angle ``theta`` from the vertical (a control in [0, pi]),
+    with the path's kinematics ``x' = v sin(theta)``, ``y' = v cos(theta)`` (y positive
+    downwards; ``-v cos(theta)`` with ``downward`` false, y up). The speed's dynamics are the
+    caller's. Returns ``(x, y, v, theta)``."""
+    x = ocp.state("x", kind="position")
+    y = ocp.state("y", kind="position")
+    v = ocp.state("v", lb=0, kind="velocity")
+    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
+    ocp.set_der(x, v * ca.sin(th))
+    ocp.set_der(y, v * ca.cos(th) if downward else -v * ca.cos(th))
+    return x, y, v, th
+
+
+def brachistochrone(x_end: float, y_end: float, g: float, name: str = "main") -> OCP:
+    """The bead from rest at (0, 0) to (``x_end``, ``y_end``) [m] (y positive downwards) in
+    least time under gravity ``g`` [m/s²], the time free in [0.1, 5] s; its optimum is the
+    cycloid's time."""
+    ocp = OCP(name=name)
+    x, y, v, th = bead(ocp)
+    ocp.set_der(v, g * ca.cos(th))
+    ocp.free_time(0.1, 5.0, init=1.0)
+    for s in (x, y, v):
+        ocp.initial_state(s, 0.0)
+    ocp.subject_to_final(x, x_end, x_end)
+    ocp.subject_to_final(y, y_end, y_end)
+    ocp.minimize_mayer(ocp.final_time, name="time")
+    return ocp

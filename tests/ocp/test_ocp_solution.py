@@ -20,6 +20,7 @@ from ski_ocp.ocp import (
     solve,
     transcribe,
 )
+from ski_ocp.ocp.examples import bead
 
 jit_module = importlib.import_module("ski_ocp.ocp.jit")   # the module, not the function
 
@@ -30,13 +31,8 @@ def brachistochrone(x_end=2.0, constant_end=False, dae=None):
     """dae: None (explicit ODE), 'algebraic' (speed rate as an algebraic unknown) or
     'implicit' (residual in der(v))."""
     ocp = OCP()
-    x = ocp.state("x", kind="position")
-    y = ocp.state("y", kind="position")
-    v = ocp.state("v", lb=0, kind="velocity")
-    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
+    x, y, v, th = bead(ocp)
     xe = ocp.constant("x_end", value=x_end) if constant_end else x_end
-    ocp.set_der(x, v * ca.sin(th))
-    ocp.set_der(y, v * ca.cos(th))
     if dae == "algebraic":
         a = ocp.algebraic("a", scale=5.0)
         ocp.set_der(v, a)

@@ -1,35 +1,15 @@
 """Each transcription solves textbook optimal-control problems with known optima."""
 
-import casadi as ca
 import numpy as np
 import pytest
 from scipy.optimize import brentq
 
 from ski_ocp.ocp import LGR, OCP, HermiteSimpson, Trapezoidal, solve
+from ski_ocp.ocp.examples import brachistochrone
 
 G = 9.81
 TRANSCRIPTIONS = [LGR(3), LGR(3, controls="linear"), HermiteSimpson(), HermiteSimpson("linear"),
                   Trapezoidal(), Trapezoidal("linear")]
-
-
-def brachistochrone(x_end, y_end):
-    """Bead sliding without friction from rest at (0, 0); y positive downwards,
-    theta the path angle from the vertical (control)."""
-    ocp = OCP()
-    x = ocp.state("x", kind="position")
-    y = ocp.state("y", kind="position")
-    v = ocp.state("v", lb=0, kind="velocity")
-    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
-    ocp.set_der(x, v * ca.sin(th))
-    ocp.set_der(y, v * ca.cos(th))
-    ocp.set_der(v, G * ca.cos(th))
-    ocp.free_time(0.1, 5.0, init=1.0)
-    for s in (x, y, v):
-        ocp.initial_state(s, 0.0)
-    ocp.subject_to_final(x, x_end, x_end)
-    ocp.subject_to_final(y, y_end, y_end)
-    ocp.minimize_mayer(ocp.final_time, name="time")
-    return ocp
 
 
 def cycloid_time(x_end, y_end):
@@ -56,7 +36,7 @@ def double_integrator(T=1.0):
 @pytest.mark.parametrize("tr", TRANSCRIPTIONS, ids=repr)
 def test_brachistochrone_reaches_the_cycloid_minimum_time(tr):
     T_exact = cycloid_time(2.0, 1.0)
-    sol = solve(brachistochrone(2.0, 1.0), tr, intervals=40)
+    sol = solve(brachistochrone(2.0, 1.0, G), tr, intervals=40)
     assert sol.success, sol.status
     assert sol.final_time == pytest.approx(T_exact, rel=2e-4)
     # energy conservation along the optimal path (a check independent of the objective)

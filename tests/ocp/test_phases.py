@@ -12,7 +12,7 @@ from scipy.optimize import fsolve
 from ski_ocp.errors import InputError
 from ski_ocp.ocp import LGR, OCP, interval_defects, solve
 from ski_ocp.ocp.continuation import Continuation
-from ski_ocp.ocp.examples import V0, G, ball_flight, ball_guess, bouncing_ball
+from ski_ocp.ocp.examples import V0, G, ball_flight, ball_guess, bead, bouncing_ball
 from ski_ocp.ocp.examples import ball_impact as impact
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.results.tables import rows_text
@@ -24,12 +24,7 @@ TIGHT = {"tol": 1e-12}
 def brachistochrone(start=True, end=None, x_event=None, lb=0.05):
     """Bead sliding from rest; y up, theta the path angle from the downward vertical."""
     ocp = OCP()
-    x = ocp.state("x", kind="position")
-    y = ocp.state("y", kind="position")
-    v = ocp.state("v", lb=0, kind="velocity")
-    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
-    ocp.set_der(x, v * ca.sin(th))
-    ocp.set_der(y, -v * ca.cos(th))
+    x, y, v, th = bead(ocp, downward=False)
     ocp.set_der(v, G * ca.cos(th))
     ocp.free_time(lb, 5.0, init=max(lb, 0.8))
     if start:

@@ -4,33 +4,18 @@ answer the same calls with the same errors, and the contract's module loads with
 import subprocess
 import sys
 
-import casadi as ca
 import numpy as np
 import pytest
 
-from ski_ocp.ocp import LGR, OCP, CollocationNLP
+from ski_ocp.ocp import LGR, CollocationNLP, examples
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.trajectory import PhaseInfo, Trajectory
 
 G = 9.81
 
 
-def brachistochrone(name="slide"):
-    ocp = OCP(name=name)
-    x = ocp.state("x", kind="position")
-    y = ocp.state("y", kind="position")
-    v = ocp.state("v", lb=0, kind="velocity")
-    th = ocp.control("theta", lb=0, ub=np.pi, init=1.0)
-    ocp.set_der(x, v * ca.sin(th))
-    ocp.set_der(y, v * ca.cos(th))
-    ocp.set_der(v, G * ca.cos(th))
-    ocp.free_time(0.1, 5.0, init=1.0)
-    for s in (x, y, v):
-        ocp.initial_state(s, 0.0)
-    ocp.subject_to_final(x, 2.0, 2.0)
-    ocp.subject_to_final(y, 1.0, 1.0)
-    ocp.minimize_mayer(ocp.final_time, name="time")
-    return ocp
+def brachistochrone():
+    return examples.brachistochrone(2.0, 1.0, G, name="slide")
 
 
 @pytest.fixture(scope="module")
