@@ -54,6 +54,7 @@ from ski_ocp.skier.push import (
     skier_solver,
 )
 from ski_ocp.skier.simulation import simulate
+from ski_ocp.skier.tables import coordinate_columns
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
 
 TASK = CYCLE_TASK
@@ -430,6 +431,33 @@ def _value(co: CycleOCP, cs: CycleSolve, c: dict, name: str) -> float:
     return float(c[name])
 
 
+def stroke_columns(co, sol, c: dict, psi: float, slope: float, t0: float = 0.0) -> dict:
+    """The trajectory columns of a solved stroke, or of a phase of it that starts at ``t0`` [s]
+    of the stroke: the time on the stroke's clock, the coordinates and their rates, the CoM's
+    position and velocity, the leg's lengths and rates, the energies, the leg force and every
+    power, by the statement's pointwise outputs (``co``: the cycle's statement, or the V2
+    cycle's; ``c``: its constants' values with the yaw ``psi`` and slope ``slope`` [rad])."""
+    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
+    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
+    nt = sol.t.size
+    t = sol.t + t0
+    res = co.outputs.map(nt)(q.T, v.T, t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
+                             psi, slope)
+    out = {n: np.array(r) for n, r in zip(co.output_names, res)}
+    cols = coordinate_columns(t, co.skier.system.coordinate_labels(), q, v)
+    for i, a in enumerate("xyz"):
+        cols[f"{a}_cm"] = out["com"][i]
+        cols[f"v{a}_cm"] = out["com_velocity"][i]
+    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
+    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
+        cols[n] = out[n].ravel()
+    cols["F_leg"] = F
+    for n in co.output_names:
+        if n.startswith("power_"):
+            cols[n] = out[n].ravel()
+    return cols
+
+
 def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]:
     """Numbers and columns of a solved cycle: the steady speed, the mean speed, the energy
     flow of one stroke (push, drivers with their positive and negative parts, friction, drag,
@@ -446,27 +474,9 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     psi = _value(co, cs, c, "ski_yaw")
     slope = float(c["track_slope"])
     q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
-    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
-    nt = sol.t.size
-    res = co.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
-                             psi, slope)
-    out = {n: np.array(r) for n, r in zip(co.output_names, res)}
-    cols = {"t": sol.t}
-    labels = co.skier.system.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
-    for i, a in enumerate("xyz"):
-        cols[f"{a}_cm"] = out["com"][i]
-        cols[f"v{a}_cm"] = out["com_velocity"][i]
-    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
-    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
-        cols[n] = out[n].ravel()
-    cols["F_leg"] = F
+    cols = stroke_columns(co, sol, c, psi, slope)
+    F = cols["F_leg"]
     powers = [n for n in co.output_names if n.startswith("power_")]
-    for n in powers:
-        cols[n] = out[n].ravel()
     drift = constraint_drift(sol, _numeric_dae(co, psi, slope))
     cols["drift_position"] = np.max(np.abs(drift.position), axis=1)
     cols["drift_velocity"] = np.max(np.abs(drift.velocity), axis=1)

@@ -51,6 +51,7 @@ from ski_ocp.ocp.statement import OCP
 from ski_ocp.skier.build import PUSH_TASKS, SkierSetup
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier
 from ski_ocp.skier.simulation import simulate
+from ski_ocp.skier.tables import coordinate_columns
 
 TASKS = PUSH_TASKS
 SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}
@@ -414,12 +415,7 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     nt = sol.t.size
     res = po.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"])
     out = {n: np.array(r) for n, r in zip(po.output_names, res)}
-    cols = {"t": sol.t}
-    labels = s.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
+    cols = coordinate_columns(sol.t, s.coordinate_labels(), q, v)
     for i, a in enumerate("xyz"):
         cols[f"{a}_cm"] = out["com"][i]
     for i, a in enumerate("xyz"):

@@ -31,12 +31,19 @@ SKIER_UNITS = {"t": "s", "R*x, R*y, R*z": "m", "phi*, theta*, psi*": "rad",
                "drift_velocity": "max |Cq q' + Ct|"}
 
 
+def coordinate_columns(t, names, q, v) -> dict[str, np.ndarray]:
+    """The first trajectory columns of every skier result: the time ``t`` [s], each coordinate
+    of ``names`` (``q``: one row per time), then each one's rate ``NAME_d`` (``v``)."""
+    cols = {"t": t}
+    for i, name in enumerate(names):
+        cols[name] = q[:, i]
+    for i, name in enumerate(names):
+        cols[name + "_d"] = v[:, i]
+    return cols
+
+
 def simulation_columns(sim) -> dict[str, np.ndarray]:
-    cols = {"t": sim.t}
-    for i, name in enumerate(sim.coordinate_names):
-        cols[name] = sim.q[i]
-    for i, name in enumerate(sim.coordinate_names):
-        cols[name + "_d"] = sim.qd[i]
+    cols = coordinate_columns(sim.t, sim.coordinate_names, sim.q.T, sim.qd.T)
     for i, a in enumerate("xyz"):
         cols[f"{a}_cm"] = sim.com[i]
     for i, a in enumerate("xyz"):

@@ -263,30 +263,11 @@ def _numeric_dae(mv, d: C.StrokeDynamics, sym: dict, psi: float, slope: float,
 
 
 def _phase_columns(vo: V2OCP, sol, c: dict, psi: float, slope: float, t0: float) -> dict:
-    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
-    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
-    nt = sol.t.size
-    t = sol.t + t0
-    res = vo.outputs.map(nt)(q.T, v.T, t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
-                             psi, slope)
-    out = {n: np.array(r) for n, r in zip(vo.output_names, res)}
-    cols = {"t": t}
-    labels = vo.skier.system.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
-    for i, a in enumerate("xyz"):
-        cols[f"{a}_cm"] = out["com"][i]
-        cols[f"v{a}_cm"] = out["com_velocity"][i]
-    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
-    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
-        cols[n] = out[n].ravel()
-    cols["F_leg"] = F
-    for n in vo.output_names:
-        if n.startswith("power_"):
-            cols[n] = out[n].ravel()
-    snow = np.array(vo.reaction.map(nt)(q.T, lam.T))
+    """A phase's columns: the stroke's (``cycle.stroke_columns``) and the snow's force across
+    the ski."""
+    cols = C.stroke_columns(vo, sol, c, psi, slope, t0)
+    q, lam = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.algebraics["lam"])
+    snow = np.array(vo.reaction.map(sol.t.size)(q.T, lam.T))
     for i, a in enumerate("xyz"):
         cols[f"snow_across_{a}"] = snow[i]
     return cols
