@@ -48,7 +48,7 @@ from ski_ocp.skier.build import CYCLE_TASK, SkierSetup
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.poles import PoleSettings
 from ski_ocp.skier.push import (
-    Resistances,
+    StrokeSettings,
     _forces,
     _model_symbols,
     skier_solver,
@@ -63,7 +63,7 @@ FORMULATIONS = ("cyclic", "single-phase")
 
 
 @dataclass
-class CycleSettings(Resistances):
+class CycleSettings(StrokeSettings):
     """Everything the cycle reads from a validated SkierProblem (angles in rad)."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     yaw: float                        # the fixed yaw, or the initial guess of a free one
@@ -76,13 +76,6 @@ class CycleSettings(Resistances):
     max_force: float                  # N
     v0_guess: float
     formulation: str
-    dae: str
-    friction: bool
-    drag: bool
-    transcription: object
-    intervals: int
-    ipopt: dict
-    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
     poles: PoleSettings | None = None  # V2 skating (skier/v2.py); None: the leg alone
     pole_intervals: int = 6           # the poling phase's mesh
     pole_duration_guess: float | None = None

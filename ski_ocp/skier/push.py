@@ -117,8 +117,22 @@ class Resistances:
         return self.params.CdA if self.drag else 0.0
 
 
+@dataclass(kw_only=True)
+class StrokeSettings(Resistances):
+    """The settings the push problems and the cycle share (keyword fields): the DAE's form,
+    friction and drag on or off, the transcription and its mesh, Ipopt's options and the
+    JIT."""
+    dae: str
+    friction: bool
+    drag: bool
+    transcription: object
+    intervals: int
+    ipopt: dict
+    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
+
+
 @dataclass
-class PushSettings(Resistances):
+class PushSettings(StrokeSettings):
     """Everything the push problems read from a validated SkierProblem."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     task: str
@@ -129,13 +143,6 @@ class PushSettings(Resistances):
     max_work: float
     glide_time: float
     speed_gain: float
-    dae: str
-    friction: bool
-    drag: bool
-    transcription: object
-    intervals: int
-    ipopt: dict
-    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
 
 
 def settings(setup: SkierSetup) -> PushSettings:
