@@ -30,8 +30,52 @@ def by_name(vars_, matrix) -> dict:
     return out
 
 
-@dataclass(eq=False, repr=False)
-class Solution:
+@dataclass(eq=False, repr=False, kw_only=True)
+class SolveOutcome:
+    """What every solution of the engine keeps of its solve, one phase or many: how Ipopt
+    ended (``status``, ``success``, ``iterations``), the objective and its terms by name, the
+    worst constraint violation (scaled), the parameters by name, the timings [s] and messages;
+    and for warm starts, sensitivities and accuracy checks the NLP, its multipliers and the
+    values of the constants it was solved with (keyword fields)."""
+
+    status: str
+    success: bool
+    iterations: int
+    objective: float
+    objective_terms: dict
+    constraint_violation: float
+    parameters: dict
+    timings: dict
+    messages: list = field(default_factory=list)
+    _nlp: object = None
+    _lam_x: np.ndarray = None
+    _lam_g: np.ndarray = None
+    _constants: np.ndarray = None
+
+    @property
+    def multipliers(self) -> dict:
+        """The NLP's bound and constraint multipliers (``lam_x``, ``lam_g``), for warm starts."""
+        return {"lam_x": self._lam_x, "lam_g": self._lam_g}
+
+    @property
+    def nlp(self):
+        """The NLP this solution solves (None for a solution read from a file)."""
+        return self._nlp
+
+    @property
+    def constant_values(self) -> np.ndarray:
+        """The values of the OCP's constants this solution was solved with (in declaration
+        order, flattened)."""
+        return self._constants
+
+    def failure_message(self) -> str:
+        """One line saying why a solve failed: status, iterations, worst constraint violation."""
+        return (f"solver did not converge: {self.status} after {self.iterations} iterations, "
+                f"worst constraint violation {self.constraint_violation:.2e}")
+
+
+@dataclass(eq=False, repr=False, kw_only=True)
+class Solution(SolveOutcome):
     """An OCP solution, by name (a :class:`~ski_ocp.ocp.trajectory.Trajectory`). Arrays of
     states, controls and algebraics are aligned with ``t`` (all state points: t0, then each
     interval's state points); size-1 variables are 1-D arrays, larger ones (len(t), size). A
@@ -45,24 +89,11 @@ class Solution:
     states: dict
     controls: dict
     algebraics: dict
-    parameters: dict
     final_time: float
-    status: str
-    success: bool
-    iterations: int
-    objective: float
-    objective_terms: dict
-    constraint_violation: float
-    timings: dict
     mesh: Mesh
     transcription: Transcription
-    messages: list = field(default_factory=list)
-    _nlp: object = None
     _blocks: dict = None
     _F: np.ndarray = None
-    _lam_x: np.ndarray = None
-    _lam_g: np.ndarray = None
-    _constants: np.ndarray = None
 
     @classmethod
     def from_nlp(cls, nlp, res, stats, cval, build_s, solve_s):
@@ -225,33 +256,12 @@ class Solution:
         out = out[:, sl]
         return out[:, 0] if var.size == 1 else out
 
-    # ---- what warm starts, sensitivities and accuracy checks read ------------------------------
-    @property
-    def multipliers(self) -> dict:
-        """The NLP's bound and constraint multipliers (``lam_x``, ``lam_g``), for warm starts."""
-        return {"lam_x": self._lam_x, "lam_g": self._lam_g}
-
-    @property
-    def nlp(self):
-        """The ``CollocationNLP`` this solution solves (None for a solution read from a file)."""
-        return self._nlp
-
+    # ---- what warm starts, sensitivities and accuracy checks read (and SolveOutcome's) -------
     @property
     def blocks(self) -> dict:
         """The NLP's unknowns by block: ``tf``, ``p`` (parameters), ``x0``, ``Xc`` (interval
         state points, (N, s, nx)), ``Z`` (algebraics) and ``U`` (control values per interval)."""
         return self._blocks
-
-    @property
-    def constant_values(self) -> np.ndarray:
-        """The values of the OCP's constants this solution was solved with (in declaration
-        order, flattened)."""
-        return self._constants
-
-    def failure_message(self) -> str:
-        """One line saying why a solve failed: status, iterations, worst constraint violation."""
-        return (f"solver did not converge: {self.status} after {self.iterations} iterations, "
-                f"worst constraint violation {self.constraint_violation:.2e}")
 
     def to_dict(self) -> dict:
         """JSON-serialisable summary with the trajectories (lists, floats, strings)."""

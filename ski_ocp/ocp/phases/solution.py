@@ -6,39 +6,26 @@ the horizon ``ValueError``)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.ocp.accuracy import IntervalDefects, interval_defects
-from ski_ocp.ocp.solution import PhaseInfo, Solution, bound_active, horizon_times
+from ski_ocp.ocp.solution import PhaseInfo, Solution, SolveOutcome, bound_active, horizon_times
 
 __all__ = ["MultiPhaseSolution"]
 
 
-@dataclass
-class MultiPhaseSolution:
+@dataclass(kw_only=True)
+class MultiPhaseSolution(SolveOutcome):
     """A multi-phase solution: status and objective of the whole problem, each phase as an
     ordinary ``Solution`` on its local time (``phase(name)``), and the whole horizon by
     absolute time (``sample``)."""
 
     phases: list
-    status: str
-    success: bool
-    iterations: int
-    objective: float
-    objective_terms: dict
-    constraint_violation: float
-    parameters: dict
-    timings: dict
-    messages: list = field(default_factory=list)
     _solutions: dict = None
-    _nlp: object = None
     _w: np.ndarray = None
-    _lam_x: np.ndarray = None
-    _lam_g: np.ndarray = None
-    _constants: np.ndarray = None
 
     @classmethod
     def from_nlp(cls, nlp, res, stats, cval, build_s, solve_s):
@@ -187,32 +174,16 @@ class MultiPhaseSolution:
             out[m] = vals
         return out
 
-    # ---- what warm starts, continuation and sensitivities read -------------------------------
-    @property
-    def nlp(self):
-        return self._nlp
-
+    # ---- what warm starts, continuation and sensitivities read (and SolveOutcome's) ---------
     @property
     def scaled_unknowns(self) -> np.ndarray:
         return self._w
-
-    @property
-    def multipliers(self) -> dict:
-        return {"lam_x": self._lam_x, "lam_g": self._lam_g}
-
-    @property
-    def constant_values(self) -> np.ndarray:
-        return self._constants
 
     @property
     def blocks(self) -> dict:
         """The unknowns by block, each {phase: block} (see ``Solution.blocks``)."""
         return {k: {name: s.blocks[k] for name, s in self._solutions.items()}
                 for k in ("tf", "p", "x0", "Xc", "Z", "U")}
-
-    def failure_message(self) -> str:
-        return (f"solver did not converge: {self.status} after {self.iterations} iterations, "
-                f"worst constraint violation {self.constraint_violation:.2e}")
 
     # ---- files -----------------------------------------------------------------------------
     def to_dict(self) -> dict:
