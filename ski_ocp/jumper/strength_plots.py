@@ -11,6 +11,18 @@ from ski_ocp.results.figures import label_axes, subplots
 JOINTS = ("ankle", "knee", "hip", "shoulder")
 
 
+def _torque_and_activations(top, bottom, t, tr, joint: str, col: int, lw: float):
+    """Joint ``joint``'s torque ``T`` (width ``lw``) over its envelope drawn in ``top`` and its
+    activations a_ext, a_flex in ``bottom``, the axes labelled (column ``col``)."""
+    top.plot(t, tr[f"T_{joint}"], color="tab:red", lw=lw, label="torque T")
+    top.axhline(0.0, color="0.3", lw=0.5)
+    label_axes(top, "", "torque [N m]" if col == 0 else "", joint, fontsize=7)
+    bottom.plot(t, tr[f"a_{joint}_ext"], color="tab:blue", label="a_ext")
+    bottom.plot(t, tr[f"a_{joint}_flex"], color="tab:orange", label="a_flex")
+    bottom.set_ylim(-0.05, 1.05)
+    label_axes(bottom, "t [s]", "activation" if col == 0 else "", "", fontsize=7)
+
+
 def squat_figures(summary, tr, tables) -> list:
     """(file name, draw) pairs of a squat jump's figures."""
     del tables
@@ -29,13 +41,7 @@ def generator_envelopes(summary, tr):
                          label="available [-Tmax,flex, Tmax,ext]")
         top.plot(t, tr[f"Tmax_{j}_ext"], color="0.5", lw=0.8)
         top.plot(t, -tr[f"Tmax_{j}_flex"], color="0.5", lw=0.8)
-        top.plot(t, tr[f"T_{j}"], color="tab:red", lw=1.6, label="torque T")
-        top.axhline(0.0, color="0.3", lw=0.5)
-        label_axes(top, "", "torque [N m]" if col == 0 else "", j, fontsize=7)
-        bottom.plot(t, tr[f"a_{j}_ext"], color="tab:blue", label="a_ext")
-        bottom.plot(t, tr[f"a_{j}_flex"], color="tab:orange", label="a_flex")
-        bottom.set_ylim(-0.05, 1.05)
-        label_axes(bottom, "t [s]", "activation" if col == 0 else "", "", fontsize=7)
+        _torque_and_activations(top, bottom, t, tr, j, col, lw=1.6)
     h = summary.get("jump_height_m")
     title = f"{summary.get('problem', '')}: squat jump"
     if h is not None:
@@ -78,13 +84,7 @@ def jump_envelopes(summary, tr):
             top.fill_between(t, sign * ankle_box.get("lb", -300.0),
                              sign * ankle_box.get("ub", 300.0), where=air, color="tab:blue",
                              alpha=0.08, label="in the air: the binding's box bound")
-        top.plot(t, tr[f"T_{j}"], color="tab:red", lw=1.5, label="torque T")
-        top.axhline(0.0, color="0.3", lw=0.5)
-        label_axes(top, "", "torque [N m]" if col == 0 else "", j, fontsize=7)
-        bottom.plot(t, tr[f"a_{j}_ext"], color="tab:blue", label="a_ext")
-        bottom.plot(t, tr[f"a_{j}_flex"], color="tab:orange", label="a_flex")
-        bottom.set_ylim(-0.05, 1.05)
-        label_axes(bottom, "t [s]", "activation" if col == 0 else "", "", fontsize=7)
+        _torque_and_activations(top, bottom, t, tr, j, col, lw=1.5)
         if edge is not None:
             for ax in (top, bottom):
                 ax.axvline(edge, color="k", lw=1.0, ls="-.",
