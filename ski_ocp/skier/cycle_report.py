@@ -54,6 +54,30 @@ def _f(v, spec=".3f"):
     return "—" if v is None else format(v, spec)
 
 
+def problem_rows(results_dir: Path, names, row, columns: int, needs: str | None = None):
+    """A table's rows of the named problems' result folders: ``row(name, summary)`` for each
+    ``solution.json`` present (and holding the key ``needs``, if given), else the name and
+    "not run" across the table's ``columns``. Returns (lines, {name: summary} of the rows
+    drawn from a folder)."""
+    lines, found = [], {}
+    for name in names:
+        s = _json(results_dir / name / "solution.json")
+        if s is None or (needs is not None and needs not in s):
+            lines.append(f"| {name} | not run |" + " |" * (columns - 2))
+            continue
+        found[name] = s
+        lines.append(row(name, s))
+    return lines, found
+
+
+def sweep_points(results_dir: Path, folder: str, field: str) -> list[dict]:
+    """The converged points of the sweep ``results_dir/sweeps/folder`` (its ``summary.csv``)
+    in the order of the varied ``field``; none where the sweep has not run."""
+    points = _rows(results_dir / "sweeps" / folder / "summary.csv")
+    points.sort(key=lambda r: r[field])
+    return points
+
+
 def _cycle_row(name, s) -> str:
     d = s["driver_work_J"]
     return (f"| [{name}]({name}/) | {s['status']} | {_f(s['steady_speed_mps'])} | "
@@ -80,14 +104,8 @@ def cycle_section(results_dir) -> list[str]:
            "friction | drag | potential | transfer loss | balance residual | "
            "periodicity [m/s] | peak F_leg [m g] | active bounds |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    cycles = {}
-    for name in CYCLE_PROBLEMS:
-        s = _json(results_dir / name / "solution.json")
-        if s is None:
-            out.append(f"| {name} | not run |" + " |" * 13)
-            continue
-        cycles[name] = s
-        out.append(_cycle_row(name, s))
+    rows, cycles = problem_rows(results_dir, CYCLE_PROBLEMS, _cycle_row, 15)
+    out += rows
     out.append("")
     push = _json(results_dir / "skate-push-max-distance" / "solution.json")
     fixed = cycles.get("skate-cycle-fixed")
@@ -111,9 +129,8 @@ def cycle_section(results_dir) -> list[str]:
                 f"reset to the start posture drops "
                 f"{fixed['potential_change_split_J']['posture_reset']:.1f} J of potential "
                 "energy of the raised body.", ""]
-    slope = _rows(results_dir / "sweeps" / "sweep-skate-cycle-slope" / "summary.csv")
+    slope = sweep_points(results_dir, "sweep-skate-cycle-slope", "stroke.track_slope_deg")
     if slope:
-        slope.sort(key=lambda r: r["stroke.track_slope_deg"])
         widen = all(b["ski_yaw_deg"] > a["ski_yaw_deg"] for a, b in zip(slope, slope[1:]))
         out += ["**Uphill** (skate-cycle-max-speed, ψ free in 5°-35°):", "",
                 "| slope [deg] | v0 [m/s] | v̄ [m/s] | ψ [deg] | transfer gain [m/s] |",
@@ -130,15 +147,13 @@ def cycle_section(results_dir) -> list[str]:
                 f"{slope[-1]['mean_speed_mps']:.3f} against v0 = "
                 f"{slope[-1]['steady_speed_mps']:.3f} m/s): the wide V spends the speed "
                 "sideways, and maximising v0 is not maximising v̄.", ""]
-    power = _rows(results_dir / "sweeps" / "skate-cycle-power" / "summary.csv")
+    power = sweep_points(results_dir, "skate-cycle-power", "cycle.power_w")
     if power:
-        power.sort(key=lambda r: r["cycle.power_w"])
         out += ["**Speed against power** (ψ = 15°, flat, T = 0.8 s): "
                 + ", ".join(f"{r['cycle.power_w']:.0f} W → {r['steady_speed_mps']:.2f} m/s"
                             for r in power) + ".", ""]
-    stroke = _rows(results_dir / "sweeps" / "skate-cycle-stroke-time" / "summary.csv")
+    stroke = sweep_points(results_dir, "skate-cycle-stroke-time", "stroke.duration")
     if stroke:
-        stroke.sort(key=lambda r: r["stroke.duration"])
         best = max(stroke, key=lambda r: r["steady_speed_mps"])
         best_mean = max(stroke, key=lambda r: r["mean_speed_mps"])
         means = [r["mean_speed_mps"] for r in stroke]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ski_ocp.skier.cycle_report import _f, _json, _rows
+from ski_ocp.skier.cycle_report import _f, _json, _rows, problem_rows, sweep_points
 from ski_ocp.skier.sweep_outputs import NO_POLES_POWER_SWEEP, RACE_SPEED_FLAT
 
 V2_PROBLEMS = ["skate-cycle-v2", "skate-cycle-v2-uphill"]
@@ -88,14 +88,8 @@ def v2_section(results_dir) -> list[str]:
            "[s] | peak F_p [m g] | push | drivers +/− | W_p | W_reset | pole share | "
            "l at release / bound [m] | balance residual [J] | iterations | active bounds |",
            "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
-    v2s = {}
-    for name in V2_PROBLEMS:
-        s = _json(results_dir / name / "solution.json")
-        if s is None or "poles" not in s:
-            out.append(f"| {name} | not run |" + " |" * 15)
-            continue
-        v2s[name] = s
-        out.append(_row(name, s))
+    rows, v2s = problem_rows(results_dir, V2_PROBLEMS, _row, 17, needs="poles")
+    out += rows
     out.append("")
     comp, wider = [], []
     for name, s in v2s.items():
@@ -123,12 +117,11 @@ def v2_section(results_dir) -> list[str]:
                 + (" Without poles the V is wider at the same budget, on the flat and uphill "
                    "(the leg's sideways push is then the only propulsion)."
                    if len(wider) == 2 and all(wider) else ""), ""]
-    power = _rows(results_dir / "sweeps" / V2_POWER_SWEEP / "summary.csv")
+    power = sweep_points(results_dir, V2_POWER_SWEEP, "cycle.power_w")
     base_power = {r["cycle.power_w"]: r for r in
                   _rows(results_dir / "sweeps" / NO_POLES_POWER_SWEEP / "summary.csv")}
     cross = None
     if power:
-        power.sort(key=lambda r: r["cycle.power_w"])
         out += [f"**Speed against power** ([{V2_POWER_SWEEP}](sweeps/{V2_POWER_SWEEP}/), "
                 "flat; without poles: "
                 f"[{NO_POLES_POWER_SWEEP}](sweeps/{NO_POLES_POWER_SWEEP}/), ψ free too):", "",
@@ -151,9 +144,8 @@ def v2_section(results_dir) -> list[str]:
                 + (f"The model reaches race speed on the flat ({RACE_SPEED_FLAT} m/s) at "
                    f"P̄ ≈ {cross:.0f} W." if cross is not None else
                    f"The model does not reach {RACE_SPEED_FLAT} m/s within the sweep."), ""]
-    arms = _rows(results_dir / "sweeps" / "skate-v2-uphill-arms-share" / "summary.csv")
+    arms = sweep_points(results_dir, "skate-v2-uphill-arms-share", "poles.max_work_share")
     if arms:
-        arms.sort(key=lambda r: r["poles.max_work_share"])
         out += ["**The arms' share** (skate-cycle-v2-uphill with W_p ≤ share · P̄ T): "
                 + ", ".join(f"share {r['poles.max_work_share']:.2f} → v0 "
                             f"{r['steady_speed_mps']:.3f} m/s, W_p {r['pole_work_J']:.0f} J, "
