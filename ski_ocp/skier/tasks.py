@@ -27,6 +27,11 @@ from ski_ocp.skier.replay import ReplayConfig, replay_stroke
 from ski_ocp.skier.schema import SkierProblem
 from ski_ocp.skier.tables import SKIER_UNITS, optimised, simulation_columns
 
+#: the units of a cycle's columns (the skier's and the cycle's own)
+CYCLE_UNITS = {**SKIER_UNITS, "F_leg": "N (leg actuator, along the lower leg)",
+               "l": "m (|R3 - R1|)", "d": "m (slider |R3 - R2|)", "d_d": "m/s", "l_d": "m/s",
+               "W_budget": "J (push plus drivers)", "power_*": "W"}
+
 
 def replay(problem: SkierProblem, progress=None) -> RunResult:
     t0 = time.perf_counter()
@@ -162,37 +167,52 @@ def cycle(problem: SkierProblem, progress=None) -> RunResult:
     cs = solve_cycle(st, progress=progress)
     numbers, cols = evaluate_cycle(cs)
     sol = cs.stroke
-    summary = {
-        "problem": problem.name, "description": problem.description, "model": "skier",
-        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
-        "optimised": optimised(problem.task),
-        "objective_terms": cs.solution.objective_terms,
-        "solve_time_s": sum(x["solve_s"] for x in cs.co.stages),
-        "build_time_s": cs.solution.timings.get("build_s"),
-        "solve_stages": cs.co.stages, "transcription": st.transcription.describe(),
-        "parameters": cs.parameters,
-    }
-    summary.update(numbers)
-    summary["wall_time_s"] = time.perf_counter() - t_start
-    summary["timings"] = cs.solution.timings
-    if not cs.solution.success:
-        summary["status_message"] = (f"solver did not converge: {cs.solution.status} after "
-                                     f"{cs.solution.iterations} iterations")
-    view = two_strokes(cols, np.radians(numbers["ski_yaw_deg"]))
-    energy = cycle_energy_table(numbers)
-    units = dict(SKIER_UNITS)
-    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
-                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "l_d": "m/s",
-                  "W_budget": "J (push plus drivers)", "power_*": "W"})
+    summary = _cycle_summary(problem, st, cs.solution, cs.co.stages, cs.parameters, numbers,
+                             t_start)
     node_t = sol.final_time * sol.mesh.breakpoints
     budget = {"t": node_t}
     for name in [n for n in cols if n.startswith("power_")]:
         budget[f"work_{name[6:]}"] = cumulative_quadrature(sol, cols[name])
-    return RunResult("skier", problem.task, bool(cs.solution.success), summary, cols, units,
+    return _cycle_result(problem, cs.solution, summary, numbers, cols, dict(CYCLE_UNITS),
+                         budget, sol)
+
+
+def _cycle_summary(problem: SkierProblem, st, solved, stages: list, parameters: dict,
+                   numbers: dict, t_start: float) -> dict:
+    """The summary of a solved cycle, with or without poles: the problem, the solve's stages,
+    timings and parameters (``solved``: the whole problem's solution) and the cycle's
+    ``numbers``; the wall time counted from ``t_start``."""
+    summary = {
+        "problem": problem.name, "description": problem.description, "model": "skier",
+        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
+        "optimised": optimised(problem.task),
+        "objective_terms": solved.objective_terms,
+        "solve_time_s": sum(x["solve_s"] for x in stages),
+        "build_time_s": solved.timings.get("build_s"),
+        "solve_stages": stages, "transcription": st.transcription.describe(),
+        "parameters": parameters,
+    }
+    summary.update(numbers)
+    summary["wall_time_s"] = time.perf_counter() - t_start
+    summary["timings"] = solved.timings
+    if not solved.success:
+        summary["status_message"] = (f"solver did not converge: {solved.status} after "
+                                     f"{solved.iterations} iterations")
+    return summary
+
+
+def _cycle_result(problem: SkierProblem, solved, summary: dict, numbers: dict, cols: dict,
+                  units: dict, budget: dict, solution) -> RunResult:
+    """A cycle's RunResult: its columns, with the two strokes' top view, the stroke's energy
+    flow and the work budget as tables (``solved``: the whole problem's solution, whose
+    success it reports; ``solution``: the one the result keeps)."""
+    view = two_strokes(cols, np.radians(numbers["ski_yaw_deg"]))
+    return RunResult("skier", problem.task, bool(solved.success), summary, cols, units,
                      tables={"two_strokes.csv": {k: v for k, v in view.items()
                                                  if k != "yaw_deg"},
-                             "cycle_energy.csv": energy, "work_budget.csv": budget},
-                     solution=sol)
+                             "cycle_energy.csv": cycle_energy_table(numbers),
+                             "work_budget.csv": budget},
+                     solution=solution)
 
 
 def cycle_energy_table(numbers: dict) -> dict:
@@ -216,35 +236,11 @@ def v2_cycle(problem: SkierProblem, st, t_start: float, progress=None) -> RunRes
     vs = v2.solve_v2(st, progress=progress)
     numbers, cols = v2.evaluate(vs)
     mps = vs.solution
-    summary = {
-        "problem": problem.name, "description": problem.description, "model": "skier",
-        "task": problem.task, "resolved_problem": problem.model_dump(mode="json"),
-        "optimised": optimised(problem.task),
-        "objective_terms": mps.objective_terms,
-        "solve_time_s": sum(x["solve_s"] for x in vs.vo.stages),
-        "build_time_s": mps.timings.get("build_s"),
-        "solve_stages": vs.vo.stages, "transcription": st.transcription.describe(),
-        "parameters": vs.parameters,
-    }
-    summary.update(numbers)
-    summary["wall_time_s"] = time.perf_counter() - t_start
-    summary["timings"] = mps.timings
-    if not mps.success:
-        summary["status_message"] = (f"solver did not converge: {mps.status} after "
-                                     f"{mps.iterations} iterations")
-    view = two_strokes(cols, np.radians(numbers["ski_yaw_deg"]))
-    energy = cycle_energy_table(numbers)
-    units = dict(SKIER_UNITS)
-    units.update({"F_leg": "N (leg actuator, along the lower leg)", "l": "m (|R3 - R1|)",
-                  "d": "m (slider |R3 - R2|)", "d_d": "m/s", "l_d": "m/s",
-                  "W_budget": "J (push, drivers and poles)", "power_*": "W",
-                  "F_pole": "N (both poles, along the line tip -> shoulder)",
-                  "pole_length": "m (|shoulder - tip|)", "pole_length_rate": "m/s",
-                  "pole_force_*": "N (world frame)", "shoulder_*": "m", "pole_tip_*": "m",
-                  "snow_across_*": "N (the snow's reaction across the ski, world frame)"})
+    summary = _cycle_summary(problem, st, mps, vs.vo.stages, vs.parameters, numbers, t_start)
+    units = {**CYCLE_UNITS, "W_budget": "J (push, drivers and poles)",
+             "F_pole": "N (both poles, along the line tip -> shoulder)",
+             "pole_length": "m (|shoulder - tip|)", "pole_length_rate": "m/s",
+             "pole_force_*": "N (world frame)", "shoulder_*": "m", "pole_tip_*": "m",
+             "snow_across_*": "N (the snow's reaction across the ski, world frame)"}
     budget = v2.work_table(vs)
-    return RunResult("skier", problem.task, bool(mps.success), summary, cols, units,
-                     tables={"two_strokes.csv": {k: v for k, v in view.items()
-                                                 if k != "yaw_deg"},
-                             "cycle_energy.csv": energy, "work_budget.csv": budget},
-                     solution=mps)
+    return _cycle_result(problem, mps, summary, numbers, cols, units, budget, mps)
