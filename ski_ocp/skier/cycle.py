@@ -451,6 +451,41 @@ def stroke_columns(co, sol, c: dict, psi: float, slope: float, t0: float = 0.0) 
     return cols
 
 
+class StrokeEnds(NamedTuple):
+    """What a stroke's first and last points give the cycle (:func:`stroke_ends`)."""
+    v0: float                  # the steady speed: body 3's velocity at 0 along ski A [m/s]
+    v0_plus: float             # the next stroke's: v3(T) . e_B after the transfer [m/s]
+    q0_next: np.ndarray        # the next stroke's start, the transfer's coordinates
+    qd0_next: np.ndarray       # and rates
+    KE0: float                 # kinetic energy at 0 and at T [J]
+    KET: float
+    dPE: float                 # potential energy's change over the stroke [J]
+    transfer_loss: float       # KE(T) - m v0+^2 / 2 [J]
+    climb: float               # the track's climb, m g (R1z(T) - R1z(0)) [J]
+    steady_change: float       # m (v0+^2 - v0^2) / 2 [J]
+
+
+def stroke_ends(st: CycleSettings, psi: float, slope: float, first: dict, last: dict, v_first,
+                q_last, v_last) -> StrokeEnds:
+    """The transfer onto the next stroke and the stroke's energies from its columns at the
+    start (``first``, with the rates ``v_first`` there) and at the end (``last``, with the
+    coordinates ``q_last`` and rates ``v_last``), yaw ``psi`` and slope ``slope`` [rad]; the
+    cycle's one stroke gives both, the V2 cycle its poling and its leg phase."""
+    m = st.params.total_mass
+    cmap = cycle_map_function(st.params, st.extension0)
+    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q_last, v_last, psi, slope))
+    v0_plus = float(v0_plus[0])
+    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
+    v0 = float(np.dot(v_first[12:15], e_A))
+    KE0, KET = float(first["kinetic_energy"][0]), float(last["kinetic_energy"][-1])
+    dPE = float(last["potential_energy"][-1] - first["potential_energy"][0])
+    transfer_loss = KET - 0.5 * m * v0_plus ** 2
+    climb = m * st.params.g * float(last["Rz1"][-1] - first["Rz1"][0])
+    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
+    return StrokeEnds(v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+                      steady_change)
+
+
 def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]:
     """Numbers and columns of a solved cycle: the steady speed, the mean speed, the energy
     flow of one stroke (push, drivers with their positive and negative parts, friction, drag,
@@ -478,17 +513,8 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     p_drv = cols["power_drivers"]
     drv_pos, drv_neg = quadrature(sol, np.maximum(p_drv, 0.0)), quadrature(sol, np.minimum(p_drv,
                                                                                           0.0))
-    m = st.params.total_mass
-    cmap = cycle_map_function(st.params, st.extension0)
-    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q[-1], v[-1], psi, slope))
-    v0_plus = float(v0_plus[0])
-    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
-    v0 = float(np.dot(v[0, 12:15], e_A))
-    KE0, KET = float(cols["kinetic_energy"][0]), float(cols["kinetic_energy"][-1])
-    dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
-    transfer_loss = KET - 0.5 * m * v0_plus ** 2
-    climb = m * st.params.g * float(cols["Rz1"][-1] - cols["Rz1"][0])
-    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
+    (v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+     steady_change) = stroke_ends(st, psi, slope, cols, cols, v[0], q[-1], v[-1])
     balance = (work["push"] + work["drivers"] + work["friction"] + work["drag"] - dPE
                - transfer_loss - steady_change)
     posture_res = float(np.max(np.abs(q[0] - q0_next)))

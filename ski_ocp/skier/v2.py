@@ -355,20 +355,11 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
     pd1, pd2 = cols1["power_drivers"], cols2["power_drivers"]
     drv_pos = quadrature(s1, np.maximum(pd1, 0.0)) + quadrature(s2, np.maximum(pd2, 0.0))
     drv_neg = quadrature(s1, np.minimum(pd1, 0.0)) + quadrature(s2, np.minimum(pd2, 0.0))
-    m, g = st.params.total_mass, st.params.g
     q1, v1 = np.atleast_2d(s1.states["q"]), np.atleast_2d(s1.states["v"])
     q2, v2 = np.atleast_2d(s2.states["q"]), np.atleast_2d(s2.states["v"])
-    cmap = cycle_map_function(st.params, st.extension0)
-    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q2[-1], v2[-1], psi, slope))
-    v0_plus = float(v0_plus[0])
-    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
-    v0 = float(np.dot(v1[0, 12:15], e_A))
-    KE0, KET = float(cols1["kinetic_energy"][0]), float(cols2["kinetic_energy"][-1])
-    dPE = float(cols2["potential_energy"][-1] - cols1["potential_energy"][0])
-    transfer_loss = KET - 0.5 * m * v0_plus ** 2
-    climb = m * g * float(cols2["Rz1"][-1] - cols1["Rz1"][0])
+    (v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+     steady_change) = C.stroke_ends(st, psi, slope, cols1, cols2, v1[0], q2[-1], v2[-1])
     posture_change = dPE - climb
-    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
     W_pole = W["pole"]
     balance = (W["push"] + W["drivers"] + W_pole + W["friction"] + W["drag"] - dPE
                - transfer_loss - steady_change)
