@@ -48,12 +48,13 @@ from ski_ocp.skier.build import CYCLE_TASK, SkierSetup
 from ski_ocp.skier.model import SkaterParameters, Skier
 from ski_ocp.skier.poles import PoleSettings
 from ski_ocp.skier.push import (
-    Resistances,
+    StrokeSettings,
     _forces,
     _model_symbols,
     skier_solver,
 )
 from ski_ocp.skier.simulation import simulate
+from ski_ocp.skier.tables import coordinate_columns
 from ski_ocp.skier.transfer import StartPosture, cycle_map_function, ski_direction
 
 TASK = CYCLE_TASK
@@ -62,7 +63,7 @@ FORMULATIONS = ("cyclic", "single-phase")
 
 
 @dataclass
-class CycleSettings(Resistances):
+class CycleSettings(StrokeSettings):
     """Everything the cycle reads from a validated SkierProblem (angles in rad)."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     yaw: float                        # the fixed yaw, or the initial guess of a free one
@@ -75,13 +76,6 @@ class CycleSettings(Resistances):
     max_force: float                  # N
     v0_guess: float
     formulation: str
-    dae: str
-    friction: bool
-    drag: bool
-    transcription: object
-    intervals: int
-    ipopt: dict
-    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
     poles: PoleSettings | None = None  # V2 skating (skier/v2.py); None: the leg alone
     pole_intervals: int = 6           # the poling phase's mesh
     pole_duration_guess: float | None = None
@@ -430,6 +424,68 @@ def _value(co: CycleOCP, cs: CycleSolve, c: dict, name: str) -> float:
     return float(c[name])
 
 
+def stroke_columns(co, sol, c: dict, psi: float, slope: float, t0: float = 0.0) -> dict:
+    """The trajectory columns of a solved stroke, or of a phase of it that starts at ``t0`` [s]
+    of the stroke: the time on the stroke's clock, the coordinates and their rates, the CoM's
+    position and velocity, the leg's lengths and rates, the energies, the leg force and every
+    power, by the statement's pointwise outputs (``co``: the cycle's statement, or the V2
+    cycle's; ``c``: its constants' values with the yaw ``psi`` and slope ``slope`` [rad])."""
+    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
+    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
+    nt = sol.t.size
+    t = sol.t + t0
+    res = co.outputs.map(nt)(q.T, v.T, t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
+                             psi, slope)
+    out = {n: np.array(r) for n, r in zip(co.output_names, res)}
+    cols = coordinate_columns(t, co.skier.system.coordinate_labels(), q, v)
+    for i, a in enumerate("xyz"):
+        cols[f"{a}_cm"] = out["com"][i]
+        cols[f"v{a}_cm"] = out["com_velocity"][i]
+    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
+    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
+        cols[n] = out[n].ravel()
+    cols["F_leg"] = F
+    for n in co.output_names:
+        if n.startswith("power_"):
+            cols[n] = out[n].ravel()
+    return cols
+
+
+class StrokeEnds(NamedTuple):
+    """What a stroke's first and last points give the cycle (:func:`stroke_ends`)."""
+    v0: float                  # the steady speed: body 3's velocity at 0 along ski A [m/s]
+    v0_plus: float             # the next stroke's: v3(T) . e_B after the transfer [m/s]
+    q0_next: np.ndarray        # the next stroke's start, the transfer's coordinates
+    qd0_next: np.ndarray       # and rates
+    KE0: float                 # kinetic energy at 0 and at T [J]
+    KET: float
+    dPE: float                 # potential energy's change over the stroke [J]
+    transfer_loss: float       # KE(T) - m v0+^2 / 2 [J]
+    climb: float               # the track's climb, m g (R1z(T) - R1z(0)) [J]
+    steady_change: float       # m (v0+^2 - v0^2) / 2 [J]
+
+
+def stroke_ends(st: CycleSettings, psi: float, slope: float, first: dict, last: dict, v_first,
+                q_last, v_last) -> StrokeEnds:
+    """The transfer onto the next stroke and the stroke's energies from its columns at the
+    start (``first``, with the rates ``v_first`` there) and at the end (``last``, with the
+    coordinates ``q_last`` and rates ``v_last``), yaw ``psi`` and slope ``slope`` [rad]; the
+    cycle's one stroke gives both, the V2 cycle its poling and its leg phase."""
+    m = st.params.total_mass
+    cmap = cycle_map_function(st.params, st.extension0)
+    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q_last, v_last, psi, slope))
+    v0_plus = float(v0_plus[0])
+    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
+    v0 = float(np.dot(v_first[12:15], e_A))
+    KE0, KET = float(first["kinetic_energy"][0]), float(last["kinetic_energy"][-1])
+    dPE = float(last["potential_energy"][-1] - first["potential_energy"][0])
+    transfer_loss = KET - 0.5 * m * v0_plus ** 2
+    climb = m * st.params.g * float(last["Rz1"][-1] - first["Rz1"][0])
+    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
+    return StrokeEnds(v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+                      steady_change)
+
+
 def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]:
     """Numbers and columns of a solved cycle: the steady speed, the mean speed, the energy
     flow of one stroke (push, drivers with their positive and negative parts, friction, drag,
@@ -446,27 +502,9 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     psi = _value(co, cs, c, "ski_yaw")
     slope = float(c["track_slope"])
     q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
-    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
-    nt = sol.t.size
-    res = co.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
-                             psi, slope)
-    out = {n: np.array(r) for n, r in zip(co.output_names, res)}
-    cols = {"t": sol.t}
-    labels = co.skier.system.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
-    for i, a in enumerate("xyz"):
-        cols[f"{a}_cm"] = out["com"][i]
-        cols[f"v{a}_cm"] = out["com_velocity"][i]
-    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
-    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
-        cols[n] = out[n].ravel()
-    cols["F_leg"] = F
+    cols = stroke_columns(co, sol, c, psi, slope)
+    F = cols["F_leg"]
     powers = [n for n in co.output_names if n.startswith("power_")]
-    for n in powers:
-        cols[n] = out[n].ravel()
     drift = constraint_drift(sol, _numeric_dae(co, psi, slope))
     cols["drift_position"] = np.max(np.abs(drift.position), axis=1)
     cols["drift_velocity"] = np.max(np.abs(drift.velocity), axis=1)
@@ -475,17 +513,8 @@ def evaluate(cs: CycleSolve, constants: dict | None = None) -> tuple[dict, dict]
     p_drv = cols["power_drivers"]
     drv_pos, drv_neg = quadrature(sol, np.maximum(p_drv, 0.0)), quadrature(sol, np.minimum(p_drv,
                                                                                           0.0))
-    m = st.params.total_mass
-    cmap = cycle_map_function(st.params, st.extension0)
-    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q[-1], v[-1], psi, slope))
-    v0_plus = float(v0_plus[0])
-    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
-    v0 = float(np.dot(v[0, 12:15], e_A))
-    KE0, KET = float(cols["kinetic_energy"][0]), float(cols["kinetic_energy"][-1])
-    dPE = float(cols["potential_energy"][-1] - cols["potential_energy"][0])
-    transfer_loss = KET - 0.5 * m * v0_plus ** 2
-    climb = m * st.params.g * float(cols["Rz1"][-1] - cols["Rz1"][0])
-    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
+    (v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+     steady_change) = stroke_ends(st, psi, slope, cols, cols, v[0], q[-1], v[-1])
     balance = (work["push"] + work["drivers"] + work["friction"] + work["drag"] - dPE
                - transfer_loss - steady_change)
     posture_res = float(np.max(np.abs(q[0] - q0_next)))

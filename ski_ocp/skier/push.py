@@ -51,6 +51,7 @@ from ski_ocp.ocp.statement import OCP
 from ski_ocp.skier.build import PUSH_TASKS, SkierSetup
 from ski_ocp.skier.model import TRACK_HEIGHT, SkaterParameters, Skier
 from ski_ocp.skier.simulation import simulate
+from ski_ocp.skier.tables import coordinate_columns
 
 TASKS = PUSH_TASKS
 SKIER_MUMPS = {"mumps_pivot_order": 5, "mumps_pivtol": 1e-4, "mumps_mem_percent": 400}
@@ -116,8 +117,22 @@ class Resistances:
         return self.params.CdA if self.drag else 0.0
 
 
+@dataclass(kw_only=True)
+class StrokeSettings(Resistances):
+    """The settings the push problems and the cycle share (keyword fields): the DAE's form,
+    friction and drag on or off, the transcription and its mesh, Ipopt's options and the
+    JIT."""
+    dae: str
+    friction: bool
+    drag: bool
+    transcription: object
+    intervals: int
+    ipopt: dict
+    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
+
+
 @dataclass
-class PushSettings(Resistances):
+class PushSettings(StrokeSettings):
     """Everything the push problems read from a validated SkierProblem."""
     params: SkaterParameters          # the actuated model (drive_extension False)
     task: str
@@ -128,13 +143,6 @@ class PushSettings(Resistances):
     max_work: float
     glide_time: float
     speed_gain: float
-    dae: str
-    friction: bool
-    drag: bool
-    transcription: object
-    intervals: int
-    ipopt: dict
-    jit: bool | str = False           # skier_jit(solver.jit) (ocp/jit.py)
 
 
 def settings(setup: SkierSetup) -> PushSettings:
@@ -414,12 +422,7 @@ def evaluate(po: PushOCP, sol, constants: dict | None = None) -> PushStroke:
     nt = sol.t.size
     res = po.outputs.map(nt)(q.T, v.T, sol.t[None, :], lam.T, F[None, :], c["mu"], c["CdA"])
     out = {n: np.array(r) for n, r in zip(po.output_names, res)}
-    cols = {"t": sol.t}
-    labels = s.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
+    cols = coordinate_columns(sol.t, s.coordinate_labels(), q, v)
     for i, a in enumerate("xyz"):
         cols[f"{a}_cm"] = out["com"][i]
     for i, a in enumerate("xyz"):

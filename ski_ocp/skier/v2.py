@@ -263,30 +263,11 @@ def _numeric_dae(mv, d: C.StrokeDynamics, sym: dict, psi: float, slope: float,
 
 
 def _phase_columns(vo: V2OCP, sol, c: dict, psi: float, slope: float, t0: float) -> dict:
-    q, v = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.states["v"])
-    lam, F = np.atleast_2d(sol.algebraics["lam"]), np.asarray(sol.controls["F_leg"])
-    nt = sol.t.size
-    t = sol.t + t0
-    res = vo.outputs.map(nt)(q.T, v.T, t[None, :], lam.T, F[None, :], c["mu"], c["CdA"],
-                             psi, slope)
-    out = {n: np.array(r) for n, r in zip(vo.output_names, res)}
-    cols = {"t": t}
-    labels = vo.skier.system.coordinate_labels()
-    for i, name in enumerate(labels):
-        cols[name] = q[:, i]
-    for i, name in enumerate(labels):
-        cols[name + "_d"] = v[:, i]
-    for i, a in enumerate("xyz"):
-        cols[f"{a}_cm"] = out["com"][i]
-        cols[f"v{a}_cm"] = out["com_velocity"][i]
-    cols["speed_cm"] = np.linalg.norm(out["com_velocity"], axis=0)
-    for n in ("l", "d", "d_d", "l_d", "kinetic_energy", "potential_energy"):
-        cols[n] = out[n].ravel()
-    cols["F_leg"] = F
-    for n in vo.output_names:
-        if n.startswith("power_"):
-            cols[n] = out[n].ravel()
-    snow = np.array(vo.reaction.map(nt)(q.T, lam.T))
+    """A phase's columns: the stroke's (``cycle.stroke_columns``) and the snow's force across
+    the ski."""
+    cols = C.stroke_columns(vo, sol, c, psi, slope, t0)
+    q, lam = np.atleast_2d(sol.states["q"]), np.atleast_2d(sol.algebraics["lam"])
+    snow = np.array(vo.reaction.map(sol.t.size)(q.T, lam.T))
     for i, a in enumerate("xyz"):
         cols[f"snow_across_{a}"] = snow[i]
     return cols
@@ -374,20 +355,11 @@ def evaluate(vs: V2Solve, constants: dict | None = None) -> tuple[dict, dict]:
     pd1, pd2 = cols1["power_drivers"], cols2["power_drivers"]
     drv_pos = quadrature(s1, np.maximum(pd1, 0.0)) + quadrature(s2, np.maximum(pd2, 0.0))
     drv_neg = quadrature(s1, np.minimum(pd1, 0.0)) + quadrature(s2, np.minimum(pd2, 0.0))
-    m, g = st.params.total_mass, st.params.g
     q1, v1 = np.atleast_2d(s1.states["q"]), np.atleast_2d(s1.states["v"])
     q2, v2 = np.atleast_2d(s2.states["q"]), np.atleast_2d(s2.states["v"])
-    cmap = cycle_map_function(st.params, st.extension0)
-    q0_next, qd0_next, v0_plus = (np.array(x).ravel() for x in cmap(q2[-1], v2[-1], psi, slope))
-    v0_plus = float(v0_plus[0])
-    e_A = np.array(ca.DM(ski_direction(psi, slope, 1))).ravel()
-    v0 = float(np.dot(v1[0, 12:15], e_A))
-    KE0, KET = float(cols1["kinetic_energy"][0]), float(cols2["kinetic_energy"][-1])
-    dPE = float(cols2["potential_energy"][-1] - cols1["potential_energy"][0])
-    transfer_loss = KET - 0.5 * m * v0_plus ** 2
-    climb = m * g * float(cols2["Rz1"][-1] - cols1["Rz1"][0])
+    (v0, v0_plus, q0_next, qd0_next, KE0, KET, dPE, transfer_loss, climb,
+     steady_change) = C.stroke_ends(st, psi, slope, cols1, cols2, v1[0], q2[-1], v2[-1])
     posture_change = dPE - climb
-    steady_change = 0.5 * m * (v0_plus ** 2 - v0 ** 2)
     W_pole = W["pole"]
     balance = (W["push"] + W["drivers"] + W_pole + W["friction"] + W["drag"] - dPE
                - transfer_loss - steady_change)
