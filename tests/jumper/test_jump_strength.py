@@ -253,26 +253,43 @@ def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_ju
     assert flight.summary["distance_m"] <= whole_jump.summary["distance_m"] + 1e-3
 
 
+#: Generators as strong and as fast as the box: T0 the box's bounds, sigma, omega_max and
+#: omega_c huge, the activation rate 1e4 /s.
+STRONG = ["guess.multistart=1", "strength.scale=1", "strength.activation_rate=1e4"] + [
+    f"strength.generators.{j}_{d}.{k}={v}"
+    for j, t0 in (("ankle", 300), ("knee", 600), ("hip", 400), ("shoulder", 150))
+    for d in ("ext", "flex")
+    for k, v in (("T0", t0), ("omega_max", "1e4"), ("omega_c_ratio", 100),
+                 *((("sigma_deg", "1e4"),) if j != "shoulder" else ()))]
+
+
+@pytest.fixture(scope="module")
+def strong_and_box():
+    box = run(load("jump-hubbard1989-box", ["guess.multistart=1"])[0])
+    strong = run(load("jump-hubbard1989", STRONG)[0])
+    assert box.success and strong.success
+    return strong, box
+
+
+@pytest.mark.slow
+def test_generators_as_strong_as_the_box_never_fly_farther_than_the_box(strong_and_box):
+    """A model that only adds constraints to the box cannot fly farther: without the flight's
+    energy guard the strong generators' activations chattered with the mesh and flew 120.55 m
+    on 4118 J of collocation error against the box's 87.75 m (docs/MODELLING.md)."""
+    strong, box = strong_and_box
+    assert strong.summary["distance_m"] <= box.summary["distance_m"] + 0.05
+    assert abs(strong.summary["energy_balance_residual_J"]["flight"]) <= ENERGY_GUARD_J + 1e-6
+
+
 @pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
-    "measured: generators as strong and as fast as the box fly 120.55 m against the box's "
-    "87.75 m from the same first start (89.39 m its best): the generators' whole jump is not "
-    "yet the box's in the limit, a difference still unexplained (docs/MODELLING.md)"))
-def test_generators_as_strong_as_the_box_and_as_fast_reproduce_the_box_whole_jump():
+    "measured with the flight's energy guard: generators as strong and as fast as the box fly "
+    "83.19 m against the box's 87.75 m from the same first start, and 83.55 m when started "
+    "from the box's optimum; the control parametrisation (continuous, piecewise linear "
+    "torques) or the guard costs the 4.2 m, which is not yet measured (docs/MODELLING.md)"))
+def test_generators_as_strong_as_the_box_and_as_fast_reproduce_the_box_whole_jump(
+        strong_and_box):
     """The limit: generators whose T0 are the box bounds, with sigma, omega_max and omega_c
     huge and the activation rate unbounded, are the box."""
-    box = run(load("jump-hubbard1989-box", ["guess.multistart=1"])[0])
-    bounds = {"ankle": (300, 300), "knee": (600, 600), "hip": (400, 400),
-              "shoulder": (150, 150)}
-    sets = ["guess.multistart=1", "strength.scale=1"]
-    for j, (ext, flex) in bounds.items():
-        for d, t0 in (("ext", ext), ("flex", flex)):
-            sets += [f"strength.generators.{j}_{d}.T0={t0}",
-                     f"strength.generators.{j}_{d}.omega_max=1e4",
-                     f"strength.generators.{j}_{d}.omega_c_ratio=100"]
-            if j != "shoulder":
-                sets.append(f"strength.generators.{j}_{d}.sigma_deg=1e4")
-    sets.append("strength.activation_rate=1e4")
-    strong = run(load("jump-hubbard1989", sets)[0])
-    assert box.success and strong.success
+    strong, box = strong_and_box
     assert strong.summary["distance_m"] == pytest.approx(box.summary["distance_m"], abs=0.05)
