@@ -493,6 +493,10 @@ class StrengthSpec(_Strict):
         "unloaded (N = 0 at the edge) and the crouch is held at the start (zero joint "
         "accelerations), as torques made by activations cannot jump; false drops both "
         "(for comparisons with the box, whose torque controls jump at the edge)")
+    calibrate_whole_jump: bool = Field(
+        True, description="task calibrate-strength: then solve the calibrated athlete's "
+        "whole jump (jump-hubbard1989 with this jumper at the scale found; minutes) and "
+        "report its take-off and distance")
     calibrate_to_jump_height_m: Finite | None = Field(
         None, gt=0, le=3, description="task calibrate-strength: the measured squat-jump "
         "height [m] the scale is found for")

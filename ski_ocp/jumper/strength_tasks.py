@@ -1,11 +1,11 @@
 """The lab tasks of the jumper's strength (docs/MODELLING.md, "Torque generators"):
 ``squat-jump`` (the squat jump of :mod:`ski_ocp.jumper.squat` at ``strength.scale``) and
-``calibrate-strength`` (the scale with which it reaches ``strength.calibrate_to_jump_height_m``).
-The whole jump of a calibrated athlete is not solved here: task jump with that
-``strength.scale`` solves it."""
+``calibrate-strength`` (the scale with which it reaches ``strength.calibrate_to_jump_height_m``,
+then that athlete's whole jump, ``strength.calibrate_whole_jump``)."""
 
 from __future__ import annotations
 
+import json
 import time
 
 import numpy as np
@@ -13,19 +13,20 @@ import numpy as np
 from ski_ocp.errors import InputError
 from ski_ocp.jumper import build
 from ski_ocp.jumper.activation import strength_of
+from ski_ocp.jumper.jump import jump_task
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.squat import calibrate_scale, solve_squat_jump
 from ski_ocp.jumper.strength import ANGLE_NAMES, JOINTS, extensor_signs
 from ski_ocp.jumper.tables import summary_of
+from ski_ocp.problems.loading import load
 from ski_ocp.results.record import RunResult
 
 #: Lab values the squat jump is compared with (never results): imitation jumps of national
 #: ski jumpers and squat-jump peak power of trained men.
 LAB_VALUES = {"jump_height_in_ski_boots_m": 0.28, "jump_height_in_shoes_m": [0.43, 0.46],
               "peak_power_W_per_kg": [50.0, 60.0]}
-#: What calibrate-strength leaves out today.
-NOT_SOLVED = ("the whole jump of this athlete is not solved here: task jump with "
-              "strength.scale set to the calibrated scale solves it")
+#: The whole jump a calibrated athlete jumps (with the calibration's jumper and scale).
+WHOLE_JUMP_PROBLEM = "jump-hubbard1989"
 
 SQUAT_UNITS = {"t": "s", "th2": "rad", "th3": "rad", "th4": "rad", "th5": "rad",
                "th2d": "rad/s", "th3d": "rad/s", "th4d": "rad/s", "th5d": "rad/s",
@@ -126,8 +127,8 @@ def squat_jump_task(problem: JumperProblem, progress=None) -> RunResult:
 
 def calibrate_strength_task(problem: JumperProblem, progress=None) -> RunResult:
     """``task: calibrate-strength``: the scale with which the squat jump reaches
-    ``strength.calibrate_to_jump_height_m``; the result folder holds the squat jump at it."""
-    del progress
+    ``strength.calibrate_to_jump_height_m``; the result folder holds the squat jump at it and,
+    with ``strength.calibrate_whole_jump``, that athlete's whole jump's numbers."""
     t_start = time.perf_counter()
     setup = build.build_setup(problem)
     strength = strength_of(problem)
@@ -140,6 +141,36 @@ def calibrate_strength_task(problem: JumperProblem, progress=None) -> RunResult:
                               **options)
     extra = {"calibrated_strength_scale": scale, "target_jump_height_m": target,
              "heights_tried": [{"scale": s, "jump_height_m": r.height}
-                               for s, r in sorted(tried.items())],
-             "not_solved": NOT_SOLVED}
-    return _result(problem, result, extra, t_start)
+                               for s, r in sorted(tried.items())]}
+    if problem.strength.calibrate_whole_jump:
+        extra["whole_jump"] = calibrated_whole_jump(problem, scale, progress)
+    out = _result(problem, result, extra, t_start)
+    whole = extra.get("whole_jump")
+    if whole is not None and not whole["success"]:
+        # the calibration stands; the athlete's whole jump did not converge: say so
+        out.success = False
+        out.summary["success"] = False
+        out.summary["status"] = whole["status"]
+        out.summary["status_message"] = (f"the calibrated athlete's whole jump "
+                                         f"({WHOLE_JUMP_PROBLEM}) did not converge: "
+                                         f"{whole['status']}")
+    return out
+
+
+def calibrated_whole_jump(problem: JumperProblem, scale: float, progress=None) -> dict:
+    """The whole jump (``WHOLE_JUMP_PROBLEM``) of the athlete a calibration found: the
+    calibration's jumper at the strength ``scale``; its take-off and distance for
+    solution.json (``whole_jump``)."""
+    jumper = json.dumps(problem.jumper.model_dump(mode="json", exclude_unset=True))
+    jump_problem = load(WHOLE_JUMP_PROBLEM, [f"strength.scale={scale!r}",
+                                             f"jumper={jumper}"])[0]
+    res = jump_task(jump_problem, progress)
+    s = res.summary
+    limits = (s.get("strength") or {}).get("limits_takeoff") or {}
+    return {"problem": WHOLE_JUMP_PROBLEM, "strength_scale": scale, "status": s["status"],
+            "success": bool(res.success), "iterations": s.get("iterations"),
+            "distance_m": s.get("distance_m"),
+            "takeoff_v_normal_mps": (s.get("takeoff_velocity_mps") or {}).get("v_normal"),
+            "table_time_s": s.get("table_time_s"),
+            "peak_normal_force_bw": s.get("peak_normal_force_bw"),
+            "limits_takeoff": limits.get("generator")}

@@ -70,14 +70,15 @@ def test_squat_jump_writes_its_folder_with_torques_inside_the_envelopes(tmp_path
 def test_calibrate_strength_recovers_the_scale_that_made_a_height(tmp_path):
     made = solve_squat_jump(1.4, intervals=CALIBRATION_MESH).height
     path = _squat_file(tmp_path, task="calibrate-strength", intervals=CALIBRATION_MESH,
-                       strength=f"model: generators, calibrate_to_jump_height_m: {made!r}")
+                       strength=f"model: generators, calibrate_to_jump_height_m: {made!r}, "
+                                "calibrate_whole_jump: false")
     out = tmp_path / "cal"
     assert main(["solve", str(path), "--out", str(out), "--no-figures"]) == 0
     summary = json.loads((out / "solution.json").read_text())
     assert summary["calibrated_strength_scale"] == pytest.approx(1.4, abs=1e-3)
     assert summary["jump_height_m"] == pytest.approx(made, abs=1e-5)
     assert len(summary["heights_tried"]) >= 2
-    assert "whole jump" in summary["not_solved"]
+    assert "whole_jump" not in summary      # asked not to
 
 
 @pytest.mark.parametrize("strength, field", [

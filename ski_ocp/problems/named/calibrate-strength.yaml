@@ -3,9 +3,8 @@ description: >-
   (task squat-jump: ski boots, feet on level ground, from the in-run crouch, no
   countermovement, at most 0.5 s) reaches 0.30 m. For comparison, not results: imitation
   jumps of national ski jumpers reach about 0.28 m in ski-jumping boots and 0.43-0.46 m in
-  sports shoes; the squat-jump peak power of trained men is about 50-60 W per kg. The whole
-  jump of the calibrated athlete is not solved here (the whole jump keeps the box torque
-  bounds so far).
+  sports shoes; the squat-jump peak power of trained men is about 50-60 W per kg. Then the
+  calibrated athlete's whole jump (jump-hubbard1989 at that scale).
 model: jumper
 task: calibrate-strength
 jumper:
