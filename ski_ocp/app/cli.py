@@ -172,6 +172,10 @@ def parser() -> argparse.ArgumentParser:
                     "neighbour along the path of the NLP constants, then correct (default "
                     "auto: secant on a line, else tangent; none: Ipopt from the neighbour; "
                     "docs/CONTINUATION.md)")
+    sp.add_argument("--corrector", choices=["newton", "ipopt"], default=None,
+                    help="how a predicted point is corrected: newton (Newton's method on the "
+                    "KKT equations of the neighbour's active set, Ipopt where not accepted) or "
+                    "ipopt (default: the problem's sweep.corrector, newton)")
     sp.set_defaults(func=COMMANDS["sweep"])
 
     sp = common(sub.add_parser("study", help="a study over a generated sweep: "

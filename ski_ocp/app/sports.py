@@ -236,7 +236,7 @@ JUMPER = Sport(
     report="ski_ocp.jumper.report",
     bench="ski_ocp.jumper.bench",
     chains=(SweepChain("jumper-optimal", ("optimal",), "ski_ocp.jumper.sweep:JumperChain",
-                       options=("predictor",),
+                       options=("predictor", "corrector"),
                        studies=(SweepStudy("wind_study", "ski_ocp.jumper.sweep_outputs:wind",
                                            readme="ski_ocp.jumper.sweep_outputs:wind_readme"),
                                 SweepStudy("sensitivity",

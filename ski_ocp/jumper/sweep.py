@@ -73,10 +73,11 @@ def _guess_from_csv(path: Path):
 class JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
-    def __init__(self, predictor: str = "auto"):
+    def __init__(self, predictor: str = "auto", corrector: str = "newton"):
         self.flight, self.signature = None, None
         self._point = (None, None)      # (problem, setup) of the last point attempted
         self.predictor = predictor      # 'none': Ipopt from the neighbour (no path-following)
+        self.corrector = corrector      # 'newton' (Ipopt where it is not accepted) or 'ipopt'
         self.continuation = None
 
     def guess_from_csv(self, path: Path):
@@ -96,7 +97,7 @@ class JumperChain:
             self.flight, self.signature = OptimalFlight(setup), sig
             path = Continuation(self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
                                 predictor="tangent" if self.predictor == "none"
-                                else self.predictor)
+                                else self.predictor, corrector=self.corrector)
             self.continuation = None if self.predictor == "none" else path
             self.polisher = path
         return self.flight
@@ -122,9 +123,10 @@ class JumperChain:
         else:
             sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1, wind=wind)
         iterations, polish_iterations = int(sol.iterations), None
-        if sol.success and (step is None or step.method != "failed"):
+        if sol.success and (step is None or step.method not in ("failed", "newton")):
             # every point to the same tolerance whatever its start (cold, continued, a saved
-            # neighbour after --resume): a resumed sweep is the uninterrupted one
+            # neighbour after --resume): a resumed sweep is the uninterrupted one. Newton's
+            # point is already a KKT point to the polish's tolerance (ocp/continuation.py).
             sol, polish_iterations = self.polisher.polish(sol)
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
@@ -138,6 +140,7 @@ class JumperChain:
                         "took_intermediate_steps": bool(step.intermediate_steps),
                         "halvings": step.halvings, "active_set_changed": step.active_set_changed,
                         "corrector": step.corrector,
+                        "newton_iterations": step.newton_iterations,
                         "predictor_time_s": step.predictor_time_s})
             if step.method == "failed":
                 rec.update(success=False, status="continuation failed",

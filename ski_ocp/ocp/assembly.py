@@ -405,6 +405,40 @@ class KKTLinearisation:
         cols = np.repeat(np.arange(n), np.diff(self.indptr))
         self._where = np.searchsorted(cols * n + self.indices, c * n + r)
 
+        self._parts = (W, C, lam, K, nlp, derivs)
+        self._newton = None
+
+    def residual(self, w, c, lam_g):
+        """(nonzeros of K in the order of ``indptr``/``indices``, ∇_w (f + λ_gᵀ g), g) at
+        (w, c, λ_g): the matrix and the residual of a Newton step on the KKT equations (one
+        call of the derivative functions; built on first use, without the derivatives along
+        the constants)."""
+        if self._newton is None:
+            W, C, lam, K, nlp, derivs = self._parts
+            if derivs:
+                g, J = derivs["jac_g"](W, C)
+                grad = derivs["grad_f"](W, C)[1] + ca.mtimes(J.T, lam)
+            else:
+                g = nlp["g"]
+                grad = ca.gradient(nlp["f"] + ca.dot(lam, g), W)
+            fun = ca.Function("kkt_residual", [W, C, lam],
+                              [ca.vec(K.nz[:]) if K.nnz() else type(W)(0, 1), grad, g],
+                              ["w", "c", "lam_g"], ["K", "grad_l", "g"])
+            buf, ev = fun.buffer()
+            outs = [np.zeros(K.nnz()), np.zeros(W.numel()), np.zeros(lam.numel())]
+            for i, o in enumerate(outs):
+                buf.set_res(i, memoryview(o))
+            self._newton = (fun, buf, ev, outs)
+        _, buf, ev, outs = self._newton
+        args = [np.ascontiguousarray(a, dtype=float) for a in (w, c, lam_g)]
+        for i, a in enumerate(args):
+            buf.set_arg(i, memoryview(a))
+        ev()
+        k, grad, g = outs
+        out = np.zeros(self.indices.size)
+        out[self._where] = k
+        return out, grad.copy(), g.copy()
+
     def __call__(self, w, c, lam_g, dc):
         """(nonzeros of K in the order of ``indptr``/``indices``, ∂(∇_w L)/∂c · dc,
         ∂g/∂c · dc) at (w, c, λ_g)."""

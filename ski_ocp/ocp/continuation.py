@@ -25,10 +25,12 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
 from ski_ocp.ocp import assembly as _asm
+from ski_ocp.ocp.nlp import CollocationNLP
 from ski_ocp.ocp.solution import Solution
 
 __all__ = ["PrimalDual", "ActiveSet", "Continuation", "StepRecord", "kkt_tangent",
-           "active_set_of", "WARM_IPOPT", "POLISH_FACTOR"]
+           "active_set_of", "newton_on_active_set", "NewtonResult", "WARM_IPOPT",
+           "POLISH_FACTOR", "CORRECTORS"]
 
 # Ipopt from a predicted primal-dual point: start the barrier where the prediction is (mu_init
 # 1e-9, the optimum's own order) and push nothing off its bounds, so the predicted active
@@ -39,6 +41,17 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-9,
               "warm_start_mult_bound_push": 1e-9, "warm_start_slack_bound_push": 1e-9,
               "warm_start_slack_bound_frac": 1e-9}
 
+
+# the correctors of a continuation step (``Continuation``, ``corrector``)
+CORRECTORS = ("newton", "ipopt")
+# Newton steps the Newton corrector may take (active-set changes included) before Ipopt takes
+# over
+NEWTON_MAX_ITERATIONS = 6
+
+# the backward error a Newton step's linear solve is refined to: an inexact step still
+# converges (the residual is evaluated exactly), and the last refinements of the tangent's
+# 1e-16 are a third of a step's time
+NEWTON_BACKWARD_ERROR = 1e-10
 
 # the tolerance a sweep point is corrected to (:meth:`Continuation.polish`), relative to the
 # problem's: measured on hubbard1989-optimal at vx 23 (tol 1e-8), distances of a cold and a
@@ -159,19 +172,20 @@ class _TangentSystem:
                                                    1.0), np.where(act_r, -1e-9, -1.0)])
         return vals
 
-    def solve(self, vals, rhs) -> np.ndarray:
-        """K x = rhs for the nonzeros ``vals`` of K."""
+    def solve(self, vals, rhs, enough: float = 0.0) -> np.ndarray:
+        """K x = rhs for the nonzeros ``vals`` of K; the refinement stops at a backward error
+        of ``enough`` (a Newton step needs less than the tangent's last digits)."""
         K = sp.csc_matrix((vals, self.indices, self.indptr), shape=(self.n, self.n))
-        x = self._refined(K, vals, rhs)
+        x = self._refined(K, vals, rhs, enough)
         if x is None:
             self.fallbacks += 1
             x = self._pivoted(K, vals, rhs)
         return x
 
-    def _refined(self, K, vals, rhs):
+    def _refined(self, K, vals, rhs, enough: float = 0.0):
         """LU without pivoting in the fixed order, refined until the componentwise backward
-        error max |r| / (|K| |x| + |rhs|) stops falling by half a step; the best iterate, or
-        None where even that stays above ``backward_error``."""
+        error max |r| / (|K| |x| + |rhs|) stops falling by half a step or reaches ``enough``;
+        the best iterate, or None where even that stays above ``backward_error``."""
         Kp = sp.csc_matrix((vals[self.p_values], self.p_indices, self.p_indptr),
                            shape=(self.n, self.n))
         try:
@@ -190,7 +204,7 @@ class _TangentSystem:
                 break
             if omega < best:
                 best, best_x = omega, x
-            if omega <= 4 * np.finfo(float).eps or omega > 0.5 * previous:
+            if omega <= max(4 * np.finfo(float).eps, enough) or omega > 0.5 * previous:
                 break
             previous = omega
             if step < self.max_refinements:
@@ -248,16 +262,148 @@ def kkt_tangent(nlp, point: PrimalDual, dc, funs=None, active_tol: float = 1e-6)
 
 
 @dataclass
+class NewtonResult:
+    """What :func:`newton_on_active_set` did: the point (None if not accepted), its rows' values
+    ``g``, its Newton iterations (linear solves), how many constraints and bounds entered or
+    left the active set on the way, and why it was not accepted."""
+    point: "PrimalDual | None"
+    g: np.ndarray | None
+    iterations: int
+    active_set_changes: int = 0
+    reason: str = ""
+    residual: float = float("nan")
+    history: list = field(default_factory=list)   # (iteration, optimality error) per evaluation
+
+
+def newton_on_active_set(nlp, funs, start: PrimalDual, pred: PrimalDual, tol: float,
+                         max_iter: int = 6, active_tol: float = 1e-6,
+                         max_changes: int = 3, target: float | None = None) -> NewtonResult:
+    """The KKT point near the predicted point ``pred`` (at its constants), by Newton's method
+    on the KKT equations of an active set, starting from the active set of the converged
+    ``start`` (:func:`active_set_of`):
+
+        ∇_w (f + λ_gᵀ g) + λ_x = 0,  g_i = its bound (the active rows, equality rows),
+        w_j = its bound (the active bounds, fixed unknowns),  λ_i = 0, λ_x,j = 0 (the others),
+
+    each step with the exact Hessian of the Lagrangian and the active set's KKT matrix
+    (:class:`_TangentSystem`: the tangent's matrix and its fixed fill-reducing order, refined
+    LU). After every step the active set is corrected where the iterate says it is wrong
+    (a primal-dual active-set step, at most ``max_changes`` times): an inactive row or bound
+    violated beyond ``tol`` enters it on the violated side (a bound variable is put on it), an
+    active inequality whose multiplier has the wrong sign beyond ``tol`` leaves it (casadi's
+    signs: + at an upper bound, − at a lower one; a bound's multiplier is −∇_w L there).
+    Accepted only when the equations are solved (Ipopt's optimality error below ``tol``: the
+    free unknowns' stationarity over Ipopt's multiplier scale s_d, and the active rows'
+    residual, max-norms) and then no row or bound is violated and
+    no multiplier is of the wrong sign: a KKT point of the NLP itself, which is what Ipopt
+    converges to from near it. Stopped, not accepted, after ``max_iter`` Newton steps (each
+    one evaluation of the KKT system and one linear solve), when the residual grows a
+    thousandfold, or when two steps on one active set have not halved it."""
+    kkt = _tangent_system(nlp, funs)
+    act = active_set_of(nlp, start.lam_x, start.lam_g, active_tol)
+    rows_side, vars_side = act.rows_side.copy(), act.vars_side.copy()
+    nw = nlp.nw
+    fin_lg, fin_ug = np.isfinite(nlp.lbg), np.isfinite(nlp.ubg)
+    fin_lw, fin_uw = np.isfinite(nlp.lbw), np.isfinite(nlp.ubw)
+    w = np.clip(pred.w, nlp.lbw, nlp.ubw)
+    lam = np.asarray(pred.lam_g, dtype=float).copy()
+    c = np.asarray(pred.c, dtype=float)
+    it, changes, res = 0, 0, float("inf")
+    first, since_change, since_step, previous = None, 0, False, np.inf
+    target = tol if target is None else min(target, tol)
+    history: list = []
+
+    def result(point, g, reason=""):
+        return NewtonResult(point, g, it, changes, reason, res, history)
+
+    while True:
+        free_v, act_r = vars_side == 0, rows_side != 0
+        fixed = ~free_v
+        w[fixed] = np.where(vars_side == 1, nlp.ubw, nlp.lbw)[fixed]
+        lam[~act_r] = 0.0
+        g_bound = np.where(rows_side == 1, nlp.ubg, nlp.lbg)
+        K_full, grad, g = kkt.linearisation.residual(w, c, lam)
+        r = np.concatenate([np.where(free_v, grad, 0.0), np.where(act_r, g - g_bound, 0.0)])
+        # Ipopt's optimality error: the dual residual over s_d (large multipliers), the primal
+        s_d = max(100.0, (np.abs(lam).sum() + np.abs(grad[fixed]).sum())
+                  / (lam.size + nw)) / 100.0
+        res = float(max(np.max(np.abs(r[:nw]), initial=0.0) / s_d,
+                        np.max(np.abs(r[nw:]), initial=0.0)))
+        history.append((it, res))
+        if not np.isfinite(res) or (first is not None and res > 1e3 * max(first, 1.0)) or (
+                since_change >= 2 and res > 0.5 * first):
+            return result(None, None, "Newton's iterates diverge")
+        first = res if first is None else first
+        since_change += 1
+        checked, since_step = since_step, False
+        # solved: to ``target``, or to ``tol`` where the steps stopped gaining (rounding) or
+        # there are no more
+        solved = res <= target or (res <= tol and (it >= max_iter or (
+            checked and since_change >= 2 and res > 0.1 * previous)))
+        previous = res
+        if solved or (checked and changes < max_changes):
+            # after every step, and once solved on this active set: does it hold?
+            lam_x = np.where(fixed, -grad, 0.0)
+            with np.errstate(invalid="ignore"):
+                up_g = np.where(fin_ug, g - nlp.ubg, -np.inf)
+                lo_g = np.where(fin_lg, nlp.lbg - g, -np.inf)
+                up_w = np.where(fin_uw, w - nlp.ubw, -np.inf)
+                lo_w = np.where(fin_lw, nlp.lbw - w, -np.inf)
+            enter_r = (rows_side == 0) & ((up_g > tol) | (lo_g > tol))
+            enter_v = (vars_side == 0) & ((up_w > tol) | (lo_w > tol))
+            ineq_r, ineq_v = np.abs(rows_side) == 1, np.abs(vars_side) == 1
+            leave_r = ineq_r & (-(rows_side * lam) > tol)
+            leave_v = ineq_v & (-(vars_side * lam_x) > tol)
+            n_change = int(enter_r.sum() + enter_v.sum() + leave_r.sum() + leave_v.sum())
+            if solved and n_change == 0:
+                return result(PrimalDual(w.copy(), lam_x, lam.copy(), c), g)
+            if n_change and changes < max_changes and it < max_iter:
+                rows_side[enter_r] = np.where(up_g > tol, 1, -1)[enter_r]
+                vars_side[enter_v] = np.where(up_w > tol, 1, -1)[enter_v]
+                rows_side[leave_r] = 0
+                vars_side[leave_v] = 0
+                changes += 1
+                first, since_change = None, 0
+                since_step = False
+                continue
+            if solved:
+                what = []
+                if enter_r.any() or enter_v.any():
+                    worst = max(np.max(np.maximum(up_g, lo_g)[enter_r], initial=0.0),
+                                np.max(np.maximum(up_w, lo_w)[enter_v], initial=0.0))
+                    what.append(f"{int(enter_r.sum() + enter_v.sum())} inactive constraint(s)"
+                                f" violated (by up to {worst:.1e})")
+                if leave_r.any() or leave_v.any():
+                    what.append(f"{int(leave_r.sum() + leave_v.sum())} active multiplier(s) of"
+                                " the wrong sign")
+                return result(None, None, "the active set changed: " + ", ".join(what))
+        if it >= max_iter:
+            return result(None, None, f"KKT residual {res:.1e} after {it} Newton iterations")
+        x = kkt.solve(kkt.reduced(K_full, ActiveSet(rows_side, vars_side)), -r,
+                      NEWTON_BACKWARD_ERROR)
+        if not np.all(np.isfinite(x)):
+            it += 1
+            return result(None, None, "singular KKT matrix")
+        x[:nw][fixed] = 0.0
+        x[nw:][~act_r] = 0.0
+        w = w + x[:nw]
+        lam = lam + x[nw:]
+        it += 1
+        since_step = True
+
+
+@dataclass
 class StepRecord:
     """One continuation step from a converged point to a target: how it was done."""
-    method: str = ""                 # 'ipopt-warm' (from the prediction) or 'failed'
+    method: str = ""                 # 'newton', 'ipopt-warm' (from the prediction) or 'failed'
     predictor: str = ""              # 'tangent', 'secant', 'zeroth-order'
     iterations: int = 0
     intermediate_steps: list = field(default_factory=list)   # fractions of Δc solved on the way
     halvings: int = 0
     active_set_changed: bool | None = None
     prediction_distance: float | None = None   # max |w - w_predicted| (scaled unknowns)
-    corrector: str = "primal-dual"   # of the last step: 'primal-dual' or 'primal' (fallback)
+    corrector: str = "primal-dual"   # of the last step: 'newton', 'primal-dual' or 'primal'
+    newton_iterations: int | None = None   # the Newton corrector's (None: not tried)
     notes: list = field(default_factory=list)
     time_s: float = 0.0
     predictor_time_s: float = 0.0
@@ -268,7 +414,7 @@ class StepRecord:
                 "intermediate_steps": list(self.intermediate_steps),
                 "took_intermediate_steps": bool(self.intermediate_steps),
                 "halvings": self.halvings, "active_set_changed": self.active_set_changed,
-                "corrector": self.corrector,
+                "corrector": self.corrector, "newton_iterations": self.newton_iterations,
                 "prediction_distance": self.prediction_distance, "notes": list(self.notes),
                 "time_s": self.time_s, "predictor_time_s": self.predictor_time_s}
 
@@ -298,14 +444,24 @@ class Continuation:
         How often the step may be halved before giving up (the caller then solves cold).
     active_tol : float
         |multiplier| above which a row or bound counts as active (tangent, active sets).
+    corrector : {'ipopt', 'newton'}
+        'newton': first Newton's method on the KKT equations of the neighbour's active set
+        from the prediction (:func:`newton_on_active_set`, at most ``max_newton_iterations``
+        steps), accepted only where it converges to a KKT point of the NLP; elsewhere, and
+        always with 'ipopt', Ipopt from the prediction.
     """
 
     def __init__(self, nlp, solver_options: dict | None = None, jit=False, jit_cache=None,
                  jit_flags=("-O1",), predictor: str = "tangent",
                  max_corrector_iterations: int = 10, max_halvings: int = 1,
-                 active_tol: float = 1e-6):
+                 active_tol: float = 1e-6, corrector: str = "ipopt",
+                 max_newton_iterations: int = NEWTON_MAX_ITERATIONS):
         if predictor not in ("auto", "tangent", "secant", "zeroth-order"):
             raise ValueError(f"unknown predictor {predictor!r}")
+        if corrector not in CORRECTORS:
+            raise ValueError(f"unknown corrector {corrector!r}")
+        self.corrector = corrector
+        self.max_newton_iterations = int(max_newton_iterations)
         self.nlp = nlp
         self.solver_options = dict(solver_options or {})
         self.jit, self.jit_cache, self.jit_flags = jit, jit_cache, tuple(jit_flags)
@@ -388,12 +544,35 @@ class Continuation:
         base = PrimalDual.of(start)
         c0 = base.c.copy()
         point, sol_here, s, h = base, start, 0.0, 1.0
+        first_prediction = None
+        if self.corrector == "newton" and self.newton_applies():
+            self._note = ""
+            tp = time.perf_counter()
+            first_prediction = self.predict(base, c_target)
+            rec.predictor_time_s += time.perf_counter() - tp
+            if self._note:
+                rec.notes.append(self._note)
+            sol = self.newton(base, first_prediction[0], rec)
+            if sol is not None:
+                rec.predictor = first_prediction[1]
+                rec.method, rec.corrector = "newton", "newton"
+                rec.prediction_distance = PrimalDual.of(sol).distance(first_prediction[0])
+                a1 = active_set_of(nlp, sol.multipliers["lam_x"], sol.multipliers["lam_g"],
+                                   self.active_tol)
+                rec.active_set_changed = not active_set_of(
+                    nlp, base.lam_x, base.lam_g, self.active_tol).same_as(a1)
+                self.previous = base
+                rec.time_s = time.perf_counter() - t0
+                return sol, rec
         while s < 1.0 - 1e-12:
             h = min(h, 1.0 - s)
             c_next = c0 + (s + h) * (c_target - c0)
             self._note = ""
             tp = time.perf_counter()
-            pred, how = self.predict(point, c_next)
+            if first_prediction is not None and s == 0.0 and h == 1.0:
+                pred, how = first_prediction      # the Newton corrector's, not recomputed
+            else:
+                pred, how = self.predict(point, c_next)
             rec.predictor_time_s += time.perf_counter() - tp
             if self._note:
                 rec.notes.append(self._note)
@@ -446,6 +625,38 @@ class Continuation:
         a1 = active_set_of(nlp, point.lam_x, point.lam_g, self.active_tol)
         rec.active_set_changed = not a0.same_as(a1)
         return sol_here, rec
+
+    def newton_applies(self) -> bool:
+        """Whether the Newton corrector can make this NLP's Solution (a single-phase
+        collocation NLP; a multi-phase one is corrected by Ipopt)."""
+        return isinstance(self.nlp, CollocationNLP)
+
+    def newton(self, start: PrimalDual, pred: PrimalDual, rec: StepRecord) -> Solution | None:
+        """The Newton corrector (:func:`newton_on_active_set`) from ``pred``: iterated to the
+        polish's tolerance (``tol`` × ``POLISH_FACTOR``), accepted at the problem's ``tol``
+        where rounding stops it short of that (the point is polished no further); its
+        iterations and, where it is not accepted, why, go into ``rec``. The accepted point as
+        a Solution (its ``iterations``: the Newton iterations), or None."""
+        t0 = time.perf_counter()
+        tol = float(self.solver_options.get("tol", 1e-8))
+        out = newton_on_active_set(self.nlp, self._funs(), start, pred, tol,
+                                   max_iter=self.max_newton_iterations,
+                                   active_tol=self.active_tol, target=tol * POLISH_FACTOR)
+        rec.newton_iterations = out.iterations
+        rec.iterations += out.iterations
+        if out.point is None:
+            rec.notes.append(f"Newton corrector not accepted after {out.iterations} "
+                             f"iterations: {out.reason}; Ipopt from the prediction")
+            return None
+        p = out.point
+        res = {"x": p.w, "g": out.g, "lam_x": p.lam_x, "lam_g": p.lam_g}
+        stats = {"return_status": "Solve_Succeeded", "success": True,
+                 "iter_count": out.iterations}
+        sol = Solution.from_nlp(self.nlp, res, stats, p.c, build_s=self.nlp.build_s,
+                                solve_s=time.perf_counter() - t0)
+        sol.messages.append(f"corrected by Newton's method on the KKT equations "
+                            f"({out.iterations} iterations, KKT residual {out.residual:.1e})")
+        return sol
 
     def polish(self, sol: Solution) -> tuple[Solution, int]:
         """The converged ``sol`` corrected once more, from its own primal-dual point

@@ -136,6 +136,10 @@ class SweepSpec(_Strict):
         description="field path → 'start:stop:step' (inclusive) or a list of values")
     together: bool = Field(False, description="vary the fields together (point k takes value k "
                            "of every list, all of one length) instead of over a grid")
+    corrector: Literal["newton", "ipopt"] = Field(
+        "newton", description="how a continued point (an optimal flight) is corrected from "
+        "its prediction: newton (Newton's method on the KKT equations of the neighbour's "
+        "active set, Ipopt where it is not accepted; docs/CONTINUATION.md) or ipopt")
 
     @model_validator(mode="before")
     @classmethod

@@ -94,6 +94,20 @@ def test_cli_rejects_bad_vary_with_exit_2_and_one_line(vary, tmp_path, capsys):
     assert not out.exists()                          # nothing written
 
 
+def test_a_bad_corrector_is_refused_with_exit_2_and_one_line_naming_the_field(tmp_path,
+                                                                               capsys):
+    src = tmp_path / "bad-corrector.yaml"
+    src.write_text("extends: hubbard1989-optimal\nsweep:\n  corrector: nweton\n  vary:\n"
+                   "    takeoff.vx: '22:23:0.5'\n")
+    out = tmp_path / "sweep"
+    code = cli.main(["sweep", str(src), "--out", str(out), "-q"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1 and err.startswith("ski-ocp: error:")
+    assert str(src) in err and "sweep.corrector" in err and "'newton' or 'ipopt'" in err
+    assert not out.exists()
+
+
 # --------------------------------------------------------------------------- solving
 def test_small_sweep_distance_rises_with_vx_and_warm_starts(reference):
     rows = reference.rows

@@ -17,7 +17,14 @@ from ski_ocp import problems
 from ski_ocp.jumper.optimal_flight import OptimalFlight
 from ski_ocp.jumper.statements import ipopt_options, takeoff_constants
 from ski_ocp.jumper.tables import distance_of
-from ski_ocp.ocp.continuation import Continuation, PrimalDual, _tangent_system, kkt_tangent
+from ski_ocp.ocp.continuation import (
+    NEWTON_MAX_ITERATIONS,
+    Continuation,
+    PrimalDual,
+    _tangent_system,
+    active_set_of,
+    kkt_tangent,
+)
 
 
 @pytest.fixture(scope="module")
@@ -121,3 +128,56 @@ def test_a_step_too_long_for_the_corrector_is_halved_and_ends_at_the_cold_optimu
     assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
         distance_of(fl.jumper, fl.hill, cold), abs=1e-6)
     assert sol.final_time == pytest.approx(cold.final_time, abs=1e-6)
+
+
+@pytest.fixture(scope="module")
+def vx23(flight):
+    """The cold optimum at vx = 23 m/s, a point of sweep-takeoff-vx (22 ... 26 by 0.5)."""
+    fl, _ = flight
+    sol, _ = fl.solve(takeoff=replace(fl.takeoff, vx=23.0))
+    assert sol.success
+    return sol
+
+
+def test_the_newton_corrector_lands_on_the_cold_optimum_at_sweep_points(flight, vx23):
+    # the next points of sweep-takeoff-vx, each from the last: Newton's method on the KKT
+    # equations of the neighbour's active set, accepted, is the cold Ipopt optimum there
+    fl, _ = flight
+    cont = _continuation(fl, predictor="auto", corrector="newton")
+    prev = vx23
+    for vx in (23.5, 24.0, 24.5):
+        sol, rec = cont.step(prev, _constants(fl, cont, vx))
+        assert sol is not None and sol.success, rec.notes
+        assert rec.method == "newton" and rec.corrector == "newton", rec.notes
+        assert rec.iterations == rec.newton_iterations == sol.iterations
+        assert 1 <= rec.newton_iterations <= NEWTON_MAX_ITERATIONS
+        cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=vx))
+        assert cold.success
+        assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
+            distance_of(fl.jumper, fl.hill, cold), abs=1e-6)
+        assert sol.final_time == pytest.approx(cold.final_time, abs=1e-6)
+        assert sol.constraint_violation <= 1e-6
+        for a, b in zip(_sign_pattern(sol, 1e-3), _sign_pattern(cold, 1e-3)):
+            strong = (a != 0) | (b != 0)
+            assert np.array_equal(a[strong], b[strong]), vx
+        prev = sol
+
+
+def test_the_newton_corrector_falls_back_to_ipopt_where_the_active_set_changes(flight, vx23):
+    # 3 m/s at once: the optimum's active set at 26 m/s is not vx 23's, Newton's point on
+    # vx 23's (or the few changes it may make) is refused and Ipopt corrects the prediction
+    fl, _ = flight
+    cont = _continuation(fl, predictor="tangent", corrector="newton")
+    start = PrimalDual.of(vx23)
+    sol, rec = cont.step(vx23, _constants(fl, cont, 26.0))
+    assert rec.newton_iterations is not None and rec.newton_iterations >= 1
+    assert rec.method == "ipopt-warm" and rec.corrector != "newton"
+    assert any("Newton corrector not accepted" in n for n in rec.notes), rec.notes
+    assert sol is not None and sol.success, rec.notes
+    end = PrimalDual.of(sol)
+    assert not active_set_of(fl.nlp, start.lam_x, start.lam_g).same_as(
+        active_set_of(fl.nlp, end.lam_x, end.lam_g))
+    assert rec.iterations > rec.newton_iterations          # Ipopt's iterations added
+    cold, _ = fl.solve(takeoff=replace(fl.takeoff, vx=26.0))
+    assert distance_of(fl.jumper, fl.hill, sol) == pytest.approx(
+        distance_of(fl.jumper, fl.hill, cold), abs=1e-6)

@@ -20,7 +20,7 @@ from ski_ocp.results.tables import csv_text, with_phases
 # successful attempt into the point's record
 STEP_FIELDS = ("method", "predictor", "prediction_distance", "intermediate_steps",
                "took_intermediate_steps", "halvings", "active_set_changed", "predictor_time_s",
-               "corrector")
+               "corrector", "newton_iterations")
 
 
 def _generic_point(problem):
@@ -68,10 +68,11 @@ class ChainRun:
     """One chain of neighbouring points solved in order (the worker side).
 
     ``task``: the out folder, the points (key, values, problem data, hash), the keys to skip
-    (already finished), ``continuation`` (default True) and the jumper's ``predictor``. A
-    point starts from the last converged point (``last``); a point that fails from there and
-    cold waits (``pending``) for its other neighbour and is retried from it once, or is given
-    up when that one fails too. Every finished point is written at once (``emit``).
+    (already finished), ``continuation`` (default True) and the jumper's ``predictor`` and
+    ``corrector``. A point starts from the last converged point (``last``); a point that
+    fails from there and cold waits (``pending``) for its other neighbour and is retried from
+    it once, or is given up when that one fails too. Every finished point is written at once
+    (``emit``).
     """
 
     def __init__(self, task: dict, on_point=None):
@@ -79,7 +80,8 @@ class ChainRun:
         self.entries = task["points"]
         self.skip = set(task.get("skip", ()))
         self.continuation = task.get("continuation", True)
-        self.options = {"predictor": task.get("predictor", "auto")}
+        self.options = {"predictor": task.get("predictor", "auto"),
+                        "corrector": task.get("corrector", "newton")}
         self.chains = {}     # kind -> chain object, built on first use (app/sports.py)
         self.on_point = on_point
         self.records: list[dict] = []

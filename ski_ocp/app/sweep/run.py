@@ -27,6 +27,7 @@ from ski_ocp.app.sweep.plan import Point, SweepPlan, plan_sweep, split_chains
 from ski_ocp.app.sweep.plots import plot_sweep
 from ski_ocp.app.sweep.points import points_dir, read_point, write_point
 from ski_ocp.errors import InputError, Interrupted
+from ski_ocp.problems.schema_common import SweepSpec
 from ski_ocp.results.store import WRITTEN_BY, check_target
 from ski_ocp.results.tables import dumps, jsonable, write_atomic
 
@@ -41,11 +42,18 @@ def _tasks(plan: SweepPlan, chains: list[list[Point]], skip: set) -> list[dict]:
             for ch in chains]
 
 
+def sweep_corrector(problem) -> str:
+    """The corrector of a problem's continued sweep points: its ``sweep.corrector``."""
+    spec = getattr(problem, "sweep", None)
+    return getattr(spec, "corrector", None) or SweepSpec.model_fields["corrector"].default
+
+
 def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
               resume: bool = False, figures: bool = True, sensitivity: bool = True,
               show_progress: bool = False, continuation: bool = True,
               connect_timeout: float = 20.0, formats=None,
-              predictor: str = "auto", branch_check: bool = True) -> SweepResult:
+              predictor: str = "auto", branch_check: bool = True,
+              corrector: str | None = None) -> SweepResult:
     """Solve every point of the plan (skipping finished ones with ``resume``), then write
     summary.csv, figures, the chain's studies (e.g. sensitivity.json) and README.md into
     ``plan.out``. ``continuation=False`` solves every point cold and ``sensitivity=False``
@@ -53,6 +61,9 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
     predicts (optimal flights) is predicted from its neighbour: 'auto' (the default: the
     secant on a line of points, else the KKT tangent), 'tangent', 'secant', 'zeroth-order',
     or 'none' (Ipopt from the neighbour's primal point); see ``ocp/continuation.py``.
+    ``corrector``: how a predicted point is corrected, 'newton' (Newton's method on the KKT
+    equations of the neighbour's active set, Ipopt where that is not accepted) or 'ipopt';
+    None: the problem's ``sweep.corrector``.
     ``branch_check`` (default True): each continued end of a chain is compared with a cold
     solve there and the chain restarted where it followed a worse branch (docs/CONTINUATION.md,
     "The best branch")."""
@@ -117,6 +128,7 @@ def run_sweep(plan: SweepPlan, workers: int = 1, scheduler: str | None = None,
             for t in tasks:
                 t["continuation"] = continuation
                 t["predictor"] = predictor
+                t["corrector"] = corrector or sweep_corrector(plan.problem)
                 t["branch_check"] = branch_check
             results = executor.run(tasks, poll)
         killed = False
@@ -180,7 +192,8 @@ def run_sweep_cli(args) -> int:
         result = run_sweep(plan, workers=args.workers, scheduler=args.scheduler,
                            resume=args.resume, figures=not args.no_figures,
                            show_progress=show, formats=getattr(args, "format", None),
-                           predictor=getattr(args, "predictor", None) or "auto")
+                           predictor=getattr(args, "predictor", None) or "auto",
+                           corrector=getattr(args, "corrector", None))
     except OSError as exc:   # a full disk, a folder made read-only meanwhile: finished points stay
         raise InputError(f"cannot write the sweep: {exc.strerror or exc}", file=plan.out,
                          field="--out") from None
