@@ -237,6 +237,7 @@ JUMPER = Sport(
     bench="ski_ocp.jumper.bench",
     chains=(SweepChain("jumper-optimal", ("optimal",), "ski_ocp.jumper.sweep:JumperChain",
                        options=("predictor", "corrector"),
+                       point_fields="ski_ocp.jumper.sweep:POINT_FIELDS",
                        studies=(SweepStudy("wind_study", "ski_ocp.jumper.sweep_outputs:wind",
                                            readme="ski_ocp.jumper.sweep_outputs:wind_readme"),
                                 SweepStudy("sensitivity",

@@ -40,6 +40,11 @@ PUBLISHED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
 NLP_CONSTANT_SECTIONS = ("takeoff", "wind")
 
 
+# the extra summary.csv columns of an optimal-flight sweep: the Newton corrector's iterations
+# (of the point's ``iterations``; empty where it was not tried) and the point's CPU time
+POINT_FIELDS = ("newton_iterations", "solve_cpu_s")
+
+
 def point_constants(flight: OptimalFlight, setup: JumperSetup) -> dict:
     """The NLP constants of a point ({name: value}): the take-off's initial state q0, qd0 and
     the wind's station values."""
@@ -104,7 +109,7 @@ class JumperChain:
 
     def attempt(self, problem, data, guess, label):
         """One solve; returns (Solution | None, attempt record, numbers)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         setup = self.setup_of(problem)
         flight = self.flight_for(setup, data)
         takeoff, wind = setup.takeoff, setup.wind
@@ -131,6 +136,7 @@ class JumperChain:
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": iterations, "solve_time_s": time.perf_counter() - t0,
+               "solve_cpu_s": time.process_time() - c0,
                "guess_used": info.get("guess_used"), "polish_iterations": polish_iterations}
         if step is not None:
             rec.update({"iterations": step.iterations,

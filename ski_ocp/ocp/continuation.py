@@ -297,7 +297,8 @@ def newton_on_active_set(nlp, funs, start: PrimalDual, pred: PrimalDual, tol: fl
     residual, max-norms) and then no row or bound is violated and
     no multiplier is of the wrong sign: a KKT point of the NLP itself, which is what Ipopt
     converges to from near it. Stopped, not accepted, after ``max_iter`` Newton steps (each
-    one evaluation of the KKT system and one linear solve), when the residual grows a
+    one evaluation of the KKT system and one linear solve), when the first step from the
+    prediction does not lower the residual (the prediction is too far), when it grows a
     thousandfold, or when two steps on one active set have not halved it."""
     kkt = _tangent_system(nlp, funs)
     act = active_set_of(nlp, start.lam_x, start.lam_g, active_tol)
@@ -331,7 +332,8 @@ def newton_on_active_set(nlp, funs, start: PrimalDual, pred: PrimalDual, tol: fl
                         np.max(np.abs(r[nw:]), initial=0.0)))
         history.append((it, res))
         if not np.isfinite(res) or (first is not None and res > 1e3 * max(first, 1.0)) or (
-                since_change >= 2 and res > 0.5 * first):
+                since_change >= 2 and res > 0.5 * first) or (
+                it == 1 and changes == 0 and res >= history[0][1]):
             return result(None, None, "Newton's iterates diverge")
         first = res if first is None else first
         since_change += 1

@@ -126,6 +126,32 @@ def test_small_sweep_distance_rises_with_vx_and_warm_starts(reference):
     assert np.allclose([float(r["distance_m"]) for r in disk], d, rtol=1e-9)
 
 
+def test_continued_points_say_which_corrector_found_them(reference):
+    # the default corrector: Newton's method first (its iterations counted), Ipopt where its
+    # point is not taken
+    warm = [r for r in reference.rows if r["start"] == "warm"]
+    assert warm
+    for r in warm:
+        assert r["newton_iterations"] is not None and r["newton_iterations"] >= 1
+        assert r["method"] in ("newton", "ipopt-warm")
+        if r["method"] == "newton":
+            assert r["iterations"] == r["newton_iterations"]
+        else:
+            assert r["iterations"] > r["newton_iterations"]
+
+
+def test_the_sweeps_corrector_field_chooses_ipopt(tmp_path, coarse):
+    src = tmp_path / "ipopt-corrector.yaml"
+    src.write_text("extends: hubbard1989-optimal\nsweep:\n  corrector: ipopt\n  vary:\n"
+                   "    takeoff.vx: '23.5,24'\n")
+    plan = plan_sweep(src, overrides=coarse("jumper"), out=tmp_path / "sweep")
+    rows = run_sweep(plan, workers=1, figures=False, sensitivity=False,
+                     branch_check=False).rows
+    warm = [r for r in rows if r["start"] == "warm"]
+    assert len(warm) == 1 and warm[0]["success"]
+    assert warm[0]["newton_iterations"] is None and warm[0]["method"] == "ipopt-warm"
+
+
 def test_two_workers_give_the_same_numbers_as_one(reference, tmp_path, coarse):
     plan = plan_sweep("hubbard1989-optimal", vary=[VX], overrides=coarse("jumper"), out=tmp_path)
     res = run_sweep(plan, workers=2, figures=False, sensitivity=False)

@@ -8,8 +8,10 @@ The sweeps and the solver comparison are the sports' (their bench modules'
 ``CONTINUATION_SWEEPS``, ``QUICK_CONTINUATION_SWEEPS``, ``SOLVER_PROBLEMS`` and ``solvers``).
 
 For each sweep and each way of starting a point (``none``: Ipopt from the neighbour's primal
-point, the default; ``tangent``: the KKT-tangent prediction corrected by Ipopt; ``auto``: the
-secant on a line of points, else the tangent; ``cold``: every point from the rigid flight)
+point; ``tangent``: the KKT-tangent prediction; ``auto``: the secant on a line of points, else
+the tangent, the default; both corrected by Newton's method on the neighbour's active set,
+Ipopt where that is not accepted, or with ``/ipopt`` by Ipopt alone; ``cold``: every point
+from the rigid flight)
 it runs the sweep serially and, for the chained ways, with 2
 workers, and reports points per second, the iterations of the warm points (median, max), the
 share of points solved without a cold fallback and the mean solve time of cold and warm points.
@@ -37,12 +39,18 @@ from ski_ocp.results.tables import dumps, write_atomic
 START, END = "<!-- bench:continuation -->", "<!-- /bench:continuation -->"
 
 
+def _median(values):
+    values = [v for v in values if v is not None]
+    return statistics.median(values) if values else None
+
+
 def _stats(rows, wall, first_keys) -> dict:
     ok = [r for r in rows if r.get("success")]
     warm = [r for r in ok if r["key"] not in first_keys and r.get("start") != "cold"]
     chained = [r for r in rows if r["key"] not in first_keys]
     its = [int(r["iterations"]) for r in warm if r.get("iterations") is not None]
     cold = [r for r in ok if r.get("start") == "cold"]
+    newton = [r for r in warm if r.get("method") == "newton"]
     return {"points": len(rows), "solved": len(ok), "wall_s": wall,
             "points_per_s": len(rows) / wall if wall > 0 else None,
             "warm_points": len(warm),
@@ -55,23 +63,38 @@ def _stats(rows, wall, first_keys) -> dict:
             "median_solve_s_warm": statistics.median([r["solve_time_s"] for r in warm])
             if warm else None,
             "mean_solve_s_cold": statistics.mean([r["solve_time_s"] for r in cold])
-            if cold else None}
+            if cold else None,
+            "median_solve_s_cold": statistics.median([r["solve_time_s"] for r in cold])
+            if cold else None,
+            "median_cpu_s_warm": _median([r.get("solve_cpu_s") for r in warm]),
+            "median_cpu_s_cold": _median([r.get("solve_cpu_s") for r in cold]),
+            "newton_points": len(newton),
+            "warm_iterations": its,
+            "warm_methods": [r.get("method") for r in warm]}
+
+
+METHODS = ("none", "auto", "auto/ipopt", "tangent", "cold")
 
 
 def bench_sweep_methods(problem, vary, overrides=(), workers=(1, 2),
-                        methods=("none", "auto", "tangent", "cold"), out=None,
-                        tag="") -> list[dict]:
-    """One sweep run per (method, workers); returns a row of numbers per run."""
+                        methods=METHODS, out=None, tag="") -> list[dict]:
+    """One sweep run per (method, workers); returns a row of numbers per run. A method is a
+    predictor (``auto``, ``tangent``, ``none``: no path-following), ``cold``, or
+    ``PREDICTOR/CORRECTOR`` (e.g. ``auto/ipopt``; the corrector of a predictor alone is the
+    sweep's default, Newton)."""
     rows = []
     base = Path(out or tempfile.mkdtemp(prefix="bench-continuation-"))
     for method in methods:
+        predictor, _, corrector = method.partition("/")
         for n in (workers if method != "cold" else (1,)):
             plan = plan_sweep(problem, vary=[vary] if vary else None,
-                              overrides=list(overrides), out=base / f"{tag}{method}-{n}")
+                              overrides=list(overrides),
+                              out=base / f"{tag}{method.replace('/', '-')}-{n}")
             t0 = time.perf_counter()
             res = run_sweep(plan, workers=n, figures=False, sensitivity=False,
                             continuation=method != "cold",
-                            predictor=method if method != "cold" else "none")
+                            predictor=predictor if method != "cold" else "none",
+                            corrector=corrector or None)
             wall = time.perf_counter() - t0
             firsts = set() if method == "cold" else {
                 ch[0].key for ch in split_chains(plan.points, n)}
@@ -102,14 +125,18 @@ def markdown(rows: list[dict], note: str, solvers: list[dict] | None = None) -> 
              f"`python -m ski_ocp.app.bench.continuation` — {os.cpu_count()} CPU(s), Python "
              f"{platform.python_version()}. {note} Methods: `auto` (the default) the secant "
              "where the last two points lie on the line, else the KKT tangent, corrected by "
-             "Ipopt from the predicted point, `tangent` always the tangent, `none` Ipopt from "
-             "the neighbour's primal point (`--predictor none`), `cold` every point from the "
-             "rigid flight. Warm points: every point but each chain's first.",
+             "Newton's method on the KKT equations of the neighbour's active set (Ipopt where "
+             "that is not accepted), `auto/ipopt` the same prediction corrected by Ipopt "
+             "(`--corrector ipopt`), `tangent` always the tangent, `none` Ipopt from the "
+             "neighbour's primal point (`--predictor none`), `cold` every point from the "
+             "rigid flight. Warm points: every point but each chain's first; their iterations "
+             "count Newton's (one linear solve each) and Ipopt's alike.",
              "",
              "| sweep | method | workers | points | wall [s] | points/s | warm it. median | "
-             "warm it. max | without cold fallback | with intermediate steps | warm solve "
-             "median [s] | cold solve mean [s] |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "warm it. max | Newton points | without cold fallback | with intermediate steps "
+             "| warm solve median [s] | cold solve mean [s] | warm CPU median [s] | cold CPU "
+             "median [s] |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
         sweep = r["problem"] + ("" if r["vary"].startswith("(") else f" {r['vary']}") \
             + (f" {' '.join(r['overrides'])}" if r["overrides"] else "")
@@ -117,10 +144,12 @@ def markdown(rows: list[dict], note: str, solvers: list[dict] | None = None) -> 
         lines.append(
             f"| {sweep} | {r['method']} | {r['workers']} | {r['points']} | "
             f"{r['wall_s']:.1f} | {_f(r['points_per_s'], '.2f')} | "
-            f"{_f(r['median_iterations_warm'], '.0f')} | {_f(r['max_iterations_warm'], 'd')} | "
+            f"{_f(r['median_iterations_warm'], 'g')} | {_f(r['max_iterations_warm'], 'd')} | "
+            f"{r.get('newton_points', 0)} | "
             f"{'—' if share is None else f'{100 * share:.0f} %'} | "
             f"{r['intermediate_steps_points']} | {_f(r['median_solve_s_warm'], '.3f')} | "
-            f"{_f(r['mean_solve_s_cold'], '.3f')} |")
+            f"{_f(r['mean_solve_s_cold'], '.3f')} | {_f(r.get('median_cpu_s_warm'), '.3f')} | "
+            f"{_f(r.get('median_cpu_s_cold'), '.3f')} |")
     if solvers:
         lines += ["", "Fatrop against Ipopt on the same NLP (`solver.name: fatrop`), from the "
                   "rigid-flight guess, median of the timed solves after one that compiles:", "",
@@ -152,21 +181,38 @@ def main(argv=None) -> int:
                     "sweeps: a check that the benchmark runs, not its numbers")
     ap.add_argument("--report", default="results/BENCH.md")
     ap.add_argument("--out", default=None, help="folder for the sweeps (default a temp dir)")
+    ap.add_argument("--sweep", metavar="PROBLEM[:PATH=START:STOP:STEP]", action="append",
+                    help="only this sweep (repeatable; default the sports' benchmark sweeps)")
+    ap.add_argument("--methods", default=",".join(METHODS),
+                    help=f"comma-separated methods (default {','.join(METHODS)})")
+    ap.add_argument("--workers", default="1,2", help="comma-separated worker counts")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of every configuration, "
+                    "interleaved (the table gives each run)")
+    ap.add_argument("--no-solvers", action="store_true", help="skip Fatrop against Ipopt")
     a = ap.parse_args(argv)
     cases = _cases()
-    sweeps = [sw for m in cases
-              for sw in (m.QUICK_CONTINUATION_SWEEPS if a.quick else m.CONTINUATION_SWEEPS)]
+    if a.sweep:
+        sweeps = [(sw.split(":", 1)[0], sw.split(":", 1)[1] if ":" in sw else None)
+                  for sw in a.sweep]
+    else:
+        sweeps = [sw for m in cases
+                  for sw in (m.QUICK_CONTINUATION_SWEEPS if a.quick else m.CONTINUATION_SWEEPS)]
     overrides = ["transcription.intervals=20"] if a.quick else []
+    methods = tuple(m for m in a.methods.split(",") if m)
+    workers = tuple(int(n) for n in a.workers.split(",") if n)
     rows = []
-    for i, (problem, vary) in enumerate(sweeps):
-        rows += bench_sweep_methods(problem, vary, overrides, out=a.out, tag=f"{i}-")
+    for k in range(a.repeat):
+        for i, (problem, vary) in enumerate(sweeps):
+            rows += bench_sweep_methods(problem, vary, overrides, workers=workers,
+                                        methods=methods, out=a.out, tag=f"{k}-{i}-")
     load = os.getloadavg()[0]
     note = ("Quick run (coarse mesh): not the benchmark's numbers." if a.quick else
             "Default mesh (LGR 3, 60 intervals); one run per configuration.") + \
         f" Load average {load:.1f} when it started (other jobs share the CPUs)."
-    solvers = [row for m in cases if hasattr(m, "solvers")
-               for row in m.solvers(m.SOLVER_PROBLEMS[:1] if a.quick else m.SOLVER_PROBLEMS,
-                                    overrides, repeat=1 if a.quick else 3)]
+    solvers = [] if a.no_solvers else [
+        row for m in cases if hasattr(m, "solvers")
+        for row in m.solvers(m.SOLVER_PROBLEMS[:1] if a.quick else m.SOLVER_PROBLEMS,
+                             overrides, repeat=1 if a.quick else 3)]
     section = markdown(rows, note, solvers)
     report = Path(a.report)
     write_section(report, section)

@@ -278,7 +278,7 @@ class ChainRun:
         rec.update(success=True, status=att["status"], start=att["start"],
                    iterations=att["iterations"], solve_time_s=att["solve_time_s"],
                    guess_used=att.get("guess_used"), **numbers)
-        rec.update({k: att[k] for k in STEP_FIELDS if k in att})
+        rec.update({k: att[k] for k in STEP_FIELDS + ("solve_cpu_s",) if k in att})
         return rec, csv, sol
 
     def _guess_of(self, src, kind):
