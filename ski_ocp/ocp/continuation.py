@@ -5,12 +5,15 @@ A sweep point differs from its neighbour only in constants c of one built NLP (t
 velocity, wind, ...). The converged neighbour (w, lam) is a KKT point; differentiating the KKT
 equations of its active set gives the tangent d(w, lam)/dc (:func:`kkt_tangent`), so the
 *predictor* is  (w, lam) + tangent · Δc  (first order; the secant through the last two points
-where the tangent cannot be computed). The *corrector* is Ipopt started from the predicted
-primal-dual point with the barrier parameter and the bound pushes at the optimum's order
-(``WARM_IPOPT``). *Step control*: a corrector that fails or needs many iterations means the
-step crossed too much (typically a change of active set); the step is halved and the path
-followed through intermediate points, which the record lists. A cold solve is left to the
-caller (it knows the sport's cold guess).
+where the tangent cannot be computed). The *corrector* is Newton's method on the KKT
+equations of the neighbour's active set, corrected after every step where the iterate shows
+it wrong (:func:`newton_on_active_set`; ``corrector='newton'``), its point taken only where it
+is a KKT point of the NLP; otherwise, and with ``corrector='ipopt'``, Ipopt started from the
+predicted primal-dual point with the barrier parameter and the bound pushes at the optimum's
+order (``WARM_IPOPT``). *Step control* (Ipopt's): a corrector that fails or needs many
+iterations means the step crossed too much (typically a change of active set); the step is
+halved and the path followed through intermediate points, which the record lists. A cold
+solve is left to the caller (it knows the sport's cold guess).
 """
 
 from __future__ import annotations
@@ -49,8 +52,8 @@ CORRECTORS = ("newton", "ipopt")
 NEWTON_MAX_ITERATIONS = 6
 
 # the backward error a Newton step's linear solve is refined to: an inexact step still
-# converges (the residual is evaluated exactly), and the last refinements of the tangent's
-# 1e-16 are a third of a step's time
+# converges (the residual is evaluated exactly), so the tangent's refinement to rounding
+# level would only add triangular solves
 NEWTON_BACKWARD_ERROR = 1e-10
 
 # the tolerance a sweep point is corrected to (:meth:`Continuation.polish`), relative to the
