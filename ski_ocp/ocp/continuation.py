@@ -188,7 +188,8 @@ class _TangentSystem:
     def _refined(self, K, vals, rhs, enough: float = 0.0):
         """LU without pivoting in the fixed order, refined until the componentwise backward
         error max |r| / (|K| |x| + |rhs|) stops falling by half a step or reaches ``enough``;
-        the best iterate, or None where even that stays above ``backward_error``."""
+        the best iterate, or None where even that stays above ``backward_error`` (or
+        ``enough``, if larger)."""
         Kp = sp.csc_matrix((vals[self.p_values], self.p_indices, self.p_indptr),
                            shape=(self.n, self.n))
         try:
@@ -212,7 +213,7 @@ class _TangentSystem:
             previous = omega
             if step < self.max_refinements:
                 x = x + lu.solve(r[order])[inverse]
-        return best_x if best <= self.backward_error else None
+        return best_x if best <= max(self.backward_error, enough) else None
 
     def _pivoted(self, K, vals, rhs):
         """MUMPS' LU with pivoting (scipy's SuperLU where casadi has no MUMPS)."""

@@ -53,7 +53,8 @@ def chain_of(tmp_path, monkeypatch):
     def run(fails, continuation=True, skip=(), branch_check=False, scripted=None):
         scripted = scripted or ScriptedChain(fails)
         # the registry (app/sports.py) builds the jumper's chain from this name
-        monkeypatch.setattr(jumper_sweep, "JumperChain", lambda predictor="auto": scripted)
+        monkeypatch.setattr(jumper_sweep, "JumperChain",
+                            lambda predictor="auto", corrector="newton": scripted)
         keys = {p.key for p in plan.points}
         task = _tasks(plan, [plan.points], {k for k in keys
                                             if any(k.endswith(f"={v:g}") for v in skip)})[0]
