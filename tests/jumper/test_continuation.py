@@ -144,6 +144,8 @@ def test_the_newton_corrector_lands_on_the_cold_optimum_at_sweep_points(flight, 
     # equations of the neighbour's active set, accepted, is the cold Ipopt optimum there
     fl, _ = flight
     cont = _continuation(fl, predictor="auto", corrector="newton")
+    system = _tangent_system(fl.nlp, cont._funs())
+    fallbacks = system.fallbacks
     prev = vx23
     for vx in (23.5, 24.0, 24.5):
         sol, rec = cont.step(prev, _constants(fl, cont, vx))
@@ -161,6 +163,8 @@ def test_the_newton_corrector_lands_on_the_cold_optimum_at_sweep_points(flight, 
             strong = (a != 0) | (b != 0)
             assert np.array_equal(a[strong], b[strong]), vx
         prev = sol
+    # every Newton step was solved by the refined unpivoted LU, none by the pivoted fallback
+    assert system.fallbacks == fallbacks
 
 
 def test_the_newton_corrector_falls_back_to_ipopt_where_the_active_set_changes(flight, vx23):
