@@ -51,10 +51,12 @@ CORRECTORS = ("newton", "ipopt")
 # over
 NEWTON_MAX_ITERATIONS = 6
 
-# the backward error a Newton step's linear solve is refined to: an inexact step still
-# converges (the residual is evaluated exactly), so the tangent's refinement to rounding
-# level would only add triangular solves
-NEWTON_BACKWARD_ERROR = 1e-10
+# the backward error a Newton step's linear solve is refined to, and the largest taken where
+# the refinement stalls: an inexact step still converges (the residual is evaluated exactly,
+# and the corrector stops where it does not fall), so the tangent's refinement to rounding
+# level would only add triangular solves, and its pivoted fallback (MUMPS' analysis and
+# factorisation, 0.25 s at 60 intervals: seven Newton steps) is not worth a step's last digits
+NEWTON_BACKWARD_ERROR = (1e-10, 1e-6)
 
 # the tolerance a sweep point is corrected to (:meth:`Continuation.polish`), relative to the
 # problem's: measured on hubbard1989-optimal at vx 23 (tol 1e-8), distances of a cold and a
@@ -175,21 +177,23 @@ class _TangentSystem:
                                                    1.0), np.where(act_r, -1e-9, -1.0)])
         return vals
 
-    def solve(self, vals, rhs, enough: float = 0.0) -> np.ndarray:
+    def solve(self, vals, rhs, enough: float = 0.0, accept: float = 0.0) -> np.ndarray:
         """K x = rhs for the nonzeros ``vals`` of K; the refinement stops at a backward error
-        of ``enough`` (a Newton step needs less than the tangent's last digits)."""
+        of ``enough`` (a Newton step needs less than the tangent's last digits), and a
+        refinement that stalls above it is taken up to ``accept`` (else, and above
+        ``backward_error``, the pivoted LU solves it)."""
         K = sp.csc_matrix((vals, self.indices, self.indptr), shape=(self.n, self.n))
-        x = self._refined(K, vals, rhs, enough)
+        x = self._refined(K, vals, rhs, enough, accept)
         if x is None:
             self.fallbacks += 1
             x = self._pivoted(K, vals, rhs)
         return x
 
-    def _refined(self, K, vals, rhs, enough: float = 0.0):
+    def _refined(self, K, vals, rhs, enough: float = 0.0, accept: float = 0.0):
         """LU without pivoting in the fixed order, refined until the componentwise backward
         error max |r| / (|K| |x| + |rhs|) stops falling by half a step or reaches ``enough``;
         the best iterate, or None where even that stays above ``backward_error`` (or
-        ``enough``, if larger)."""
+        ``enough`` or ``accept``, the largest)."""
         Kp = sp.csc_matrix((vals[self.p_values], self.p_indices, self.p_indptr),
                            shape=(self.n, self.n))
         try:
@@ -213,7 +217,7 @@ class _TangentSystem:
             previous = omega
             if step < self.max_refinements:
                 x = x + lu.solve(r[order])[inverse]
-        return best_x if best <= max(self.backward_error, enough) else None
+        return best_x if best <= max(self.backward_error, enough, accept) else None
 
     def _pivoted(self, K, vals, rhs):
         """MUMPS' LU with pivoting (scipy's SuperLU where casadi has no MUMPS)."""
@@ -386,7 +390,7 @@ def newton_on_active_set(nlp, funs, start: PrimalDual, pred: PrimalDual, tol: fl
         if it >= max_iter:
             return result(None, None, f"KKT residual {res:.1e} after {it} Newton iterations")
         x = kkt.solve(kkt.reduced(K_full, ActiveSet(rows_side, vars_side)), -r,
-                      NEWTON_BACKWARD_ERROR)
+                      *NEWTON_BACKWARD_ERROR)
         if not np.all(np.isfinite(x)):
             it += 1
             return result(None, None, "singular KKT matrix")
