@@ -131,7 +131,8 @@ class JumperChain:
         if sol.success and (step is None or step.method not in ("failed", "newton")):
             # every point to the same tolerance whatever its start (cold, continued, a saved
             # neighbour after --resume): a resumed sweep is the uninterrupted one. Newton's
-            # point is already a KKT point to the polish's tolerance (ocp/continuation.py).
+            # point is a KKT point of its active set, to the polish's tolerance where rounding
+            # allows (ocp/continuation.py, Continuation.newton): not polished again.
             sol, polish_iterations = self.polisher.polish(sol)
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
