@@ -40,6 +40,11 @@ PUBLISHED_SENSITIVITY = {"delta_vy_mps": 1.1, "delta_distance_m": 7.0,
 NLP_CONSTANT_SECTIONS = ("takeoff", "wind")
 
 
+# the extra summary.csv columns of an optimal-flight sweep: the Newton corrector's iterations
+# (of the point's ``iterations``; empty where it was not tried) and the point's CPU time
+POINT_FIELDS = ("newton_iterations", "solve_cpu_s")
+
+
 def point_constants(flight: OptimalFlight, setup: JumperSetup) -> dict:
     """The NLP constants of a point ({name: value}): the take-off's initial state q0, qd0 and
     the wind's station values."""
@@ -73,10 +78,11 @@ def _guess_from_csv(path: Path):
 class JumperChain:
     """Solves jumper optimal points, reusing one OptimalFlight while only the take-off varies."""
 
-    def __init__(self, predictor: str = "auto"):
+    def __init__(self, predictor: str = "auto", corrector: str = "newton"):
         self.flight, self.signature = None, None
         self._point = (None, None)      # (problem, setup) of the last point attempted
         self.predictor = predictor      # 'none': Ipopt from the neighbour (no path-following)
+        self.corrector = corrector      # 'newton' (Ipopt where it is not accepted) or 'ipopt'
         self.continuation = None
 
     def guess_from_csv(self, path: Path):
@@ -96,14 +102,14 @@ class JumperChain:
             self.flight, self.signature = OptimalFlight(setup), sig
             path = Continuation(self.flight.nlp, ipopt_options(problem), jit=problem.solver.jit,
                                 predictor="tangent" if self.predictor == "none"
-                                else self.predictor)
+                                else self.predictor, corrector=self.corrector)
             self.continuation = None if self.predictor == "none" else path
             self.polisher = path
         return self.flight
 
     def attempt(self, problem, data, guess, label):
         """One solve; returns (Solution | None, attempt record, numbers)."""
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         setup = self.setup_of(problem)
         flight = self.flight_for(setup, data)
         takeoff, wind = setup.takeoff, setup.wind
@@ -122,13 +128,16 @@ class JumperChain:
         else:
             sol, info = flight.solve(takeoff=takeoff, guess=guess, multistart=1, wind=wind)
         iterations, polish_iterations = int(sol.iterations), None
-        if sol.success and (step is None or step.method != "failed"):
+        if sol.success and (step is None or step.method not in ("failed", "newton")):
             # every point to the same tolerance whatever its start (cold, continued, a saved
-            # neighbour after --resume): a resumed sweep is the uninterrupted one
+            # neighbour after --resume): a resumed sweep is the uninterrupted one. Newton's
+            # point is a KKT point of its active set, to the polish's tolerance where rounding
+            # allows (ocp/continuation.py, Continuation.newton): not polished again.
             sol, polish_iterations = self.polisher.polish(sol)
         nums = solution_numbers(jumper, flight.hill, sol)
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": iterations, "solve_time_s": time.perf_counter() - t0,
+               "solve_cpu_s": time.process_time() - c0,
                "guess_used": info.get("guess_used"), "polish_iterations": polish_iterations}
         if step is not None:
             rec.update({"iterations": step.iterations,
@@ -138,6 +147,7 @@ class JumperChain:
                         "took_intermediate_steps": bool(step.intermediate_steps),
                         "halvings": step.halvings, "active_set_changed": step.active_set_changed,
                         "corrector": step.corrector,
+                        "newton_iterations": step.newton_iterations,
                         "predictor_time_s": step.predictor_time_s})
             if step.method == "failed":
                 rec.update(success=False, status="continuation failed",
