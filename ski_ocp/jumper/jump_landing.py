@@ -19,7 +19,12 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from ski_ocp.jumper.activation import strength_of, uses_generators
+from ski_ocp.jumper.activation import (
+    generator_columns,
+    phase_torques,
+    strength_of,
+    uses_generators,
+)
 from ski_ocp.jumper.landing import (
     LandingPhase,
     SnowContact,
@@ -234,14 +239,11 @@ def landing_columns(wj, sol, jumper=None, n: int = 121) -> dict:
     t = np.linspace(0.0, ph.final_time, n)
     Q = np.vstack([np.ravel(ph.sample(k, t)) for k in q_names])
     QD = np.vstack([np.ravel(ph.sample(k, t)) for k in qd_names])
-    if phase.strength is None:
-        T = np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
-    else:
-        a_e = np.asarray(ph.sample("a_ext", t)).reshape(n, -1).T
-        a_f = np.asarray(ph.sample("a_flex", t)).reshape(n, -1).T
-        T = np.array(phase.strength.function(jumper.n_links).map(n)(
-            Q[2:], QD[2:], a_e, a_f)[0].full())
+    acts = {k: np.ravel(ph.sample(k, t)) for k in ph.states if k.startswith("a_")}
+    T = phase_torques(ph, t, Q, QD, acts, phase.strength, u_names)
     cols = jumper_columns(jumper, info.start + t, Q, QD, T)
+    if phase.strength is not None:
+        cols.update(generator_columns(phase.strength, Q, QD, T, acts, jumper.n_links))
     lam = np.asarray(ph.sample("lam", t)).reshape(n, -1).T
     f = ca.Function("snow", [phase.q, phase.lam], [phase.normal_force, phase.tail_moment])
     N, Nc = (np.array(v.full()).ravel() for v in f.map(n)(Q, lam))

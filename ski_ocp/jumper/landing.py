@@ -35,8 +35,9 @@ from dataclasses import dataclass
 import casadi as ca
 import numpy as np
 
+from ski_ocp.jumper.activation import activation_names, fit_activations
 from ski_ocp.jumper.model import Jumper
-from ski_ocp.jumper.strength import Strength, extensor_signs
+from ski_ocp.jumper.strength import DIRECTIONS, Strength, joints_of
 from ski_ocp.ocp import OCP
 
 #: Speed below which friction's direction is smoothed [m/s] (as on the take-off table).
@@ -390,7 +391,8 @@ def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
     form ``q' = v + J^T gamma_c``, ``M v' = Q + J^T lam + friction``, ``C = 0``, ``J v = 0``),
     with friction ``mu N`` and, if the contact has them, the air forces; the joint torques are
     controls within box bounds, or, given a ``strength``, the torque generators' (states
-    ``a_ext``, ``a_flex`` in [0, 1], free at touchdown, their rates the controls). The snow's
+    ``a_<joint>_<ext|flex>`` in [0, 1] named as in the air, their rates the controls; free
+    at a touchdown given here, carried on from the flight by a whole jump's impact map). The snow's
     N >= 0 and its centre of pressure lies on the ski (between the tail and the tip) at every
     point; the knee stays within :data:`KNEE_DEG`. The
     phase starts just after the plastic impact of ``qd_minus`` and ends, at a free time within
@@ -451,12 +453,22 @@ def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
         torques = ca.vertcat(*[ocp.control(n, lb=lo, ub=hi, scale=100.0)
                                for n, (lo, hi) in zip(torque_names, bounds)])
     else:
-        a_e = ocp.state("a_ext", nt, lb=0.0, ub=1.0, init=0.3)
-        a_f = ocp.state("a_flex", nt, lb=0.0, ub=1.0, init=0.0)
-        da_e = ocp.control("da_ext", nt, lb=-activation_rate, ub=activation_rate, scale=10.0)
-        da_f = ocp.control("da_flex", nt, lb=-activation_rate, ub=activation_rate, scale=10.0)
-        ocp.set_der(a_e, da_e)
-        ocp.set_der(a_f, da_f)
+        # one activation state a_<joint>_<ext|flex> per generator, named as in the air
+        # (ski_ocp.jumper.activation), so that a whole jump's impact map carries them on
+        acts, rates = {}, {}
+        for j in joints_of(ch.n):
+            for d in DIRECTIONS:
+                acts[f"{j}_{d}"] = ocp.state(f"a_{j}_{d}", lb=0.0, ub=1.0,
+                                             init=0.3 if d == "ext" else 0.0)
+        for j in joints_of(ch.n):
+            for d in DIRECTIONS:
+                rates[f"{j}_{d}"] = ocp.control(f"da_{j}_{d}", lb=-activation_rate,
+                                                ub=activation_rate, scale=10.0)
+                ocp.set_der(acts[f"{j}_{d}"], rates[f"{j}_{d}"])
+        a_e = ca.vertcat(*[acts[f"{j}_ext"] for j in joints_of(ch.n)])
+        a_f = ca.vertcat(*[acts[f"{j}_flex"] for j in joints_of(ch.n)])
+        da_e = ca.vertcat(*[rates[f"{j}_ext"] for j in joints_of(ch.n)])
+        da_f = ca.vertcat(*[rates[f"{j}_flex"] for j in joints_of(ch.n)])
         torques = strength.function(ch.n)(q[2:], qd[2:], a_e, a_f)[0]
     lam = ocp.algebraic("lam", 2, scale=1000.0)
     slack = ocp.algebraic("gamma_c", 2, scale=1e-3)
@@ -615,14 +627,9 @@ def landing_guess(phase: LandingPhase, n: int = 41, duration: float | None = Non
             guess[name] = TQ[:, k]
     else:
         # the activations that make the posture-held torques (each joint's extensor or flexor)
-        nt = jumper.n_links - 1
-        out = phase.strength.evaluate(Q[:, 2:].T, QD[:, 2:].T, np.ones((nt, n)),
-                                      np.zeros((nt, n)), jumper.n_links)
-        anatomical = np.array(extensor_signs(jumper.n_links))[:, None] * TQ.T
-        guess["a_ext"] = np.clip(anatomical / out["Tmax_ext"], 0.0, 1.0).T
-        guess["a_flex"] = np.clip(-anatomical / out["Tmax_flex"], 0.0, 1.0).T
-        guess["da_ext"] = np.zeros((n, nt))
-        guess["da_flex"] = np.zeros((n, nt))
+        guess.update(fit_activations(phase.strength, Q.T, QD.T, TQ.T, jumper.n_links))
+        for name in activation_names(joints_of(jumper.n_links)):
+            guess["d" + name] = np.zeros(n)
     for name in phase.work:
         guess[name] = np.zeros(n)
     return guess

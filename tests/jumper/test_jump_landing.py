@@ -19,6 +19,7 @@ from ski_ocp.jumper.landing import SnowContact, impact_map, landing_phase, touch
 from ski_ocp.jumper.model import DEFAULT_KNEE_LINKS, Jumper, posture_angles
 from ski_ocp.jumper.schema import landing_phase_on
 from ski_ocp.jumper.statements import state_names
+from ski_ocp.jumper.strength import Strength
 from ski_ocp.problems.hills import HILLS_DIR
 
 
@@ -287,3 +288,32 @@ def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
     assert "(-3.30 m)" in text and "pivot of a flight that ends at the touchdown is gone" in text
     assert pivot_gone({"ski_to_slope_max_deg": 21.0, "tail_on_clearance_s": 0.0}) is False
     assert landing_section(tmp_path / "nothing") == []
+
+
+def test_the_impact_carries_the_flights_activations_on_and_leaves_the_ankles_free():
+    from ski_ocp.jumper.activation import activation_names
+    from ski_ocp.jumper.statements import build_optimal
+    from ski_ocp.jumper.strength import joints_of
+
+    problem = problems.load("jump-innsbruck", ["strength.model=generators"])[0]
+    jumper = Jumper(DEFAULT_KNEE_LINKS)
+    hill = load_hill("innsbruck-hs130")
+    flight = build_optimal(problem, jumper, hill, None, 3.0, table=problem.table)
+    phase = landing_phase(SnowContact(jumper, hill, mu=0.03, air=True),
+                          strength=Strength.default())
+    landing_states = {v.name for v in phase.ocp.states}
+    flight_states = [(v.name, v.size) for v in flight.ocp.states]
+    # the landing's generators are named as the flight's, one state per generator
+    assert set(activation_names(joints_of(5))) <= landing_states
+    assert {n for n, _ in flight_states if n.startswith("a_")} == set(
+        activation_names(("knee", "hip", "shoulder")))
+    names = state_names(jumper)
+    phi = impact_map(phase, names[:2], flight_states)
+    xa = {n: ca.SX.sym(n, size) for n, size in flight_states}
+    out = phi(xa, {})
+    # activations cannot jump: the impact is on the velocities only
+    for name in activation_names(("knee", "hip", "shoulder")):
+        assert name in out and ca.is_equal(out[name], xa[name])
+    # in the air the ankle is the binding's box control: its generators start free
+    assert not {"a_ankle_ext", "a_ankle_flex"} & set(out)
+    assert not {n for n in out if n.startswith("W_")}
