@@ -9,11 +9,13 @@ flight-only optimum from Table 3's take-off of Hubbard et al. 1989) and the swee
 from __future__ import annotations
 
 import csv
-import json
 import math
 from pathlib import Path
 
 import numpy as np
+
+from ski_ocp.results.report_parts import converged_summary as _load
+from ski_ocp.results.report_parts import formatted as _f
 
 JUMP_PROBLEMS = ["jump-hubbard1989", "jump-hubbard1989-held", "jump-hubbard1989-headwind",
                  "jump-hubbard1989-box"]
@@ -22,18 +24,6 @@ INRUN_SWEEP = "sweep-inrun-speed"
 #: v_perp = vy cos(gamma) + vx sin(gamma) [m/s]
 TABLE2_NORMAL = {"M.N. (nykanen1988)": (23.8, -1.8), "P.U. (ulaga1988)": (23.8, -2.6),
                  "M.E. (edwards1988)": (24.0, -2.9)}
-
-
-def _load(results_dir: Path, name: str) -> dict | None:
-    p = results_dir / name / "solution.json"
-    if not p.exists():
-        return None
-    data = json.loads(p.read_text())
-    return data if data.get("success") else None
-
-
-def _f(v, spec=".2f", unit=""):
-    return "—" if v is None else f"{format(v, spec)}{unit}"
 
 
 def inrun_rows(results_dir: Path) -> list[tuple[float, float]]:

@@ -13,7 +13,9 @@ from pathlib import Path
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper.build import certified_hill
+from ski_ocp.results.report_parts import converged_summary as _load
 from ski_ocp.results.report_parts import figure_lines
+from ski_ocp.results.report_parts import formatted as _f
 
 LANDING_PROBLEMS = ["jump-innsbruck", "jump-innsbruck-touchdown", "jump-planica"]
 HILL_SAFETY_SWEEP = "sweep-hill-safety"
@@ -22,17 +24,6 @@ HILL_SAFETY_SWEEP = "sweep-hill-safety"
 PIVOT_ANGLE_DEG = 10.0
 PIVOT_RIDE_S = 0.05
 
-
-def _load(results_dir: Path, name: str) -> dict | None:
-    p = results_dir / name / "solution.json"
-    if not p.exists():
-        return None
-    data = json.loads(p.read_text())
-    return data if data.get("success") else None
-
-
-def _f(v, spec=".2f", unit=""):
-    return "—" if v is None else f"{format(v, spec)}{unit}"
 
 
 def _hill_points(s: dict) -> tuple:

@@ -21,6 +21,21 @@ def summary_of(results_dir: Path, name: str):
     return None
 
 
+def converged_summary(results_dir: Path, name: str) -> dict | None:
+    """The ``solution.json`` of ``results_dir/name`` when its solver converged, else None
+    (missing, or a result that did not succeed)."""
+    p = Path(results_dir) / name / "solution.json"
+    if not p.exists():
+        return None
+    data = read_summary(p)
+    return data if data.get("success") else None
+
+
+def formatted(v, spec=".2f", unit=""):
+    """A number in the format ``spec`` followed by ``unit`` (no space); '—' for None."""
+    return "—" if v is None else f"{format(v, spec)}{unit}"
+
+
 def fmt(v, unit="", digits=2):
     """A number with ``digits`` decimals and its unit; '—' for None."""
     if v is None:
