@@ -212,11 +212,30 @@ def point_mass_landing(hill, velocity, g: float = 9.81, position=(0.0, 0.0)) -> 
             "normal_speed_mps": v_perp, "efh_m": v_perp ** 2 / (2.0 * g)}
 
 
+def point_mass_landing_at(hill, velocity, x_landing: float, g: float = 9.81,
+                          position=(0.0, 0.0)) -> dict:
+    """skijumpdesign's EFH at a given landing point (its ``calculate_efh``): the point mass
+    launched from the edge in the direction of ``velocity`` (vx, vy) [m/s], no air, its speed
+    chosen so that it lands at ``x_landing`` [m]; :func:`point_mass_landing`'s numbers and
+    the launch speed ``speed_mps``."""
+    vx, vy = (float(v) for v in velocity)
+    direction = np.array([vx, vy]) / math.hypot(vx, vy)
+    lo, hi = 0.5, 100.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        x = point_mass_landing(hill, mid * direction, g, position)["x_m"]
+        lo, hi = (mid, hi) if x < x_landing else (lo, mid)
+    speed = 0.5 * (lo + hi)
+    return {**point_mass_landing(hill, speed * direction, g, position), "speed_mps": speed}
+
+
 def landing_numbers(wj, sol) -> dict:
     """The landing's numbers (docs/MODELLING.md, "Landing"): the touchdown's EFH, the
     impact's energy loss and impulse, peak N in body weights and its time after touchdown,
     the deepest knee flexion, the landing phase's energy balance (joint work + friction + air
-    - impact loss = ΔE) and its duration."""
+    - impact loss = ΔE) and its duration; skijumpdesign's point-mass measures (no air) for the
+    jump's take-off velocity (``point_mass``) and for its take-off angle at the speed that lands
+    where the jumper touched down (``point_mass_same_landing``)."""
     done, res = solved_landing(wj, sol)
     out = dict(res.numbers)
     out["impact_tangential_impulse_Ns"] = done.impact.tangential_impulse
@@ -224,7 +243,10 @@ def landing_numbers(wj, sol) -> dict:
     out["weight_N"] = wj.jumper.total_mass * wj.jumper.links["g"]
     q_t, qd_t = _touchdown(sol.phase("table"), wj.jumper)        # the state at the edge
     v_cm = np.asarray(wj.jumper.chain.com_velocity(q_t, qd_t), dtype=float).ravel()
-    out["point_mass"] = point_mass_landing(wj.hill, v_cm, wj.jumper.links["g"])
+    g = wj.jumper.links["g"]
+    out["point_mass"] = point_mass_landing(wj.hill, v_cm, g)
+    x_touchdown = float(done.contact.ankle(done.q0)[0])
+    out["point_mass_same_landing"] = point_mass_landing_at(wj.hill, v_cm, x_touchdown, g)
     return out
 
 

@@ -317,3 +317,26 @@ def test_the_impact_carries_the_flights_activations_on_and_leaves_the_ankles_fre
     # in the air the ankle is the binding's box control: its generators start free
     assert not {"a_ankle_ext", "a_ankle_flex"} & set(out)
     assert not {n for n in out if n.startswith("W_")}
+
+
+@pytest.fixture(scope="module")
+def bounded_impact_jump():
+    from ski_ocp.jumper import build
+    from ski_ocp.jumper.jump import solve_jump
+
+    problem = problems.load("jump-innsbruck", ["landing.max_impact_impulse_Ns=150"])[0]
+    return solve_jump(build.build_setup(problem))
+
+
+@pytest.mark.slow
+def test_a_bounded_impact_impulse_makes_the_legs_absorb_the_landing(landed_jump,
+                                                                   bounded_impact_jump):
+    free, bounded = landed_jump.numbers["landing"], bounded_impact_jump.numbers["landing"]
+    assert bounded_impact_jump.solution.success, bounded_impact_jump.solution.status
+    # the linkage row holds the impact's normal impulse on the skis within its bound
+    assert bounded["impact_normal_impulse_Ns"] <= 150.0 * (1 + 1e-6)
+    assert free["impact_normal_impulse_Ns"] > 150.0
+    # what the impact no longer takes the legs do: they bend deeper and do negative work
+    assert bounded["impact_energy_loss_J"] < free["impact_energy_loss_J"]
+    assert bounded["deepest_knee_flexion_deg"] > free["deepest_knee_flexion_deg"] + 30.0
+    assert bounded["joint_work_landing_J"] < free["joint_work_landing_J"]
