@@ -45,6 +45,31 @@ def pivot_gone(approach: dict | None) -> bool | None:
             and approach["tail_on_clearance_s"] < PIVOT_RIDE_S)
 
 
+def along_the_landing_hill(res: dict) -> list[str]:
+    """Markdown table of a hill-safety study (``hill_safety.json``): per in-run speed and
+    wind, the landing distance, the EFH at touchdown and the peak N, ordered along the
+    landing hill (by in-run speed, one column per wind)."""
+    ok = [r for r in res.get("points") or [] if r.get("distance_m") is not None]
+    if not ok:
+        return []
+    winds = sorted({r["wind_x_mps"] for r in ok})
+    speeds = sorted({r["inrun_speed_mps"] for r in ok})
+    cell = {(r["inrun_speed_mps"], r["wind_x_mps"]): r for r in ok}
+    out = ["EFH and peak landing N along the landing hill (distance [m] / EFH [m] / peak N "
+           "[BW] of each optimal jump):", "",
+           "| v_in [m/s] | " + " | ".join(f"wind {w:+g} m/s" for w in winds) + " |",
+           "|---|" + "---|" * len(winds)]
+    for v in speeds:
+        row = []
+        for w in winds:
+            r = cell.get((v, w))
+            row.append("not solved" if r is None else
+                       f"{r['distance_m']:.1f} / {_f(r.get('efh_m'))} / "
+                       f"{_f(r.get('peak_normal_force_bw'), '.1f')}")
+        out.append(f"| {v:g} | " + " | ".join(row) + " |")
+    return out
+
+
 def landing_section(results_dir: Path) -> list[str]:
     """Markdown lines of the section (empty when none of its results is there)."""
     results_dir = Path(results_dir)
@@ -58,19 +83,23 @@ def landing_section(results_dir: Path) -> list[str]:
            "are arcs from F; K is K's arc from F. EFH is the equivalent fall height v⊥²/2g of "
            "the CM at touchdown (skijumpdesign's measure: 0.5 m benign, 1.0 m a compromise, "
            "1.5 m its sensible absolute maximum); the point mass is skijumpdesign's measure "
-           "for the same hill and take-off: a point launched from the edge with the CM's "
-           "velocity there, no air. Peak landing forces measured on jumpers: 1.1–5.3 body "
-           "weights per foot (Bessone et al. 2019).", "",
+           "for the same hill and take-off, flown with no air (no drag, no lift): a point "
+           "launched from the edge with the CM's velocity there, and the same point at the "
+           "take-off's angle with the speed that lands it where the jumper touched down "
+           "(skijumpdesign's EFH of a landing point). Peak landing forces measured on "
+           "jumpers: 1.1–5.3 body weights per foot (Bessone et al. 2019).", "",
            "| problem | v_in [m/s] | distance [m] | K / HS [m] | EFH [m] | peak N [BW] "
-           "(after) | deepest knee | impact loss [J] | energy residual landing [J] | "
-           "point mass: distance, EFH |",
-           "|---|---|---|---|---|---|---|---|---|---|"]
+           "(after) | deepest knee | impact: impulse [N s], loss [J] | energy residual "
+           "landing [J] | point mass, take-off velocity: distance, EFH | point mass landing "
+           "there: speed, EFH |",
+           "|---|---|---|---|---|---|---|---|---|---|---|"]
     for name, s in runs.items():
         if s is None:
             continue
         k, hs = _hill_points(s)
         land = s.get("landing") or {}
         pm = land.get("point_mass") or {}
+        there = land.get("point_mass_same_landing") or {}
         speed = ((s.get("resolved_problem") or {}).get("inrun") or {}).get("speed")
         out.append(
             f"| [{name}]({name}/) | {_f(speed, '.1f')} | {_f(s.get('distance_m'))} | "
@@ -78,9 +107,11 @@ def landing_section(results_dir: Path) -> list[str]:
             f"{_f(land.get('peak_normal_force_bw'))} "
             f"({_f(land.get('peak_normal_force_time_s'), '.3f')} s) | "
             f"{_f(land.get('deepest_knee_flexion_deg'), '.0f', '°')} | "
+            f"{_f(land.get('impact_normal_impulse_Ns'), '.0f')}, "
             f"{_f(land.get('impact_energy_loss_J'), '.0f')} | "
             f"{_f(land.get('energy_balance_residual_landing_J'), '.2g')} | "
-            f"{_f(pm.get('distance_m'), '.1f')} m, {_f(pm.get('efh_m'))} m |")
+            f"{_f(pm.get('distance_m'), '.1f')} m, {_f(pm.get('efh_m'))} m | "
+            f"{_f(there.get('speed_mps'), '.1f')} m/s, {_f(there.get('efh_m'))} m |")
     with_, without = runs.get("jump-innsbruck"), runs.get("jump-innsbruck-touchdown")
     if with_ and without:
         a, b = with_.get("touchdown_approach") or {}, without.get("touchdown_approach") or {}
@@ -104,8 +135,9 @@ def landing_section(results_dir: Path) -> list[str]:
                 f"(sweeps/{HILL_SAFETY_SWEEP}/)): in-run speeds × uniform winds, each the "
                 "optimal jump. Beyond HS: "
                 f"{', '.join(res.get('beyond_hs') or []) or 'none'}; above EFH 1.5 m: "
-                f"{', '.join(res.get('above_efh_limit') or []) or 'none'}.", "",
-                f"![hill safety](sweeps/{HILL_SAFETY_SWEEP}/hill_safety.png)"]
+                f"{', '.join(res.get('above_efh_limit') or []) or 'none'}.", ""]
+        out += along_the_landing_hill(res)
+        out += ["", f"![hill safety](sweeps/{HILL_SAFETY_SWEEP}/hill_safety.png)"]
     out.append("")
     if runs.get("jump-innsbruck"):
         out += figure_lines(results_dir, "jump-innsbruck",

@@ -283,8 +283,23 @@ def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
             "resolved_problem": hill,
             "touchdown_approach": {"ski_to_slope_max_deg": angle, "tail_on_clearance_s": 0.0},
             **extra}))
+    sweep = tmp_path / "sweeps" / "sweep-hill-safety"
+    sweep.mkdir(parents=True)
+    (sweep / "hill_safety.json").write_text(json.dumps({
+        "hill": "innsbruck-hs130", "beyond_hs": ["b"], "above_efh_limit": [],
+        "points": [{"key": "a", "inrun_speed_mps": 25.3, "wind_x_mps": 0.0,
+                    "distance_m": 110.0, "efh_m": 1.1, "peak_normal_force_bw": 2.5},
+                   {"key": "b", "inrun_speed_mps": 25.8, "wind_x_mps": 2.0,
+                    "distance_m": 131.0, "efh_m": 1.4, "peak_normal_force_bw": 3.0},
+                   {"key": "c", "inrun_speed_mps": 25.8, "wind_x_mps": 0.0,
+                    "success": False}]}))
     text = "\n".join(landing_section(tmp_path))
     assert "| [jump-innsbruck](jump-innsbruck/) | 25.8 | 117.00 | 119.2 / 128.9 | 0.90 |" in text
+    # EFH and peak N along the landing hill: one row per in-run speed, one column per wind
+    assert "| v_in [m/s] | wind +0 m/s | wind +2 m/s |" in text
+    assert "| 25.3 | 110.0 / 1.10 / 2.5 | not solved |" in text
+    assert "| 25.8 | not solved | 131.0 / 1.40 / 3.0 |" in text
+    assert "Beyond HS: b; above EFH 1.5 m: none." in text
     assert "(-3.30 m)" in text and "pivot of a flight that ends at the touchdown is gone" in text
     assert pivot_gone({"ski_to_slope_max_deg": 21.0, "tail_on_clearance_s": 0.0}) is False
     assert landing_section(tmp_path / "nothing") == []
