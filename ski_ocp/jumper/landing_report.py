@@ -8,7 +8,9 @@ point-mass EFH for the same hill and take-off, and the hill-safety sweep
 
 from __future__ import annotations
 
+import csv
 import json
+import math
 from pathlib import Path
 
 from ski_ocp.errors import InputError
@@ -43,6 +45,27 @@ def pivot_gone(approach: dict | None) -> bool | None:
         return None
     return (approach["ski_to_slope_max_deg"] < PIVOT_ANGLE_DEG
             and approach["tail_on_clearance_s"] < PIVOT_RIDE_S)
+
+
+def touchdown_posture(results_dir: Path, name: str) -> dict | None:
+    """The posture at touchdown of a whole jump's result (the last row of its
+    ``trajectory.csv``, the flight's end): theta (legs to skis), sigma (legs to torso), kappa
+    (knee flexion) [deg] and the CM's velocity (vx, vy) [m/s]; None without the table."""
+    p = Path(results_dir) / name / "trajectory.csv"
+    if not p.exists():
+        return None
+    with p.open(newline="") as fh:
+        last = None
+        for last in csv.DictReader(fh):
+            pass
+    if not last:
+        return None
+    try:
+        out = {k: math.degrees(float(last[k])) for k in ("theta", "sigma", "kappa")}
+        out.update(vx=float(last["vx_cm"]), vy=float(last["vy_cm"]))
+    except (KeyError, ValueError):
+        return None
+    return out
 
 
 def along_the_landing_hill(res: dict) -> list[str]:
@@ -112,6 +135,15 @@ def landing_section(results_dir: Path) -> list[str]:
             f"{_f(land.get('energy_balance_residual_landing_J'), '.2g')} | "
             f"{_f(pm.get('distance_m'), '.1f')} m, {_f(pm.get('efh_m'))} m | "
             f"{_f(there.get('speed_mps'), '.1f')} m/s, {_f(there.get('efh_m'))} m |")
+    against = []
+    for name in ("jump-innsbruck", "jump-planica"):
+        s = runs.get(name)
+        k, hs = _hill_points(s) if s else (None, None)
+        if s and k is not None and hs is not None:
+            against.append(f"{name} lands {s['distance_m']:.1f} m, {s['distance_m'] - k:+.1f} m "
+                           f"from K and {s['distance_m'] - hs:+.1f} m from HS")
+    if against:
+        out += ["", "Against the hills' points: " + "; ".join(against) + "."]
     with_, without = runs.get("jump-innsbruck"), runs.get("jump-innsbruck-touchdown")
     if with_ and without:
         a, b = with_.get("touchdown_approach") or {}, without.get("touchdown_approach") or {}
@@ -125,9 +157,20 @@ def landing_section(results_dir: Path) -> list[str]:
                 f"{_f(b.get('ski_to_slope_max_deg'), '+.1f')}°, the ski tail on the clearance "
                 f"for {_f(a.get('tail_on_clearance_s'), '.3f')} s against "
                 f"{_f(b.get('tail_on_clearance_s'), '.3f')} s; the EFH at touchdown "
-                f"{_f((with_.get('landing') or {}).get('efh_touchdown_m'))} m. The tail-low "
+                f"{_f((with_.get('landing') or {}).get('efh_touchdown_m'))} m."]
+        pa, pb = (touchdown_posture(results_dir, n)
+                  for n in ("jump-innsbruck", "jump-innsbruck-touchdown"))
+        if pa and pb:
+            straighter = ("straighter" if pa["kappa"] < pb["kappa"] - 5.0 else
+                          "more bent" if pa["kappa"] > pb["kappa"] + 5.0 else "as bent")
+            out[-1] += (" The posture at touchdown (legs to skis θ, legs to torso σ, knee "
+                        f"κ): {pa['theta']:.0f}°, {pa['sigma']:.0f}°, {pa['kappa']:.0f}° "
+                        f"against {pb['theta']:.0f}°, {pb['sigma']:.0f}°, {pb['kappa']:.0f}°:"
+                        f" with the landing the jumper touches down with the knees {straighter}"
+                        ".")
+        out[-1] += (" The tail-low "
                 "pivot of a flight that ends at the touchdown is "
-                + ("gone." if gone else "not gone." if gone is not None else "not measured.")]
+                + ("gone." if gone else "not gone." if gone is not None else "not measured."))
     sweep = results_dir / "sweeps" / HILL_SAFETY_SWEEP / "hill_safety.json"
     if sweep.exists():
         res = json.loads(sweep.read_text())

@@ -283,6 +283,11 @@ def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
             "resolved_problem": hill,
             "touchdown_approach": {"ski_to_slope_max_deg": angle, "tail_on_clearance_s": 0.0},
             **extra}))
+        # the posture at touchdown is the trajectory's last row (the flight's end)
+        kappa = 0.05 if name == "jump-innsbruck" else 1.0
+        (tmp_path / name / "trajectory.csv").write_text(
+            "t,theta,sigma,kappa,vx_cm,vy_cm\n0,0.1,0.2,0.3,25,-1\n"
+            f"4.5,{math.pi / 2},0.2,{kappa},24,-10\n")
     sweep = tmp_path / "sweeps" / "sweep-hill-safety"
     sweep.mkdir(parents=True)
     (sweep / "hill_safety.json").write_text(json.dumps({
@@ -300,6 +305,9 @@ def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
     assert "| 25.3 | 110.0 / 1.10 / 2.5 | not solved |" in text
     assert "| 25.8 | not solved | 131.0 / 1.40 / 3.0 |" in text
     assert "Beyond HS: b; above EFH 1.5 m: none." in text
+    assert "jump-innsbruck lands 117.0 m, -2.2 m from K and -11.9 m from HS" in text
+    assert ("knee κ): 90°, 11°, 3° against 90°, 11°, 57°: with the landing the jumper touches "
+            "down with the knees straighter.") in text
     assert "(-3.30 m)" in text and "pivot of a flight that ends at the touchdown is gone" in text
     assert pivot_gone({"ski_to_slope_max_deg": 21.0, "tail_on_clearance_s": 0.0}) is False
     assert landing_section(tmp_path / "nothing") == []
