@@ -90,6 +90,14 @@ def along_the_landing_hill(res: dict) -> list[str]:
                        f"{r['distance_m']:.1f} / {_f(r.get('efh_m'))} / "
                        f"{_f(r.get('peak_normal_force_bw'), '.1f')}")
         out.append(f"| {v:g} | " + " | ".join(row) + " |")
+    efh = [r["efh_m"] for r in ok if r.get("efh_m") is not None]
+    peak = [r["peak_normal_force_bw"] for r in ok if r.get("peak_normal_force_bw") is not None]
+    if efh and peak:
+        out += ["", f"Over these jumps the EFH spans {min(efh):.2f}–{max(efh):.2f} m and the "
+                f"peak N only {min(peak):.1f}–{max(peak):.1f} body weights: the plastic impact's "
+                "impulse, not N, stops the body's motion into the slope (docs/MODELLING.md, "
+                "\"Landing\"), so here the EFH and the impact's loss measure how hard a jump "
+                "lands, and N does not."]
     return out
 
 
@@ -182,7 +190,8 @@ def landing_section(results_dir: Path) -> list[str]:
         out += along_the_landing_hill(res)
         out += ["", f"![hill safety](sweeps/{HILL_SAFETY_SWEEP}/hill_safety.png)"]
     out.append("")
-    if runs.get("jump-innsbruck"):
-        out += figure_lines(results_dir, "jump-innsbruck",
-                            ("landing_sticks.png", "landing_forces.png", "hill.png"))
+    for name in ("jump-innsbruck", "jump-planica"):
+        if runs.get(name):
+            out += figure_lines(results_dir, name,
+                                ("landing_sticks.png", "landing_forces.png", "hill.png"))
     return out
