@@ -220,12 +220,26 @@ def point_mass_landing_at(hill, velocity, x_landing: float, g: float = 9.81,
     the launch speed ``speed_mps``."""
     vx, vy = (float(v) for v in velocity)
     direction = np.array([vx, vy]) / math.hypot(vx, vy)
+
+    def short(speed):           # how far before x_landing the point lands [m]
+        return point_mass_landing(hill, speed * direction, g, position)["x_m"] - x_landing
+    # the landing point moves down the hill with the speed: regula falsi (Illinois) on it
     lo, hi = 0.5, 100.0
-    for _ in range(60):
-        mid = 0.5 * (lo + hi)
-        x = point_mass_landing(hill, mid * direction, g, position)["x_m"]
-        lo, hi = (mid, hi) if x < x_landing else (lo, mid)
-    speed = 0.5 * (lo + hi)
+    f_lo, f_hi = short(lo), short(hi)
+    speed, side = lo, 0
+    for _ in range(100):
+        speed = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f = short(speed)
+        if abs(f) < 1e-9:
+            break
+        if f < 0:
+            lo, f_lo = speed, f
+            f_hi = 0.5 * f_hi if side == -1 else f_hi
+            side = -1
+        else:
+            hi, f_hi = speed, f
+            f_lo = 0.5 * f_lo if side == 1 else f_lo
+            side = 1
     return {**point_mass_landing(hill, speed * direction, g, position), "speed_mps": speed}
 
 

@@ -363,3 +363,20 @@ def test_a_bounded_impact_impulse_makes_the_legs_absorb_the_landing(landed_jump,
     assert bounded["impact_energy_loss_J"] < free["impact_energy_loss_J"]
     assert bounded["deepest_knee_flexion_deg"] > free["deepest_knee_flexion_deg"] + 30.0
     assert bounded["joint_work_landing_J"] < free["joint_work_landing_J"]
+
+
+def test_skijumpdesigns_point_mass_at_a_landing_point_is_launched_fast_enough_to_land_there():
+    from ski_ocp.jumper.jump_landing import point_mass_landing, point_mass_landing_at
+
+    hill = load_hill("innsbruck-hs130")
+    velocity = (25.8, -1.1)
+    free = point_mass_landing(hill, velocity)
+    # landing where the take-off velocity's point mass lands: that velocity's own speed
+    same = point_mass_landing_at(hill, velocity, free["x_m"])
+    assert same["speed_mps"] == pytest.approx(math.hypot(*velocity), rel=1e-6)
+    assert same["efh_m"] == pytest.approx(free["efh_m"], rel=1e-5)
+    # further down the hill: faster, at the same angle, and it lands there
+    far = point_mass_landing_at(hill, velocity, 100.0)
+    assert far["x_m"] == pytest.approx(100.0, abs=1e-6)
+    assert far["speed_mps"] > same["speed_mps"]
+    assert far["efh_m"] == pytest.approx(far["normal_speed_mps"] ** 2 / (2 * 9.81), rel=1e-12)
