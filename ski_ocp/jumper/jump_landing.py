@@ -19,7 +19,12 @@ from dataclasses import replace
 import casadi as ca
 import numpy as np
 
-from ski_ocp.jumper.activation import strength_of, uses_generators
+from ski_ocp.jumper.activation import (
+    generator_columns,
+    phase_torques,
+    strength_of,
+    uses_generators,
+)
 from ski_ocp.jumper.landing import (
     LandingPhase,
     SnowContact,
@@ -207,11 +212,44 @@ def point_mass_landing(hill, velocity, g: float = 9.81, position=(0.0, 0.0)) -> 
             "normal_speed_mps": v_perp, "efh_m": v_perp ** 2 / (2.0 * g)}
 
 
+def point_mass_landing_at(hill, velocity, x_landing: float, g: float = 9.81,
+                          position=(0.0, 0.0)) -> dict:
+    """skijumpdesign's EFH at a given landing point (its ``calculate_efh``): the point mass
+    launched from the edge in the direction of ``velocity`` (vx, vy) [m/s], no air, its speed
+    chosen so that it lands at ``x_landing`` [m]; :func:`point_mass_landing`'s numbers and
+    the launch speed ``speed_mps``."""
+    vx, vy = (float(v) for v in velocity)
+    direction = np.array([vx, vy]) / math.hypot(vx, vy)
+
+    def short(speed):           # how far before x_landing the point lands [m]
+        return point_mass_landing(hill, speed * direction, g, position)["x_m"] - x_landing
+    # the landing point moves down the hill with the speed: regula falsi (Illinois) on it
+    lo, hi = 0.5, 100.0
+    f_lo, f_hi = short(lo), short(hi)
+    speed, side = lo, 0
+    for _ in range(100):
+        speed = (lo * f_hi - hi * f_lo) / (f_hi - f_lo)
+        f = short(speed)
+        if abs(f) < 1e-9:
+            break
+        if f < 0:
+            lo, f_lo = speed, f
+            f_hi = 0.5 * f_hi if side == -1 else f_hi
+            side = -1
+        else:
+            hi, f_hi = speed, f
+            f_lo = 0.5 * f_lo if side == 1 else f_lo
+            side = 1
+    return {**point_mass_landing(hill, speed * direction, g, position), "speed_mps": speed}
+
+
 def landing_numbers(wj, sol) -> dict:
     """The landing's numbers (docs/MODELLING.md, "Landing"): the touchdown's EFH, the
     impact's energy loss and impulse, peak N in body weights and its time after touchdown,
     the deepest knee flexion, the landing phase's energy balance (joint work + friction + air
-    - impact loss = ΔE) and its duration."""
+    - impact loss = ΔE) and its duration; skijumpdesign's point-mass measures (no air) for the
+    jump's take-off velocity (``point_mass``) and for its take-off angle at the speed that lands
+    where the jumper touched down (``point_mass_same_landing``)."""
     done, res = solved_landing(wj, sol)
     out = dict(res.numbers)
     out["impact_tangential_impulse_Ns"] = done.impact.tangential_impulse
@@ -219,7 +257,10 @@ def landing_numbers(wj, sol) -> dict:
     out["weight_N"] = wj.jumper.total_mass * wj.jumper.links["g"]
     q_t, qd_t = _touchdown(sol.phase("table"), wj.jumper)        # the state at the edge
     v_cm = np.asarray(wj.jumper.chain.com_velocity(q_t, qd_t), dtype=float).ravel()
-    out["point_mass"] = point_mass_landing(wj.hill, v_cm, wj.jumper.links["g"])
+    g = wj.jumper.links["g"]
+    out["point_mass"] = point_mass_landing(wj.hill, v_cm, g)
+    x_touchdown = float(done.contact.ankle(done.q0)[0])
+    out["point_mass_same_landing"] = point_mass_landing_at(wj.hill, v_cm, x_touchdown, g)
     return out
 
 
@@ -234,14 +275,11 @@ def landing_columns(wj, sol, jumper=None, n: int = 121) -> dict:
     t = np.linspace(0.0, ph.final_time, n)
     Q = np.vstack([np.ravel(ph.sample(k, t)) for k in q_names])
     QD = np.vstack([np.ravel(ph.sample(k, t)) for k in qd_names])
-    if phase.strength is None:
-        T = np.vstack([np.ravel(ph.sample(k, t)) for k in u_names])
-    else:
-        a_e = np.asarray(ph.sample("a_ext", t)).reshape(n, -1).T
-        a_f = np.asarray(ph.sample("a_flex", t)).reshape(n, -1).T
-        T = np.array(phase.strength.function(jumper.n_links).map(n)(
-            Q[2:], QD[2:], a_e, a_f)[0].full())
+    acts = {k: np.ravel(ph.sample(k, t)) for k in ph.states if k.startswith("a_")}
+    T = phase_torques(ph, t, Q, QD, acts, phase.strength, u_names)
     cols = jumper_columns(jumper, info.start + t, Q, QD, T)
+    if phase.strength is not None:
+        cols.update(generator_columns(phase.strength, Q, QD, T, acts, jumper.n_links))
     lam = np.asarray(ph.sample("lam", t)).reshape(n, -1).T
     f = ca.Function("snow", [phase.q, phase.lam], [phase.normal_force, phase.tail_moment])
     N, Nc = (np.array(v.full()).ravel() for v in f.map(n)(Q, lam))

@@ -19,6 +19,7 @@ from ski_ocp.jumper.landing import SnowContact, impact_map, landing_phase, touch
 from ski_ocp.jumper.model import DEFAULT_KNEE_LINKS, Jumper, posture_angles
 from ski_ocp.jumper.schema import landing_phase_on
 from ski_ocp.jumper.statements import state_names
+from ski_ocp.jumper.strength import Strength
 from ski_ocp.problems.hills import HILLS_DIR
 
 
@@ -282,8 +283,100 @@ def test_the_report_section_reads_the_landing_from_the_result_folders(tmp_path):
             "resolved_problem": hill,
             "touchdown_approach": {"ski_to_slope_max_deg": angle, "tail_on_clearance_s": 0.0},
             **extra}))
+        # the posture at touchdown is the trajectory's last row (the flight's end)
+        kappa = 0.05 if name == "jump-innsbruck" else 1.0
+        (tmp_path / name / "trajectory.csv").write_text(
+            "t,theta,sigma,kappa,vx_cm,vy_cm\n0,0.1,0.2,0.3,25,-1\n"
+            f"4.5,{math.pi / 2},0.2,{kappa},24,-10\n")
+    sweep = tmp_path / "sweeps" / "sweep-hill-safety"
+    sweep.mkdir(parents=True)
+    (sweep / "hill_safety.json").write_text(json.dumps({
+        "hill": "innsbruck-hs130", "beyond_hs": ["b"], "above_efh_limit": [],
+        "points": [{"key": "a", "inrun_speed_mps": 25.3, "wind_x_mps": 0.0,
+                    "distance_m": 110.0, "efh_m": 1.1, "peak_normal_force_bw": 2.5},
+                   {"key": "b", "inrun_speed_mps": 25.8, "wind_x_mps": 2.0,
+                    "distance_m": 131.0, "efh_m": 1.4, "peak_normal_force_bw": 3.0},
+                   {"key": "c", "inrun_speed_mps": 25.8, "wind_x_mps": 0.0,
+                    "success": False}]}))
     text = "\n".join(landing_section(tmp_path))
     assert "| [jump-innsbruck](jump-innsbruck/) | 25.8 | 117.00 | 119.2 / 128.9 | 0.90 |" in text
+    # EFH and peak N along the landing hill: one row per in-run speed, one column per wind
+    assert "| v_in [m/s] | wind +0 m/s | wind +2 m/s |" in text
+    assert "| 25.3 | 110.0 / 1.10 / 2.5 | not solved |" in text
+    assert "| 25.8 | not solved | 131.0 / 1.40 / 3.0 |" in text
+    assert "Beyond HS: b; above EFH 1.5 m: none." in text
+    assert "jump-innsbruck lands 117.0 m, -2.2 m from K and -11.9 m from HS" in text
+    assert ("knee κ): 90°, 11°, 3° against 90°, 11°, 57°: with the landing the jumper touches "
+            "down with the knees straighter.") in text
     assert "(-3.30 m)" in text and "pivot of a flight that ends at the touchdown is gone" in text
     assert pivot_gone({"ski_to_slope_max_deg": 21.0, "tail_on_clearance_s": 0.0}) is False
     assert landing_section(tmp_path / "nothing") == []
+
+
+def test_the_impact_carries_the_flights_activations_on_and_leaves_the_ankles_free():
+    from ski_ocp.jumper.activation import activation_names
+    from ski_ocp.jumper.statements import build_optimal
+    from ski_ocp.jumper.strength import joints_of
+
+    problem = problems.load("jump-innsbruck", ["strength.model=generators"])[0]
+    jumper = Jumper(DEFAULT_KNEE_LINKS)
+    hill = load_hill("innsbruck-hs130")
+    flight = build_optimal(problem, jumper, hill, None, 3.0, table=problem.table)
+    phase = landing_phase(SnowContact(jumper, hill, mu=0.03, air=True),
+                          strength=Strength.default())
+    landing_states = {v.name for v in phase.ocp.states}
+    flight_states = [(v.name, v.size) for v in flight.ocp.states]
+    # the landing's generators are named as the flight's, one state per generator
+    assert set(activation_names(joints_of(5))) <= landing_states
+    assert {n for n, _ in flight_states if n.startswith("a_")} == set(
+        activation_names(("knee", "hip", "shoulder")))
+    names = state_names(jumper)
+    phi = impact_map(phase, names[:2], flight_states)
+    xa = {n: ca.SX.sym(n, size) for n, size in flight_states}
+    out = phi(xa, {})
+    # activations cannot jump: the impact is on the velocities only
+    for name in activation_names(("knee", "hip", "shoulder")):
+        assert name in out and ca.is_equal(out[name], xa[name])
+    # in the air the ankle is the binding's box control: its generators start free
+    assert not {"a_ankle_ext", "a_ankle_flex"} & set(out)
+    assert not {n for n in out if n.startswith("W_")}
+
+
+@pytest.fixture(scope="module")
+def bounded_impact_jump():
+    from ski_ocp.jumper import build
+    from ski_ocp.jumper.jump import solve_jump
+
+    problem = problems.load("jump-innsbruck", ["landing.max_impact_impulse_Ns=150"])[0]
+    return solve_jump(build.build_setup(problem))
+
+
+@pytest.mark.slow
+def test_a_bounded_impact_impulse_makes_the_legs_absorb_the_landing(landed_jump,
+                                                                   bounded_impact_jump):
+    free, bounded = landed_jump.numbers["landing"], bounded_impact_jump.numbers["landing"]
+    assert bounded_impact_jump.solution.success, bounded_impact_jump.solution.status
+    # the linkage row holds the impact's normal impulse on the skis within its bound
+    assert bounded["impact_normal_impulse_Ns"] <= 150.0 * (1 + 1e-6)
+    assert free["impact_normal_impulse_Ns"] > 150.0
+    # what the impact no longer takes the legs do: they bend deeper and do negative work
+    assert bounded["impact_energy_loss_J"] < free["impact_energy_loss_J"]
+    assert bounded["deepest_knee_flexion_deg"] > free["deepest_knee_flexion_deg"] + 30.0
+    assert bounded["joint_work_landing_J"] < free["joint_work_landing_J"]
+
+
+def test_skijumpdesigns_point_mass_at_a_landing_point_is_launched_fast_enough_to_land_there():
+    from ski_ocp.jumper.jump_landing import point_mass_landing, point_mass_landing_at
+
+    hill = load_hill("innsbruck-hs130")
+    velocity = (25.8, -1.1)
+    free = point_mass_landing(hill, velocity)
+    # landing where the take-off velocity's point mass lands: that velocity's own speed
+    same = point_mass_landing_at(hill, velocity, free["x_m"])
+    assert same["speed_mps"] == pytest.approx(math.hypot(*velocity), rel=1e-6)
+    assert same["efh_m"] == pytest.approx(free["efh_m"], rel=1e-5)
+    # further down the hill: faster, at the same angle, and it lands there
+    far = point_mass_landing_at(hill, velocity, 100.0)
+    assert far["x_m"] == pytest.approx(100.0, abs=1e-6)
+    assert far["speed_mps"] > same["speed_mps"]
+    assert far["efh_m"] == pytest.approx(far["normal_speed_mps"] ** 2 / (2 * 9.81), rel=1e-12)
