@@ -235,11 +235,10 @@ def test_the_generators_flight_keeps_its_energy_balance_within_the_guard(whole_j
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason=(
-    "measured failing in the slow suite, its cause not analysed yet: the generators' flight "
-    "from the exported take-off is not yet the whole jump's flight (the principle of "
-    "optimality with generators does not hold yet, docs/MODELLING.md)"))
 def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_jump):
+    """The exported block's activations start the flight, and the flight-only problem flies
+    no farther than the whole jump (measured failing before the flight's energy guard, while
+    both flights gained energy from their meshes' collocation error: docs/MODELLING.md)."""
     state = whole_jump.summary["takeoff_state"]
     sets = ["jumper.knee=true", "takeoff.preset=null"]
     sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in state.items()]
