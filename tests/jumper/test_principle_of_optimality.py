@@ -20,8 +20,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "results"
 CASES = [("jump-hubbard1989-box", {"strength": {"model": "box"}}),
          pytest.param("jump-hubbard1989", {}, marks=pytest.mark.xfail(
              strict=True, reason="with torque generators the flight from the exported block "
-             "stops at Ipopt's iteration limit short of the whole jump's distance (measured "
-             "54.57 against 54.60 m): its starts are the box jumper's"))]
+             "finds other local optima short of the whole jump's distance (measured with the "
+             "energy guard: 52.06 and 52.13 m, a third start at Ipopt's iteration limit, "
+             "against 52.33 m): its starts are the box jumper's"))]
 
 
 def _flight_file(tmp_path, whole: dict, extra: dict) -> Path:
