@@ -14,7 +14,7 @@ the reaction that holds it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import casadi as ca
 import numpy as np
@@ -25,11 +25,15 @@ from ski_ocp.jumper.squat import ACTIVATION_RATE_WEIGHT, ACTIVATION_WEIGHT
 from ski_ocp.jumper.strength import (
     ANGLE_NAMES,
     DIRECTIONS,
+    FACTOR_PREFIX,
+    GENERATOR_NAMES,
     JOINTS,
     Strength,
+    declare_strength_factors,
     extensor_signs,
     joints_of,
 )
+from ski_ocp.ocp.sensitivity import envelope_sensitivity
 from ski_ocp.ocp.statement import OCP
 
 #: Activation guesses: the extensors partly on, the flexors nearly off.
@@ -64,7 +68,8 @@ def activation_names(joints) -> list:
 class GeneratorTorques:
     """The generators of one phase: the joints they drive, the activation states and their
     rates by generator name (``<joint>_<dir>``), the chain's joint torques (every joint, the
-    box ones' controls included) and the available torques by joint."""
+    box ones' controls included), the available torques by joint and the generators' strength
+    factors by name (NLP constants, value 1: ``strength.declare_strength_factors``)."""
 
     strength: Strength
     joints: tuple                 # joints with generators in this phase
@@ -74,6 +79,7 @@ class GeneratorTorques:
     torques: ca.SX                # chain torques, one per joint of the jumper
     tmax_ext: dict                # joint -> SX
     tmax_flex: dict
+    factors: dict = field(default_factory=dict)    # name -> SX constant (T0's factor)
 
     def regulariser(self) -> ca.SX:
         """``1e-3 sum a^2 + 1e-5 sum a'^2`` (the integrand)."""
@@ -101,6 +107,7 @@ def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
     lo, hi = problem.joint_limits.kappa_deg
     reaction = ("knee",) if lo == hi else ()          # statements.knee_locked
     joints = tuple(j for j in all_joints if j not in box_joints and j not in reaction)
+    factors = declare_strength_factors(ocp, joints)
     acts, rates = {}, {}
     a_e, a_f = [], []
     for j in all_joints:
@@ -111,7 +118,8 @@ def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
         for d, col in (("ext", a_e), ("flex", a_f)):
             a = ocp.state(f"a_{j}_{d}", lb=0.0, ub=1.0, init=ACTIVATION_INIT[d])
             acts[f"{j}_{d}"] = a
-            col.append(a)
+            # the factor times T0: T = (a factor) T_max, T_max proportional to T0
+            col.append(a * factors[f"{j}_{d}"])
     for j in joints:
         for d in DIRECTIONS:
             da = ocp.control(f"da_{j}_{d}", lb=-rate, ub=rate, scale=10.0)
@@ -130,8 +138,11 @@ def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
             torques.append(ocp.control(names[k], lb=b.lb, ub=b.ub, scale=100.0))
     return GeneratorTorques(strength, joints, tuple(j for j in box_joints if j in all_joints),
                             acts, rates, ca.vertcat(*torques),
-                            {j: t_ext[k] for k, j in enumerate(all_joints)},
-                            {j: t_flex[k] for k, j in enumerate(all_joints)})
+                            {j: t_ext[k] * factors.get(f"{j}_ext", 1.0)
+                             for k, j in enumerate(all_joints)},
+                            {j: t_flex[k] * factors.get(f"{j}_flex", 1.0)
+                             for k, j in enumerate(all_joints)},
+                            factors)
 
 
 def box_regulariser(problem: JumperProblem, gt: GeneratorTorques, jumper: Jumper):
@@ -277,6 +288,43 @@ def generator_report(t, cols: dict, phase_of, n_links: int = 5) -> dict:
              "saturated_for_s": 0.0,
              "largest_share": max(table["largest_share"].values())})
     return report
+
+
+#: The step of a generator's strength the sensitivities are given for: +10 % of its T0.
+SENSITIVITY_STEP = 0.1
+
+
+def strength_sensitivity(sol, quantity: str) -> dict | None:
+    """What 10 % more strength of each generator is worth, in metres of ``quantity`` (the
+    jump distance of a whole jump, the height of a squat jump): ``0.1 dQ/d(factor)`` of each
+    generator's factor on its T0 (NLP constants ``strength_<joint>_<ext|flex>``, value 1) at
+    the solve's optimum, and each joint's (its two generators together), the joints ranked;
+    None for a failed solve or one without generators (docs/MODELLING.md, "Strength
+    sensitivities").
+
+    By the envelope theorem (:func:`ski_ocp.ocp.sensitivity.envelope_sensitivity`): the
+    objective is ``-Q`` plus the activations' regularisers, which do not depend on T0, so
+    ``dJ*/d(factor) = -dQ/d(factor)`` but for the change of the regularisers' value as the
+    optimum moves (their weights are 1e-3 and 1e-5: the finite differences of re-solves agree
+    to a few per cent and better, tests/jumper/test_strength_sensitivity.py). First order, at
+    this local optimum: a larger step may change the active bounds or the optimum found.
+    Generators of a phase without factors (the landing's) are not included."""
+    if not sol.success or sol.nlp is None:
+        return None
+    grad = envelope_sensitivity(sol)
+    per_gen = {name: -SENSITIVITY_STEP * float(np.ravel(grad[FACTOR_PREFIX + name])[0])
+               for name in GENERATOR_NAMES if FACTOR_PREFIX + name in grad}
+    if not per_gen:
+        return None
+    per_joint = {}
+    for name, value in per_gen.items():
+        joint = name.rsplit("_", 1)[0]
+        per_joint[joint] = per_joint.get(joint, 0.0) + value
+    return {"quantity": quantity, "step": "+10 % of the generator's T0",
+            "generators": per_gen, "joints": per_joint,
+            "joints_ranked": sorted(per_joint, key=per_joint.get, reverse=True),
+            "largest_generator": max(per_gen, key=per_gen.get),
+            "method": "envelope theorem at the optimum (first order, local)"}
 
 
 def _spans(t, flags) -> list:

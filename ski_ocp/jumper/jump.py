@@ -26,6 +26,7 @@ from ski_ocp.jumper.activation import (
     generator_report,
     phase_torques,
     strength_of,
+    strength_sensitivity,
     uses_generators,
 )
 from ski_ocp.jumper.build import JumperSetup
@@ -511,13 +512,17 @@ def strength_summary(wj: WholeJump, sol, n_table: int = 201, n_flight: int = 801
     """The generators' numbers of a whole jump (docs/MODELLING.md, "Torque generators"): the
     strength scale, per phase and generator the largest share of its available torque used
     and when it runs at 95 % or more, the joint powers and the summed peak power, and the
-    generator that limits the take-off; sampled on a fine grid of each phase."""
+    generator that limits the take-off, sampled on a fine grid of each phase; and what 10 %
+    more strength of each generator and joint is worth in metres of distance
+    (``sensitivity_m_per_10pct``: the envelope theorem at the optimum, one gradient,
+    :func:`~ski_ocp.jumper.activation.strength_sensitivity`)."""
     cols = jump_columns(wj, sol, n_table, n_flight)
     on_table = cols["on_table"] > 0.5
     # the edge (the table's last row) counts in the table phase
     report = generator_report(cols["t"], cols, {"table": on_table, "flight": ~on_table},
                               wj.jumper.n_links)
-    return {"model": "generators", "scale": wj.strength.scale, **report}
+    return {"model": "generators", "scale": wj.strength.scale, **report,
+            "sensitivity_m_per_10pct": strength_sensitivity(sol, "distance_m")}
 
 
 PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",

@@ -144,6 +144,14 @@ def jump_section(results_dir: Path) -> list[str]:
                 f"power on the table {_f(table['summed_peak_power_W'], '.0f')} W; largest share "
                 "of the available torque on the table: " + ", ".join(
                     f"{n} {v:.2f}" for n, v in table["largest_share"].items()) + ".", ""]
+        sens = strength.get("sensitivity_m_per_10pct")
+        if sens:
+            out += ["Strength sensitivities (the envelope theorem at this optimum, first order; "
+                    "docs/MODELLING.md, \"Strength sensitivities\"): metres of distance per "
+                    "+10 % of T0 — " + ", ".join(
+                        f"{j} {sens['joints'][j]:+.2f}" for j in sens["joints_ranked"])
+                    + f"; the largest single generator {sens['largest_generator']} "
+                    f"({sens['generators'][sens['largest_generator']]:+.2f} m).", ""]
     rows = inrun_rows(results_dir)
     slope = distance_per_inrun_speed(rows)
     if rows:

@@ -30,7 +30,7 @@ import numpy as np
 
 from ski_ocp.errors import InputError, SolverError
 from ski_ocp.jumper.model import DEFAULT_KNEE_LINKS, Jumper, jumper_chain, posture_angles
-from ski_ocp.jumper.strength import JOINTS, Strength
+from ski_ocp.jumper.strength import FACTOR_PREFIX, JOINTS, Strength, declare_strength_factors
 from ski_ocp.mechanics.planar_chain import PlanarChain
 from ski_ocp.ocp import LGR, OCP, Solution, solve
 
@@ -85,8 +85,12 @@ class SquatJump:
     thd: ca.SX
     a_ext: ca.SX
     a_flex: ca.SX
-    outputs: ca.Function        # states -> the per-node values of :func:`squat_jump_values`
+    outputs: ca.Function        # (states, factors) -> the per-node values of
+    #                             :func:`squat_jump_values`
     th0: np.ndarray             # the start's th2..th5 [rad]
+    #: the generators' strength factors (NLP constants ``strength_<name>``, value 1), in the
+    #: order :attr:`outputs` reads them: the extensors, then the flexors, joint by joint
+    factor_names: tuple = ()
 
 
 @dataclass
@@ -191,7 +195,13 @@ def build_squat_jump(strength: Strength | None = None, jumper: Jumper | None = N
 
     th_all = ca.vertcat(0.0, th)
     thd_all = ca.vertcat(0.0, thd)
-    T, T_ext, T_flex, angles, omega_e = fun(th_all, thd_all, a_e, a_f)
+    # each generator's factor on its T0 (NLP constants, value 1): T = (a factor) T_max
+    factors = declare_strength_factors(ocp, JOINTS)
+    factor_names = tuple(f"{j}_{d}" for d in ("ext", "flex") for j in JOINTS)
+    f_e = ca.vertcat(*[factors[f"{j}_ext"] for j in JOINTS])
+    f_f = ca.vertcat(*[factors[f"{j}_flex"] for j in JOINTS])
+    T, T_ext, T_flex, angles, omega_e = fun(th_all, thd_all, a_e * f_e, a_f * f_f)
+    T_ext, T_flex = T_ext * f_e, T_flex * f_f
     # links 2-5 with the ankle fixed at the origin: q = [x_ankle, y_ankle, th2..th5]
     q, qd = ca.vertcat(0.0, 0.0, th), ca.vertcat(0.0, 0.0, thd)
     M, b = chain.mass_matrix(q), chain.bias(q, qd)
@@ -239,9 +249,10 @@ def build_squat_jump(strength: Strength | None = None, jumper: Jumper | None = N
                           name="activation rates")
 
     x = ca.vertcat(th, thd, a_e, a_f)
-    outputs = ca.Function("squat_values", [x], [reaction, v_cm, r_cm, energy, T, T_ext, T_flex,
-                                                angles, omega_e, power, posture])
-    return SquatJump(ocp, chain, strength, th, thd, a_e, a_f, outputs, th0)
+    outputs = ca.Function("squat_values", [x, ca.vertcat(f_e, f_f)],
+                          [reaction, v_cm, r_cm, energy, T, T_ext, T_flex, angles, omega_e,
+                           power, posture])
+    return SquatJump(ocp, chain, strength, th, thd, a_e, a_f, outputs, th0, factor_names)
 
 
 def squat_guess(sj: SquatJump, duration: float = 0.3, n: int = 31) -> dict:
@@ -267,7 +278,11 @@ def squat_jump_values(sj: SquatJump, sol: Solution) -> dict:
     kappa) and the states and controls."""
     x = np.hstack([np.asarray(sol.states[n], dtype=float).reshape(sol.t.size, -1)
                    for n in ("th", "thd", "a_ext", "a_flex")]).T
-    out = sj.outputs.map(sol.t.size)(x)
+    solved = ({} if sol.nlp is None
+              else sol.nlp.constants_by_name(sol.constant_values))
+    factors = np.array([float(np.ravel(solved.get(FACTOR_PREFIX + n, 1.0))[0])
+                        for n in sj.factor_names])
+    out = sj.outputs.map(sol.t.size)(x, np.tile(factors[:, None], (1, sol.t.size)))
     values = {"t": np.asarray(sol.t, dtype=float)}
     for (name, _), v in zip(VALUE_ROWS, out):
         values[name] = np.array(v.full())

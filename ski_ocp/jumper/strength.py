@@ -105,6 +105,24 @@ def extensor_signs(n_links: int) -> tuple:
     return tuple(EXTENSOR_SIGNS[j] for j in joints_of(n_links))
 
 
+#: The NLP constant of a generator's strength factor: ``strength_<joint>_<ext|flex>``.
+FACTOR_PREFIX = "strength_"
+
+
+def declare_strength_factors(ocp, joints) -> dict:
+    """Each generator's strength factor of the ``joints`` as a constant of the OCP ``ocp``
+    (``strength_<joint>_<ext|flex>``, value 1), by generator name: a factor multiplies the
+    generator's T0, so the optimum's derivative along it is a strength sensitivity
+    (docs/MODELLING.md, "Strength sensitivities"). A multiphase problem shares the constants
+    of the same name across its phases: one factor per generator for the whole problem.
+
+    The generator's available torque is proportional to its T0 (the module docstring), so a
+    factor enters as ``a factor T_max``, which at factor 1 makes exactly the same numbers as
+    ``a T_max``."""
+    return {f"{j}_{d}": ocp.constant(FACTOR_PREFIX + f"{j}_{d}", 1, 1.0)
+            for j in joints for d in DIRECTIONS}
+
+
 @dataclass(frozen=True)
 class Generator:
     """One torque generator (one joint, one direction).

@@ -12,7 +12,7 @@ import numpy as np
 
 from ski_ocp.errors import InputError
 from ski_ocp.jumper import build
-from ski_ocp.jumper.activation import strength_of
+from ski_ocp.jumper.activation import strength_of, strength_sensitivity
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.squat import calibrate_scale, solve_squat_jump
 from ski_ocp.jumper.strength import ANGLE_NAMES, JOINTS, extensor_signs
@@ -82,7 +82,9 @@ def squat_columns(result) -> dict:
 
 
 def squat_numbers(result) -> dict:
-    """The squat jump's numbers for solution.json."""
+    """The squat jump's numbers for solution.json (with ``strength.sensitivity_m_per_10pct``,
+    the height per +10 % of each generator's T0: :func:`~ski_ocp.jumper.activation.
+    strength_sensitivity`)."""
     sol = result.solution
     v = result.values
     T = np.array([v["torques"][k] * s for k, s in enumerate(extensor_signs(5))])
@@ -99,7 +101,9 @@ def squat_numbers(result) -> dict:
            "takeoff_vy_cm_mps": float(v["v_cm"][1, -1]),
            "largest_share_used": share, "strength_scale": result.scale,
            "objective": float(sol.objective), "iterations": int(sol.iterations),
-           "solve_time_s": float(sol.timings.get("solve_s", 0.0)), "lab_values": LAB_VALUES}
+           "solve_time_s": float(sol.timings.get("solve_s", 0.0)), "lab_values": LAB_VALUES,
+           # what 10 % more strength of each generator is worth in metres of height
+           "strength": {"sensitivity_m_per_10pct": strength_sensitivity(sol, "jump_height_m")}}
     return out
 
 

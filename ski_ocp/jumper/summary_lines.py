@@ -1,5 +1,6 @@
 """What ``ski-ocp solve`` prints about a jumper result beside the common numbers (named by
-its registration in ``app/sports.py``): its starts and the FIS view of its wind."""
+its registration in ``app/sports.py``): its starts, the FIS view of its wind and the torque
+generators' strength sensitivities."""
 
 from __future__ import annotations
 
@@ -33,6 +34,26 @@ def starts_line(s) -> list[str]:
     return [f"starts       {len(starts)}: " + ", ".join(parts)]
 
 
+def sensitivity_lines(sens: dict | None) -> list[str]:
+    """The strength sensitivities of a result (``strength.sensitivity_m_per_10pct``, from
+    :func:`ski_ocp.jumper.activation.strength_sensitivity`): the joints ranked, each with its
+    two generators [m per +10 % of T0]."""
+    if not sens:
+        return []
+    what = {"distance_m": "distance", "jump_height_m": "jump height"}.get(
+        sens.get("quantity"), sens.get("quantity"))
+    lines = [f"strength     m of {what} per +10 % of a generator's T0 (first order, at this "
+             "optimum):"]
+    gens = sens["generators"]
+    for joint in sens["joints_ranked"]:
+        parts = ", ".join(f"{d} {gens[f'{joint}_{d}']:+.4f}" for d in ("ext", "flex")
+                          if f"{joint}_{d}" in gens)
+        lines.append(f"  {joint:<9s}  {sens['joints'][joint]:+.4f} m ({parts})")
+    return lines
+
+
 def result_lines(s) -> list[str]:
-    """The starts line, then the wind's lines."""
-    return starts_line(s) + wind_lines(s)
+    """The starts line, the wind's lines, then the strength sensitivities."""
+    strength = s.get("strength") if isinstance(s.get("strength"), dict) else {}
+    return (starts_line(s) + wind_lines(s)
+            + sensitivity_lines(strength.get("sensitivity_m_per_10pct")))

@@ -47,7 +47,7 @@ from ski_ocp.jumper.statements import (
     muscle_torques,
     state_names,
 )
-from ski_ocp.jumper.strength import extensor_signs
+from ski_ocp.jumper.strength import declare_strength_factors, extensor_signs, joints_of
 from ski_ocp.jumper.takeoffs import normalised_angles_deg
 from ski_ocp.ocp.dae import quadrature
 from ski_ocp.ocp.statement import OCP
@@ -187,6 +187,10 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
             _, t_ext, t_flex, _, _ = strength_of(problem).function(n)(q[2:], qd[2:], ones,
                                                                       zeros)
             anatomical = ca.DM(extensor_signs(n)) * torques
+            # each generator's factor on its T0 (NLP constants, value 1), as in the flight
+            factors = declare_strength_factors(ocp, joints_of(n))
+            t_ext = t_ext * ca.vertcat(*[factors[f"{j}_ext"] for j in joints_of(n)])
+            t_flex = t_flex * ca.vertcat(*[factors[f"{j}_flex"] for j in joints_of(n)])
             ocp.subject_to_path(ca.vertcat(t_ext - anatomical, t_flex + anatomical), lb=0.0,
                                 scale=100.0, name="held inside the generators' envelopes")
     elif gens is not None:

@@ -188,6 +188,23 @@ class TranscribedNLP:
         c = np.asarray(c, dtype=float)
         return {name: c[sl].copy() for name, sl in self.constant_slices.items()}
 
+    def lagrangian_constant_gradient(self, w, lam_g, c) -> np.ndarray:
+        """``dL/dc`` of the Lagrangian ``L = f + lam_g^T g`` at the scaled unknowns ``w``, the
+        row multipliers ``lam_g`` and the constant vector ``c``: at a solution, the derivative
+        of the optimal objective along the constants (the envelope theorem; the bounds on the
+        unknowns and rows are numbers, so their multipliers do not enter). CasADi's own
+        ``lam_p`` is its negative (``calc_lam_p``, off in :func:`nlpsol_options`: this one
+        reverse sweep is made only when asked for). The function is built on first use."""
+        fun = getattr(self, "_constant_gradient", None)
+        if fun is None:
+            nlp = self._nlp
+            lam = type(nlp["x"]).sym("lam_g", self.ng)
+            lag = nlp["f"] + ca.dot(lam, nlp["g"])
+            fun = ca.Function("lagrangian_constant_gradient", [nlp["x"], nlp["p"], lam],
+                              [ca.gradient(lag, nlp["p"])])
+            self._constant_gradient = fun
+        return np.array(fun(w, c, lam_g)).ravel()
+
     # ---- structure ------------------------------------------------------------------------------
     def phase_layouts(self) -> list[tuple]:
         """(phase name, mesh, transcription) of each phase, in the order of the unknowns."""

@@ -1,12 +1,12 @@
 """Parametric sensitivity of a converged collocation NLP: the derivative of its solution with
-respect to the OCP constants, by the implicit-function theorem on the KKT system."""
+respect to the OCP constants, by the implicit-function theorem on the KKT system, and the
+derivative of its optimal objective alone by the envelope theorem (one gradient, any NLP of the
+engine)."""
 
 from __future__ import annotations
 
 import casadi as ca
 import numpy as np
-import scipy.sparse as sp
-import scipy.sparse.linalg as spla
 
 from ski_ocp.ocp import assembly as _asm
 
@@ -32,6 +32,11 @@ def parametric_sensitivity(sol, active_tol: float = 1e-6) -> dict:
     terms × constants), of the objective (``dJ_dc``) and the envelope theorem's ∂L/∂c at the
     solution (``envelope_dJ_dc``, an independent check of ``dJ_dc``).
     """
+    # scipy on first use: the envelope sensitivity below, which every whole jump with torque
+    # generators reports, needs none
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as spla
+
     nlp, b = sol.nlp, sol.blocks
     w = np.asarray(nlp.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"], b["U"])).ravel()
     c, lam_g, lam_x = sol.constant_values, sol.multipliers["lam_g"], sol.multipliers["lam_x"]
@@ -68,6 +73,33 @@ def parametric_sensitivity(sol, active_tol: float = 1e-6) -> dict:
             "envelope_dJ_dc": Lc.ravel(), "dw_dc": dw,
             "active_inequalities": int((active & ~eq).sum()), "active_bounds": int(fixed.sum()),
             "active_tol": active_tol}
+
+
+def envelope_sensitivity(sol) -> dict:
+    """The derivative of a converged solve's optimal objective along each of its NLP's
+    constants, ``{name: dJ*/dc}`` (arrays, one value per element of the constant), by the
+    envelope theorem: ``dJ*/dc = dL/dc`` at the solution (``x*``, ``lam*``), the partial
+    derivative of the Lagrangian ``f + lam_g^T g`` (one reverse sweep, no KKT solve). One
+    phase or many (``sol.nlp``, ``sol.scaled_unknowns``, ``sol.multipliers``,
+    ``sol.constant_values``).
+
+    First order and local: the derivative of this local optimum, valid while its active set
+    holds (a step of the constant that changes which bounds are active, or jumps to another
+    local optimum, is not described by it).
+
+    Raises
+    ------
+    ValueError
+        If the solution has no NLP (read from a file) or did not converge.
+    """
+    nlp = sol.nlp
+    if nlp is None or sol.scaled_unknowns is None:
+        raise ValueError("the envelope sensitivity needs a solution with its NLP")
+    if not sol.success:
+        raise ValueError(f"the envelope sensitivity needs a converged solve, not {sol.status}")
+    grad = nlp.lagrangian_constant_gradient(sol.scaled_unknowns, sol.multipliers["lam_g"],
+                                            sol.constant_values)
+    return {name: grad[sl].copy() for name, sl in nlp.constant_slices.items()}
 
 
 def constant_offset(nlp, name) -> int:

@@ -248,6 +248,16 @@ class Solution:
         order, flattened)."""
         return self._constants
 
+    @property
+    def scaled_unknowns(self) -> np.ndarray:
+        """The NLP's unknowns as Ipopt solved them (scaled; None for a solution read from a
+        file)."""
+        if self._nlp is None or self._blocks is None:
+            return None
+        b = self._blocks
+        return np.asarray(self._nlp.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"],
+                                         b["U"])).ravel()
+
     def failure_message(self) -> str:
         """One line saying why a solve failed: status, iterations, worst constraint violation."""
         return (f"solver did not converge: {self.status} after {self.iterations} iterations, "

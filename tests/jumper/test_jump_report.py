@@ -43,3 +43,25 @@ def test_jump_section_compares_with_table_2_on_a_10_degree_table_and_fits_the_sp
 
 def test_jump_section_is_empty_without_a_whole_jump(tmp_path):
     assert jump_section(tmp_path) == []
+
+
+def test_jump_section_ranks_the_joints_by_their_strength_sensitivity(tmp_path):
+    gens = {"ankle_ext": 0.1, "ankle_flex": 0.0, "knee_ext": 0.5, "knee_flex": 0.01,
+            "hip_ext": 0.9, "hip_flex": 0.02, "shoulder_ext": 0.05, "shoulder_flex": 0.0}
+    joints = {"ankle": 0.1, "knee": 0.51, "hip": 0.92, "shoulder": 0.05}
+    sens = {"quantity": "distance_m", "generators": gens, "joints": joints,
+            "joints_ranked": ["hip", "knee", "ankle", "shoulder"],
+            "largest_generator": "hip_ext"}
+    strength = {"scale": 1.7303, "limits_takeoff": {"generator": "hip_ext"},
+                "table": {"summed_peak_power_W": 3000.0, "largest_share": {"hip_ext": 1.0}},
+                "sensitivity_m_per_10pct": sens}
+    _write(tmp_path / "jump-hubbard1989", distance_m=55.0, flight_time_s=3.0,
+           table_time_s=0.26, takeoff_velocity_mps={"vx": 23.6, "vy": -0.3, "v_normal": 1.8},
+           takeoff_angular_momentum_kgm2ps=-11.0, peak_normal_force_bw=3.2,
+           cop_range_m=[0.9, 2.57], joint_work_table_J={"knee": 2},
+           energy_balance_residual_J={"table": 1e-3, "flight": 1.0},
+           active_bounds={"table": [], "flight": []},
+           resolved_problem={"table": {"angle_deg": 10.0}}, strength=strength)
+    text = "\n".join(jump_section(tmp_path))
+    assert "hip +0.92, knee +0.51, ankle +0.10, shoulder +0.05" in text
+    assert "largest single generator hip_ext (+0.90 m)" in text

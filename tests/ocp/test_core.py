@@ -1,5 +1,6 @@
 """The engine's common core (ocp/core.py): the one-phase and the multi-phase NLP answer the same
-calls — constants, same-structure test, solver cache — through one implementation."""
+calls — constants, same-structure test, solver cache, the envelope sensitivity — through one
+implementation."""
 
 import casadi as ca
 import numpy as np
@@ -9,6 +10,7 @@ from ski_ocp.errors import InputError
 from ski_ocp.ocp import LGR, OCP, CollocationNLP
 from ski_ocp.ocp.core import TranscribedNLP
 from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.ocp.sensitivity import envelope_sensitivity
 
 
 def ballistic(name="flight"):
@@ -109,3 +111,38 @@ def test_the_progress_callback_reports_against_the_solve_constants(kind):
     it, f, inf_pr, inf_du = seen[-1]
     assert f == pytest.approx(sol.objective, rel=1e-9)
     assert inf_pr < 1e-8 and inf_du < 1e-6
+
+
+@pytest.mark.parametrize("kind", MAKERS)
+def test_the_envelope_sensitivity_is_the_optimal_ranges_derivative_along_each_constant(kind):
+    """J* = -v0^2 / g at 45 degrees: dJ*/dv0 = -2 v0 / g (v0 enters through a constraint row,
+    the multiplier's share) and dJ*/dg = v0^2 / g^2 (g through the dynamics)."""
+    nlp = MAKERS[kind]()
+    sol = nlp.solve(solver_options={"tol": 1e-10})
+    sens = envelope_sensitivity(sol)
+    assert set(sens) == {"v0", "g"}
+    assert sens["v0"][0] == pytest.approx(-2.0 * 10.0 / 9.81, rel=1e-6)
+    assert sens["g"][0] == pytest.approx(100.0 / 9.81 ** 2, rel=1e-6)
+
+
+def test_casadis_own_lam_p_is_the_negative_of_the_envelope_sensitivity():
+    """The sign convention: nlpsol's ``lam_p`` (computed here on the same NLP) is -dJ*/dc."""
+    nlp = single()
+    sol = nlp.solve(solver_options={"tol": 1e-10})
+    solver = ca.nlpsol("lam_p", "ipopt", nlp.symbolic,
+                       {"calc_lam_p": True, "print_time": False,
+                        "ipopt": {"print_level": 0, "sb": "yes", "tol": 1e-10}})
+    res = solver(x0=sol.scaled_unknowns, lbx=nlp.lbw, ubx=nlp.ubw, lbg=nlp.lbg, ubg=nlp.ubg,
+                 p=sol.constant_values)
+    lam_p = np.array(res["lam_p"]).ravel()
+    grad = nlp.lagrangian_constant_gradient(sol.scaled_unknowns, sol.multipliers["lam_g"],
+                                            sol.constant_values)
+    assert np.allclose(lam_p, -grad, rtol=1e-5, atol=1e-8)
+    assert grad[nlp.constant_slices["v0"]][0] < 0      # a faster launch: a lower objective
+
+
+def test_the_envelope_sensitivity_refuses_a_failed_solve():
+    sol = single().solve(solver_options={"max_iter": 1})
+    assert not sol.success
+    with pytest.raises(ValueError, match="converged"):
+        envelope_sensitivity(sol)
