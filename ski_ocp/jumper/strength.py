@@ -118,7 +118,9 @@ def declare_strength_factors(ocp, joints) -> dict:
 
     The generator's available torque is proportional to its T0 (the module docstring), so a
     factor enters as ``a factor T_max``, which at factor 1 makes exactly the same numbers as
-    ``a T_max``."""
+    ``a T_max``. The results' generator columns (``activation.generator_columns``) read the
+    generators' table at factor 1: for results at another strength, change T0 in the
+    problem's ``strength.generators`` instead of the constant."""
     return {f"{j}_{d}": ocp.constant(FACTOR_PREFIX + f"{j}_{d}", 1, 1.0)
             for j in joints for d in DIRECTIONS}
 

@@ -187,12 +187,15 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
             _, t_ext, t_flex, _, _ = strength_of(problem).function(n)(q[2:], qd[2:], ones,
                                                                       zeros)
             anatomical = ca.DM(extensor_signs(n)) * torques
-            # each generator's factor on its T0 (NLP constants, value 1), as in the flight
+            # each generator's factor f on its T0 (NLP constants, value 1), as in the flight:
+            # T <= f T_max written T / f <= T_max, which leaves the envelope's own derivatives
+            # as they were (at f = 1 the NLP's numbers are the same to the last bit)
             factors = declare_strength_factors(ocp, joints_of(n))
-            t_ext = t_ext * ca.vertcat(*[factors[f"{j}_ext"] for j in joints_of(n)])
-            t_flex = t_flex * ca.vertcat(*[factors[f"{j}_flex"] for j in joints_of(n)])
-            ocp.subject_to_path(ca.vertcat(t_ext - anatomical, t_flex + anatomical), lb=0.0,
-                                scale=100.0, name="held inside the generators' envelopes")
+            f_e = ca.vertcat(*[factors[f"{j}_ext"] for j in joints_of(n)])
+            f_f = ca.vertcat(*[factors[f"{j}_flex"] for j in joints_of(n)])
+            ocp.subject_to_path(ca.vertcat(t_ext - anatomical / f_e, t_flex + anatomical / f_f),
+                                lb=0.0, scale=100.0,
+                                name="held inside the generators' envelopes")
     elif gens is not None:
         torques = gens.torques
     else:
