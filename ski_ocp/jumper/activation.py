@@ -89,12 +89,17 @@ class GeneratorTorques:
 
 
 def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
-                       box_joints=(), activation_rate: float | None = None
-                       ) -> GeneratorTorques:
+                       box_joints=(), activation_rate: float | None = None,
+                       strength_factors: bool = False) -> GeneratorTorques:
     """Activation states and rate controls of the five-link jumper's generators on ``ocp``
     and the chain's joint torques they make; the joints in ``box_joints`` get a plain control
     within ``controls``' bound instead, a locked knee an algebraic reaction (as
-    :func:`ski_ocp.jumper.statements.joint_torques`)."""
+    :func:`ski_ocp.jumper.statements.joint_torques`). ``strength_factors``: each generator's
+    T0 times its factor, an NLP constant of value 1 (``strength.declare_strength_factors``),
+    for the twin NLP that evaluates the strength sensitivities: the NLP that is solved has
+    none, because ``(a factor) T_max`` at factor 1, equal in value, changes the rounding of
+    the Jacobian in the last bit (1e-15), and a whole jump's hundreds of iterations then take
+    another path."""
     n = jumper.n_links
     strength = strength_of(problem)
     rate = (problem.strength.activation_rate if activation_rate is None
@@ -107,7 +112,7 @@ def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
     lo, hi = problem.joint_limits.kappa_deg
     reaction = ("knee",) if lo == hi else ()          # statements.knee_locked
     joints = tuple(j for j in all_joints if j not in box_joints and j not in reaction)
-    factors = declare_strength_factors(ocp, joints)
+    factors = declare_strength_factors(ocp, joints) if strength_factors else {}
     acts, rates = {}, {}
     a_e, a_f = [], []
     for j in all_joints:
@@ -119,7 +124,7 @@ def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,
             a = ocp.state(f"a_{j}_{d}", lb=0.0, ub=1.0, init=ACTIVATION_INIT[d])
             acts[f"{j}_{d}"] = a
             # the factor times T0: T = (a factor) T_max, T_max proportional to T0
-            col.append(a * factors[f"{j}_{d}"])
+            col.append(a * factors[f"{j}_{d}"] if factors else a)
     for j in joints:
         for d in DIRECTIONS:
             da = ocp.control(f"da_{j}_{d}", lb=-rate, ub=rate, scale=10.0)
@@ -294,7 +299,7 @@ def generator_report(t, cols: dict, phase_of, n_links: int = 5) -> dict:
 SENSITIVITY_STEP = 0.1
 
 
-def strength_sensitivity(sol, quantity: str) -> dict | None:
+def strength_sensitivity(sol, quantity: str, nlp=None) -> dict | None:
     """What 10 % more strength of each generator is worth, in metres of ``quantity`` (the
     jump distance of a whole jump, the height of a squat jump): ``0.1 dQ/d(factor)`` of each
     generator's factor on its T0 (NLP constants ``strength_<joint>_<ext|flex>``, value 1) at
@@ -308,10 +313,12 @@ def strength_sensitivity(sol, quantity: str) -> dict | None:
     optimum moves (their weights are 1e-3 and 1e-5: the finite differences of re-solves agree
     to a few per cent and better, tests/jumper/test_strength_sensitivity.py). First order, at
     this local optimum: a larger step may change the active bounds or the optimum found.
-    Generators of a phase without factors (the landing's) are not included."""
+    Generators of a phase without factors (the landing's) are not included. ``nlp``: the
+    solve's twin with the factors (:func:`declare_generators`' ``strength_factors``), where
+    the solved NLP has none (:func:`ski_ocp.ocp.sensitivity.envelope_sensitivity`)."""
     if not sol.success or sol.nlp is None:
         return None
-    grad = envelope_sensitivity(sol)
+    grad = envelope_sensitivity(sol, nlp)
     per_gen = {name: -SENSITIVITY_STEP * float(np.ravel(grad[FACTOR_PREFIX + name])[0])
                for name in GENERATOR_NAMES if FACTOR_PREFIX + name in grad}
     if not per_gen:

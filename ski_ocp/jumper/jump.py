@@ -197,6 +197,31 @@ class WholeJump:
             out["wind"] = wind.values
         return out
 
+    def strength_nlp(self) -> MultiPhaseNLP | None:
+        """The whole jump's NLP again with each generator's T0 times its factor, an NLP
+        constant of value 1 (``strength_<joint>_<ext|flex>``): the same unknowns and rows as
+        :attr:`nlp`, which is solved without them (their product changes the Jacobian's last
+        bit; :func:`~ski_ocp.jumper.activation.declare_generators`), built on first use to
+        evaluate the strength sensitivities at a solution. None without generators or with a
+        landing phase (its generators have no factors)."""
+        if self.strength is None or self.landing is not None:
+            return None
+        if getattr(self, "_strength_nlp", None) is None:
+            problem, spec = self.problem, self.problem.table
+            tp = build_table_phase(problem, self.jumper,
+                                   objective="hold-crouch" if self.hold else None,
+                                   strength_factors=True)
+            flight = build_optimal(problem, self.jumper, self.hill, None, self._tf, table=spec,
+                                   strength_factors=True)
+            tr = transcription_of(problem)
+            mp = MultiPhaseOCP()
+            mp.add_phase("table", tp.ocp, transcription=tr, intervals=spec.intervals)
+            mp.add_phase("flight", flight.ocp, transcription=tr,
+                         intervals=problem.transcription.intervals)
+            mp.link("table", "flight")
+            self._strength_nlp = MultiPhaseNLP(mp)
+        return self._strength_nlp
+
     def solve(self, guess=None, constants=None, progress=None):
         """Solve; ``guess`` None starts from the first guess (table alone, rigid flight)."""
         problem = self.problem
@@ -522,7 +547,9 @@ def strength_summary(wj: WholeJump, sol, n_table: int = 201, n_flight: int = 801
     report = generator_report(cols["t"], cols, {"table": on_table, "flight": ~on_table},
                               wj.jumper.n_links)
     return {"model": "generators", "scale": wj.strength.scale, **report,
-            "sensitivity_m_per_10pct": strength_sensitivity(sol, "distance_m")}
+            "sensitivity_m_per_10pct": (None if wj.strength_nlp() is None else
+                                        strength_sensitivity(sol, "distance_m",
+                                                             wj.strength_nlp()))}
 
 
 PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",

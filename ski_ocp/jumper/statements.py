@@ -355,16 +355,19 @@ def table_clearances(jumper: Jumper, q, gamma, points=None):
 
 
 def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff | None,
-                  tf_guess: float, table=None) -> JumperOCP:
+                  tf_guess: float, table=None, strength_factors: bool = False) -> JumperOCP:
     """The optimal flight from ``takeoff`` (None: the initial state is left to a linkage, the
     flight phase of a whole jump); ``table`` (a ``TableSpec``) keeps every point behind the
-    edge above that table (default: the take-off's own ``table``)."""
+    edge above that table (default: the take-off's own ``table``); ``strength_factors``: the
+    generators' T0 times NLP constants of value 1 (the twin NLP of the strength
+    sensitivities, :func:`~ski_ocp.jumper.activation.declare_generators`)."""
     ocp = OCP(name="flight")
     q, qd = _declare_states(ocp, jumper.n_links)
     gens = None
     if uses_generators(problem):
         # in the air the binding holds the ski: the ankle keeps its box bound
-        gens = declare_generators(ocp, problem, jumper, q, qd, box_joints=("ankle",))
+        gens = declare_generators(ocp, problem, jumper, q, qd, box_joints=("ankle",),
+                                  strength_factors=strength_factors)
         torques = gens.torques
     else:
         torques = joint_torques(ocp, problem, jumper)

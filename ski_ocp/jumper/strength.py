@@ -117,10 +117,13 @@ def declare_strength_factors(ocp, joints) -> dict:
     of the same name across its phases: one factor per generator for the whole problem.
 
     The generator's available torque is proportional to its T0 (the module docstring), so a
-    factor enters as ``a factor T_max``, which at factor 1 makes exactly the same numbers as
-    ``a T_max``. The results' generator columns (``activation.generator_columns``) read the
-    generators' table at factor 1: for results at another strength, change T0 in the
-    problem's ``strength.generators`` instead of the constant."""
+    factor enters as ``a factor T_max``, at factor 1 equal in value to ``a T_max`` (the squat
+    jump's NLP solves with it to the same last bit; the whole jump's is solved without and
+    differentiated on a twin with the factors, ``jump.WholeJump.strength_nlp``, because there
+    the product changes the Jacobian's rounding). The results' generator columns
+    (``activation.generator_columns``) read the generators' table at factor 1: for results at
+    another strength, change T0 in the problem's ``strength.generators`` instead of the
+    constant."""
     return {f"{j}_{d}": ocp.constant(FACTOR_PREFIX + f"{j}_{d}", 1, 1.0)
             for j in joints for d in DIRECTIONS}
 

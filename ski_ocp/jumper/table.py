@@ -143,7 +143,8 @@ class TablePhase:
 
 def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | None = None,
                       duration_guess: float | None = None,
-                      flight_posture: bool = False) -> TablePhase:
+                      flight_posture: bool = False,
+                      strength_factors: bool = False) -> TablePhase:
     """The table phase as an OCP (docs/MODELLING.md).
 
     Parameters
@@ -162,6 +163,10 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     flight_posture : bool
         Leave the table in a posture the flight's joint limits admit (theta at most its flight
         bound at the edge): the table phase alone as a first guess of the whole jump.
+    strength_factors : bool
+        The generators' T0 times their factors, NLP constants of value 1
+        (:func:`ski_ocp.jumper.activation.declare_generators`: the twin NLP of the strength
+        sensitivities); a held table always has them (``T / f <= T_max``, exact at f = 1).
 
     Returns
     -------
@@ -172,7 +177,7 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     ocp = OCP(name="table")
     q, qd = declare_states(ocp, jumper.n_links)
     hold = objective == "hold-crouch"
-    gens = (declare_generators(ocp, problem, jumper, q, qd)
+    gens = (declare_generators(ocp, problem, jumper, q, qd, strength_factors=strength_factors)
             if uses_generators(problem) and not hold else None)
     if hold:
         torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])

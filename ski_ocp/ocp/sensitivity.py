@@ -75,13 +75,16 @@ def parametric_sensitivity(sol, active_tol: float = 1e-6) -> dict:
             "active_tol": active_tol}
 
 
-def envelope_sensitivity(sol) -> dict:
+def envelope_sensitivity(sol, nlp=None) -> dict:
     """The derivative of a converged solve's optimal objective along each of its NLP's
     constants, ``{name: dJ*/dc}`` (arrays, one value per element of the constant), by the
     envelope theorem: ``dJ*/dc = dL/dc`` at the solution (``x*``, ``lam*``), the partial
     derivative of the Lagrangian ``f + lam_g^T g`` (one reverse sweep, no KKT solve). One
     phase or many (``sol.nlp``, ``sol.scaled_unknowns``, ``sol.multipliers``,
-    ``sol.constant_values``).
+    ``sol.constant_values``). ``nlp``: evaluate on this NLP instead of the solution's own, one
+    of the same unknowns and rows (:meth:`~ski_ocp.ocp.core.TranscribedNLP.same_structure`)
+    whose constants include the solution's, its others at their declared values (a twin that
+    declares constants only to be differentiated along).
 
     First order and local: the derivative of this local optimum, valid while its active set
     holds (a step of the constant that changes which bounds are active, or jumps to another
@@ -90,15 +93,25 @@ def envelope_sensitivity(sol) -> dict:
     Raises
     ------
     ValueError
-        If the solution has no NLP (read from a file) or did not converge.
+        If the solution has no NLP (read from a file), did not converge, or ``nlp`` is not of
+        its unknowns and rows.
     """
-    nlp = sol.nlp
-    if nlp is None or sol.scaled_unknowns is None:
+    own = sol.nlp
+    if own is None or sol.scaled_unknowns is None:
         raise ValueError("the envelope sensitivity needs a solution with its NLP")
     if not sol.success:
         raise ValueError(f"the envelope sensitivity needs a converged solve, not {sol.status}")
-    grad = nlp.lagrangian_constant_gradient(sol.scaled_unknowns, sol.multipliers["lam_g"],
-                                            sol.constant_values)
+    c = sol.constant_values
+    if nlp is None:
+        nlp = own
+    else:
+        if not (type(nlp) is type(own) and nlp.nw == own.nw and nlp.ng == own.ng
+                and np.array_equal(nlp.w_scale, own.w_scale)
+                and np.array_equal(nlp.g_scale, own.g_scale)):
+            raise ValueError("the envelope sensitivity's NLP is not of the solution's unknowns "
+                             "and rows")
+        c = nlp.constant_vector(own.constants_by_name(c))
+    grad = nlp.lagrangian_constant_gradient(sol.scaled_unknowns, sol.multipliers["lam_g"], c)
     return {name: grad[sl].copy() for name, sl in nlp.constant_slices.items()}
 
 

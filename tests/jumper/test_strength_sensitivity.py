@@ -101,22 +101,29 @@ def test_the_solve_prints_the_joints_in_the_order_of_their_sensitivity(squat):
 def test_the_whole_jumps_distance_sensitivity_agrees_with_central_differences_of_resolves():
     """The whole jump with the torque generators (jump-hubbard1989 on its coarse start's mesh,
     20 + 10 intervals, one start): the distance's envelope sensitivity to the knee's extensor
-    against re-solves at its factor 1 +- STEP (NLP constants), each warm-started from the
-    optimum with its multipliers."""
-    problem = load("jump-hubbard1989", ["transcription.intervals=20", "table.intervals=10",
-                                        "guess.multistart=1"])[0]
+    (evaluated on the twin NLP with the strength factors) against re-solves of the jumper with
+    that T0 times 1 +- STEP, each warm-started from the optimum with its multipliers."""
+    mesh = ["transcription.intervals=20", "table.intervals=10", "guess.multistart=1"]
+    problem = load("jump-hubbard1989", mesh)[0]
     wj = WholeJump(build.build_setup(problem))
     sol = wj.solve()
     assert sol.success
-    sens = strength_sensitivity(sol, "distance_m")
+    twin = wj.strength_nlp()
+    assert twin.same_structure(wj.nlp) and "strength_knee_ext" in twin.constant_slices
+    assert not any(name.startswith("strength_") for name in wj.nlp.constant_slices)
+    sens = strength_sensitivity(sol, "distance_m", twin)
     assert set(sens["generators"]) == set(GENERATOR_NAMES)
     name = "knee_ext"
+    t0 = Strength.default().generators[name].T0
     distance = {}
     for sign in (+1, -1):
-        other = wj.solve(guess=sol, constants={f"strength_{name}": 1.0 + sign * STEP})
+        other_problem = load("jump-hubbard1989", mesh + [
+            f"strength.generators.{name}.T0={t0 * (1.0 + sign * STEP)!r}"])[0]
+        other_wj = WholeJump(build.build_setup(other_problem))
+        other = other_wj.solve(guess=sol)
         assert other.success
         # warm-started from the optimum: a few iterations, not the first solve's hundreds
         assert other.iterations < sol.iterations
-        distance[sign] = jump_numbers(wj, other)["distance_m"]
+        distance[sign] = jump_numbers(other_wj, other)["distance_m"]
     fd = (distance[+1] - distance[-1]) / (2.0 * STEP)
     assert sens["generators"][name] == pytest.approx(SENSITIVITY_STEP * fd, rel=RTOL)

@@ -13,15 +13,18 @@ from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
 from ski_ocp.ocp.sensitivity import envelope_sensitivity
 
 
-def ballistic(name="flight"):
+def ballistic(name="flight", gravity_factor=False):
     """A point launched at speed v0 (a constant) and angle theta (a parameter), maximising
-    range over level ground; drag-free, so the optimum is 45 degrees."""
+    range over level ground; drag-free, so the optimum is 45 degrees. ``gravity_factor``: g
+    times a constant ``g_factor`` of value 1."""
     ocp = OCP(name=name)
     x, y = ocp.state("x"), ocp.state("y")
     vx, vy = ocp.state("vx"), ocp.state("vy")
     th = ocp.parameter("theta", lb=0.1, ub=1.5, init=0.6)
     v0 = ocp.constant("v0", value=10.0)
     g = ocp.constant("g", value=9.81)
+    if gravity_factor:
+        g = g * ocp.constant("g_factor", value=1.0)
     ocp.set_der(x, vx)
     ocp.set_der(y, vy)
     ocp.set_der(vx, 0.0 * vx)
@@ -146,3 +149,16 @@ def test_the_envelope_sensitivity_refuses_a_failed_solve():
     assert not sol.success
     with pytest.raises(ValueError, match="converged"):
         envelope_sensitivity(sol)
+
+
+def test_the_envelope_sensitivity_on_a_twin_nlp_differentiates_along_its_extra_constant():
+    """Solved without ``g_factor``, evaluated on the twin with it: dJ*/d(g_factor) = g dJ*/dg
+    = v0^2 / g; a twin of other unknowns is refused."""
+    nlp = single()
+    sol = nlp.solve(solver_options={"tol": 1e-10})
+    twin = CollocationNLP(ballistic(gravity_factor=True), LGR(3), 6)
+    sens = envelope_sensitivity(sol, twin)
+    assert sens["g_factor"][0] == pytest.approx(100.0 / 9.81, rel=1e-6)
+    assert sens["g"][0] == pytest.approx(envelope_sensitivity(sol)["g"][0], rel=1e-12)
+    with pytest.raises(ValueError, match="unknowns and rows"):
+        envelope_sensitivity(sol, single(7))
