@@ -207,6 +207,21 @@ def test_whole_jump_with_generators_stays_inside_the_envelope_in_both_phases(who
 
 
 @pytest.mark.slow
+def test_the_whole_jump_reports_what_10_percent_more_strength_is_worth_in_metres(whole_jump):
+    """``strength.sensitivity_m_per_10pct``: every generator, the joints ranked (their two
+    generators together); a stronger extensor never shortens the optimal jump to first
+    order, and the ankle's acts on the table only (in the air it is the binding's)."""
+    sens = whole_jump.summary["strength"]["sensitivity_m_per_10pct"]
+    assert sens["quantity"] == "distance_m"
+    assert len(sens["generators"]) == 8
+    assert sorted(sens["joints_ranked"]) == sorted(JOINTS)
+    ranked = [sens["joints"][j] for j in sens["joints_ranked"]]
+    assert ranked == sorted(ranked, reverse=True)
+    for joint in JOINTS:
+        assert sens["generators"][f"{joint}_ext"] >= -1e-6
+
+
+@pytest.mark.slow
 @pytest.mark.xfail(strict=True, reason=(
     "measured failing in the slow suite, its cause not analysed yet: the generators' flight "
     "from the exported take-off is not yet the whole jump's flight (the principle of "
