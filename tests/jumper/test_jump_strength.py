@@ -209,16 +209,16 @@ def test_whole_jump_with_generators_stays_inside_the_envelope_in_both_phases(who
 @pytest.mark.slow
 def test_the_whole_jump_reports_what_10_percent_more_strength_is_worth_in_metres(whole_jump):
     """``strength.sensitivity_m_per_10pct``: every generator, the joints ranked (their two
-    generators together); a stronger extensor never shortens the optimal jump to first
-    order, and the ankle's acts on the table only (in the air it is the binding's)."""
+    generators together); none is negative: a stronger generator only widens what the
+    jumper can do (every torque reachable with less activation), so the optimum's objective
+    cannot rise along its factor."""
     sens = whole_jump.summary["strength"]["sensitivity_m_per_10pct"]
     assert sens["quantity"] == "distance_m"
     assert len(sens["generators"]) == 8
     assert sorted(sens["joints_ranked"]) == sorted(JOINTS)
     ranked = [sens["joints"][j] for j in sens["joints_ranked"]]
     assert ranked == sorted(ranked, reverse=True)
-    for joint in JOINTS:
-        assert sens["generators"][f"{joint}_ext"] >= -1e-6
+    assert min(sens["generators"].values()) >= -1e-6
 
 
 @pytest.mark.slow

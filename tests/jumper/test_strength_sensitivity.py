@@ -87,6 +87,13 @@ def test_each_joints_sensitivity_is_its_two_generators_together_and_the_joints_a
     assert sens["largest_generator"] == max(sens["generators"], key=sens["generators"].get)
 
 
+def test_no_generator_is_worth_a_negative_height(squat):
+    """A stronger generator only widens what the jumper can do (every torque reachable with
+    less activation, so at less cost): the optimum's objective cannot rise along its factor."""
+    _, sens, _ = squat
+    assert min(sens["generators"].values()) >= -1e-9
+
+
 def test_the_solve_prints_the_joints_in_the_order_of_their_sensitivity(squat):
     _, sens, _ = squat
     lines = result_lines({"strength": {"sensitivity_m_per_10pct": sens}})
