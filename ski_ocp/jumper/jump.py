@@ -26,6 +26,7 @@ from ski_ocp.jumper.activation import (
     generator_report,
     phase_torques,
     strength_of,
+    strength_sensitivity,
     uses_generators,
 )
 from ski_ocp.jumper.build import JumperSetup
@@ -195,6 +196,31 @@ class WholeJump:
         if wind is not None:
             out["wind"] = wind.values
         return out
+
+    def strength_nlp(self) -> MultiPhaseNLP | None:
+        """The whole jump's NLP again with each generator's T0 times its factor, an NLP
+        constant of value 1 (``strength_<joint>_<ext|flex>``): the same unknowns and rows as
+        :attr:`nlp`, which is solved without them (their product changes the Jacobian's last
+        bit; :func:`~ski_ocp.jumper.activation.declare_generators`), built on first use to
+        evaluate the strength sensitivities at a solution. None without generators or with a
+        landing phase (its generators have no factors)."""
+        if self.strength is None or self.landing is not None:
+            return None
+        if getattr(self, "_strength_nlp", None) is None:
+            problem, spec = self.problem, self.problem.table
+            tp = build_table_phase(problem, self.jumper,
+                                   objective="hold-crouch" if self.hold else None,
+                                   strength_factors=True)
+            flight = build_optimal(problem, self.jumper, self.hill, None, self._tf, table=spec,
+                                   strength_factors=True)
+            tr = transcription_of(problem)
+            mp = MultiPhaseOCP()
+            mp.add_phase("table", tp.ocp, transcription=tr, intervals=spec.intervals)
+            mp.add_phase("flight", flight.ocp, transcription=tr,
+                         intervals=problem.transcription.intervals)
+            mp.link("table", "flight")
+            self._strength_nlp = MultiPhaseNLP(mp)
+        return self._strength_nlp
 
     def solve(self, guess=None, constants=None, progress=None):
         """Solve; ``guess`` None starts from the first guess (table alone, rigid flight)."""
@@ -511,13 +537,19 @@ def strength_summary(wj: WholeJump, sol, n_table: int = 201, n_flight: int = 801
     """The generators' numbers of a whole jump (docs/MODELLING.md, "Torque generators"): the
     strength scale, per phase and generator the largest share of its available torque used
     and when it runs at 95 % or more, the joint powers and the summed peak power, and the
-    generator that limits the take-off; sampled on a fine grid of each phase."""
+    generator that limits the take-off, sampled on a fine grid of each phase; and what 10 %
+    more strength of each generator and joint is worth in metres of distance
+    (``sensitivity_m_per_10pct``: the envelope theorem at the optimum, one gradient,
+    :func:`~ski_ocp.jumper.activation.strength_sensitivity`)."""
     cols = jump_columns(wj, sol, n_table, n_flight)
     on_table = cols["on_table"] > 0.5
     # the edge (the table's last row) counts in the table phase
     report = generator_report(cols["t"], cols, {"table": on_table, "flight": ~on_table},
                               wj.jumper.n_links)
-    return {"model": "generators", "scale": wj.strength.scale, **report}
+    return {"model": "generators", "scale": wj.strength.scale, **report,
+            "sensitivity_m_per_10pct": (None if wj.strength_nlp() is None else
+                                        strength_sensitivity(sol, "distance_m",
+                                                             wj.strength_nlp()))}
 
 
 PHASE_UNITS = {"on_table": "1 on the table, 0 in the air", "N": "N (snow's normal force)",

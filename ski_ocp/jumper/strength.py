@@ -105,6 +105,29 @@ def extensor_signs(n_links: int) -> tuple:
     return tuple(EXTENSOR_SIGNS[j] for j in joints_of(n_links))
 
 
+#: The NLP constant of a generator's strength factor: ``strength_<joint>_<ext|flex>``.
+FACTOR_PREFIX = "strength_"
+
+
+def declare_strength_factors(ocp, joints) -> dict:
+    """Each generator's strength factor of the ``joints`` as a constant of the OCP ``ocp``
+    (``strength_<joint>_<ext|flex>``, value 1), by generator name: a factor multiplies the
+    generator's T0, so the optimum's derivative along it is a strength sensitivity
+    (docs/MODELLING.md, "Strength sensitivities"). A multiphase problem shares the constants
+    of the same name across its phases: one factor per generator for the whole problem.
+
+    The generator's available torque is proportional to its T0 (the module docstring), so a
+    factor enters as ``a factor T_max``, at factor 1 equal in value to ``a T_max`` (the squat
+    jump's NLP solves with it to the same last bit; the whole jump's is solved without and
+    differentiated on a twin with the factors, ``jump.WholeJump.strength_nlp``, because there
+    the product changes the Jacobian's rounding). The results' generator columns
+    (``activation.generator_columns``) read the generators' table at factor 1: for results at
+    another strength, change T0 in the problem's ``strength.generators`` instead of the
+    constant."""
+    return {f"{j}_{d}": ocp.constant(FACTOR_PREFIX + f"{j}_{d}", 1, 1.0)
+            for j in joints for d in DIRECTIONS}
+
+
 @dataclass(frozen=True)
 class Generator:
     """One torque generator (one joint, one direction).

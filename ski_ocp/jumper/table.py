@@ -47,7 +47,7 @@ from ski_ocp.jumper.statements import (
     muscle_torques,
     state_names,
 )
-from ski_ocp.jumper.strength import extensor_signs
+from ski_ocp.jumper.strength import declare_strength_factors, extensor_signs, joints_of
 from ski_ocp.jumper.takeoffs import normalised_angles_deg
 from ski_ocp.ocp.dae import quadrature
 from ski_ocp.ocp.statement import OCP
@@ -143,7 +143,8 @@ class TablePhase:
 
 def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | None = None,
                       duration_guess: float | None = None,
-                      flight_posture: bool = False) -> TablePhase:
+                      flight_posture: bool = False,
+                      strength_factors: bool = False) -> TablePhase:
     """The table phase as an OCP (docs/MODELLING.md).
 
     Parameters
@@ -162,6 +163,10 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     flight_posture : bool
         Leave the table in a posture the flight's joint limits admit (theta at most its flight
         bound at the edge): the table phase alone as a first guess of the whole jump.
+    strength_factors : bool
+        The generators' T0 times their factors, NLP constants of value 1
+        (:func:`ski_ocp.jumper.activation.declare_generators`: the twin NLP of the strength
+        sensitivities); a held table always has them (``T / f <= T_max``, exact at f = 1).
 
     Returns
     -------
@@ -172,7 +177,7 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
     ocp = OCP(name="table")
     q, qd = declare_states(ocp, jumper.n_links)
     hold = objective == "hold-crouch"
-    gens = (declare_generators(ocp, problem, jumper, q, qd)
+    gens = (declare_generators(ocp, problem, jumper, q, qd, strength_factors=strength_factors)
             if uses_generators(problem) and not hold else None)
     if hold:
         torques = ca.vertcat(*[ocp.algebraic(n, scale=100.0) for n in state_names(jumper)[2]])
@@ -187,8 +192,15 @@ def build_table_phase(problem: JumperProblem, jumper: Jumper, objective: str | N
             _, t_ext, t_flex, _, _ = strength_of(problem).function(n)(q[2:], qd[2:], ones,
                                                                       zeros)
             anatomical = ca.DM(extensor_signs(n)) * torques
-            ocp.subject_to_path(ca.vertcat(t_ext - anatomical, t_flex + anatomical), lb=0.0,
-                                scale=100.0, name="held inside the generators' envelopes")
+            # each generator's factor f on its T0 (NLP constants, value 1), as in the flight:
+            # T <= f T_max written T / f <= T_max, which leaves the envelope's own derivatives
+            # as they were (at f = 1 the NLP's numbers are the same to the last bit)
+            factors = declare_strength_factors(ocp, joints_of(n))
+            f_e = ca.vertcat(*[factors[f"{j}_ext"] for j in joints_of(n)])
+            f_f = ca.vertcat(*[factors[f"{j}_flex"] for j in joints_of(n)])
+            ocp.subject_to_path(ca.vertcat(t_ext - anatomical / f_e, t_flex + anatomical / f_f),
+                                lb=0.0, scale=100.0,
+                                name="held inside the generators' envelopes")
     elif gens is not None:
         torques = gens.torques
     else:

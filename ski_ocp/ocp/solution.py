@@ -263,6 +263,16 @@ class Solution(SolveOutcome):
         state points, (N, s, nx)), ``Z`` (algebraics) and ``U`` (control values per interval)."""
         return self._blocks
 
+    @property
+    def scaled_unknowns(self) -> np.ndarray:
+        """The NLP's unknowns as Ipopt solved them (scaled; None for a solution read from a
+        file)."""
+        if self._nlp is None or self._blocks is None:
+            return None
+        b = self._blocks
+        return np.asarray(self._nlp.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"],
+                                         b["U"])).ravel()
+
     def to_dict(self) -> dict:
         """JSON-serialisable summary with the trajectories (lists, floats, strings)."""
         def arr(a):

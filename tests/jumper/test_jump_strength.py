@@ -235,6 +235,21 @@ def test_the_generators_flight_keeps_its_energy_balance_within_the_guard(whole_j
 
 
 @pytest.mark.slow
+def test_the_whole_jump_reports_what_10_percent_more_strength_is_worth_in_metres(whole_jump):
+    """``strength.sensitivity_m_per_10pct``: every generator, the joints ranked (their two
+    generators together); none is negative: a stronger generator only widens what the
+    jumper can do (every torque reachable with less activation), so the optimum's objective
+    cannot rise along its factor."""
+    sens = whole_jump.summary["strength"]["sensitivity_m_per_10pct"]
+    assert sens["quantity"] == "distance_m"
+    assert len(sens["generators"]) == 8
+    assert sorted(sens["joints_ranked"]) == sorted(JOINTS)
+    ranked = [sens["joints"][j] for j in sens["joints_ranked"]]
+    assert ranked == sorted(ranked, reverse=True)
+    assert min(sens["generators"].values()) >= -1e-6
+
+
+@pytest.mark.slow
 def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_jump):
     """The exported block's activations start the flight, and the flight-only problem flies
     no farther than the whole jump (measured failing before the flight's energy guard, while
