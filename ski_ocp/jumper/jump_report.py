@@ -9,6 +9,7 @@ flight-only optimum from Table 3's take-off of Hubbard et al. 1989) and the swee
 from __future__ import annotations
 
 import csv
+import json
 import math
 from pathlib import Path
 
@@ -37,6 +38,27 @@ def inrun_rows(results_dir: Path) -> list[tuple[float, float]]:
             if str(r.get("success")).lower() in ("true", "1") and r.get("distance_m"):
                 rows.append((float(r["inrun.speed"]), float(r["distance_m"])))
     return sorted(rows)
+
+
+def made_with_generators(summary: dict | None) -> bool:
+    """Whether a whole jump's numbers (a result's solution.json or a sweep point's) were
+    made with torque generators: its exported take-off carries their activations."""
+    return bool(((summary or {}).get("takeoff_state") or {}).get("activations"))
+
+
+def _sweep_made_with_generators(results_dir: Path) -> bool | None:
+    """The in-run sweep's torque model from its first point's record (None without one)."""
+    points = sorted((results_dir / "sweeps" / INRUN_SWEEP / "points").glob("*.json"))
+    for path in points:
+        try:
+            return made_with_generators(json.loads(path.read_text()))
+        except (OSError, ValueError):
+            continue
+    return None
+
+
+def _torque_model(generators: bool) -> str:
+    return "torque generators" if generators else "box torque bounds"
 
 
 def distance_per_inrun_speed(rows) -> float | None:
@@ -116,7 +138,13 @@ def jump_section(results_dir: Path) -> list[str]:
         out.append(f"| the extension's worth | {_f(jump['distance_m'] - held['distance_m'])} "
                    "| whole jump minus posture held |")
     wind = _load(results_dir, "jump-hubbard1989-headwind")
-    if wind is not None:
+    calm_model = made_with_generators(jump)
+    if wind is not None and made_with_generators(wind) != calm_model:
+        out.append(f"| 2 m/s headwind, take-off re-optimised | {_f(wind['distance_m'])} | "
+                   f"its folder was made with the {_torque_model(not calm_model)}, the calm "
+                   f"jump with the {_torque_model(calm_model)}: not compared (ski-ocp solve "
+                   "jump-hubbard1989-headwind remakes it) |")
+    elif wind is not None:
         fis = wind.get("fis_wind_compensation_m")
         error = None if fis is None else wind["distance_m"] + fis - jump["distance_m"]
         out.append(f"| 2 m/s headwind, take-off re-optimised | {_f(wind['distance_m'])} | "
@@ -144,14 +172,19 @@ def jump_section(results_dir: Path) -> list[str]:
                     f"({sens['generators'][sens['largest_generator']]:+.2f} m).", ""]
     rows = inrun_rows(results_dir)
     slope = distance_per_inrun_speed(rows)
+    sweep_model = _sweep_made_with_generators(results_dir)
+    stale = sweep_model is not None and sweep_model != calm_model
     if rows:
-        out += [f"In-run speed ([sweeps/{INRUN_SWEEP}](sweeps/{INRUN_SWEEP}/)): " + ", ".join(
-            f"{s:g} m/s → {d:.2f} m" for s, d in rows)
-            + f"; least-squares slope {_f(slope)} m per m/s of in-run speed.", ""]
+        made = (f" (made with the {_torque_model(sweep_model)}, the whole jump above with the "
+                f"{_torque_model(calm_model)}: ski-ocp sweep {INRUN_SWEEP} remakes it)"
+                if stale else "")
+        out += [f"In-run speed ([sweeps/{INRUN_SWEEP}](sweeps/{INRUN_SWEEP}/)){made}: "
+                + ", ".join(f"{s:g} m/s → {d:.2f} m" for s, d in rows)
+                + f"; least-squares slope {_f(slope)} m per m/s of in-run speed.", ""]
     speed = ((jump.get("resolved_problem") or {}).get("inrun") or {}).get("speed")
     same = [d for s, d in rows if speed is not None and abs(s - speed) < 1e-9]
     note = ""
-    if same and abs(same[0] - jump["distance_m"]) > 1e-3:
+    if same and not stale and abs(same[0] - jump["distance_m"]) > 1e-3:
         note = (f" The sweep's point at {speed:g} m/s ({same[0]:.2f} m) lies on another branch "
                 f"than jump-hubbard1989 ({jump['distance_m']:.2f} m): the sweep follows the one "
                 "its first point starts on.")

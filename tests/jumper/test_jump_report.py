@@ -65,3 +65,34 @@ def test_jump_section_ranks_the_joints_by_their_strength_sensitivity(tmp_path):
     text = "\n".join(jump_section(tmp_path))
     assert "hip +0.92, knee +0.51, ankle +0.10, shoulder +0.05" in text
     assert "largest single generator hip_ext (+0.90 m)" in text
+
+
+def test_folders_made_with_another_torque_model_are_named_not_compared(tmp_path):
+    """A headwind folder or an in-run sweep made with the box bounds beside a calm whole jump
+    made with generators (whose exported take-off carries activations) are said to be so, and
+    no difference is taken between them."""
+    generators = {"activations": {"hip_ext": 0.9}}
+    _write(tmp_path / "jump-hubbard1989", distance_m=52.0, flight_time_s=2.2,
+           table_time_s=0.26, takeoff_velocity_mps={"vx": 23.3, "vy": -2.3, "v_normal": 1.8},
+           takeoff_angular_momentum_kgm2ps=-10.0, peak_normal_force_bw=3.2,
+           cop_range_m=[0.1, 1.2],
+           joint_work_table_J={"ankle": 1, "knee": 2, "hip": 3, "shoulder": 4},
+           energy_balance_residual_J={"table": 1e-3, "flight": 9.5},
+           active_bounds={"table": [], "flight": []}, takeoff_state=generators)
+    _write(tmp_path / "jump-hubbard1989-headwind", distance_m=90.0,
+           fis_wind_compensation_m=-5.0, takeoff_state={"vx": 23.6})
+    sweep = tmp_path / "sweeps" / "sweep-inrun-speed"
+    (sweep / "points").mkdir(parents=True)
+    (sweep / "summary.csv").write_text("key,inrun.speed,success,distance_m\n"
+                                       "p,23,True,89.0\n")
+    (sweep / "points" / "inrun.speed=23.json").write_text(json.dumps({"takeoff_state": {}}))
+    text = "\n".join(jump_section(tmp_path))
+    assert "its folder was made with the box torque bounds" in text
+    assert "(distance + compensation)" not in text
+    assert "(made with the box torque bounds, the whole jump above with the torque" in text
+    assert "another branch" not in text
+    # the same models are compared as before
+    (tmp_path / "jump-hubbard1989-headwind" / "solution.json").write_text(json.dumps(
+        {"success": True, "distance_m": 53.0, "fis_wind_compensation_m": -5.0,
+         "takeoff_state": generators}))
+    assert "(distance + compensation) − calm = -4.00 m" in "\n".join(jump_section(tmp_path))
