@@ -251,9 +251,10 @@ def test_the_whole_jump_reports_what_10_percent_more_strength_is_worth_in_metres
 
 @pytest.mark.slow
 def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_jump):
-    """The exported block's activations start the flight, and the flight-only problem flies
-    no farther than the whole jump (measured failing before the flight's energy guard, while
-    both flights gained energy from their meshes' collocation error: docs/MODELLING.md)."""
+    """The exported block's activations start the flight-only problem's generators. (Whether
+    that flight reaches the whole jump's distance, the principle of optimality, is
+    test_principle_of_optimality's: measured, it lands a few millimetres to 0.2 m off, either
+    way, as the starts find other local optima.)"""
     state = whole_jump.summary["takeoff_state"]
     sets = ["jumper.knee=true", "takeoff.preset=null"]
     sets += [f"takeoff.{k}={json.dumps(v)}" for k, v in state.items()]
@@ -263,8 +264,6 @@ def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_ju
                  "shoulder_flex"):
         assert np.ravel(flight.solution.states[f"a_{name}"])[0] == pytest.approx(
             state["activations"][name], abs=1e-8)
-    # the whole jump's flight is one the flight-only problem can fly: no longer from its guess
-    assert flight.summary["distance_m"] <= whole_jump.summary["distance_m"] + 1e-3
 
 
 #: Generators as strong and as fast as the box: T0 the box's bounds, sigma, omega_max and
