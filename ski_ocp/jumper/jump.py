@@ -36,6 +36,7 @@ from ski_ocp.jumper.model import Jumper, posture_angles
 from ski_ocp.jumper.schema import JumperProblem
 from ski_ocp.jumper.statements import (
     build_optimal,
+    flight_power_and_energy,
     ipopt_options,
     posture_rates,
     state_names,
@@ -273,12 +274,9 @@ def flight_energy_by_interval(sol, flight, jumper) -> IntervalEnergy:
     collocation error where the mesh does not resolve the motion, and falls with the mesh at
     the transcription's order where the motion is smooth."""
     ocp, q, qd, torques = flight.ocp, flight.q, flight.qd, flight.torques
-    ch = jumper.chain
     F_MB = jumper.aero_expressions(q, qd)
-    power = (ca.sum1(ca.vertcat(*[torques[k] * (qd[3 + k] - qd[2 + k])
-                                  for k in range(ch.n - 1)]))
-             + F_MB["Fx"] * qd[0] + F_MB["Fy"] * qd[1] + F_MB["MB"] * qd[2])
-    energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    power, energy = flight_power_and_energy(jumper, q, qd, torques,
+                                            (F_MB["Fx"], F_MB["Fy"]), F_MB["MB"])
     v = point_values(sol, ocp, {"power": power, "energy": energy})
     s = len(sol.transcription.state_points)
     E_nodes = np.concatenate([[v["energy"][0]], v["energy"][s::s]])

@@ -408,6 +408,16 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
     return JumperOCP(ocp, q, qd, torques, "optimal")
 
 
+def flight_power_and_energy(jumper: Jumper, q, qd, torques, F, MB):
+    """The power of the joint torques and the air loads (force ``F`` at P0, moment ``MB``) on
+    the flying chain [W], and its kinetic plus potential energy [J], at a state."""
+    ch = jumper.chain
+    power = (ca.sum1(ca.vertcat(*[torques[k] * (qd[3 + k] - qd[2 + k])
+                                  for k in range(ch.n - 1)]))
+             + F[0] * qd[0] + F[1] * qd[1] + MB * qd[2])
+    return power, ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+
+
 def energy_guard(ocp: OCP, jumper: Jumper, q, qd, torques, F, MB, tolerance: float):
     """Hold the flight's energy balance within ``tolerance`` [J] at every collocation point
     (docs/MODELLING.md, "The flight's energy guard"): a state ``flight_work`` accumulates the
@@ -417,11 +427,7 @@ def energy_guard(ocp: OCP, jumper: Jumper, q, qd, torques, F, MB, tolerance: flo
     polynomials are too wild for the mesh, which gains or loses energy from the collocation
     error, does not. Declared after every other state (the re-integration's right-hand side
     gains the power last)."""
-    ch = jumper.chain
-    power = (ca.sum1(ca.vertcat(*[torques[k] * (qd[3 + k] - qd[2 + k])
-                                  for k in range(ch.n - 1)]))
-             + F[0] * qd[0] + F[1] * qd[1] + MB * qd[2])
-    energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)
+    power, energy = flight_power_and_energy(jumper, q, qd, torques, F, MB)
     w = ocp.state("flight_work", scale=1e4)
     ocp.set_der(w, power)
     ocp.guess_state_from(w, energy)
