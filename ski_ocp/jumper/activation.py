@@ -81,11 +81,12 @@ class GeneratorTorques:
     tmax_flex: dict
     factors: dict = field(default_factory=dict)    # name -> SX constant (T0's factor)
 
-    def regulariser(self) -> ca.SX:
-        """``1e-3 sum a^2 + 1e-5 sum a'^2`` (the integrand)."""
+    def regulariser(self, rate_weight: float = ACTIVATION_RATE_WEIGHT) -> ca.SX:
+        """``1e-3 sum a^2 + rate_weight sum a'^2`` (the integrand; the rates' weight 1e-5 on
+        the table, ``strength.flight_rate_weight`` in the air)."""
         a = ca.vertcat(*self.activations.values())
         da = ca.vertcat(*self.rates.values())
-        return ACTIVATION_WEIGHT * ca.sumsqr(a) + ACTIVATION_RATE_WEIGHT * ca.sumsqr(da)
+        return ACTIVATION_WEIGHT * ca.sumsqr(a) + float(rate_weight) * ca.sumsqr(da)
 
 
 def declare_generators(ocp: OCP, problem: JumperProblem, jumper: Jumper, q, qd,

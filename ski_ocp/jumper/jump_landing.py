@@ -58,7 +58,8 @@ def landing_torque_model(problem) -> dict:
     generators of ``strength:``, with ``strength.model: generators``)."""
     if uses_generators(problem):
         return {"strength": strength_of(problem),
-                "activation_rate": problem.strength.activation_rate}
+                "activation_rate": problem.strength.activation_rate,
+                "activation_rate_weight": problem.flight_rate_weight()}
     c = problem.controls
     return {"torque_bounds": [(b.lb, b.ub) for b in (c.ankle_torque, c.knee_torque,
                                                      c.hip_torque, c.shoulder_torque)]}

@@ -383,7 +383,8 @@ class LandingPhase:
 def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
                   duration=(0.15, 1.0), torque_bounds=None, regularisation: float = 1e-4,
                   max_force_bw: float | None = None, strength: Strength | None = None,
-                  activation_rate: float = ACTIVATION_RATE, air_loads=None,
+                  activation_rate: float = ACTIVATION_RATE,
+                  activation_rate_weight: float = ACTIVATION_RATE_WEIGHT, air_loads=None,
                   limits=None) -> LandingPhase:
     """The landing phase from a touchdown state as an OCP (docs/MODELLING.md, "Landing").
 
@@ -400,7 +401,7 @@ def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
     within :data:`END_NORMAL_SPEED` of the skis' (zero), every joint rate at most
     :data:`END_JOINT_RATE`, the knee at most :data:`END_KNEE_DEG`. Objective: the torques'
     effort ``regularisation * int sum T^2 dt`` (with generators, ``ACTIVATION_WEIGHT int
-    sum a^2 dt + ACTIVATION_RATE_WEIGHT int sum a'^2 dt``).
+    sum a^2 dt + activation_rate_weight int sum a'^2 dt``).
 
     Parameters
     ----------
@@ -425,6 +426,9 @@ def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
         The jumper's torque generators (``ski_ocp.jumper.strength``) instead of box bounds.
     activation_rate : float
         Bound on the activations' rates [1/s] (with ``strength``).
+    activation_rate_weight : float
+        Weight of the activations' rates in the objective [m s] (with ``strength``; a whole
+        jump's landing takes its flight's, ``strength.flight_rate_weight``).
     air_loads : callable, optional
         ``(ocp, q, qd) -> (F, MB)``: the air's force at the ski tail and moment about it
         (e.g. the flight's, with the wind as the NLP's constant); default the contact's
@@ -532,8 +536,8 @@ def landing_phase(contact: SnowContact, q_touchdown=None, qd_minus=None, *,
     if strength is not None:
         ocp.minimize_lagrange(ACTIVATION_WEIGHT * (ca.sumsqr(a_e) + ca.sumsqr(a_f)),
                               name="activations")
-        ocp.minimize_lagrange(ACTIVATION_RATE_WEIGHT * (ca.sumsqr(da_e) + ca.sumsqr(da_f)),
-                              name="activation rates")
+        ocp.minimize_lagrange(float(activation_rate_weight)
+                              * (ca.sumsqr(da_e) + ca.sumsqr(da_f)), name="activation rates")
     elif regularisation > 0:
         ocp.minimize_lagrange(regularisation * ca.sumsqr(torques), name="effort")
     energy = ch.kinetic_energy(q, qd) + ch.potential_energy(q)

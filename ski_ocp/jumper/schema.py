@@ -432,6 +432,10 @@ GENERATOR_TASKS = ("jump", "table", "optimal", *STRENGTH_TASKS)
 #: (problems/calibrate-strength.yaml; problems/squat-jump.yaml carries the same value).
 CALIBRATED_SCALE = 1.7303
 
+#: The weight of the activations' rates in the air [m s] (``strength.flight_rate_weight:
+#: auto``): with the table's 1e-5 the flight's activations alternate from one 42 ms interval
+#: to the next, 100 times as much makes them smooth for 0.5 m of distance (docs/MODELLING.md).
+FLIGHT_RATE_WEIGHT = 1e-3
 #: The flight's energy guard with generators [J] (``strength.energy_guard_J: auto``).
 ENERGY_GUARD_J = 10.0
 #: The tasks whose solve is a multi-start over guesses (``solver.starts``).
@@ -488,6 +492,12 @@ class StrengthSpec(_Strict):
         "at every collocation point, so that the controls cannot chatter with the mesh and "
         "gain energy from its collocation error (docs/MODELLING.md, \"The flight's energy "
         "guard\"); auto: 10 J with generators, off with the box; null: off")
+    flight_rate_weight: Literal["auto"] | Annotated[Finite, Field(ge=0, le=1)] = Field(
+        "auto", description="generators after the edge (the flight and the landing): the "
+        "weight of the activations' rates in the objective, w * int sum a'^2 dt [m s]; "
+        "auto: 1e-3 (with the table's and the lab jump's 1e-5 the flight's activations "
+        "alternate with its mesh, docs/MODELLING.md, \"Smooth activations in the air\"); "
+        "1e-5: the table's")
     unloaded_edge: bool = Field(
         True, description="generators, whole jump and table: the skis leave the table "
         "unloaded (N = 0 at the edge) and the crouch is held at the start (zero joint "
@@ -685,6 +695,11 @@ class JumperProblem(_Strict):
             return ENERGY_GUARD_J if self.strength_model() == "generators" else None
         return None if guard is None else float(guard)
 
+    def flight_rate_weight(self) -> float:
+        """``strength.flight_rate_weight``, ``auto`` resolved (``FLIGHT_RATE_WEIGHT``)."""
+        w = self.strength.flight_rate_weight
+        return FLIGHT_RATE_WEIGHT if w == "auto" else float(w)
+
     def unloaded_edge(self) -> bool:
         """The table's edge and start conditions of the generators (``strength.unloaded_edge``
         with generators; the box has none)."""
@@ -716,7 +731,8 @@ class JumperProblem(_Strict):
                    f"jumper's tasks {', '.join(GENERATOR_TASKS)} have torque generators)")
             out.update(dict.fromkeys(("strength.scale", "strength.generators",
                                       "strength.calibrate_to_jump_height_m",
-                                      "strength.activation_rate", "takeoff.activations"),
+                                      "strength.activation_rate",
+                                      "strength.flight_rate_weight", "takeoff.activations"),
                                      why))
         elif self.task not in STRENGTH_TASKS:
             out["strength.calibrate_to_jump_height_m"] = (
@@ -724,6 +740,7 @@ class JumperProblem(_Strict):
         if self.task in STRENGTH_TASKS:
             lab = f"{task} is the lab squat jump, with the torque generators"
             out["strength.activation_rate"] = lab + " at its own 20 /s"
+            out["strength.flight_rate_weight"] = lab + " on the ground (its rates' weight 1e-5)"
             out.update(dict.fromkeys(("takeoff", "controls", "joint_limits", "landing",
                                       "objective",
                                       "free_parameters", "simulation_t_max"),
@@ -732,6 +749,9 @@ class JumperProblem(_Strict):
             if self.task == "squat-jump":
                 out["strength.calibrate_to_jump_height_m"] = (
                     f"{task} solves at strength.scale (task calibrate-strength reads it)")
+        if self.task == "table" and self.strength_model() == "generators":
+            out["strength.flight_rate_weight"] = (f"{task} has no flight (its activations' "
+                                                  "rates weigh 1e-5, as on a whole jump's table)")
         if self.task not in MULTISTART_TASKS:
             out["solver.starts"] = (f"{task} has one start (tasks optimal and jump read "
                                     "solver.starts)")

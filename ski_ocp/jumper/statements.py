@@ -396,7 +396,8 @@ def build_optimal(problem: JumperProblem, jumper: Jumper, hill, takeoff: Takeoff
                                  (math.radians(table.angle_deg), table.length))
     ocp.minimize_mayer(-hill.jump_distance(x_ankle), name="distance")
     if gens is not None:
-        ocp.minimize_lagrange(gens.regulariser(), name="activations")
+        ocp.minimize_lagrange(gens.regulariser(problem.flight_rate_weight()),
+                              name="activations")
         box = box_regulariser(problem, gens, jumper)
         if box is not None:
             ocp.minimize_lagrange(box, name="regulariser")

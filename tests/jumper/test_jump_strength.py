@@ -5,7 +5,9 @@ carried into a flight, the box limit, and bad input."""
 
 from __future__ import annotations
 
+import csv
 import json
+from pathlib import Path
 
 import casadi as ca
 import numpy as np
@@ -16,13 +18,14 @@ from ski_ocp.app.figures import save_result
 from ski_ocp.app.run import check, run
 from ski_ocp.jumper import build
 from ski_ocp.jumper.activation import strength_of
-from ski_ocp.jumper.schema import CALIBRATED_SCALE, ENERGY_GUARD_J
+from ski_ocp.jumper.schema import CALIBRATED_SCALE, ENERGY_GUARD_J, FLIGHT_RATE_WEIGHT
 from ski_ocp.jumper.squat import ACTIVATION_RATE
 from ski_ocp.jumper.statements import aero_loads
 from ski_ocp.jumper.strength import JOINTS, extensor_signs
 from ski_ocp.jumper.table import contact_accelerations, table_of
 from ski_ocp.problems.loading import load
 
+RESULTS = Path(__file__).resolve().parents[2] / "results"
 #: The table phase alone with generators on a coarse mesh (one solve, about 15 s).
 TABLE = ["task=table", "objective.kind=max-normal-velocity", "table.intervals=8"]
 
@@ -170,6 +173,9 @@ def test_table_result_with_generators_draws_the_envelopes_and_exports_a_flight(t
     ("energy_guard_J: .nan", "strength.energy_guard_J"),
     ("energy_guard_J: often", "strength.energy_guard_J"),
     ("unloaded_edge: 3", "strength.unloaded_edge"),
+    ("flight_rate_weight: -1e-3", "strength.flight_rate_weight"),
+    ("flight_rate_weight: .inf", "strength.flight_rate_weight"),
+    ("flight_rate_weight: smooth", "strength.flight_rate_weight"),
 ])
 def test_bad_strength_of_a_whole_jump_is_one_line_and_exit_2(tmp_path, capsys, strength,
                                                              field):
@@ -190,6 +196,34 @@ def test_the_energy_guard_is_on_with_generators_and_off_with_the_box_unless_give
     assert load("jump-hubbard1989")[0].unloaded_edge()
     assert not load("jump-hubbard1989", ["strength.unloaded_edge=false"])[0].unloaded_edge()
     assert not load("jump-hubbard1989-box")[0].unloaded_edge()
+
+
+def test_the_flights_activation_rates_weigh_1e_3_unless_given():
+    assert load("jump-hubbard1989")[0].flight_rate_weight() == FLIGHT_RATE_WEIGHT == 1e-3
+    assert load("jump-hubbard1989", ["strength.flight_rate_weight=1e-5"])[0] \
+        .flight_rate_weight() == 1e-5
+
+
+def _reversals(a) -> int:
+    """How many times a sampled activation reverses its direction (steps above 1e-4)."""
+    d = np.diff(np.asarray(a, dtype=float))
+    s = np.sign(d[np.abs(d) > 1e-4])
+    return int(np.sum(s[1:] != s[:-1]))
+
+
+def test_the_committed_whole_jumps_activations_do_not_alternate_with_the_mesh():
+    """results/jump-hubbard1989: in the air no generator's activation reverses its direction
+    at more than a quarter of the flight's mesh intervals (with the table's 1e-5 on the rates
+    the knee's, hip's and shoulder's reversed 25-43 times over the 60 intervals,
+    docs/MODELLING.md)."""
+    with open(RESULTS / "jump-hubbard1989" / "trajectory.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    intervals = load("jump-hubbard1989")[0].transcription.intervals
+    air = [r for r in rows if float(r["on_table"]) < 0.5]
+    for j in ("knee", "hip", "shoulder"):
+        for d in ("ext", "flex"):
+            n = _reversals([float(r[f"a_{j}_{d}"]) for r in air])
+            assert n <= intervals / 4, (j, d, n)
 
 
 def test_generators_on_a_four_link_flight_are_refused(tmp_path, capsys):
@@ -232,6 +266,18 @@ def test_the_generators_flight_keeps_its_energy_balance_within_the_guard(whole_j
     assert abs(summary["energy_balance_residual_J"]["flight"]) <= ENERGY_GUARD_J + 1e-6
     assert work[-1] - work[0] == pytest.approx(
         sum(summary["joint_work_flight_J"].values()) + summary["air_work_flight_J"], abs=1e-3)
+
+
+@pytest.mark.slow
+def test_the_whole_jumps_flight_activations_are_smooth(whole_jump):
+    """With the flight's rates weighed 1e-3 no activation in the air reverses its direction
+    at more than a quarter of the flight's mesh intervals (the chattering the table's 1e-5
+    leaves)."""
+    flight = whole_jump.solution.phase("flight")
+    intervals = load("jump-hubbard1989")[0].transcription.intervals
+    for name, a in flight.states.items():
+        if name.startswith("a_"):
+            assert _reversals(np.ravel(a)) <= intervals / 4, name
 
 
 @pytest.mark.slow
