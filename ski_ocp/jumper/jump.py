@@ -475,6 +475,11 @@ def best_start(wj: WholeJump, progress=None, constants=None) -> BestStart:
             if sol2.success and (not sol.success or sol2.objective
                                  < sol.objective - 1e-7 * abs(sol.objective)):
                 sol, label = sol2, label_c
+        else:
+            # reported too: a start whose coarse stage did not converge was tried
+            starts.append({"guess": label_c, "status": f"not started: the coarse stage "
+                           f"stopped ({sol_c.status})", "objective": None,
+                           "distance_m": None})
     for k in range(1, problem.solver.starts):
         label_k, guess_k = perturbed_start(wj, k)
         sol_k = wj.solve(guess=guess_k, progress=progress, constants=constants)

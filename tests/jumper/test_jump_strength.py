@@ -313,8 +313,10 @@ def test_a_flight_from_the_exported_takeoff_starts_with_its_activations(whole_ju
 
 
 #: Generators as strong and as fast as the box: T0 the box's bounds, sigma, omega_max and
-#: omega_c huge, the activation rate 1e4 /s.
-STRONG = ["guess.multistart=1", "strength.scale=1", "strength.activation_rate=1e4"] + [
+#: omega_c huge, the activation rate 1e4 /s and its weight in the air the table's 1e-5 (the
+#: limit's ramps are fast: the default 1e-3 would price them 100 times as high).
+STRONG = ["guess.multistart=1", "strength.scale=1", "strength.activation_rate=1e4",
+          "strength.flight_rate_weight=1e-5"] + [
     f"strength.generators.{j}_{d}.{k}={v}"
     for j, t0 in (("ankle", 300), ("knee", 600), ("hip", 400), ("shoulder", 150))
     for d in ("ext", "flex")
