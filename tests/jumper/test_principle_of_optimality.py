@@ -20,9 +20,9 @@ RESULTS = Path(__file__).resolve().parents[2] / "results"
 CASES = [("jump-hubbard1989-box", {"strength": {"model": "box"}}),
          pytest.param("jump-hubbard1989", {}, marks=pytest.mark.xfail(
              strict=True, reason="with torque generators the flight from the exported block "
-             "finds other local optima short of the whole jump's distance (measured with the "
-             "energy guard: 52.06 and 52.13 m, a third start at Ipopt's iteration limit, "
-             "against 52.33 m): its starts are the box jumper's"))]
+             "finds another local optimum of the flight than the whole jump's (measured with "
+             "the smooth activations: 51.8397 m against the whole jump's 51.8355 m, 4 mm "
+             "farther; with the table's 1e-5 on the rates 52.06 and 52.13 m against 52.33 m)"))]
 
 
 def _flight_file(tmp_path, whole: dict, extra: dict) -> Path:
