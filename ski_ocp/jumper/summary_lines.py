@@ -52,8 +52,24 @@ def sensitivity_lines(sens: dict | None) -> list[str]:
     return lines
 
 
+def calibrated_jump_lines(s) -> list[str]:
+    """``calibrate-strength``: the calibrated athlete's whole jump (``whole_jump``)."""
+    wj = s.get("whole_jump")
+    if not isinstance(wj, dict):
+        return []
+    if not wj.get("success"):
+        return [f"whole jump   {wj.get('problem')} at scale {wj.get('strength_scale'):.4f}: "
+                f"the solver stopped ({wj.get('status')})"]
+    return [f"whole jump   {wj['problem']} at scale {wj['strength_scale']:.4f}: "
+            f"{wj['distance_m']:.3f} m, v⊥ {wj['takeoff_v_normal_mps']:.2f} m/s, table "
+            f"{wj['table_time_s']:.3f} s, peak N {wj['peak_normal_force_bw']:.2f} BW, "
+            f"limited by {wj['limits_takeoff']}"]
+
+
 def result_lines(s) -> list[str]:
-    """The starts line, the wind's lines, then the strength sensitivities."""
+    """The starts line, the wind's lines, the strength sensitivities, then a calibration's
+    whole jump."""
     strength = s.get("strength") if isinstance(s.get("strength"), dict) else {}
     return (starts_line(s) + wind_lines(s)
-            + sensitivity_lines(strength.get("sensitivity_m_per_10pct")))
+            + sensitivity_lines(strength.get("sensitivity_m_per_10pct"))
+            + calibrated_jump_lines(s))

@@ -117,3 +117,17 @@ def test_strength_on_a_flight_problem_is_refused(tmp_path, capsys):
     # the default section (what ``show`` prints) changes nothing and loads
     _write(path, "extends: hubbard1989-optimal\nname: flight\nstrength:\n  model: box\n")
     assert main(["validate", str(path)]) == 0
+
+
+def test_the_committed_calibration_reports_its_athletes_whole_jump():
+    """results/calibrate-strength: the calibrated athlete's whole jump is in solution.json
+    (converged, at the scale found) and ``ski-ocp solve`` prints it on one line."""
+    from pathlib import Path
+
+    from ski_ocp.jumper.summary_lines import result_lines
+    root = Path(__file__).resolve().parents[2] / "results" / "calibrate-strength"
+    s = json.loads((root / "solution.json").read_text())
+    wj = s["whole_jump"]
+    assert wj["success"] and wj["strength_scale"] == pytest.approx(s["calibrated_strength_scale"])
+    lines = [x for x in result_lines(s) if x.startswith("whole jump")]
+    assert len(lines) == 1 and f"{wj['distance_m']:.3f} m" in lines[0]
