@@ -46,6 +46,12 @@ COMMANDS = {
 }
 # the module whose background JIT compilers ``main`` waits for (only if a command loaded it)
 JIT_MODULE = "ski_ocp.ocp.jit"
+# the environment the console script starts its numerical libraries in, unless the user set it:
+# one BLAS thread. numpy's bundled OpenBLAS otherwise starts a thread pool as it is imported
+# (65-80 ms of every command that loads numpy on the 2-core benchmark machine,
+# docs/BENCH.md), and the linear algebra of a command is small dense blocks (MUMPS's fronts
+# inside Ipopt, numpy on a few states), the same numbers with one thread or more
+PROCESS_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -279,7 +285,10 @@ def entry() -> None:
     """The ``ski-ocp`` console script and ``python -m ski_ocp``: :func:`main`, then the exit
     handlers, the streams flushed, and an exit that skips tearing the interpreter down (the
     destructors of CasADi's graphs take longer than many a command; every file is closed and
-    every child process waited for by then)."""
+    every child process waited for by then). The numerical libraries start in
+    :data:`PROCESS_ENVIRONMENT` where the user's environment does not say otherwise."""
+    for key, value in PROCESS_ENVIRONMENT.items():
+        os.environ.setdefault(key, value)
     fast_exit(main())
 
 

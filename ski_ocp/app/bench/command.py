@@ -41,6 +41,7 @@ import casadi
 
 from ski_ocp import problems
 from ski_ocp.app.bench import startup as bench_startup
+from ski_ocp.app.cli import PROCESS_ENVIRONMENT
 from ski_ocp.app.run import run
 from ski_ocp.app.sports import SPORTS, resolve, sport_of
 from ski_ocp.errors import InputError
@@ -74,8 +75,9 @@ def _worker(spec: dict) -> dict:
 
 
 def _child_env() -> dict:
-    """This process's environment, with this copy of ski_ocp first on the path."""
-    env = dict(os.environ)
+    """This process's environment, with this copy of ski_ocp first on the path and the console
+    script's defaults (``cli.PROCESS_ENVIRONMENT``)."""
+    env = {**PROCESS_ENVIRONMENT, **os.environ}
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get(
         "PYTHONPATH", "")
     return env

@@ -37,7 +37,7 @@ from pathlib import Path
 import casadi
 
 from ski_ocp import problems
-from ski_ocp.app.cli import fast_exit
+from ski_ocp.app.cli import PROCESS_ENVIRONMENT, fast_exit
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.sports import sport_of
 from ski_ocp.ocp import jit
@@ -99,10 +99,12 @@ def _worker(spec: dict) -> dict:
 
 
 def _env(bytecode: str | None = None) -> dict:
-    """This environment with this copy of ski_ocp first on the path; with ``bytecode`` (a
-    folder), compiled modules are cached there, as after an installation, even where
-    ``PYTHONDONTWRITEBYTECODE`` is set (which would make every run compile ski_ocp again)."""
-    env = dict(os.environ)
+    """This environment with this copy of ski_ocp first on the path and the console script's
+    defaults (``cli.PROCESS_ENVIRONMENT``, the children being timed as ``ski-ocp`` runs); with
+    ``bytecode`` (a folder), compiled modules are cached there, as after an installation, even
+    where ``PYTHONDONTWRITEBYTECODE`` is set (which would make every run compile ski_ocp
+    again)."""
+    env = {**PROCESS_ENVIRONMENT, **os.environ}
     env["PYTHONPATH"] = str(Path(__file__).resolve().parents[2]) + os.pathsep + env.get(
         "PYTHONPATH", "")
     if bytecode is not None:
