@@ -189,7 +189,11 @@ class Hill:
         # a cubic profile, so the continuation meets the spline without a kink.
         c = np.polyfit(x[:4] - x[0], y[:4], 3)
         slope0 = c[-2]
-        spacing = float(np.median(np.diff(x[: min(len(x), 20)])))
+        # the median spacing of the first points (sorted by hand: np.median imports numpy.ma,
+        # some 15 ms of every solve's start)
+        gaps = np.sort(np.diff(x[: min(len(x), 20)]))
+        mid = gaps.size // 2
+        spacing = float(gaps[mid] if gaps.size % 2 else 0.5 * (gaps[mid - 1] + gaps[mid]))
         n_back = max(4, int(math.ceil(BACK_EXTENSION / spacing)))
         x_back = x[0] - spacing * np.arange(n_back, 0, -1)
         y_back = y[0] + slope0 * (x_back - x[0])

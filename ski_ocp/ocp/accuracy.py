@@ -3,6 +3,7 @@ of the whole horizon."""
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import casadi as ca
@@ -17,9 +18,23 @@ from ski_ocp.ocp.solution import Solution, by_name
 _NONSTIFF = {"linear_multistep_method": "adams", "nonlinear_solver_iteration": "functional"}
 
 
+# the integrators made for an NLP, by (rtol, atol, stiff): the interval check and the
+# whole-horizon re-simulation of a solve share one, and a sweep's points the NLP's
+_INTEGRATORS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
 def _interval_integrator(nlp, rtol: float, atol: float,
-                         stiff: bool = True) -> ca.Function:
-    """casadi integrator over tau in [0, 1] of one interval (cvodes, or idas for a DAE)."""
+                         stiff: bool = True) -> tuple[ca.Function, str]:
+    """casadi integrator over tau in [0, 1] of one interval (cvodes, or idas for a DAE) and
+    its plugin's name; made once per NLP and tolerances."""
+    made = _INTEGRATORS.setdefault(nlp, {})
+    key = (float(rtol), float(atol), bool(stiff))
+    if key not in made:
+        made[key] = _make_interval_integrator(nlp, rtol, atol, stiff)
+    return made[key]
+
+
+def _make_interval_integrator(nlp, rtol: float, atol: float, stiff: bool):
     cn, tr, ocp = nlp.canon, nlp.tr, nlp.ocp
     nu, ncu = cn.nu, tr.n_control_values
     tau = ca.SX.sym("tau")

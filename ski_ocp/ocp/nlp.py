@@ -150,7 +150,9 @@ class CollocationNLP(TranscribedNLP):
 
         # ---- assemble ---------------------------------------------------------------------
         self.map_parallelization = map_parallelization
-        self._derivative_options = {}
+        # the interpreted (nlp, derivative options, terms): assembled on first use on the
+        # mapped path, where a solve on the compiled functions never needs them
+        self._interpreted = None
         if assembly == "mapped":
             self._sx_funs = _asm.interval_derivatives(self.F, self.Fb)
             self.placement = _asm.IntervalPlacement(
@@ -158,8 +160,6 @@ class CollocationNLP(TranscribedNLP):
                 self.ngk * N + np.arange(self.ng - self.ngk * N))
             self.scatter_maps = _asm.ScatterMaps.of(self.ng, self.nw, self.placement,
                                                     self._sx_funs)
-            self._nlp, self._derivative_options = self._assemble(self._sx_funs,
-                                                                 map_parallelization)
         else:
             W = ca.SX.sym("w", self.nw)
             C = ca.SX.sym("c", cn.c.numel())
@@ -172,14 +172,38 @@ class CollocationNLP(TranscribedNLP):
             terms = ca.vertcat(lagrange, mayer)
             g = ca.vertcat(ca.vec(G), gb)
             f = ca.sum1(terms) if terms.numel() else ca.SX(0)
-            self._nlp = {"x": W, "p": C, "f": f, "g": g}
-            self.terms_fun = ca.Function("terms", [W, C], [terms])
+            self._interpreted = ({"x": W, "p": C, "f": f, "g": g}, {},
+                                 ca.Function("terms", [W, C], [terms]))
         self._compiled = None       # (nlp, derivative options) with compiled interval functions
+        self._compiled_terms = None
         self._background_started = False
         self._solvers: dict = {}
         self._fatrop = None          # the stage-wise Fatrop solver, built on first use
         self.build_s = time.perf_counter() - t_build
         self.messages: list[str] = []
+
+    def _interpreted_parts(self) -> tuple:
+        if self._interpreted is None:
+            self._interpreted = self._assemble(self._sx_funs, self.map_parallelization)
+        return self._interpreted
+
+    @property
+    def _nlp(self) -> dict:
+        """The NLP's expressions on the interpreted functions (``symbolic``)."""
+        return self._interpreted_parts()[0]
+
+    @property
+    def _derivative_options(self) -> dict:
+        """The interpreted derivative functions (``derivative_functions``)."""
+        return self._interpreted_parts()[1]
+
+    @property
+    def terms_fun(self) -> ca.Function:
+        """The objective's terms (Lagrange, then Mayer) of the scaled unknowns and the
+        constants: on the compiled functions once they are loaded, else interpreted."""
+        if self._compiled_terms is not None:
+            return self._compiled_terms
+        return self._interpreted_parts()[2]
 
     @property
     def symbolic_interval_functions(self) -> dict:
@@ -227,9 +251,10 @@ class CollocationNLP(TranscribedNLP):
                 sl["U"].start + k * nu + np.arange(nu * ncu), ar[sl["p"]], ar[sl["tf"]]]))
         return np.array(cols, dtype=int).T.reshape(-1, N)
 
-    def _assemble(self, funs, parallel="serial") -> tuple[dict, dict]:
-        """The NLP (f, g) and nlpsol's ``grad_f``/``jac_g``/``hess_lag`` as MX graphs calling
-        the interval and boundary functions ``funs`` mapped over the mesh."""
+    def _assemble(self, funs, parallel="serial") -> tuple[dict, dict, ca.Function]:
+        """The NLP (f, g), nlpsol's ``grad_f``/``jac_g``/``hess_lag`` and the objective's
+        terms as MX graphs calling the interval and boundary functions ``funs`` mapped over
+        the mesh."""
         N, ngk = self.sizes["N"], self.ngk
         W, C, LAM, SIG = _asm.symbols(self.nw, self.n_constants, self.ng)
         m = _asm.mapped_calls(funs, self.placement, W, C, ca.reshape(LAM[:ngk * N], ngk, N),
@@ -243,8 +268,7 @@ class CollocationNLP(TranscribedNLP):
         nlp = {"x": W, "p": C, "f": f, "g": g}
         derivs = _asm.nlp_derivatives(W, C, SIG, LAM, f, g, sm.gradient(m.grad_nz),
                                       sm.jacobian(m.jac_nz), sm.hessian(m.hess_nz))
-        self.terms_fun = ca.Function("terms", [W, C], [terms])
-        return nlp, derivs
+        return nlp, derivs, ca.Function("terms", [W, C], [terms])
 
     def unpack(self, w_scaled) -> dict:
         """Numeric blocks by name from a scaled decision vector (physical units)."""
@@ -322,7 +346,8 @@ class CollocationNLP(TranscribedNLP):
                 return None
         try:
             ext = {name: ca.external(f.name(), str(so)) for name, f in self._sx_funs.items()}
-            self._compiled = self._assemble(ext, self.map_parallelization)
+            nlp, derivs, terms = self._assemble(ext, self.map_parallelization)
+            self._compiled, self._compiled_terms = (nlp, derivs), terms
         except Exception as exc:  # e.g. a truncated or foreign library in the cache
             self._jit_fallback(f"JIT: cannot load {so} ({exc}); using the interpreted NLP", jit)
             return None

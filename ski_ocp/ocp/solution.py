@@ -231,15 +231,9 @@ class Solution(SolveOutcome):
         k = self.mesh.interval_of(xi)
         tau = (xi - self.mesh.starts[k]) / self.mesh.lengths[k]
         h = tf * self.mesh.lengths
-        nx = nlp.sizes["nx"]
         if var.role == "state":
             sl = self._column(cn.states, name)
-            Xc = b["Xc"]                                   # (N, s, nx)
-            starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
-            out = np.zeros((t.size, nx))
-            for kk in np.unique(k):
-                m = k == kk
-                out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
+            out = self._state_samples(t, k, tau, h).copy()
         elif var.role == "control":
             sl = self._column(cn.controls, name)
             U = b["U"]
@@ -255,6 +249,25 @@ class Solution(SolveOutcome):
                 out[m] = tr.interpolate_algebraic(b["Z"][kk].T, tau[m])
         out = out[:, sl]
         return out[:, 0] if var.size == 1 else out
+
+    def _state_samples(self, t, k, tau, h) -> np.ndarray:
+        """Every state at times ``t`` (in intervals ``k`` at ``tau``; ``h`` the interval
+        lengths [s]), from the interpolants of the intervals. The last times asked are kept:
+        a table samples each state at the same times, and each call interpolates them all."""
+        key = t.tobytes()
+        cached = getattr(self, "_sampled", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        b, tr = self._blocks, self.transcription
+        Xc = b["Xc"]                                   # (N, s, nx)
+        starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
+        out = np.zeros((t.size, self._nlp.sizes["nx"]))
+        for kk in np.unique(k):
+            m = k == kk
+            out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
+        out.setflags(write=False)    # kept: each call gets a copy
+        self._sampled = (key, out)
+        return out
 
     # ---- what warm starts, sensitivities and accuracy checks read (and SolveOutcome's) -------
     @property
