@@ -201,8 +201,9 @@ def parser() -> argparse.ArgumentParser:
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),
                 json_flag=False)
-    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"],
-                    help="named problems or files (default hubbard1989-optimal)")
+    sp.add_argument("problems", nargs="*", default=None,
+                    help="named problems or files (default hubbard1989-optimal; with "
+                    "--memory every named problem)")
     sp.add_argument("--repeat", type=int, default=5,
                     help="timed repetitions per problem, each a fresh process (default 5)")
     sp.add_argument("--json", dest="json_out", metavar="OUT", help="also write JSON here")
@@ -210,6 +211,10 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--startup-only", action="store_true",
                     help="only the start-up section: --help, list, import ski_ocp and the "
                     "stages of a --no-figures solve of the first problem")
+    sp.add_argument("--memory", action="store_true",
+                    help="only the memory section: the peak resident memory of each problem "
+                    "(every named problem by default) solved once with --no-figures, each in "
+                    "a fresh process; flags those above 500 MiB (whole jumps take minutes)")
     sp.set_defaults(func=COMMANDS["bench"])
     for name, command in sub.choices.items():
         describe(name, command)

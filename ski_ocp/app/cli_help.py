@@ -86,9 +86,11 @@ COMMANDS = {
     "bench": ("Time building and solving named problems, each repetition in a fresh process, "
               "and the start-up (--help, list, import ski_ocp, the stages of an end-to-end "
               "solve), and update their sections of results/BENCH.md and results/bench.json "
-              "(other sections of BENCH.md are kept).",
+              "(other sections of BENCH.md are kept); --memory: the peak memory of every "
+              "named problem, each solved once in a fresh process.",
               ["ski-ocp bench", "ski-ocp bench --repeat 5 --scaling",
                "ski-ocp bench --startup-only --repeat 7",
+               "ski-ocp bench --memory", "ski-ocp bench --memory hubbard1989-optimal squat-jump",
                "ski-ocp bench hubbard1989-optimal skate-push-max-distance --repeat 3"]),
 }
 

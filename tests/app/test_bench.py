@@ -218,3 +218,52 @@ def test_the_problem_table_prints_the_split_and_the_peak_memory(one_run):
     assert "| 0.75 (0.75–0.75) |" in row                   # CPU seconds
     heavy_row = next(line for line in md.splitlines() if line.startswith("| heavy |"))
     assert "600 (above 500)" in heavy_row
+
+
+@pytest.fixture(scope="module")
+def memory_rows():
+    """Peak memory of two quick named problems, each solved once in a fresh process."""
+    from ski_ocp.app.bench import memory
+    return {name: memory.measure(name) for name in ("hubbard1989-rigid", "hubbard1989-optimal")}
+
+
+def test_memory_measures_each_problem_in_its_own_process(memory_rows):
+    rigid, optimal = memory_rows["hubbard1989-rigid"], memory_rows["hubbard1989-optimal"]
+    assert rigid["exit_code"] == 0 and optimal["exit_code"] == 0
+    assert len({rigid["pid"], optimal["pid"], os.getpid()}) == 3
+    # a fresh interpreter with numpy and casadi at least, and far from the whole machine
+    assert 50 < rigid["peak_rss_mib"] < 500 and 50 < optimal["peak_rss_mib"] < 500
+
+
+def test_memory_mode_writes_its_section_and_flags_problems_above_the_limit(
+        tmp_path, monkeypatch, memory_rows):
+    from ski_ocp.app.bench import memory
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "results").mkdir()
+    other = "<!-- bench:startup -->\n## Start-up\nkept\n<!-- /bench:startup -->"
+    (tmp_path / "results" / "BENCH.md").write_text(f"# ski_ocp benchmark\n\n{other}\n")
+    big = dict(memory_rows["hubbard1989-optimal"], peak_rss_mib=612.0)
+    measured = {"hubbard1989-rigid": memory_rows["hubbard1989-rigid"], "squat-jump": big}
+    monkeypatch.setattr(memory, "measure", lambda name, sets=(): dict(measured[name],
+                                                                      problem=name))
+    code = cli.main(["bench", "--memory", "hubbard1989-rigid", "squat-jump", "-q",
+                     "--json", str(tmp_path / "memory.json")])
+    assert code == 0
+    md = (tmp_path / "results" / "BENCH.md").read_text()
+    assert other in md and "<!-- bench:memory -->" in md
+    rigid_peak = memory_rows["hubbard1989-rigid"]["peak_rss_mib"]
+    assert "| hubbard1989-rigid | solved | " in md and f"| {rigid_peak:.0f} |" in md
+    assert "| 612 (above 500) |" in md and "Above the limit: `squat-jump`." in md
+    data = json.loads((tmp_path / "memory.json").read_text())
+    assert data["memory"]["above_limit"] == ["squat-jump"]
+
+
+def test_memory_mode_measures_every_named_problem_by_default(tmp_path, monkeypatch):
+    from ski_ocp import problems
+    from ski_ocp.app.bench import memory
+    monkeypatch.chdir(tmp_path)
+    asked = []
+    monkeypatch.setattr(memory, "measure", lambda name, sets=(): asked.append(name) or {
+        "problem": name, "set": [], "wall_s": 1.0, "exit_code": 0, "peak_rss_mib": 100.0})
+    assert cli.main(["bench", "--memory", "-q"]) == 0
+    assert asked == list(problems.named_problems())

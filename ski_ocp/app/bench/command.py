@@ -40,6 +40,7 @@ from pathlib import Path
 import casadi
 
 from ski_ocp import problems
+from ski_ocp.app.bench import memory as bench_memory
 from ski_ocp.app.bench import startup as bench_startup
 from ski_ocp.app.cli import PROCESS_ENVIRONMENT
 from ski_ocp.app.run import run
@@ -405,7 +406,8 @@ def _simulations_markdown(report: dict) -> str:
 
 
 def run_bench_cli(args) -> int:
-    names = list(args.problems or ["hubbard1989-optimal"])
+    memory = bool(getattr(args, "memory", False))
+    names = list(args.problems or (bench_memory.named() if memory else ["hubbard1989-optimal"]))
     if int(args.repeat) < 1:
         raise InputError(f"must be at least 1, got {args.repeat}", field="--repeat")
     for name in names:   # every problem checked before anything runs
@@ -413,6 +415,16 @@ def run_bench_cli(args) -> int:
     repeat = int(args.repeat)
     quiet = bool(getattr(args, "quiet", False))
     report = {"date": time.strftime("%Y-%m-%d %H:%M:%S"), "machine": machine()}
+    if memory:   # the memory section alone: each problem once, in a fresh process
+        report["memory"] = bench_memory.memory_report(names, quiet=quiet, limit_mib=RSS_LIMIT_MIB)
+        if args.json_out:
+            write_atomic(Path(args.json_out), json.dumps(report, indent=1, default=str))
+        Path("results").mkdir(exist_ok=True)
+        text = bench_memory.markdown(report["memory"], report["date"])
+        update_sections(Path("results") / "BENCH.md", {"memory": text}, TITLE)
+        if not quiet:
+            print(text)
+        return 0 if all(r["exit_code"] == 0 for r in report["memory"]["rows"]) else 1
     if getattr(args, "startup_only", False):   # the start-up section alone
         report["startup"] = bench_startup.startup_report(names[0], repeat, quiet=quiet)
         if args.json_out:
