@@ -15,7 +15,7 @@ from ski_ocp.app.progress import IterationDisplay
 from ski_ocp.app.run import run
 from ski_ocp.app.sports import resolve, sport, sport_of
 from ski_ocp.errors import InputError, check_interrupt
-from ski_ocp.results.store import check_output
+from ski_ocp.results.store import check_output, git_revision_in_background
 from ski_ocp.results.tables import jsonable
 
 # day-to-day runs go where git ignores them; the committed results/ is written on purpose only
@@ -100,6 +100,7 @@ def cmd_run(args) -> int:
     # a file with a sweep: block solved alone is its nominal point (`ski-ocp sweep` runs it all)
     out = Path(args.out) if args.out else _default_out(problem)
     check_output(out)   # a folder we may not write is bad input, found before the solve
+    git_revision_in_background()   # the result's provenance, found beside the solve
     progress = _progress(args)
     try:
         result = run(problem, progress=progress)

@@ -30,6 +30,12 @@ def by_name(vars_, matrix) -> dict:
     return out
 
 
+def _intervals_hit(k: np.ndarray) -> np.ndarray:
+    """The intervals (indices >= 0) some time falls in, ascending: ``np.unique(k)``, counted
+    instead (np.unique imports numpy.ma: 20-170 ms of a command's start on the 2-core machine)."""
+    return np.flatnonzero(np.bincount(k))
+
+
 @dataclass(eq=False, repr=False, kw_only=True)
 class SolveOutcome:
     """What every solution of the engine keeps of its solve, one phase or many: how Ipopt
@@ -244,7 +250,7 @@ class Solution(SolveOutcome):
         else:
             sl = self._column(cn.algebraics, name)
             out = np.zeros((t.size, nlp.sizes["nz"]))
-            for kk in np.unique(k):
+            for kk in _intervals_hit(k):
                 m = k == kk
                 out[m] = tr.interpolate_algebraic(b["Z"][kk].T, tau[m])
         out = out[:, sl]
@@ -262,7 +268,7 @@ class Solution(SolveOutcome):
         Xc = b["Xc"]                                   # (N, s, nx)
         starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
         out = np.zeros((t.size, self._nlp.sizes["nx"]))
-        for kk in np.unique(k):
+        for kk in _intervals_hit(k):
             m = k == kk
             out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
         out.setflags(write=False)    # kept: each call gets a copy

@@ -23,9 +23,10 @@ import stat
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from datetime import datetime, timezone
-from importlib import metadata, util
+from importlib import util
 from pathlib import Path
 
 import numpy as np
@@ -51,6 +52,8 @@ def versions() -> dict:
     out["platform"] = platform.platform()
     out["machine"] = platform.machine()
     out["date_utc"] = datetime.now(timezone.utc).isoformat(timespec="seconds")
+    if _GIT_LOOKUP:
+        _GIT_LOOKUP[0].join()     # started by git_revision_in_background
     rev = git_revision()
     if rev is not None:
         out["git"] = rev
@@ -83,6 +86,19 @@ def git_revision() -> dict | None:
     return {"revision": sha, "dirty": bool(status)}
 
 
+# the thread of git_revision_in_background, if one was started
+_GIT_LOOKUP: list = []
+
+
+def git_revision_in_background() -> None:
+    """Start :func:`git_revision` beside the work that follows (a solve), so that writing the
+    result does not wait for git; :func:`versions` waits for it. Once per process."""
+    if not _GIT_LOOKUP:
+        _GIT_LOOKUP.append(threading.Thread(target=git_revision, name="ski_ocp-git",
+                                            daemon=True))
+        _GIT_LOOKUP[0].start()
+
+
 # the module of a distribution whose name differs
 _MODULE_OF = {"pyyaml": "yaml"}
 
@@ -95,10 +111,34 @@ def _version_of(dist: str) -> str | None:
     version = getattr(module, "__version__", None)
     if isinstance(version, str):
         return version
+    version = _dist_info_version(dist)
+    if version is not None:
+        return version
+    # (imported here: importlib.metadata brings the email package, which a result seldom needs)
+    from importlib import metadata
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:
         return None
+
+
+def _dist_info_version(dist: str) -> str | None:
+    """The version in the name of the distribution's ``NAME-VERSION.dist-info`` folder, in the
+    first folder of ``sys.path`` that has one (where importlib.metadata looks first, without
+    parsing its METADATA file: some 15 ms a distribution); None where there is none or more
+    than one there."""
+    want = re.sub(r"[-_.]+", "_", dist).lower()
+    for folder in sys.path:
+        try:
+            names = os.listdir(folder or ".")
+        except OSError:
+            continue
+        found = [n[:-len(".dist-info")].partition("-")[2] for n in names
+                 if n.endswith(".dist-info")
+                 and re.sub(r"[-_.]+", "_", n.partition("-")[0]).lower() == want]
+        if found:
+            return found[0] if len(found) == 1 and found[0] else None
+    return None
 
 
 def _casadi_version() -> str | None:

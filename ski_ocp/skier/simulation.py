@@ -145,11 +145,14 @@ def _postprocess(skier: Skier, traj, push_fun, friction, drag, wall) -> StrokeSi
             ca.vertcat(*react_exprs), Qc]
     f = ca.Function("post", [s.q, s.qd, s.t, lam_sym, skier.push], outs)
     nt = len(traj.t)
-    cols = [f(traj.q[:, j], traj.qd[:, j], traj.t[j], traj.lam[:, j], push_fun(traj.t[j]))
-            for j in range(nt)]
+    # every sample in one call of the mapped function (the same operations per sample as
+    # one call per sample, without a casadi call and conversions for each)
+    pushes = np.column_stack([np.asarray(push_fun(tj), dtype=float).ravel() for tj in traj.t])
+    cols = [np.asarray(c) for c in f.map(nt)(traj.q, traj.qd, np.asarray(traj.t)[None, :],
+                                              traj.lam, pushes)]
 
     def stack(i):
-        return np.hstack([np.asarray(c[i]) for c in cols])
+        return cols[i]
 
     ng = len(groups)
     R = stack(14).reshape(ng, len(s.bodies), 3, nt)
