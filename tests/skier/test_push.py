@@ -291,3 +291,26 @@ def test_the_push_solves_with_the_problems_solver_jit(stop_at_solve, given, pass
     with pytest.raises(StopAtSolve):
         push.solve_push(st)
     assert seen == [passed]
+
+
+@pytest.mark.slow
+def test_the_push_solves_on_the_library_solver_jit_compiled(tmp_path, monkeypatch,
+                                                             max_distance):
+    """solver.jit true compiles the push's interval functions and Ipopt calls them (the
+    solve says which library), auto then loads that library without compiling, and both
+    reach the interpreted optimum in as many iterations (a cache of this test's own)."""
+    monkeypatch.setenv("SKI_OCP_CACHE", str(tmp_path))
+    interpreted = max_distance[4]
+    st = push_settings(load("skate-push-max-distance", "solver.jit=true"))
+    ref = max_distance[1]
+    compiled = push.solve_push(st, ref).solution
+    used = [m for m in compiled.messages if m.startswith("JIT: interval functions compiled in")]
+    assert len(used) == 1 and str(tmp_path) in used[0]
+    library = used[0].rsplit(" ", 1)[1]
+    cached = push.solve_push(push_settings(load("skate-push-max-distance", "solver.jit=auto")),
+                             ref).solution
+    assert f"JIT: interval functions compiled in {library}" in cached.messages
+    assert not any("compiling" in m for m in cached.messages)
+    for sol in (compiled, cached):
+        assert sol.success and sol.iterations == interpreted.iterations
+        assert sol.objective == pytest.approx(interpreted.objective, rel=1e-9, abs=1e-12)

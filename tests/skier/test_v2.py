@@ -317,3 +317,21 @@ def test_v2_report_section_reads_its_numbers_from_the_result_folders(tmp_path):
     assert f"| {s['steady_speed_mps']:.3f} |" in text
     assert f"{100 * s['poles']['pole_share']:.1f} %" in text
     assert "6.3 m/s" in text and ", ".join(s["active_bounds"]) in text
+
+
+def test_every_solve_of_the_v2_cycle_takes_the_problems_solver_jit(stop_at_solve):
+    """solver.jit reaches the solve of the cycle without poles the V2 cycle starts from and
+    the V2 cycle's own solve (the skier's reading of auto is the push's, tested there)."""
+    from ski_ocp.ocp.nlp import CollocationNLP
+    from ski_ocp.ocp.phases import MultiPhaseNLP
+
+    st = _v2_settings("solver.jit=true")
+    assert st.jit is True
+    vo = v2.build_v2_ocp(st)
+    nlp = v2.make_nlp(vo)
+    seen, StopAtSolve = stop_at_solve(MultiPhaseNLP, CollocationNLP)
+    with pytest.raises(StopAtSolve):
+        v2.solve_v2(st, vo=vo, nlp=nlp)              # the cycle without poles comes first
+    with pytest.raises(StopAtSolve):
+        v2.solve_v2(st, vo=vo, nlp=nlp, guess={})    # a guess given: straight to the V2 solve
+    assert seen == [True, True]
