@@ -8,6 +8,7 @@ drawn here (they are derived data, drawn afterwards from the saved folder).
 
 from __future__ import annotations
 
+import atexit
 import contextlib
 import ctypes
 import errno
@@ -26,7 +27,7 @@ import tempfile
 import threading
 import time
 from datetime import datetime, timezone
-from importlib import util
+from importlib import metadata, util
 from pathlib import Path
 
 import numpy as np
@@ -92,11 +93,13 @@ _GIT_LOOKUP: list = []
 
 def git_revision_in_background() -> None:
     """Start :func:`git_revision` beside the work that follows (a solve), so that writing the
-    result does not wait for git; :func:`versions` waits for it. Once per process."""
+    result does not wait for git; :func:`versions` waits for it, and so does the exit (no git
+    outlives the command). Once per process."""
     if not _GIT_LOOKUP:
         _GIT_LOOKUP.append(threading.Thread(target=git_revision, name="ski_ocp-git",
                                             daemon=True))
         _GIT_LOOKUP[0].start()
+        atexit.register(_GIT_LOOKUP[0].join)
 
 
 # the module of a distribution whose name differs
@@ -114,8 +117,6 @@ def _version_of(dist: str) -> str | None:
     version = _dist_info_version(dist)
     if version is not None:
         return version
-    # (imported here: importlib.metadata brings the email package, which a result seldom needs)
-    from importlib import metadata
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:

@@ -195,3 +195,12 @@ def test_help_shows_no_restructuredtext_markup(name, capsys):
     text = capsys.readouterr().out
     assert "usage: ski-ocp" in text
     assert "``" not in text and ":func:" not in text and ":class:" not in text, text
+
+
+def test_versions_read_off_dist_info_folders_are_the_installed_metadata():
+    from importlib import metadata
+
+    from ski_ocp.results import store
+    for dist in ("numpy", "scipy", "pydantic", "pyyaml", "matplotlib", "casadi"):
+        assert store._dist_info_version(dist) == metadata.version(dist), dist
+    assert store._dist_info_version("no-such-distribution") is None
