@@ -46,6 +46,12 @@ COMMANDS = {
 }
 # the module whose background JIT compilers ``main`` waits for (only if a command loaded it)
 JIT_MODULE = "ski_ocp.ocp.jit"
+# the environment the console script starts its numerical libraries in, unless the user set it:
+# one BLAS thread. numpy's bundled OpenBLAS otherwise starts a thread pool as it is imported
+# (65-80 ms of every command that loads numpy on the 2-core benchmark machine,
+# docs/BENCH.md), and the linear algebra of a command is small dense blocks (MUMPS's fronts
+# inside Ipopt, numpy on a few states), the same numbers with one thread or more
+PROCESS_ENVIRONMENT = {"OPENBLAS_NUM_THREADS": "1"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -195,8 +201,9 @@ def parser() -> argparse.ArgumentParser:
 
     sp = common(sub.add_parser("bench", help="benchmark build/solve time, iterations, memory"),
                 json_flag=False)
-    sp.add_argument("problems", nargs="*", default=["hubbard1989-optimal"],
-                    help="named problems or files (default hubbard1989-optimal)")
+    sp.add_argument("problems", nargs="*", default=None,
+                    help="named problems or files (default hubbard1989-optimal; with "
+                    "--memory every named problem)")
     sp.add_argument("--repeat", type=int, default=5,
                     help="timed repetitions per problem, each a fresh process (default 5)")
     sp.add_argument("--json", dest="json_out", metavar="OUT", help="also write JSON here")
@@ -204,6 +211,10 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--startup-only", action="store_true",
                     help="only the start-up section: --help, list, import ski_ocp and the "
                     "stages of a --no-figures solve of the first problem")
+    sp.add_argument("--memory", action="store_true",
+                    help="only the memory section: the peak resident memory of each problem "
+                    "(every named problem by default) solved once with --no-figures, each in "
+                    "a fresh process; flags those above 500 MiB (whole jumps take minutes)")
     sp.set_defaults(func=COMMANDS["bench"])
     for name, command in sub.choices.items():
         describe(name, command)
@@ -279,7 +290,10 @@ def entry() -> None:
     """The ``ski-ocp`` console script and ``python -m ski_ocp``: :func:`main`, then the exit
     handlers, the streams flushed, and an exit that skips tearing the interpreter down (the
     destructors of CasADi's graphs take longer than many a command; every file is closed and
-    every child process waited for by then)."""
+    every child process waited for by then). The numerical libraries start in
+    :data:`PROCESS_ENVIRONMENT` where the user's environment does not say otherwise."""
+    for key, value in PROCESS_ENVIRONMENT.items():
+        os.environ.setdefault(key, value)
     fast_exit(main())
 
 

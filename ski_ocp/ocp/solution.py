@@ -30,6 +30,12 @@ def by_name(vars_, matrix) -> dict:
     return out
 
 
+def _intervals_hit(k: np.ndarray) -> np.ndarray:
+    """The intervals (indices >= 0) some time falls in, ascending: ``np.unique(k)``, counted
+    instead (np.unique imports numpy.ma: 20-170 ms of a command's start on the 2-core machine)."""
+    return np.flatnonzero(np.bincount(k))
+
+
 @dataclass(eq=False, repr=False, kw_only=True)
 class SolveOutcome:
     """What every solution of the engine keeps of its solve, one phase or many: how Ipopt
@@ -231,15 +237,9 @@ class Solution(SolveOutcome):
         k = self.mesh.interval_of(xi)
         tau = (xi - self.mesh.starts[k]) / self.mesh.lengths[k]
         h = tf * self.mesh.lengths
-        nx = nlp.sizes["nx"]
         if var.role == "state":
             sl = self._column(cn.states, name)
-            Xc = b["Xc"]                                   # (N, s, nx)
-            starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
-            out = np.zeros((t.size, nx))
-            for kk in np.unique(k):
-                m = k == kk
-                out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
+            out = self._state_samples(t, k, tau, h).copy()
         elif var.role == "control":
             sl = self._column(cn.controls, name)
             U = b["U"]
@@ -250,11 +250,30 @@ class Solution(SolveOutcome):
         else:
             sl = self._column(cn.algebraics, name)
             out = np.zeros((t.size, nlp.sizes["nz"]))
-            for kk in np.unique(k):
+            for kk in _intervals_hit(k):
                 m = k == kk
                 out[m] = tr.interpolate_algebraic(b["Z"][kk].T, tau[m])
         out = out[:, sl]
         return out[:, 0] if var.size == 1 else out
+
+    def _state_samples(self, t, k, tau, h) -> np.ndarray:
+        """Every state at times ``t`` (in intervals ``k`` at ``tau``; ``h`` the interval
+        lengths [s]), from the interpolants of the intervals. The last times asked are kept:
+        a table samples each state at the same times, and each call interpolates them all."""
+        key = t.tobytes()
+        cached = getattr(self, "_sampled", None)
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        b, tr = self._blocks, self.transcription
+        Xc = b["Xc"]                                   # (N, s, nx)
+        starts = np.vstack([b["x0"][None, :], Xc[:-1, -1, :]])
+        out = np.zeros((t.size, self._nlp.sizes["nx"]))
+        for kk in _intervals_hit(k):
+            m = k == kk
+            out[m] = tr.interpolate_state(starts[kk], Xc[kk].T, self._F[kk], h[kk], tau[m])
+        out.setflags(write=False)    # kept: each call gets a copy
+        self._sampled = (key, out)
+        return out
 
     # ---- what warm starts, sensitivities and accuracy checks read (and SolveOutcome's) -------
     @property
