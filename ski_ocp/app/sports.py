@@ -249,6 +249,8 @@ JUMPER = Sport(
                                            files="`sensitivity.json`", before_figures=True,
                                            optional=True))),
             SweepChain("jumper-jump", ("jump",), "ski_ocp.jumper.jump:JumpChain",
+                       options=("predictor", "corrector"),
+                       point_fields="ski_ocp.jumper.sweep:POINT_FIELDS",
                        studies=(SweepStudy("hill_safety", "ski_ocp.jumper.hill_safety:study",
                                            readme="ski_ocp.jumper.hill_safety:readme_lines",
                                            lines="ski_ocp.jumper.hill_safety:summary_lines",

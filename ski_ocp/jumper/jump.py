@@ -60,9 +60,10 @@ from ski_ocp.jumper.tables import (
 )
 from ski_ocp.jumper.takeoffs import Takeoff
 from ski_ocp.ocp.accuracy import reintegrated_interval_ends
+from ski_ocp.ocp.continuation import Continuation
 from ski_ocp.ocp.dae import cumulative_quadrature, quadrature
 from ski_ocp.ocp.nlp import CollocationNLP
-from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP
+from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseOCP, MultiPhaseSolution
 from ski_ocp.results.record import RunResult
 from ski_ocp.results.tables import csv_text
 
@@ -625,39 +626,75 @@ def _jump_signature(data: dict) -> str:
 
 class JumpChain:
     """Solves whole jumps along a sweep's chain: one built WholeJump while only the in-run
-    speed or the wind's values vary, each point warm-started from its converged neighbour."""
+    speed or the wind's values vary (NLP constants), each point continued from its converged
+    neighbour along the path of those constants (``ocp/continuation.py``, docs/CONTINUATION.md,
+    "Whole jumps"): a prediction (``predictor``: 'auto', 'tangent', 'secant', 'zeroth-order')
+    corrected by Newton's method on the KKT equations of an active set where it is accepted
+    (``corrector='newton'``), else by Ipopt from the predicted primal point (mu_init 1e-9);
+    ``predictor='none'``: Ipopt from the neighbour's primal point (mu_init 1e-6), the
+    behaviour before. A cold point is the problem's own multi-start (:func:`best_start`)."""
 
-    def __init__(self):
+    def __init__(self, predictor: str = "auto", corrector: str = "newton"):
         self.wj, self.signature = None, None
         self._point = (None, None)      # (problem, setup) of the last point attempted
+        self.predictor, self.corrector = predictor, corrector
+        self.continuation = None
 
     def guess_from_csv(self, path):
         """No warm start from a saved trajectory: a resumed chain starts cold."""
         del path
         return None
 
+    def _whole_jump(self, setup, sig) -> WholeJump:
+        """The chain's WholeJump (and its continuation), built again where the NLP differs."""
+        if sig != self.signature or self.wj is None:
+            self.wj, self.signature = WholeJump(setup), sig
+            problem = setup.problem
+            self.continuation = None if self.predictor == "none" else Continuation(
+                self.wj.nlp, ipopt_options(problem), jit=problem.solver.jit,
+                predictor=self.predictor, corrector=self.corrector, ipopt_start="primal")
+        return self.wj
+
     def attempt(self, problem, data, guess, label):
-        """One solve; returns (solution, attempt record, numbers)."""
-        t0 = time.perf_counter()
+        """One solve; returns (solution | None, attempt record, numbers)."""
+        t0, c0 = time.perf_counter(), time.process_time()
         setup = self._setup_of(problem)
         sig = _jump_signature(data)
         if guess is None or sig != self.signature or self.wj is None:
-            self.wj, self.signature = WholeJump(setup), sig
             guess, label = None, "cold"
-        wj = self.wj
+        wj = self._whole_jump(setup, sig)
         constants = wj.constants(speed=problem.inrun.speed, wind=setup.wind)
+        step, cold_label = None, None
         if label == "cold":
             wj.problem = problem
             best = best_start(wj, constants=constants)
             sol, cold_label = best.solution, best.label
+        elif (self.continuation is not None and isinstance(guess, MultiPhaseSolution)
+              and guess.nlp is wj.nlp and guess.success):
+            cont = self.continuation
+            sol, step = cont.step(guess, cont.constants_vector(constants))
+            if sol is None:     # the chain's cold attempt follows
+                sol = guess
         else:
             sol = wj.solve(guess=guess, constants=constants)
         wj.problem = problem
         rec = {"start": label, "status": sol.status, "success": bool(sol.success),
                "iterations": int(sol.iterations), "solve_time_s": time.perf_counter() - t0,
+               "solve_cpu_s": time.process_time() - c0,
                "guess_used": cold_label if label == "cold" else
-               "warm start from the neighbouring whole jump",
-               "method": "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"}
+               "warm start from the neighbouring whole jump"}
+        if step is not None:
+            rec.update(step.to_dict())
+            rec.pop("time_s", None)
+            rec["notes"] = list(step.notes)
+            rec["guess_used"] = (f"{step.predictor} prediction from the neighbouring whole "
+                                 "jump")
+            if step.method == "failed":
+                rec.update(success=False, status="continuation failed",
+                           reason="; ".join(step.notes))
+                return None, rec, None
+        else:
+            rec["method"] = "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"
         if not sol.success:
             rec["reason"] = f"the solver stopped: {sol.status}"
         return sol, rec, None
@@ -673,6 +710,9 @@ class JumpChain:
         del nums
         setup = self._setup_of(problem)       # the point's own wind, not the chain's first
         numbers = jump_numbers(self.wj, sol, setup.jumper)
+        # the objective too: the sweep's branch check compares the chain's ends by it
+        numbers.update(objective=sol.objective, objective_terms=sol.objective_terms,
+                       constraint_violation=sol.constraint_violation)
         out = {k: numbers[k] for k in JUMP_POINT_FIELDS if k in numbers}
         cols = jump_columns(self.wj, sol, jumper=setup.jumper)
         out.update(wind_summary(setup, cols))

@@ -29,11 +29,12 @@ import scipy.sparse.linalg as spla
 
 from ski_ocp.ocp import assembly as _asm
 from ski_ocp.ocp.nlp import CollocationNLP
+from ski_ocp.ocp.phases import MultiPhaseNLP, MultiPhaseSolution
 from ski_ocp.ocp.solution import Solution
 
 __all__ = ["PrimalDual", "ActiveSet", "Continuation", "StepRecord", "kkt_tangent",
            "active_set_of", "newton_on_active_set", "NewtonResult", "WARM_IPOPT",
-           "POLISH_FACTOR", "CORRECTORS"]
+           "POLISH_FACTOR", "CORRECTORS", "IPOPT_STARTS"]
 
 # Ipopt from a predicted primal-dual point: start the barrier where the prediction is (mu_init
 # 1e-9, the optimum's own order) and push nothing off its bounds, so the predicted active
@@ -47,6 +48,12 @@ WARM_IPOPT = {"warm_start_init_point": "yes", "mu_init": 1e-9,
 
 # the correctors of a continuation step (``Continuation``, ``corrector``)
 CORRECTORS = ("newton", "ipopt")
+# how Ipopt corrects a prediction (``Continuation``, ``ipopt_start``): 'primal-dual', from the
+# predicted primal-dual point with ``WARM_IPOPT`` at most ``max_corrector_iterations``
+# iterations, then the step control; 'primal', from the predicted primal point alone with
+# mu_init 1e-9 to the problem's iteration limit at once (the whole jump, whose active set
+# changes at every step: docs/CONTINUATION.md, "Whole jumps")
+IPOPT_STARTS = ("primal-dual", "primal")
 # Newton steps the Newton corrector may take (active-set changes included) before Ipopt takes
 # over
 NEWTON_MAX_ITERATIONS = 6
@@ -75,9 +82,9 @@ class PrimalDual:
     c: np.ndarray
 
     @classmethod
-    def of(cls, sol: Solution) -> "PrimalDual":
-        nlp, b = sol.nlp, sol.blocks
-        w = np.asarray(nlp.pack(b["tf"], b["p"], b["x0"], b["Xc"], b["Z"], b["U"])).ravel()
+    def of(cls, sol) -> "PrimalDual":
+        """The point of a solution of the engine (a ``Solution`` or a ``MultiPhaseSolution``)."""
+        w = np.array(sol.scaled_unknowns, dtype=float).ravel()
         m = sol.multipliers
         return cls(w, np.array(m["lam_x"], dtype=float), np.array(m["lam_g"], dtype=float),
                    np.array(sol.constant_values, dtype=float))
@@ -459,15 +466,22 @@ class Continuation:
         from the prediction (:func:`newton_on_active_set`, at most ``max_newton_iterations``
         steps), accepted only where it converges to a KKT point of the NLP; elsewhere, and
         always with 'ipopt', Ipopt from the prediction.
+    ipopt_start : {'primal-dual', 'primal'}
+        How Ipopt corrects the prediction (``IPOPT_STARTS``): 'primal-dual' with the step
+        control above, 'primal' from the predicted primal point alone (mu_init 1e-9) to the
+        problem's iteration limit, the step halved only where that fails.
     """
 
     def __init__(self, nlp, solver_options: dict | None = None, jit=False, jit_cache=None,
                  jit_flags=("-O1",), predictor: str = "tangent",
                  max_corrector_iterations: int = 10, max_halvings: int = 1,
                  active_tol: float = 1e-6, corrector: str = "ipopt",
-                 max_newton_iterations: int = NEWTON_MAX_ITERATIONS):
+                 max_newton_iterations: int = NEWTON_MAX_ITERATIONS,
+                 ipopt_start: str = "primal-dual"):
         if predictor not in ("auto", "tangent", "secant", "zeroth-order"):
             raise ValueError(f"unknown predictor {predictor!r}")
+        if ipopt_start not in IPOPT_STARTS:
+            raise ValueError(f"unknown Ipopt start {ipopt_start!r}")
         if corrector not in CORRECTORS:
             raise ValueError(f"unknown corrector {corrector!r}")
         self.corrector = corrector
@@ -480,7 +494,8 @@ class Continuation:
         self.max_halvings, self.active_tol = max_halvings, active_tol
         self.previous: PrimalDual | None = None   # the point before the last one (secant)
         self._note = ""
-        self._primal_first = False
+        self.ipopt_start = ipopt_start
+        self._primal_first = ipopt_start == "primal"
 
     def _funs(self):
         return self.nlp.evaluation_functions(self.jit, self.jit_cache, self.jit_flags)
@@ -597,7 +612,8 @@ class Continuation:
                 sol = self.correct(pred, None, duals=False)
                 rec.iterations += sol.iterations
                 rec.corrector = "primal"
-                self._primal_first = sol.iterations > self.max_corrector_iterations
+                self._primal_first = (self.ipopt_start == "primal"
+                                      or sol.iterations > self.max_corrector_iterations)
                 if sol.success:
                     last_try = True   # accept it below
             else:
@@ -637,9 +653,10 @@ class Continuation:
         return sol_here, rec
 
     def newton_applies(self) -> bool:
-        """Whether the Newton corrector can make this NLP's Solution (a single-phase
-        collocation NLP; a multi-phase one is corrected by Ipopt)."""
-        return isinstance(self.nlp, CollocationNLP)
+        """Whether the Newton corrector can make this NLP's solution (a single-phase
+        collocation NLP or a multi-phase one: any NLP whose solution class is built from the
+        NLP's unknowns, rows and multipliers)."""
+        return isinstance(self.nlp, (CollocationNLP, MultiPhaseNLP))
 
     def newton(self, start: PrimalDual, pred: PrimalDual, rec: StepRecord) -> Solution | None:
         """The Newton corrector (:func:`newton_on_active_set`) from ``pred``: iterated to the
@@ -662,8 +679,9 @@ class Continuation:
         res = {"x": p.w, "g": out.g, "lam_x": p.lam_x, "lam_g": p.lam_g}
         stats = {"return_status": "Solve_Succeeded", "success": True,
                  "iter_count": out.iterations}
-        sol = Solution.from_nlp(self.nlp, res, stats, p.c, build_s=self.nlp.build_s,
-                                solve_s=time.perf_counter() - t0)
+        made = MultiPhaseSolution if isinstance(self.nlp, MultiPhaseNLP) else Solution
+        sol = made.from_nlp(self.nlp, res, stats, p.c, build_s=self.nlp.build_s,
+                            solve_s=time.perf_counter() - t0)
         sol.messages.append(f"corrected by Newton's method on the KKT equations "
                             f"({out.iterations} iterations, KKT residual {out.residual:.1e})")
         return sol

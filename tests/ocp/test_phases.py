@@ -325,6 +325,24 @@ def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_sol
         assert abs(sol.phases[1].duration - cold.phases[1].duration) < 1e-6
 
 
+def test_two_phase_newton_corrector_is_accepted_and_equals_cold_solves(drag_solution):
+    """The Newton corrector on a multi-phase NLP: each continued point is Newton's (no Ipopt)
+    and a MultiPhaseSolution equal to a cold solve of the same point."""
+    cont = Continuation(drag_solution.nlp, solver_options={"tol": 1e-8}, predictor="auto",
+                        corrector="newton")
+    sol = drag_solution
+    for e in (0.65, 0.7):
+        sol, rec = cont.step(sol, cont.constants_vector({"e": e}))
+        assert rec.method == "newton" and rec.newton_iterations == rec.iterations, rec.notes
+        assert sol.phase_names == drag_solution.phase_names
+        cold = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(
+            guess=ball_guess(e=e), constants={"e": e}, solver_options=TIGHT)
+        assert cold.success
+        assert abs(sol.objective - cold.objective) < 1e-8
+        assert abs(sol.parameters["theta"] - cold.parameters["theta"]) < 1e-8
+        assert abs(sol.phases[1].duration - cold.phases[1].duration) < 1e-8
+
+
 def test_solution_files_carry_a_phases_list_and_a_phase_column(drag_solution):
     d = json.loads(json.dumps(drag_solution.to_dict()))
     assert [p["name"] for p in d["phases"]] == ["flight1", "flight2"]
