@@ -168,8 +168,9 @@ def parser() -> argparse.ArgumentParser:
     sp.add_argument("--no-figures", action="store_true", help="skip the sweep's figures")
     sp.add_argument("--format", type=_formats, metavar="FMT", help=FORMAT_HELP)
     sp.add_argument("--predictor", choices=["none", "auto", "tangent", "secant", "zeroth-order"],
-                    default="auto", help="chains that predict (optimal flights): from the "
-                    "neighbour along the path of the NLP constants, then correct (default "
+                    default="auto", help="chains that predict (optimal flights, whole "
+                    "jumps): from the neighbour along the path of the NLP constants, then "
+                    "correct (default "
                     "auto: secant on a line, else tangent; none: Ipopt from the neighbour; "
                     "docs/CONTINUATION.md)")
     sp.add_argument("--corrector", choices=["newton", "ipopt"], default=None,

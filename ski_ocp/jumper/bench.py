@@ -22,9 +22,12 @@ from ski_ocp.jumper.takeoffs import TAKEOFFS, Takeoff
 WARM_DVX = 0.5           # m/s: the sweep-takeoff-vx step
 #: the sweeps the continuation benchmark times: (named problem, --vary or None)
 CONTINUATION_SWEEPS = (("sweep-takeoff-vx", None), ("hubbard1989-optimal",
-                                                     "takeoff.vx=22:26:0.1"))
+                                                     "takeoff.vx=22:26:0.1"),
+                       # the whole jump with box bounds (docs/CONTINUATION.md, "Whole jumps")
+                       ("jump-hubbard1989-box", "inrun.speed=23.5:24.5:0.25"))
 QUICK_CONTINUATION_SWEEPS = (("hubbard1989-optimal", "takeoff.vx=23:24:0.25"),
-                             ("hubbard1989-optimal", "takeoff.vx=23:23.5:0.1"))
+                             ("hubbard1989-optimal", "takeoff.vx=23:23.5:0.1"),
+                             ("jump-hubbard1989-box", "inrun.speed=23.5:23.75:0.25"))
 #: the named problems Ipopt and Fatrop are compared on
 SOLVER_PROBLEMS = ("hubbard1989-optimal", "nykanen1988-optimal", "ulaga1988-optimal",
                    "edwards1988-optimal")

@@ -645,9 +645,11 @@ class JumpChain:
         del path
         return None
 
-    def _whole_jump(self, setup, sig) -> WholeJump:
-        """The chain's WholeJump (and its continuation), built again where the NLP differs."""
-        if sig != self.signature or self.wj is None:
+    def _whole_jump(self, setup, sig, cold: bool = False) -> WholeJump:
+        """The chain's WholeJump (and its continuation), built again for a cold point (its
+        first guess is the point's own, as ``ski-ocp solve`` makes it) and where the NLP
+        differs."""
+        if cold or sig != self.signature or self.wj is None:
             self.wj, self.signature = WholeJump(setup), sig
             problem = setup.problem
             self.continuation = None if self.predictor == "none" else Continuation(
@@ -662,7 +664,7 @@ class JumpChain:
         sig = _jump_signature(data)
         if guess is None or sig != self.signature or self.wj is None:
             guess, label = None, "cold"
-        wj = self._whole_jump(setup, sig)
+        wj = self._whole_jump(setup, sig, cold=label == "cold")
         constants = wj.constants(speed=problem.inrun.speed, wind=setup.wind)
         step, cold_label = None, None
         if label == "cold":

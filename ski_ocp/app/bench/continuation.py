@@ -1,7 +1,8 @@
 """Sweep throughput with and without path-following (the ``continuation`` section of
 results/BENCH.md; see docs/CONTINUATION.md).
 
-    python -m ski_ocp.app.bench.continuation            # sweep-takeoff-vx and vx 22-26 by 0.1
+    python -m ski_ocp.app.bench.continuation            # sweep-takeoff-vx, vx 22-26 by 0.1
+                                                        # and the box whole jump by 0.25
     python -m ski_ocp.app.bench.continuation --quick    # coarse mesh, two small sweeps
 
 The sweeps and the solver comparison are the sports' (their bench modules'
@@ -11,7 +12,7 @@ For each sweep and each way of starting a point (``none``: Ipopt from the neighb
 point; ``tangent``: the KKT-tangent prediction; ``auto``: the secant on a line of points, else
 the tangent, the default; both corrected by Newton's method on the neighbour's active set,
 Ipopt where that is not accepted, or with ``/ipopt`` by Ipopt alone; ``cold``: every point
-from the rigid flight)
+from its problem's cold start, the rigid flight or a whole jump's multi-start)
 it runs the sweep serially and, for the chained ways, with 2
 workers, and reports points per second, the iterations of the warm points (median, max), the
 share of points solved without a cold fallback and the mean solve time of cold and warm points.
@@ -128,8 +129,9 @@ def markdown(rows: list[dict], note: str, solvers: list[dict] | None = None) -> 
              "Newton's method on the KKT equations of the neighbour's active set (Ipopt where "
              "that is not accepted), `auto/ipopt` the same prediction corrected by Ipopt "
              "(`--corrector ipopt`), `tangent` always the tangent, `none` Ipopt from the "
-             "neighbour's primal point (`--predictor none`), `cold` every point from the "
-             "rigid flight. Warm points: every point but each chain's first; their iterations "
+             "neighbour's primal point (`--predictor none`), `cold` every point from its "
+             "problem's cold start (the rigid flight; a whole jump's multi-start). Warm "
+             "points: every point but each chain's first; their iterations "
              "count Newton's (one linear solve each) and Ipopt's alike.",
              "",
              "| sweep | method | workers | points | wall [s] | points/s | warm it. median | "
