@@ -688,7 +688,6 @@ class JumpChain:
         if step is not None:
             rec.update(step.to_dict())
             rec.pop("time_s", None)
-            rec["notes"] = list(step.notes)
             rec["guess_used"] = (f"{step.predictor} prediction from the neighbouring whole "
                                  "jump")
             if step.method == "failed":

@@ -133,7 +133,9 @@ def write_readme(result: SweepResult) -> Path:
              "",
              "Files: `summary.csv` (one row per point), `points/<key>.json` and "
              "`points/<key>.csv` (each point's record and trajectory), figures `*.png`"
-             + "".join(f", {s.files}" for s in studies if s.files) + ".", ""]
+             # a study's files only where it ran (the hill's safety needs a landing)
+             + "".join(f", {s.files}" for s in studies
+                       if s.files and result.studies.get(s.name)) + ".", ""]
     if chain is not None and chain.readme_table:
         lines += resolve(chain.readme_table)(rows)
     else:
