@@ -691,13 +691,10 @@ class JumpChain:
                "guess_used": cold_label if label == "cold" else
                "warm start from the neighbouring whole jump"}
         if step is not None:
-            rec.update(step.to_dict())
-            rec.pop("time_s", None)
+            failed = step.record_into(rec)
             rec["guess_used"] = (f"{step.predictor} prediction from the neighbouring whole "
                                  "jump")
-            if step.method == "failed":
-                rec.update(success=False, status="continuation failed",
-                           reason="; ".join(step.notes))
+            if failed:
                 return None, rec, None
         else:
             rec["method"] = "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"

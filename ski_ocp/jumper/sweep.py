@@ -139,22 +139,10 @@ class JumperChain:
                "iterations": iterations, "solve_time_s": time.perf_counter() - t0,
                "solve_cpu_s": time.process_time() - c0,
                "guess_used": info.get("guess_used"), "polish_iterations": polish_iterations}
-        if step is not None:
-            rec.update({"iterations": step.iterations,
-                        "method": step.method, "predictor": step.predictor,
-                        "prediction_distance": step.prediction_distance,
-                        "intermediate_steps": step.intermediate_steps,
-                        "took_intermediate_steps": bool(step.intermediate_steps),
-                        "halvings": step.halvings, "active_set_changed": step.active_set_changed,
-                        "corrector": step.corrector,
-                        "newton_iterations": step.newton_iterations,
-                        "predictor_time_s": step.predictor_time_s})
-            if step.method == "failed":
-                rec.update(success=False, status="continuation failed",
-                           reason="; ".join(step.notes))
-                return None, rec, None
-        else:
+        if step is None:
             rec["method"] = "ipopt-cold" if label == "cold" else "ipopt-warm (neighbour)"
+        elif step.record_into(rec):
+            return None, rec, None
         if not sol.success:
             rec["reason"] = sol.failure_message()
         return sol, rec, nums

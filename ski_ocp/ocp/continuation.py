@@ -435,6 +435,17 @@ class StepRecord:
                 "prediction_distance": self.prediction_distance, "notes": list(self.notes),
                 "time_s": self.time_s, "predictor_time_s": self.predictor_time_s}
 
+    def record_into(self, rec: dict) -> bool:
+        """Write the step's fields into a sweep point's attempt record (not ``time_s``: the
+        record times the whole attempt); a failed step marks the record failed, its notes the
+        reason. Returns whether the step failed."""
+        rec.update({k: v for k, v in self.to_dict().items() if k != "time_s"})
+        if self.method == "failed":
+            rec.update(success=False, status="continuation failed",
+                       reason="; ".join(self.notes))
+            return True
+        return False
+
 
 class Continuation:
     """Predictor-corrector path-following on one built NLP (a ``CollocationNLP`` or a

@@ -310,6 +310,17 @@ def test_each_phase_agrees_with_a_reintegration_of_its_own_intervals(drag_soluti
             assert d.per_interval.shape[0] == sol.phase(name).mesh.intervals
 
 
+def _assert_equals_cold_ball(sol, e, tol):
+    """A continued point of the dragged ball equals the cold solve at restitution ``e``:
+    objective, the launch angle and the second flight's duration within ``tol``."""
+    cold = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(
+        guess=ball_guess(e=e), constants={"e": e}, solver_options=TIGHT)
+    assert cold.success
+    assert abs(sol.objective - cold.objective) < tol
+    assert abs(sol.parameters["theta"] - cold.parameters["theta"]) < tol
+    assert abs(sol.phases[1].duration - cold.phases[1].duration) < tol
+
+
 def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_solution):
     nlp = drag_solution.nlp
     cont = Continuation(nlp, solver_options=TIGHT)
@@ -317,12 +328,7 @@ def test_two_phase_continuation_sweep_equals_cold_solves_point_by_point(drag_sol
     for e in (0.65, 0.7, 0.75):
         sol, rec = cont.step(sol, cont.constants_vector({"e": e}))
         assert sol is not None and rec.method == "ipopt-warm", rec.notes
-        cold = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(
-            guess=ball_guess(e=e), constants={"e": e}, solver_options=TIGHT)
-        assert cold.success
-        assert abs(sol.objective - cold.objective) < 1e-6
-        assert abs(sol.parameters["theta"] - cold.parameters["theta"]) < 1e-6
-        assert abs(sol.phases[1].duration - cold.phases[1].duration) < 1e-6
+        _assert_equals_cold_ball(sol, e, 1e-6)
 
 
 def test_two_phase_newton_corrector_is_accepted_and_equals_cold_solves(drag_solution):
@@ -335,12 +341,7 @@ def test_two_phase_newton_corrector_is_accepted_and_equals_cold_solves(drag_solu
         sol, rec = cont.step(sol, cont.constants_vector({"e": e}))
         assert rec.method == "newton" and rec.newton_iterations == rec.iterations, rec.notes
         assert sol.phase_names == drag_solution.phase_names
-        cold = MultiPhaseNLP(bouncing_ball(drag=0.02)).solve(
-            guess=ball_guess(e=e), constants={"e": e}, solver_options=TIGHT)
-        assert cold.success
-        assert abs(sol.objective - cold.objective) < 1e-8
-        assert abs(sol.parameters["theta"] - cold.parameters["theta"]) < 1e-8
-        assert abs(sol.phases[1].duration - cold.phases[1].duration) < 1e-8
+        _assert_equals_cold_ball(sol, e, 1e-8)
 
 
 def test_solution_files_carry_a_phases_list_and_a_phase_column(drag_solution):

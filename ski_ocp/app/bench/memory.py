@@ -52,27 +52,33 @@ def _worker(spec: dict) -> dict:
             "peak_rss_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
+def run_worker(module: str, spec: dict, env: dict, cwd) -> tuple:
+    """Run ``python -m module --worker SPEC`` in a fresh process and reap it with its
+    resource usage: (wait status, rusage, its stdout's lines, pid)."""
+    with tempfile.TemporaryFile("w+") as stdout:
+        # (a file, not a pipe: a child blocked on a full pipe would never be reaped)
+        proc = subprocess.Popen([sys.executable, "-m", module, "--worker", json.dumps(spec)],
+                                stdout=stdout, stderr=subprocess.DEVNULL, text=True, cwd=cwd,
+                                env=env)
+        _, status, usage = os.wait4(proc.pid, 0)
+        stdout.seek(0)
+        return status, usage, stdout.read().strip().splitlines(), proc.pid
+
+
 def measure(name: str, sets=(), cwd=None) -> dict:
     """One ``--no-figures`` solve of ``name`` in a fresh process: its exit code (0 solved,
     1 not converged, 2 bad input), wall time [s] and peak resident memory [MiB]."""
     with tempfile.TemporaryDirectory() as tmp:
         spec = {"problem": name, "set": list(sets), "out": str(Path(tmp) / "out")}
         t0 = time.perf_counter()
-        with tempfile.TemporaryFile("w+") as stdout:
-            # (a file, not a pipe: a child blocked on a full pipe would never be reaped)
-            proc = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.bench.memory",
-                                     "--worker", json.dumps(spec)], stdout=stdout,
-                                    stderr=subprocess.DEVNULL, text=True, cwd=cwd or tmp,
-                                    env=_child_env())
-            _, status, usage = os.wait4(proc.pid, 0)
-            wall = time.perf_counter() - t0
-            stdout.seek(0)
-            lines = stdout.read().strip().splitlines()
+        status, usage, lines, pid = run_worker("ski_ocp.app.bench.memory", spec,
+                                               _child_env(), cwd or tmp)
+        wall = time.perf_counter() - t0
     code = os.waitstatus_to_exitcode(status)
     try:
         out = json.loads(lines[-1])
     except (IndexError, ValueError):   # the worker died before it could report
-        out = {"exit_code": code, "pid": proc.pid, "peak_rss_mib": usage.ru_maxrss / 1024.0}
+        out = {"exit_code": code, "pid": pid, "peak_rss_mib": usage.ru_maxrss / 1024.0}
     return {"problem": name, "set": list(sets), "wall_s": wall, **out}
 
 

@@ -37,6 +37,7 @@ from pathlib import Path
 import casadi
 
 from ski_ocp import problems
+from ski_ocp.app.bench.memory import run_worker
 from ski_ocp.app.cli import PROCESS_ENVIRONMENT, fast_exit
 from ski_ocp.app.figures import save_result
 from ski_ocp.app.sports import sport_of
@@ -127,19 +128,14 @@ def solve_stages(name: str, sets=(), cwd=None, bytecode=None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         spec = {"problem": name, "set": list(sets), "out": str(Path(tmp) / "out")}
         launched = time.time()
-        with tempfile.TemporaryFile("w+") as stdout:
-            # (a file, not a pipe: a child blocked on a full pipe would never be reaped)
-            proc = subprocess.Popen([sys.executable, "-m", "ski_ocp.app.bench.startup",
-                                     "--worker", json.dumps(spec)], stdout=stdout,
-                                    stderr=subprocess.DEVNULL, text=True, cwd=cwd or tmp,
-                                    env=_env(bytecode))
-            _, status, usage = os.wait4(proc.pid, 0)
-            ended = time.time()
-            if os.waitstatus_to_exitcode(status) != 0:
-                raise subprocess.CalledProcessError(os.waitstatus_to_exitcode(status), proc.args)
-            stdout.seek(0)
-            text = stdout.read()
-    out = json.loads(text.strip().splitlines()[-1])
+        status, usage, lines, _ = run_worker("ski_ocp.app.bench.startup", spec,
+                                             _env(bytecode), cwd or tmp)
+        ended = time.time()
+        if os.waitstatus_to_exitcode(status) != 0:
+            raise subprocess.CalledProcessError(
+                os.waitstatus_to_exitcode(status),
+                [sys.executable, "-m", "ski_ocp.app.bench.startup", "--worker"])
+    out = json.loads(lines[-1])
     out["peak_rss_mib"] = usage.ru_maxrss / 1024.0
     out["cpu_total_s"] = usage.ru_utime + usage.ru_stime
     m = out.pop("marks")
