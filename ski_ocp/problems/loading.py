@@ -46,7 +46,7 @@ def validate(data: dict, *, file=None, lines=None):
     try:
         return cls.model_validate(data)
     except ValidationError as err:
-        first = err.errors()[0]
+        first = _first_error(err.errors())
         loc = tuple(str(p) for p in first["loc"])
         field = ".".join(loc) or None
         line = None
@@ -70,6 +70,29 @@ def validate(data: dict, *, file=None, lines=None):
             msg = f"{msg} (got {shown})"
         msg = msg.replace("Value error, ", "")
         raise InputError(msg, file=file, field=field, line=line) from None
+
+
+def _first_error(errors: list) -> dict:
+    """The first of pydantic's errors, with the alternatives of a union field (``auto`` or a
+    number, say: one error per alternative, each under its own tag such as
+    ``literal['auto']``) read as one: the field without the tag, and for a number the
+    number's own complaint (``greater than or equal to 0``), for anything else every
+    alternative (``'auto' or a valid number``)."""
+    first = errors[0]
+    loc = tuple(first["loc"])
+    if not loc:
+        return first
+    group = [e for e in errors if tuple(e["loc"])[:-1] == loc[:-1] and len(e["loc"]) == len(loc)]
+    tags = [str(e["loc"][-1]) for e in group]
+    if len(group) < 2 or not any(not t.isidentifier() and not t.isdigit() for t in tags):
+        return first
+    value = first.get("input")
+    number = isinstance(value, (int, float)) and not isinstance(value, bool)
+    choice = next((e for e in group if number and e["type"] != "literal_error"), None)
+    if choice is None:
+        wants = [e["msg"].removeprefix("Input should be ") for e in group]
+        choice = {**first, "msg": "Input should be " + " or ".join(dict.fromkeys(wants))}
+    return {**choice, "loc": loc[:-1]}
 
 
 def resolved(data: dict, lines: dict, path) -> dict:

@@ -281,3 +281,22 @@ def test_a_bad_field_of_the_parent_is_still_named_in_the_parent(tmp_path, capsys
     child = _write(tmp_path, "child.yaml", "extends: parent.yaml\naerodynamics:\n  rho: 1.2\n")
     _refused(capsys, ["validate", str(child)], f"{parent}:3: aerodynamics.coefficients: ",
              "negative drag area")
+
+
+@pytest.mark.parametrize("value, says", [
+    ("-1", "greater than or equal to 0 (got -1)"),
+    (".nan", "finite number"),
+    ("often", "'auto' or a valid number (got 'often')"),
+])
+def test_a_field_of_auto_or_a_number_names_itself_and_what_the_value_lacks(tmp_path, capsys,
+                                                                          value, says):
+    """``auto`` or a number: the error names the field (not pydantic's tag of the union's
+    alternative) and, for a number, what the number lacks rather than "should be 'auto'"."""
+    out = tmp_path / "out"
+    assert cli.main(["solve", "jump-hubbard1989", "--no-figures", "--out", str(out),
+                     "--set", f"strength.flight_rate_weight={value}"]) == 2
+    assert not out.exists()
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert "strength.flight_rate_weight:" in err and "literal" not in err, err
+    assert says in err, err
