@@ -37,6 +37,7 @@ import numpy as np
 
 from ski_ocp.jumper.activation import activation_names, fit_activations
 from ski_ocp.jumper.model import Jumper
+from ski_ocp.jumper.squat import ACTIVATION_RATE, ACTIVATION_RATE_WEIGHT, ACTIVATION_WEIGHT
 from ski_ocp.jumper.strength import DIRECTIONS, Strength, joints_of
 from ski_ocp.ocp import OCP
 
@@ -349,12 +350,10 @@ END_JOINT_RATE = 0.5
 END_KNEE_DEG = 120.0
 #: Knee flexion bounds on the way [deg] (those of the flight and the table).
 KNEE_DEG = (0.0, 130.0)
-#: With the torque generators: the bound on the activations' rates [1/s] and the weights of
-#: the activations and their rates in the objective (those of the squat jump that calibrates
-#: the strength, docs/MODELLING.md, "Torque generators").
-ACTIVATION_RATE = 20.0
-ACTIVATION_WEIGHT = 1e-3
-ACTIVATION_RATE_WEIGHT = 1e-5
+#: With the torque generators the landing takes the squat jump's bound on the activations'
+#: rates (ACTIVATION_RATE) and its weights of the activations and their rates in the objective
+#: (ACTIVATION_WEIGHT, ACTIVATION_RATE_WEIGHT; a whole jump's landing takes the flight's rate
+#: weight), imported from ski_ocp.jumper.squat (docs/MODELLING.md, "Torque generators").
 
 
 @dataclass
